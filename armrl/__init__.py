@@ -1,0 +1,25 @@
+"""armrl: sliding-variable RISE with an online actor–critic, for any robot described by a URDF."""
+
+from armrl.build import build_controller
+from armrl.errors import ArmrlError, RobotError, ScenarioError
+from armrl.results import Result
+from armrl.robot import Robot, load_robot
+from armrl.scenario import Scenario, load_scenario, scenario_from_dict
+from armrl.simulate import simulate
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ArmrlError",
+    "Result",
+    "Robot",
+    "RobotError",
+    "Scenario",
+    "ScenarioError",
+    "__version__",
+    "build_controller",
+    "load_robot",
+    "load_scenario",
+    "scenario_from_dict",
+    "simulate",
+]

@@ -1,0 +1,65 @@
+"""The paper's basis (30) for a 2-DOF arm whose inertia depends on ``cos q2``."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from armrl.basis.base import Point
+
+
+class PaperBasis:
+    """``ψ = [e1², e1 e2, e2², s1², s1² cos q2, s1 s2, s1 s2 cos q2, s2²]`` (paper eq. (30)).
+
+    With ``q2 = q_ref2 - e2`` the joint angle, so ``d(cos q2)/dt = -sin q2 · q̇2``.
+    """
+
+    size = 8
+    names = ("e1^2", "e1 e2", "e2^2", "s1^2", "s1^2 cos q2", "s1 s2", "s1 s2 cos q2", "s2^2")
+
+    def values(self, p: Point) -> np.ndarray:
+        """``ψ(X)``, ``(8,)``."""
+        e1, e2 = p.e
+        s1, s2 = p.s
+        c = np.cos(p.q[1])
+        return np.array(
+            [e1 * e1, e1 * e2, e2 * e2, s1 * s1, s1 * s1 * c, s1 * s2, s1 * s2 * c, s2 * s2]
+        )
+
+    def grad_s(self, p: Point) -> np.ndarray:
+        """``∂ψ/∂s``, ``(8, 2)``."""
+        s1, s2 = p.s.tolist()
+        c = np.cos(p.q[1])
+        return np.array(
+            [
+                [0.0, 0.0],
+                [0.0, 0.0],
+                [0.0, 0.0],
+                [2 * s1, 0.0],
+                [2 * s1 * c, 0.0],
+                [s2, s1],
+                [s2 * c, s1 * c],
+                [0.0, 2 * s2],
+            ]
+        )
+
+    def rate(self, p: Point, de: np.ndarray, ds: np.ndarray) -> np.ndarray:
+        """``dψ/dt`` along ``(ė, ṡ, q̇)``, ``(8,)``."""
+        e1, e2 = p.e.tolist()
+        s1, s2 = p.s.tolist()
+        de1, de2 = de.tolist()
+        ds1, ds2 = ds.tolist()
+        q2 = float(p.q[1])
+        c, dc = np.cos(q2), -np.sin(q2) * float(p.dq[1])
+        cross = ds1 * s2 + s1 * ds2
+        return np.array(
+            [
+                2 * e1 * de1,
+                de1 * e2 + e1 * de2,
+                2 * e2 * de2,
+                2 * s1 * ds1,
+                2 * s1 * ds1 * c + s1 * s1 * dc,
+                cross,
+                cross * c + s1 * s2 * dc,
+                2 * s2 * ds2,
+            ]
+        )

@@ -1,0 +1,230 @@
+"""From a validated scenario to the objects of a run: reference, disturbance, basis, controller.
+
+Everything a seed drives is drawn here from independent streams of ``numpy.random`` seeded by
+``(seed, stream)``: the initial state, the initial weights, the extrapolation states, the states
+at which the learned branch is checked, the probe's phases and the random disturbance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from armrl.basis import InertiaBasis, PaperBasis, Point, QuadraticBasis, make_point
+from armrl.controllers.actor_critic import ActorCritic, LearningGains
+from armrl.controllers.adp_rise import AdpRiseController
+from armrl.controllers.bellman import BellmanTerms, bellman_terms
+from armrl.controllers.probe import Probe, ProbeConfig
+from armrl.controllers.rise import Rise, RiseGains
+from armrl.controllers.warm_start import admissible_weights
+from armrl.disturbance import (
+    CustomDisturbance,
+    Disturbance,
+    NoDisturbance,
+    RandomDisturbance,
+    SinusoidalDisturbance,
+)
+from armrl.reference import CustomReference, Reference, Sinusoid, Step, sample_reference_states
+from armrl.robot import Robot
+from armrl.scenario import DisturbanceSpec, ReferenceSpec, Scenario, controller_robot
+
+STREAM_INITIAL_STATE = 1
+STREAM_WEIGHTS = 2
+STREAM_EXTRAPOLATION = 3
+STREAM_CHECK = 4
+
+
+def rng(seed: int, stream: int) -> np.random.Generator:
+    """The generator of one stream of a run's seed."""
+    return np.random.default_rng([seed, stream])
+
+
+def make_reference(spec: ReferenceSpec) -> Reference:
+    """The reference object of a reference spec."""
+    if spec.kind == "sinusoid":
+        return Sinusoid(spec.amplitude, spec.frequency, spec.phase, spec.offset)
+    if spec.kind == "step":
+        return Step(spec.value)
+    return CustomReference(spec.trajectory, spec.exosystem)
+
+
+def make_disturbance(spec: DisturbanceSpec, n: int, duration: float, seed: int) -> Disturbance:
+    """The disturbance object of a disturbance spec (random levels drawn from ``seed``)."""
+    if spec.kind == "sinusoid":
+        return SinusoidalDisturbance(spec.amplitude, spec.frequency, spec.phase, spec.offset)
+    if spec.kind == "random":
+        return RandomDisturbance(spec.low, spec.high, spec.hold, duration, seed)
+    if spec.kind == "custom":
+        return CustomDisturbance(spec.function)
+    return NoDisturbance(n)
+
+
+def make_basis(basis, n: int):
+    """A basis object from its name (``paper``, ``quadratic``, ``inertia``) or a basis object."""
+    if basis == "paper":
+        return PaperBasis()
+    if basis == "quadratic":
+        return QuadraticBasis(n)
+    if basis == "inertia":
+        return InertiaBasis(n)
+    return basis
+
+
+def initial_state(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """``(q(0), q̇(0))``, each ``(n,)``: the scenario's, or uniform draws in its ranges."""
+    gen = rng(scenario.seed, STREAM_INITIAL_STATE)
+    init, n = scenario.initial, scenario.n
+    q = init.q if init.q is not None else gen.uniform(*init.q_range, size=n)
+    dq = init.dq if init.dq is not None else gen.uniform(*init.dq_range, size=n)
+    return np.array(q, float), np.array(dq, float)
+
+
+def sample_points(
+    scenario: Scenario, robot: Robot, reference: Reference, count: int, gen: np.random.Generator
+) -> list[Point]:
+    """``count`` augmented states near the reference, errors uniform in the extrapolation range."""
+    n = scenario.n
+    e_half, s_half = scenario.learning.extrapolation_range
+    q_ref, dq_ref, ddq_ref = sample_reference_states(reference, scenario.duration, count, gen)
+    if isinstance(reference, CustomReference) and reference.exosystem is None:
+        accel = ddq_ref
+    else:
+        accel = reference.accel(q_ref, dq_ref)
+    e = gen.uniform(-e_half, e_half, size=(count, n))
+    s = gen.uniform(-s_half, s_half, size=(count, n))
+    lam = scenario.controller.lambda1
+    return [
+        make_point(robot, np.concatenate([e[k], s[k], q_ref[k], dq_ref[k]]), accel[k], lam)
+        for k in range(count)
+    ]
+
+
+def point_terms(scenario: Scenario, robot: Robot, basis, points: list[Point]) -> BellmanTerms:
+    """Bellman terms of ``points`` with the scenario's cost."""
+    return bellman_terms(
+        basis, points, scenario.controller.lambda1, scenario.Q, np.linalg.inv(scenario.R)
+    )
+
+
+@dataclass(frozen=True)
+class Setup:
+    """What building the controller decided, for the summary.
+
+    Attributes:
+        initial_critic_weights, initial_actor_weights: as drawn (or given), ``(N,)``.
+        start_critic_weights, start_actor_weights: what learning started from, ``(N,)``.
+        warm_start: description of the admissible warm start, or None (paper mode).
+        extrapolation_points: number of fixed extrapolation states used.
+    """
+
+    initial_critic_weights: np.ndarray
+    initial_actor_weights: np.ndarray
+    start_critic_weights: np.ndarray
+    start_actor_weights: np.ndarray
+    warm_start: dict | None
+    extrapolation_points: int
+
+
+def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseController:
+    """The scenario's controller, ready for ``step(t, q, dq)``; ``controller.setup`` says how.
+
+    In ``mode = "paper"`` the learning uses the measured state only, from the drawn weights. In the
+    default mode it also evaluates the Bellman error at fixed extrapolation states, uses the
+    measured state only inside the extrapolation range, and starts both weight vectors from the
+    weights closest to their draws whose policy is the admissible ``u0 = -k0 s``
+    (:func:`armrl.controllers.warm_start.admissible_weights`).
+    """
+    robot = controller_robot(scenario)
+    n = scenario.n
+    learning, ctrl = scenario.learning, scenario.controller
+    reference = make_reference(scenario.reference)
+    basis = make_basis(learning.basis, n)
+    N = basis.size  # noqa: N806
+
+    gen = rng(scenario.seed, STREAM_WEIGHTS)
+    if learning.initial_weights is not None:
+        wc0 = learning.initial_weights.copy()
+        wa0 = learning.initial_weights.copy()
+    else:
+        wc0 = gen.uniform(*learning.initial_weight_range, size=N)
+        wa0 = gen.uniform(*learning.initial_weight_range, size=N)
+
+    extrapolation, warm = None, None
+    wc, wa = wc0, wa0
+    if scenario.mode == "default":
+        count = learning.extrapolation_points
+        if count:
+            points = sample_points(
+                scenario, robot, reference, count, rng(scenario.seed, STREAM_EXTRAPOLATION)
+            )
+            extrapolation = point_terms(scenario, robot, basis, points)
+            fit_terms = extrapolation
+        else:
+            fit_terms = point_terms(
+                scenario,
+                robot,
+                basis,
+                sample_points(
+                    scenario, robot, reference, 30, rng(scenario.seed, STREAM_EXTRAPOLATION)
+                ),
+            )
+        wc, res_c = admissible_weights(fit_terms, scenario.R, wc0, learning.warm_start_gain)
+        wa, res_a = admissible_weights(fit_terms, scenario.R, wa0, learning.warm_start_gain)
+        warm = {
+            "policy": f"u0 = -{learning.warm_start_gain:g} s",
+            "what": "initial critic and actor weights replaced by the weights closest to their "
+            "random draws whose policy is u0 (weights of functions of e alone are kept)",
+            "fit_residual": max(res_c, res_a),
+        }
+
+    gains = LearningGains(
+        kc=learning.kc,
+        nu=learning.nu,
+        ka1=learning.ka1,
+        ka2=learning.ka2,
+        gamma0=learning.gamma0,
+        phi1=learning.phi1,
+        extrapolation_weight=learning.extrapolation_weight,
+    )
+    sim = scenario.simulation
+    probe = None
+    if scenario.probe.amplitude > 0 and scenario.probe.frequencies:
+        p = scenario.probe
+        probe = Probe(ProbeConfig(p.amplitude, p.frequencies, p.until), n, scenario.seed)
+    controller = AdpRiseController(
+        robot=robot,
+        reference=reference,
+        lambda1=ctrl.lambda1,
+        rise=Rise(RiseGains(ctrl.ks, ctrl.lambda2, ctrl.gamma1)),
+        Q=scenario.Q,
+        R=scenario.R,
+        basis=basis,
+        learner=ActorCritic(gains, wc, wa),
+        period=1.0 / sim.controller_rate,
+        probe=probe,
+        extrapolation=extrapolation,
+        actor=actor,
+        trust_region=learning.extrapolation_range if scenario.mode == "default" else None,
+    )
+    controller.setup = Setup(
+        initial_critic_weights=wc0,
+        initial_actor_weights=wa0,
+        start_critic_weights=wc.copy(),
+        start_actor_weights=wa.copy(),
+        warm_start=warm,
+        extrapolation_points=0 if extrapolation is None else extrapolation.r.size,
+    )
+    return controller
+
+
+def check_terms(scenario: Scenario, controller: AdpRiseController) -> BellmanTerms:
+    """Bellman terms at the states the learned branch is checked at (not used in learning)."""
+    points = sample_points(
+        scenario,
+        controller.robot,
+        controller.reference,
+        scenario.learning.check_points,
+        rng(scenario.seed, STREAM_CHECK),
+    )
+    return point_terms(scenario, controller.robot, controller.basis, points)

@@ -1,0 +1,143 @@
+"""The online actor–critic: critic law (21)–(23) with covariance resetting, actor law (24).
+
+In continuous time, for a set of states ``k`` with weights ``w_k`` (the measured state, and in the
+default mode a fixed set of extrapolation states),
+
+    Ŵc' = -kc Γ Σ w_k σ_k δ_k / ρ_k,        ρ_k = 1 + ν σ_kᵀ Γ σ_k,
+    Γ'  = -kc Γ (Σ w_k σ_k σ_kᵀ / ρ_k) Γ,   Γ ← Γ(0) when λmin(Γ) ≤ φ1,
+    Ŵa' = -ka1 Σ w_k G_k (Ŵa - Ŵc) δ_k / √(1 + σ_kᵀ σ_k) - ka2 (Ŵa - Ŵc).
+
+The discretisation is chosen to be stable for any step ``dt``: ``Γ⁻¹`` grows by the positive
+semi-definite ``S = dt kc Σ w σ σᵀ / ρ`` (the exact form of ``d(Γ⁻¹)/dt``), the critic takes the
+recursive-least-squares step ``Ŵc ← Ŵc - Γ⁺ (S Ŵc + b)`` with the new ``Γ⁺`` (a contraction towards
+the least-squares weights), and the actor's law, linear in ``Ŵa - Ŵc`` with a symmetric matrix
+frozen over the step, is integrated exactly (``e^{-ka2 dt}`` when ``ka1 = 0``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from armrl.controllers.bellman import BellmanTerms
+from armrl.controllers.learning_kernel import learn_step
+
+
+@dataclass(frozen=True)
+class LearningGains:
+    """Gains of the actor–critic laws.
+
+    Attributes:
+        kc: critic gain (dimensionless).
+        nu: normalisation gain ``ν``.
+        ka1: actor gradient gain.
+        ka2: actor-follows-critic gain [1/s].
+        gamma0: ``Γ(0)``, ``(N, N)``, symmetric positive definite.
+        phi1: covariance-resetting threshold on ``λmin(Γ)``.
+        extrapolation_weight: total weight of the extrapolation states against the measured one.
+    """
+
+    kc: float
+    nu: float
+    ka1: float
+    ka2: float
+    gamma0: np.ndarray
+    phi1: float
+    extrapolation_weight: float = 1.0
+
+
+class ActorCritic:
+    """Critic and actor weights, the gain matrix ``Γ``, and their update.
+
+    ``Γ`` is kept as ``Γ⁻¹`` and its Cholesky factor: the laws need ``σᵀ Γ σ`` and ``Γ v`` only.
+    """
+
+    def __init__(self, gains: LearningGains, Wc0: np.ndarray, Wa0: np.ndarray):  # noqa: N803
+        self.gains = gains
+        self.Wc = np.array(Wc0, float)
+        self.Wa = np.array(Wa0, float)
+        self._gamma0_inv = np.linalg.inv(gains.gamma0)
+        self.resets = 0
+        self.reset_covariance()
+
+    def reset_covariance(self) -> None:
+        """``Γ ← Γ(0)``."""
+        self.gamma_inv = self._gamma0_inv.copy()
+        self._chol = np.ascontiguousarray(np.linalg.cholesky(self.gamma_inv))
+
+    @property
+    def gamma(self) -> np.ndarray:
+        """The critic's gain matrix ``Γ``, ``(N, N)``."""
+        return np.linalg.inv(self.gamma_inv)
+
+    def update(
+        self,
+        dt: float,
+        phi: np.ndarray,
+        G: np.ndarray,  # noqa: N803
+        r: np.ndarray,
+        weights: np.ndarray,
+        actor_weights: np.ndarray | None = None,
+    ) -> float:
+        """Advance the weights by ``dt`` [s] from the Bellman terms of ``K`` states.
+
+        Args:
+            dt: step [s].
+            phi: ``Φ`` ``(K, N)`` (:class:`~armrl.controllers.bellman.BellmanTerms`).
+            G: ``G`` ``(K, N, N)``.
+            r: ``r`` ``(K,)``.
+            weights: ``w_k`` of the critic law, ``(K,)``.
+            actor_weights: ``w_k`` of the actor's gradient term ``(K,)``; None uses ``weights``.
+
+        Returns:
+            The Bellman error ``δ_0`` at the first state, before the step.
+        """
+        g = self.gains
+        delta0, reset = learn_step(
+            phi,
+            G,
+            r,
+            weights,
+            weights if actor_weights is None else actor_weights,
+            self.Wc,
+            self.Wa,
+            self.gamma_inv,
+            self._chol,
+            self._gamma0_inv,
+            dt,
+            g.kc,
+            g.nu,
+            g.ka1,
+            g.ka2,
+            1.0 / g.phi1,
+        )
+        self.resets += int(reset)
+        return float(delta0)
+
+    def gamma_eigenvalues(self) -> np.ndarray:
+        """Eigenvalues of ``Γ``, ascending, ``(N,)``."""
+        return np.sort(1.0 / np.linalg.eigvalsh(self.gamma_inv))
+
+
+def assess_branch(terms: BellmanTerms, Wc: np.ndarray, Wa: np.ndarray, tol: float = 1e-2) -> str:  # noqa: N803
+    """Say which HJB solution learned weights are on, from check states not used in learning.
+
+    If the Bellman error is small relative to the running cost at every check state, the weights
+    solve the HJB there; then ``V̂`` positive at every check state makes ``V̂`` a Lyapunov function
+    of its own policy (``dV̂/dt = -r - ½ ûᵀRû``), so the branch is ``"stabilizing"``; ``V̂ < 0``
+    somewhere means trajectories from there cannot reach ``x = 0`` (``"anti-stabilizing"``).
+    Weights that do not solve the HJB give ``"unknown"``.
+
+    Args:
+        terms: Bellman terms at the check states.
+        Wc: critic weights, ``(N,)``.
+        Wa: actor weights, ``(N,)``.
+        tol: largest ``|δ| / (r + ½ ûᵀ R û)`` that counts as solving the HJB.
+    """
+    _, delta = terms.errors(Wc, Wa)
+    running = terms.r + 0.5 * np.einsum("kNM,N,M->k", terms.G, Wa, Wa)
+    if not np.all(np.isfinite(delta)) or np.max(np.abs(delta) / np.maximum(running, 1e-12)) > tol:
+        return "unknown"
+    values = terms.values @ Wc
+    return "stabilizing" if np.all(values > 0.0) else "anti-stabilizing"

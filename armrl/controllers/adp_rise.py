@@ -1,0 +1,169 @@
+"""The paper's controller: sliding variable, RISE, and an online actor–critic.
+
+``controller.step(t, q, dq) -> tau`` is all a torque loop needs; the controller sees the measured
+joint state and its own reference, never the plant's true model or disturbance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from armrl.basis.base import Basis, Point
+from armrl.controllers.actor_critic import ActorCritic
+from armrl.controllers.bellman import BellmanTerms
+from armrl.controllers.learning_kernel import bellman_errors, measured_row
+from armrl.controllers.probe import Probe
+from armrl.controllers.rise import Rise
+from armrl.reference import Reference
+from armrl.robot import Robot
+
+
+@dataclass(slots=True)
+class StepRecord:
+    """What the last call of :meth:`AdpRiseController.step` computed (for logging).
+
+    Attributes:
+        e, s: tracking error [rad] and sliding variable [rad/s], ``(n,)``.
+        q_ref: reference ``(n,)``.
+        eps_hat: RISE estimate of ``f + d`` [N m], ``(n,)``.
+        u_actor: actor's input ``û`` [N m], ``(n,)``.
+        u: input of the nominal system, ``û`` plus the probe [N m], ``(n,)``.
+        tau: torque ``ε̂ - u`` [N m], ``(n,)``.
+        delta: Bellman error at the measured state.
+    """
+
+    e: np.ndarray
+    s: np.ndarray
+    q_ref: np.ndarray
+    eps_hat: np.ndarray
+    u_actor: np.ndarray
+    u: np.ndarray
+    tau: np.ndarray
+    delta: float
+
+
+class AdpRiseController:
+    """``τ = ε̂ - u`` with ``ε̂`` from RISE and ``u = û + probe`` from the actor (paper eq. (7)).
+
+    Args:
+        robot: the controller's model (may differ from the plant's).
+        reference: the reference and its exosystem.
+        lambda1: ``λ1`` ``(n, n)``, symmetric positive definite [1/s].
+        rise: the RISE estimator.
+        Q, R: cost weights ``(2n, 2n)`` and ``(n, n)``.
+        basis: the critic/actor basis.
+        learner: actor–critic weights and update.
+        period: control period [s] (RISE and the learning laws are integrated with it).
+        probe: exploration signal, or None.
+        extrapolation: Bellman terms at fixed extrapolation states, or None (on-trajectory only).
+            With them, the actor's gradient term (the ``ka1`` term of (24)) uses the
+            extrapolation states only: at the measured state, far from the reference, that term
+            grows like ``|x|²`` and, where ``δ < 0``, drives ``Ŵa`` away from ``Ŵc``.
+        learn: update the weights (False freezes them).
+        actor: apply the actor's input (False gives RISE alone).
+        trust_region: half-widths ``(e [rad], s [rad/s])``; where given, the measured state
+            enters the learning laws only while every ``|e_i|`` and ``|s_i|`` lies within them.
+            Far outside (the initial transient, with ``|s|`` in the tens), its Bellman error is
+            dominated by terms of fourth order in ``x`` and can steer the weights to the
+            anti-stabilizing solution of the HJB.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        reference: Reference,
+        lambda1: np.ndarray,
+        rise: Rise,
+        Q: np.ndarray,  # noqa: N803
+        R: np.ndarray,  # noqa: N803
+        basis: Basis,
+        learner: ActorCritic,
+        period: float,
+        probe: Probe | None = None,
+        extrapolation: BellmanTerms | None = None,
+        learn: bool = True,
+        actor: bool = True,
+        trust_region: tuple[float, float] | None = None,
+    ):
+        self.robot = robot
+        self.reference = reference
+        self.lambda1 = lambda1
+        self.rise = rise
+        self.Q = Q
+        self.R = R
+        self.R_inv = np.linalg.inv(R)
+        self.basis = basis
+        self.learner = learner
+        self.period = period
+        self.probe = probe
+        self.extrapolation = extrapolation
+        self.learn = learn
+        self.actor = actor
+        self.trust_region = trust_region
+        self.last: StepRecord | None = None
+        N = basis.size  # noqa: N806
+        k = 0 if extrapolation is None else extrapolation.r.size
+        # Row 0 holds the measured state, rows 1.. the fixed extrapolation states.
+        self._phi = np.zeros((k + 1, N))
+        self._G = np.zeros((k + 1, N, N))
+        self._r = np.zeros(k + 1)
+        self._w = np.ones(k + 1)
+        self._w_actor = None
+        if extrapolation is not None:
+            self._phi[1:], self._G[1:], self._r[1:] = (
+                extrapolation.phi,
+                extrapolation.G,
+                extrapolation.r,
+            )
+            self._w[1:] = learner.gains.extrapolation_weight / k
+            self._w_actor = self._w.copy()
+            self._w_actor[0] = 0.0
+
+    def reset(self) -> None:
+        """Restart RISE (its ``s(0)`` and integral); the learned weights are kept."""
+        self.rise.reset()
+
+    def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Torque ``τ`` ``(n,)`` [N m] for the measured ``q``, ``q̇`` at time ``t`` [s]."""
+        q_ref, dq_ref, ddq_ref = self.reference(t)
+        e = q_ref - q
+        lam_e = self.lambda1 @ e
+        s = dq_ref - dq + lam_e
+        eps_hat = self.rise.estimate(s, self.period)
+
+        robot = self.robot
+        M = robot.mass_matrix(q)  # noqa: N806
+        C = robot.coriolis_matrix(q, dq)  # noqa: N806
+        M_inv = robot.mass_matrix_inverse(q)  # noqa: N806
+        p = Point(e, s, q_ref, dq_ref, ddq_ref, q, dq, M, C)
+        lc = self.learner
+        if self.trust_region is not None:
+            e_half, s_half = self.trust_region
+            self._w[0] = 1.0 if np.abs(e).max() <= e_half and np.abs(s).max() <= s_half else 0.0
+        phi_drift = self.basis.rate(p, s - lam_e, -M_inv @ (C @ s))
+        u_actor = measured_row(
+            self.basis.grad_s(p),
+            phi_drift,
+            M_inv,
+            self.R_inv,
+            np.concatenate((e, s)),
+            self.Q,
+            lc.Wa,
+            self._phi,
+            self._G,
+            self._r,
+        )
+        if not self.actor:
+            u_actor[:] = 0.0
+        if self.learn:
+            delta0 = lc.update(self.period, self._phi, self._G, self._r, self._w, self._w_actor)
+        else:
+            delta0 = float(
+                bellman_errors(self._phi[:1], self._G[:1], self._r[:1], lc.Wc, lc.Wa)[1][0]
+            )
+        u = u_actor + self.probe(t) if self.probe is not None else u_actor
+        tau = eps_hat - u
+        self.last = StepRecord(e, s, q_ref, eps_hat, u_actor, u, tau, delta0)
+        return tau

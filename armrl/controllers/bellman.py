@@ -1,0 +1,78 @@
+"""The Bellman (HJB) error of the nominal error system, split into what stays fixed per state.
+
+At a state ``X`` with the controller's model, the nominal system (11) is ``Ẋ = A(X) + B(X) u`` with
+``ė = -λ1 e + s``, ``ṡ = M⁻¹(-C s + u)``. For a basis ``ψ``, write
+``Φ = ∇ψ A`` ``(N,)``, ``D = ∂ψ/∂s M⁻¹`` ``(N, n)``, ``G = D R⁻¹ Dᵀ`` ``(N, N)`` and
+``r = ½ xᵀ Q x``. Then the actor's policy and the Bellman error (20) are
+
+    û = -R⁻¹ Dᵀ Ŵa,   σ = Φ + D û = Φ - G Ŵa,   δ = Ŵcᵀ σ + r + ½ Ŵaᵀ G Ŵa.
+
+``Φ``, ``G``, ``r`` depend on the state only, so for a fixed set of extrapolation states they are
+computed once (:class:`BellmanTerms`), and every step costs a few tensor contractions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from armrl.basis.base import Basis, Point
+
+
+@dataclass(frozen=True)
+class BellmanTerms:
+    """Per-state terms of the Bellman error for ``K`` states.
+
+    Attributes:
+        phi: ``Φ = ∇ψ A``, ``(K, N)``.
+        D: ``∂ψ/∂s M⁻¹``, ``(K, N, n)``.
+        G: ``D R⁻¹ Dᵀ``, ``(K, N, N)``.
+        r: ``½ xᵀ Q x``, ``(K,)``.
+        x: ``[e, s]`` of each state, ``(K, 2n)``.
+        values: ``ψ`` at each state, ``(K, N)``.
+    """
+
+    phi: np.ndarray
+    D: np.ndarray
+    G: np.ndarray
+    r: np.ndarray
+    x: np.ndarray
+    values: np.ndarray
+
+    def policy(self, Wa: np.ndarray, R_inv: np.ndarray) -> np.ndarray:  # noqa: N803
+        """``û = -R⁻¹ Dᵀ Ŵa`` at each state, ``(K, n)``."""
+        return -np.einsum("ij,kNj,N->ki", R_inv, self.D, Wa)
+
+    def errors(self, Wc: np.ndarray, Wa: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # noqa: N803
+        """Return ``(σ (K, N), δ (K,))`` for critic weights ``Wc`` and actor weights ``Wa``."""
+        GWa = self.G @ Wa  # noqa: N806
+        sigma = self.phi - GWa
+        delta = sigma @ Wc + self.r + 0.5 * (GWa @ Wa)
+        return sigma, delta
+
+
+def bellman_terms(
+    basis: Basis,
+    points: list[Point],
+    lambda1: np.ndarray,
+    Q: np.ndarray,
+    R_inv: np.ndarray,  # noqa: N803
+) -> BellmanTerms:
+    """Compute :class:`BellmanTerms` at ``points`` with the nominal dynamics of the controller."""
+    phi, D, r, x, values = [], [], [], [], []  # noqa: N806
+    for p in points:
+        M_inv = np.linalg.inv(p.M)  # noqa: N806
+        de = -lambda1 @ p.e + p.s
+        ds0 = -M_inv @ (p.C @ p.s)
+        phi.append(basis.rate(p, de, ds0))
+        D.append(basis.grad_s(p) @ M_inv)
+        xi = np.concatenate([p.e, p.s])
+        r.append(0.5 * xi @ Q @ xi)
+        x.append(xi)
+        values.append(basis.values(p))
+    D = np.array(D)  # noqa: N806
+    G = np.einsum("kNi,ij,kMj->kNM", D, R_inv, D)  # noqa: N806
+    return BellmanTerms(
+        phi=np.array(phi), D=D, G=G, r=np.array(r), x=np.array(x), values=np.array(values)
+    )

@@ -1,0 +1,207 @@
+"""The compiled inner loop of the actor–critic update (one call per controller step).
+
+At ``K`` states with Bellman terms ``Φ`` ``(K, N)``, ``G`` ``(K, N, N)``, ``r`` ``(K,)`` it forms
+``σ_k = Φ_k - G_k Ŵa`` and ``δ_k = Ŵcᵀ σ_k + r_k + ½ Ŵaᵀ G_k Ŵa``, then takes the step described
+in :mod:`armrl.controllers.actor_critic`. Compiled with Numba (cached on disk after the first run):
+a 1 kHz loop leaves no room for the Python overhead of a few dozen small NumPy calls.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def _forward(L, v):  # noqa: N803
+    """Solve ``L x = v`` for lower-triangular ``L``."""
+    n = v.size
+    x = np.empty(n)
+    for i in range(n):
+        acc = v[i]
+        for j in range(i):
+            acc -= L[i, j] * x[j]
+        x[i] = acc / L[i, i]
+    return x
+
+
+@numba.njit(cache=True)
+def _backward_t(L, v):  # noqa: N803
+    """Solve ``Lᵀ x = v`` for lower-triangular ``L``."""
+    n = v.size
+    x = np.empty(n)
+    for i in range(n - 1, -1, -1):
+        acc = v[i]
+        for j in range(i + 1, n):
+            acc -= L[j, i] * x[j]
+        x[i] = acc / L[i, i]
+    return x
+
+
+@numba.njit(cache=True)
+def _cholesky(A, L):  # noqa: N803
+    """Lower Cholesky factor of ``A`` into ``L``; False if ``A`` is not positive definite."""
+    n = A.shape[0]
+    for j in range(n):
+        acc = A[j, j]
+        for k in range(j):
+            acc -= L[j, k] * L[j, k]
+        if acc <= 0.0:
+            return False
+        L[j, j] = np.sqrt(acc)
+        for i in range(j + 1, n):
+            acc = A[i, j]
+            for k in range(j):
+                acc -= L[i, k] * L[j, k]
+            L[i, j] = acc / L[j, j]
+        for i in range(j):
+            L[i, j] = 0.0
+    return True
+
+
+@numba.njit(cache=True)
+def bellman_errors(phi, G, r, Wc, Wa):  # noqa: N803
+    """``(σ (K, N), δ (K,), r + ½ Ŵaᵀ G Ŵa (K,))`` at the current weights."""
+    K, N = phi.shape  # noqa: N806
+    sigma = np.empty((K, N))
+    delta = np.empty(K)
+    rest = np.empty(K)
+    for k in range(K):
+        quad = 0.0
+        lin = 0.0
+        for i in range(N):
+            gw = 0.0
+            for j in range(N):
+                gw += G[k, i, j] * Wa[j]
+            sigma[k, i] = phi[k, i] - gw
+            quad += gw * Wa[i]
+            lin += sigma[k, i] * Wc[i]
+        rest[k] = r[k] + 0.5 * quad
+        delta[k] = lin + rest[k]
+    return sigma, delta, rest
+
+
+@numba.njit(cache=True)
+def learn_step(
+    phi,
+    G,
+    r,
+    w,
+    w_actor,
+    Wc,
+    Wa,
+    gamma_inv,
+    chol,
+    gamma0_inv,  # noqa: N803
+    dt,
+    kc,
+    nu,
+    ka1,
+    ka2,
+    reset_bound,
+):
+    """One step of the critic and actor laws; updates ``Wc``, ``Wa``, ``gamma_inv`` and ``chol``.
+
+    ``chol`` is the lower Cholesky factor of ``gamma_inv`` (``Γ⁻¹``). Returns ``(δ_0, reset)``:
+    the Bellman error at the first state before the step, and whether ``Γ`` was reset.
+    """
+    K, N = phi.shape  # noqa: N806
+    sigma, delta, rest = bellman_errors(phi, G, r, Wc, Wa)
+    S = np.zeros((N, N))  # noqa: N806
+    b = np.zeros(N)
+    z = np.empty(N)
+    for k in range(K):
+        if w[k] == 0.0:
+            continue
+        zz = 0.0  # |L⁻¹ σ_k|² = σ_kᵀ Γ σ_k
+        for i in range(N):
+            acc = sigma[k, i]
+            for j in range(i):
+                acc -= chol[i, j] * z[j]
+            z[i] = acc / chol[i, i]
+            zz += z[i] * z[i]
+        c = dt * kc * w[k] / (1.0 + nu * zz)
+        for i in range(N):
+            ci = c * sigma[k, i]
+            b[i] += ci * rest[k]
+            for j in range(i + 1):
+                S[i, j] += ci * sigma[k, j]
+    for i in range(N):
+        for j in range(i):
+            S[j, i] = S[i, j]
+    frob = 0.0
+    for i in range(N):
+        for j in range(N):
+            gamma_inv[i, j] += S[i, j]
+            frob += gamma_inv[i, j] * gamma_inv[i, j]
+    # ‖Γ⁻¹‖_F bounds λmax(Γ⁻¹) from above; λmax itself is computed only near the bound.
+    reset = (
+        frob >= reset_bound * reset_bound and np.linalg.eigvalsh(gamma_inv)[N - 1] >= reset_bound
+    )
+    if reset:
+        gamma_inv[:, :] = gamma0_inv
+    if not _cholesky(gamma_inv, chol):
+        reset = True
+        gamma_inv[:, :] = gamma0_inv
+        _cholesky(gamma_inv, chol)
+    v = b.copy()
+    for i in range(N):
+        for j in range(N):
+            v[i] += S[i, j] * Wc[j]
+    step = _backward_t(chol, _forward(chol, v))
+    for i in range(N):
+        Wc[i] -= step[i]
+    # Actor: d(Ŵa - Ŵc)/dt = -(ka2 I + ka1 Σ_k c_k G_k)(Ŵa - Ŵc), with the symmetric matrix
+    # frozen over the step and integrated exactly (growth where c_k δ_k < 0 is kept, not damped).
+    diff = (Wa - Wc) * np.exp(-ka2 * dt)
+    if ka1 > 0.0:
+        A = np.zeros((N, N))  # noqa: N806  (dt ka1 Σ_k c_k G_k)
+        for k in range(K):
+            if w_actor[k] == 0.0:
+                continue
+            ss = 0.0
+            for i in range(N):
+                ss += sigma[k, i] * sigma[k, i]
+            scale = ka1 * dt * w_actor[k] * delta[k] / np.sqrt(1.0 + ss)
+            for i in range(N):
+                for j in range(N):
+                    A[i, j] += scale * G[k, i, j]
+        if np.sum(A * A) < 1e-4:  # exp(-A) by its series, to O(|A|³) < 2e-7
+            y = np.dot(A, diff)
+            diff = diff - y + 0.5 * np.dot(A, y)
+        else:
+            lam, V = np.linalg.eigh(A)  # noqa: N806
+            diff = np.dot(V, np.exp(-lam) * np.dot(V.T, diff))
+    for i in range(N):
+        Wa[i] = Wc[i] + diff[i]
+    return delta[0], reset
+
+
+@numba.njit(cache=True)
+def measured_row(g, phi_drift, M_inv, R_inv, x, Q, Wa, phi, G, r):  # noqa: N803
+    """Write the Bellman terms of the measured state into row 0; return the actor's input.
+
+    With ``g = ∂ψ/∂s`` ``(N, n)``: ``D = g M⁻¹``, ``G_0 = D R⁻¹ Dᵀ``, ``Φ_0 = phi_drift``,
+    ``r_0 = ½ xᵀ Q x``, and ``û = -R⁻¹ Dᵀ Ŵa`` ``(n,)``.
+    """
+    N, n = g.shape  # noqa: N806
+    D = np.dot(g, M_inv)  # noqa: N806
+    DR = np.dot(D, R_inv)  # noqa: N806
+    for i in range(N):
+        phi[0, i] = phi_drift[i]
+        for j in range(N):
+            acc = 0.0
+            for a in range(n):
+                acc += DR[i, a] * D[j, a]
+            G[0, i, j] = acc
+    m = x.size
+    acc = 0.0
+    for i in range(m):
+        for j in range(m):
+            acc += x[i] * Q[i, j] * x[j]
+    r[0] = 0.5 * acc
+    u = np.zeros(n)
+    for a in range(n):
+        for i in range(N):
+            u[a] -= DR[i, a] * Wa[i]
+    return u

@@ -1,0 +1,37 @@
+"""The exploration signal: a seeded sum of sinusoids added to the actor's input for a while."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ProbeConfig:
+    """A sum of sinusoids on every joint, switched off at ``until``.
+
+    Attributes:
+        amplitude: amplitude of each sinusoid [N m].
+        frequencies: angular frequencies ``(m,)`` [rad/s].
+        until: time after which the probe is zero [s].
+    """
+
+    amplitude: float
+    frequencies: tuple[float, ...]
+    until: float
+
+
+class Probe:
+    """``p_j(t) = amplitude Σ_k sin(ω_k t + φ_jk)`` for ``t < until``; phases from ``seed``."""
+
+    def __init__(self, config: ProbeConfig, n: int, seed: int):
+        self.config = config
+        self._w = np.asarray(config.frequencies, float)
+        self._phase = np.random.default_rng([seed, 7]).uniform(0, 2 * np.pi, (n, self._w.size))
+
+    def __call__(self, t: float) -> np.ndarray:
+        """The probe at time ``t`` [s], ``(n,)`` [N m]."""
+        if t >= self.config.until or self._w.size == 0 or self.config.amplitude == 0.0:
+            return np.zeros(self._phase.shape[0])
+        return self.config.amplitude * np.sin(self._w * t + self._phase).sum(axis=1)

@@ -1,0 +1,110 @@
+"""The paper's figures of a run, as matplotlib figures (the caller saves or shows them).
+
+``tracking`` (Figs. 2, 6, 13), ``rise_estimate`` (Figs. 3, 7, 10), ``critic_weights`` (Figs. 4, 8,
+11) and ``actor_weights`` (Figs. 5, 9, 12), with the exact weights as dashed lines where known.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from armrl.results import SETTLE_THRESHOLD, Result  # noqa: E402
+
+
+def tracking(result: Result) -> Figure:
+    """Joint positions against the reference, and the tracking error."""
+    n = result.q.shape[1]
+    fig, axes = plt.subplots(
+        n + 1, 1, figsize=(9, 2.2 * (n + 1)), sharex=True, layout="constrained"
+    )
+    for j in range(n):
+        ax = axes[j]
+        ax.plot(result.t, result.q_ref[:, j], "--", color="k", lw=1, label=f"$q_{{ref,{j + 1}}}$")
+        ax.plot(result.t, result.q[:, j], color=f"C{j}", lw=1.2, label=f"$q_{j + 1}$")
+        ax.set_ylabel(f"joint {j + 1} [rad]")
+        ax.legend(loc="upper right", fontsize=8)
+    ax = axes[-1]
+    for j in range(n):
+        ax.plot(result.t, result.e[:, j], color=f"C{j}", lw=1, label=f"$e_{j + 1}$")
+    for sign in (1, -1):
+        ax.axhline(sign * SETTLE_THRESHOLD, color="grey", ls=":", lw=1)
+    ax.set_ylim(-0.2, 0.2)
+    ax.set_ylabel("error [rad]")
+    ax.set_xlabel("time [s]")
+    ax.legend(loc="upper right", fontsize=8)
+    settle = result.summary["tracking"]["settle_time_s"]
+    note = f"settled at {settle:.2f} s" if settle is not None else "not settled"
+    fig.suptitle(f"{result.summary['scenario']}: tracking ({note}; ±{SETTLE_THRESHOLD} rad dotted)")
+    return fig
+
+
+def rise_estimate(result: Result) -> Figure:
+    """RISE's estimate ``ε̂`` against the true ``f + d``."""
+    n = result.q.shape[1]
+    fig, axes = plt.subplots(n, 1, figsize=(9, 2.4 * n), sharex=True, layout="constrained")
+    for j in range(n):
+        ax = axes[j]
+        ax.plot(result.t, result.f_plus_d[:, j], "--", color="k", lw=1, label="true $f + d$")
+        ax.plot(result.t, result.eps_hat[:, j], color=f"C{j}", lw=1, label=r"RISE $\hat\epsilon$")
+        ax.set_ylabel(f"joint {j + 1} [N m]")
+        ax.legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(f"{result.summary['scenario']}: RISE estimate of f + d")
+    return fig
+
+
+def _weights(result: Result, key: str, title: str) -> Figure:
+    W = getattr(result, key)  # noqa: N806
+    names = result.summary["basis"]
+    exact = result.summary["exact_weights"]
+    fig, ax = plt.subplots(figsize=(9, 4.5), layout="constrained")
+    for i in range(W.shape[1]):
+        label = names[i] if i < len(names) else f"W{i + 1}"
+        ax.plot(result.t, W[:, i], color=f"C{i % 10}", lw=1.2, label=label)
+        if exact is not None:
+            ax.axhline(exact[i], color=f"C{i % 10}", ls="--", lw=0.8)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("weight")
+    if W.shape[1] <= 12:
+        ax.legend(loc="upper right", fontsize=7, ncol=2)
+    err = result.summary["max_weight_error"]
+    tail = f"; max |W - W*| = {err:.1e} (exact dashed)" if err is not None else ""
+    ax.set_title(f"{result.summary['scenario']}: {title} ({result.summary['branch']}{tail})")
+    return fig
+
+
+def critic_weights(result: Result) -> Figure:
+    """Critic weights ``Ŵc`` over time."""
+    return _weights(result, "Wc", "critic weights")
+
+
+def actor_weights(result: Result) -> Figure:
+    """Actor weights ``Ŵa`` over time."""
+    return _weights(result, "Wa", "actor weights")
+
+
+FIGURES = {
+    "tracking": tracking,
+    "rise_estimate": rise_estimate,
+    "critic_weights": critic_weights,
+    "actor_weights": actor_weights,
+}
+
+
+def save_figures(result: Result, folder: Path) -> list[Path]:
+    """Draw every figure of :data:`FIGURES` into ``folder`` as PNG; return the paths."""
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, draw in FIGURES.items():
+        fig = draw(result)
+        path = folder / f"{name}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths

@@ -1,0 +1,315 @@
+"""Robot models: a URDF (or an example-robot-data name) turned into Pinocchio dynamics.
+
+The plant of the paper's eq. (1), ``M(q) q̈ + C(q, q̇) q̇ + G(q) + F(q̇) + d = τ``, with
+``M`` from CRBA, ``C`` in Christoffel form (so ``Ṁ = C + Cᵀ``), ``G`` the generalized gravity and
+``F(q̇) = damping ⊙ q̇ + friction ⊙ sign(q̇)`` from each joint's ``<dynamics>`` tag.
+"""
+
+from __future__ import annotations
+
+import copy
+import sys
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from armrl.errors import RobotError
+
+SUPPORTED_JOINTS = ("revolute", "continuous", "prismatic", "fixed")
+
+#: Robots shipped by example-robot-data, by name: (folder under ``robots/``, URDF inside it).
+EXAMPLE_ROBOTS = {
+    "panda": ("panda_description", "urdf/panda.urdf"),
+    "ur3": ("ur_description", "urdf/ur3_robot.urdf"),
+    "ur5": ("ur_description", "urdf/ur5_robot.urdf"),
+    "ur10": ("ur_description", "urdf/ur10_robot.urdf"),
+    "kinova": ("kinova_description", "robots/kinova.urdf"),
+    "double_pendulum": ("double_pendulum_description", "urdf/double_pendulum.urdf"),
+    "z1": ("z1_description", "urdf/z1.urdf"),
+    "xarm7": ("xarm_description", "urdf/xarm7.urdf"),
+}
+
+#: The paper's 2-DOF arm, shipped with armrl.
+PAPER_ARM = Path(__file__).parent / "data" / "paper_arm.urdf"
+
+
+def example_robot_data_share() -> Path | None:
+    """Return the ``share`` folder that holds ``example-robot-data/robots``, or None."""
+    for entry in sys.path:
+        share = Path(entry) / "cmeel.prefix" / "share"
+        if (share / "example-robot-data" / "robots").is_dir():
+            return share
+    return None
+
+
+@dataclass(frozen=True)
+class RobotSource:
+    """Where a robot came from: its URDF and the folders its ``package://`` meshes resolve in."""
+
+    urdf: Path
+    package_dirs: tuple[Path, ...]
+
+
+def resolve_robot(path_or_name: str | Path) -> RobotSource:
+    """Find the URDF for a path or an example-robot-data name.
+
+    Raises:
+        RobotError: the file does not exist, or the name is not known.
+    """
+    text = str(path_or_name)
+    if text == "paper_arm":
+        return RobotSource(PAPER_ARM, (PAPER_ARM.parent,))
+    if text in EXAMPLE_ROBOTS:
+        share = example_robot_data_share()
+        if share is None:
+            raise RobotError(
+                f"robot '{text}': example-robot-data is not installed; "
+                "run `pip install example-robot-data`"
+            )
+        folder, rel = EXAMPLE_ROBOTS[text]
+        return RobotSource(share / "example-robot-data" / "robots" / folder / rel, (share,))
+    path = Path(text)
+    if not path.is_file():
+        names = ", ".join(["paper_arm", *EXAMPLE_ROBOTS])
+        raise RobotError(f"robot '{text}': no such URDF file, and not a known robot name ({names})")
+    return RobotSource(path, (path.parent,))
+
+
+@dataclass(frozen=True)
+class JointInfo:
+    """One actuated joint: its URDF name, type and limits (``inf`` where the URDF gives none)."""
+
+    name: str
+    kind: str
+    lower: float  # [rad] or [m]
+    upper: float  # [rad] or [m]
+    effort: float  # [N m] or [N]
+    velocity: float  # [rad/s] or [m/s]
+    damping: float  # [N m s/rad] or [N s/m]
+    friction: float  # [N m] or [N]
+
+
+def _parse_urdf(source: RobotSource) -> tuple[str, list[JointInfo]]:
+    """Read the URDF, check its joints, and return Pinocchio-ready XML and the joint list.
+
+    Continuous joints become revolute joints with infinite limits, so that each has one
+    coordinate (``nq == nv``).
+    """
+    where = f"URDF {source.urdf}"
+    try:
+        raw = source.urdf.read_bytes()
+    except OSError as exc:
+        raise RobotError(f"{where}: cannot be read ({exc.strerror})") from exc
+    if b"<!ENTITY" in raw:
+        raise RobotError(f"{where}: XML entities are not allowed in a URDF; expand them by hand")
+    try:
+        root = ET.fromstring(raw)
+    except ET.ParseError as exc:
+        raise RobotError(f"{where}: not well-formed XML ({exc})") from exc
+    if root.tag != "robot":
+        raise RobotError(f"{where}: the root element is <{root.tag}>, expected <robot>")
+    links = {link.get("name") for link in root.findall("link")}
+    if not links:
+        raise RobotError(f"{where}: no <link> elements")
+    for link in root.findall("link"):
+        _check_inertial(where, link)
+    joints: list[JointInfo] = []
+    for joint in root.findall("joint"):
+        name = joint.get("name", "?")
+        kind = joint.get("type", "")
+        if kind not in SUPPORTED_JOINTS:
+            raise RobotError(
+                f"{where}: joint '{name}' has type '{kind}'; armrl supports fixed-base chains of "
+                f"{', '.join(SUPPORTED_JOINTS)} joints"
+            )
+        for tag in ("parent", "child"):
+            el = joint.find(tag)
+            link = el.get("link") if el is not None else None
+            if link not in links:
+                raise RobotError(f"{where}: joint '{name}' names {tag} link '{link}', not defined")
+        if kind == "fixed":
+            continue
+        limit = joint.find("limit")
+        dyn = joint.find("dynamics")
+
+        def attr(el, key, default, joint_name=name):
+            try:
+                return float(el.get(key, default)) if el is not None else float(default)
+            except ValueError as exc:
+                raise RobotError(
+                    f"{where}: joint '{joint_name}': {key}='{el.get(key)}' is not a number"
+                ) from exc
+
+        lower, upper = attr(limit, "lower", "-inf"), attr(limit, "upper", "inf")
+        if kind == "continuous":
+            lower, upper = -np.inf, np.inf
+            joint.set("type", "revolute")
+            if limit is None:
+                limit = ET.SubElement(joint, "limit", effort="inf", velocity="inf")
+            limit.set("lower", "-1e30")
+            limit.set("upper", "1e30")
+        joints.append(
+            JointInfo(
+                name=name,
+                kind=kind,
+                lower=lower,
+                upper=upper,
+                effort=attr(limit, "effort", "inf"),
+                velocity=attr(limit, "velocity", "inf"),
+                damping=attr(dyn, "damping", 0.0),
+                friction=attr(dyn, "friction", 0.0),
+            )
+        )
+    if not joints:
+        raise RobotError(f"{where}: no movable joints")
+    return ET.tostring(root, encoding="unicode"), joints
+
+
+def _check_inertial(where: str, link: ET.Element) -> None:
+    inertial = link.find("inertial")
+    if inertial is None:
+        return
+    name = link.get("name")
+    mass = inertial.find("mass")
+    try:
+        m = float(mass.get("value")) if mass is not None else 0.0
+        inertia = inertial.find("inertia")
+        keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+        i = {k: float(inertia.get(k, 0.0)) for k in keys} if inertia is not None else None
+    except (TypeError, ValueError) as exc:
+        raise RobotError(f"{where}: link '{name}': inertial values are not numbers") from exc
+    if m < 0.0 or (m == 0.0 and i is not None and any(i.values())):
+        raise RobotError(
+            f"{where}: link '{name}' has mass {m:g}; a link with inertia must have positive mass"
+        )
+    if i is not None:
+        inertia_matrix = np.array(
+            [
+                [i["ixx"], i["ixy"], i["ixz"]],
+                [i["ixy"], i["iyy"], i["iyz"]],
+                [i["ixz"], i["iyz"], i["izz"]],
+            ]
+        )
+        if np.linalg.eigvalsh(inertia_matrix).min() < 0.0:
+            raise RobotError(
+                f"{where}: link '{name}' has an inertia tensor that is not positive semi-definite"
+            )
+
+
+class Robot:
+    """A fixed-base manipulator: Pinocchio model, data and joint information.
+
+    All vectors are in joint order (``names``), of length ``n = nq = nv``.
+    """
+
+    def __init__(self, model: pin.Model, joints: list[JointInfo], source: RobotSource, xml: str):
+        self.model = model
+        self.data = model.createData()
+        self.joints = tuple(joints)
+        self.source = source
+        self.xml = xml
+        self.damping = np.array([j.damping for j in joints])
+        self.friction_coulomb = np.array([j.friction for j in joints])
+
+    @property
+    def name(self) -> str:
+        """The URDF's robot name."""
+        return self.model.name
+
+    @property
+    def nq(self) -> int:
+        """Number of configuration coordinates."""
+        return self.model.nq
+
+    @property
+    def nv(self) -> int:
+        """Number of velocity coordinates (equal to ``nq``)."""
+        return self.model.nv
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Names of the actuated joints, in coordinate order."""
+        return tuple(j.name for j in self.joints)
+
+    @property
+    def lower(self) -> np.ndarray:
+        """Lower position limits ``(n,)`` [rad or m]; ``-inf`` for continuous joints."""
+        return np.array([j.lower for j in self.joints])
+
+    @property
+    def upper(self) -> np.ndarray:
+        """Upper position limits ``(n,)`` [rad or m]; ``inf`` for continuous joints."""
+        return np.array([j.upper for j in self.joints])
+
+    @property
+    def effort(self) -> np.ndarray:
+        """Effort limits ``(n,)`` [N m or N]."""
+        return np.array([j.effort for j in self.joints])
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """Joint-space inertia ``M(q)``, ``(n, n)``, symmetric positive definite."""
+        return pin.crba(self.model, self.data, q).copy()
+
+    def mass_matrix_inverse(self, q: np.ndarray) -> np.ndarray:
+        """``M(q)⁻¹``, ``(n, n)`` (Pinocchio's ``computeMinverse``)."""
+        return pin.computeMinverse(self.model, self.data, q).copy()
+
+    def coriolis_matrix(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Coriolis matrix ``C(q, q̇)``, ``(n, n)``, Christoffel form (``Ṁ - 2C`` skew)."""
+        return pin.computeCoriolisMatrix(self.model, self.data, q, dq).copy()
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """Generalized gravity ``G(q)``, ``(n,)`` [N m or N]."""
+        return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
+
+    def friction(self, dq: np.ndarray) -> np.ndarray:
+        """Joint friction ``F(q̇) = damping ⊙ q̇ + friction ⊙ sign(q̇)``, ``(n,)``."""
+        return self.damping * dq + self.friction_coulomb * np.sign(dq)
+
+    def forward_dynamics(self, q: np.ndarray, dq: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """Joint acceleration ``q̈`` under torque ``tau`` (friction included), ``(n,)``."""
+        return pin.aba(self.model, self.data, q, dq, tau - self.friction(dq)).copy()
+
+    def scaled(self, mass_scale: float = 1.0, inertia_scale: float = 1.0) -> Robot:
+        """A copy whose link masses and rotational inertias are scaled (a model error)."""
+        model = self.model.copy()
+        for k in range(1, len(model.inertias)):
+            inertia = model.inertias[k]
+            model.inertias[k] = pin.Inertia(
+                inertia.mass * mass_scale,
+                inertia.lever.copy(),
+                inertia.inertia * inertia_scale,
+            )
+        return Robot(model, copy.deepcopy(list(self.joints)), self.source, self.xml)
+
+
+def load_robot(path_or_name: str | Path) -> Robot:
+    """Load a robot from a URDF path or an example-robot-data name (``panda``, ``ur5``, ...).
+
+    Raises:
+        RobotError: missing or malformed URDF, or a joint armrl does not support.
+    """
+    source = resolve_robot(path_or_name)
+    xml, joints = _parse_urdf(source)
+    try:
+        model = pin.buildModelFromXML(xml)
+    except (RuntimeError, ValueError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise RobotError(f"URDF {source.urdf}: Pinocchio cannot build it ({first})") from exc
+    if model.nq != model.nv or model.nv != len(joints):
+        raise RobotError(
+            f"URDF {source.urdf}: expected one coordinate per joint, got nq={model.nq}"
+        )
+    order = [model.names[i] for i in range(1, model.njoints)]
+    by_name = {j.name: j for j in joints}
+    robot = Robot(model, [by_name[name] for name in order], source, xml)
+    q = np.clip(np.zeros(robot.nq), robot.lower, robot.upper)
+    if np.linalg.eigvalsh(robot.mass_matrix(q)).min() <= 0.0:
+        raise RobotError(
+            f"URDF {source.urdf}: the mass matrix is singular at q = {q.tolist()}: "
+            "some joint moves no mass; give its child link a positive mass and inertia"
+        )
+    return robot

@@ -1,0 +1,754 @@
+"""Scenarios: what to simulate, read from TOML (or a dict) and validated on the way in.
+
+A scenario is data: the robot, the reference, the disturbance, the cost, the gains, the learning
+options and the simulation settings. Every value is checked when it is read; a bad one raises
+:class:`~armrl.errors.ScenarioError` naming the file, the key and the value. The objects that a
+seed drives (initial state, initial weights, random disturbance, extrapolation states) are built
+later from the scenario and its ``seed``, so ``dataclasses.replace(scenario, seed=k)`` is a new run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from armrl.errors import ArmrlError, ScenarioError
+from armrl.robot import Robot, load_robot
+
+MODES = ("default", "paper")
+BASES = ("paper", "quadratic", "inertia")
+
+
+@dataclass(frozen=True)
+class SimulationSpec:
+    """Time steps.
+
+    Attributes:
+        dt: plant integration step [s].
+        controller_rate: controller sampling rate [Hz]; its period is a multiple of ``dt``.
+        integrator: ``"rk4"`` or ``"euler"`` (semi-implicit) for the plant.
+        log_rate: rate of the logged time series [Hz]; its period is a multiple of the
+            controller's.
+        max_speed: a joint speed above this [rad/s or m/s] counts as divergence.
+    """
+
+    dt: float = 0.001
+    controller_rate: float = 1000.0
+    integrator: str = "rk4"
+    log_rate: float = 100.0
+    max_speed: float = 1e3
+
+
+@dataclass(frozen=True)
+class InitialSpec:
+    """Initial joint state: explicit ``(n,)`` vectors, or ``None`` for uniform random draws.
+
+    Attributes:
+        q, dq: ``(n,)`` or None.
+        q_range: ``(low, high)`` of random ``q(0)`` [rad or m].
+        dq_range: ``(low, high)`` of random ``q̇(0)`` [rad/s or m/s].
+    """
+
+    q: np.ndarray | None = None
+    dq: np.ndarray | None = None
+    q_range: tuple[float, float] = (-1.0, 1.0)
+    dq_range: tuple[float, float] = (-1.0, 1.0)
+
+
+@dataclass(frozen=True)
+class ReferenceSpec:
+    """The reference: ``kind`` is ``"sinusoid"``, ``"step"`` or ``"custom"``.
+
+    Attributes:
+        amplitude, frequency, phase, offset: sinusoid, ``(n,)`` each ([rad], [rad/s], [rad], [rad]).
+        value: step, ``(n,)`` [rad].
+        trajectory, exosystem: custom callables (see :class:`armrl.reference.CustomReference`).
+    """
+
+    kind: str
+    amplitude: np.ndarray | None = None
+    frequency: np.ndarray | None = None
+    phase: np.ndarray | None = None
+    offset: np.ndarray | None = None
+    value: np.ndarray | None = None
+    trajectory: Callable | None = None
+    exosystem: Callable | None = None
+
+
+@dataclass(frozen=True)
+class DisturbanceSpec:
+    """The disturbance: ``kind`` is ``"none"``, ``"sinusoid"``, ``"random"`` or ``"custom"``.
+
+    Attributes:
+        amplitude, frequency, phase, offset: sinusoid, ``(n,)`` each ([N m], [rad/s], [rad], [N m]).
+        low, high, hold: random levels in ``[low, high]`` [N m] redrawn every ``hold`` [s].
+        function: custom ``t -> d`` callable.
+    """
+
+    kind: str = "none"
+    amplitude: np.ndarray | None = None
+    frequency: np.ndarray | None = None
+    phase: np.ndarray | None = None
+    offset: np.ndarray | None = None
+    low: np.ndarray | None = None
+    high: np.ndarray | None = None
+    hold: float | None = None
+    function: Callable | None = None
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """Sliding variable and RISE gains.
+
+    Attributes:
+        lambda1: ``λ1`` ``(n, n)``, symmetric positive definite [1/s].
+        lambda2: ``Λ2`` diagonal ``(n,)`` [1/s].
+        ks: ``Ks`` diagonal ``(n,)``.
+        gamma1: ``Γ1`` diagonal ``(n,)`` [N m].
+        zeta1, zeta2: bounds for the gain condition (27) [N m], [N m/s]; None derives them from
+            the disturbance.
+    """
+
+    lambda1: np.ndarray
+    lambda2: np.ndarray
+    ks: np.ndarray
+    gamma1: np.ndarray
+    zeta1: float | None = None
+    zeta2: float | None = None
+
+
+@dataclass(frozen=True)
+class LearningSpec:
+    """Basis and actor–critic options.
+
+    Attributes:
+        basis: ``"paper"``, ``"quadratic"``, ``"inertia"``, or a basis object.
+        kc, nu, ka1, ka2: gains of the laws (21)–(24).
+        gamma0: ``Γ(0)`` ``(N, N)``, symmetric positive definite.
+        phi1: covariance resetting threshold on ``λmin(Γ)``.
+        initial_weights: ``(N,)``, or None for uniform draws in ``initial_weight_range``.
+        initial_weight_range: ``(low, high)``.
+        exact_weights: the known optimal weights ``(N,)``, or None.
+        extrapolation_points: number of fixed extrapolation states (default mode).
+        extrapolation_range: half-widths ``(e [rad], s [rad/s])`` of the sampled errors.
+        extrapolation_weight: total weight of the extrapolation states in the critic law.
+        warm_start_gain: ``k0`` of the admissible initial policy ``u0 = -k0 s`` (default mode)
+            [N m s/rad].
+        check_points: number of states the learned branch is checked at.
+    """
+
+    basis: Any
+    kc: float
+    nu: float
+    ka1: float
+    ka2: float
+    gamma0: np.ndarray
+    phi1: float
+    initial_weights: np.ndarray | None = None
+    initial_weight_range: tuple[float, float] = (-1.0, 1.0)
+    exact_weights: np.ndarray | None = None
+    extrapolation_points: int = 30
+    extrapolation_range: tuple[float, float] = (0.5, 1.0)
+    extrapolation_weight: float = 1.0
+    warm_start_gain: float = 1.0
+    check_points: int = 200
+
+
+@dataclass(frozen=True)
+class ProbeSpec:
+    """Exploration: ``amplitude`` [N m] per sinusoid, ``frequencies`` [rad/s], ``until`` [s]."""
+
+    amplitude: float = 0.0
+    frequencies: tuple[float, ...] = ()
+    until: float = 0.0
+
+
+@dataclass(frozen=True)
+class UncertaintySpec:
+    """How the controller's model and the plant differ.
+
+    Attributes:
+        mass_scale, inertia_scale: factors on the controller's link masses and inertias.
+        viscous_friction: plant damping the controller does not know, ``(n,)`` [N m s/rad].
+        coulomb_friction: plant Coulomb friction the controller does not know, ``(n,)`` [N m].
+    """
+
+    mass_scale: float = 1.0
+    inertia_scale: float = 1.0
+    viscous_friction: np.ndarray | None = None
+    coulomb_friction: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario. ``n`` is the robot's number of joints, ``N`` the basis size."""
+
+    name: str
+    source: str
+    robot: str
+    duration: float
+    seed: int
+    mode: str
+    simulation: SimulationSpec
+    initial: InitialSpec
+    reference: ReferenceSpec
+    disturbance: DisturbanceSpec
+    Q: np.ndarray
+    R: np.ndarray
+    controller: ControllerSpec
+    learning: LearningSpec
+    probe: ProbeSpec
+    uncertainty: UncertaintySpec
+    n: int = field(default=0)
+
+    def with_overrides(self, **overrides) -> Scenario:
+        """A copy with top-level fields replaced (``seed``, ``duration``, ``mode``), re-checked."""
+        for key in overrides:
+            if key not in ("seed", "duration", "mode", "name"):
+                raise ScenarioError(
+                    self.source, key, "only seed, duration, mode and name can be replaced"
+                )
+        data = dict(overrides)
+        reader = _Reader(self.source)
+        if "seed" in data:
+            data["seed"] = reader.integer("seed", data["seed"], low=0, high=2**32 - 1)
+        if "duration" in data:
+            data["duration"] = reader.number("duration", data["duration"], positive=True)
+        if "mode" in data:
+            data["mode"] = reader.choice("mode", data["mode"], MODES)
+        return dataclasses.replace(self, **data)
+
+    def to_dict(self) -> dict:
+        """The resolved scenario as plain JSON-ready data (callables by name)."""
+        return _plain(dataclasses.asdict(self))
+
+
+def _plain(value):
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if callable(value) or not isinstance(value, str | int | float | bool | type(None)):
+        return getattr(value, "__name__", type(value).__name__)
+    return value
+
+
+class _Reader:
+    """Typed, checked reads of scenario values; every failure names the source and key."""
+
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, key: str, problem: str):
+        raise ScenarioError(self.source, key, problem)
+
+    def table(self, key: str, value) -> dict:
+        if not isinstance(value, dict):
+            self.fail(key, f"must be a table of keys, got {type(value).__name__} {value!r}")
+        return dict(value)
+
+    def leftovers(self, prefix: str, table: dict, known) -> None:
+        for key in table:
+            where = f"{prefix}.{key}" if prefix else key
+            self.fail(where, f"unknown key; known keys here are: {', '.join(sorted(known))}")
+
+    def number(
+        self, key, value, *, positive=False, nonnegative=False, low=None, high=None
+    ) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            self.fail(key, f"must be a number, got {type(value).__name__} {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            self.fail(key, f"must be finite, got {value}")
+        if positive and value <= 0:
+            self.fail(key, f"must be > 0, got {value:g}")
+        if nonnegative and value < 0:
+            self.fail(key, f"must be >= 0, got {value:g}")
+        if low is not None and value < low:
+            self.fail(key, f"must be >= {low:g}, got {value:g}")
+        if high is not None and value > high:
+            self.fail(key, f"must be <= {high:g}, got {value:g}")
+        return value
+
+    def integer(self, key, value, *, low=None, high=None) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            self.fail(key, f"must be a whole number, got {type(value).__name__} {value!r}")
+        if low is not None and value < low:
+            self.fail(key, f"must be >= {low}, got {value}")
+        if high is not None and value > high:
+            self.fail(key, f"must be <= {high}, got {value}")
+        return int(value)
+
+    def string(self, key, value) -> str:
+        if not isinstance(value, str):
+            self.fail(key, f"must be a string, got {type(value).__name__} {value!r}")
+        return value
+
+    def choice(self, key, value, options) -> str:
+        value = self.string(key, value)
+        if value not in options:
+            self.fail(key, f"must be one of {', '.join(options)}; got '{value}'")
+        return value
+
+    def array(self, key, value, shape) -> np.ndarray:
+        """A numeric array of ``shape``; a scalar fills a vector, a vector fills a diagonal."""
+        if isinstance(value, np.ndarray):
+            value = value.tolist()
+        if isinstance(value, bool) or not isinstance(value, int | float | list | tuple):
+            self.fail(
+                key, f"must be a number or a list of numbers, got {type(value).__name__} {value!r}"
+            )
+        try:
+            arr = np.array(value, dtype=float)
+        except (TypeError, ValueError):
+            self.fail(
+                key, f"must be numbers in a regular {_shape_text(shape)} array, got {value!r}"
+            )
+        if arr.dtype == object or not np.issubdtype(arr.dtype, np.floating):
+            self.fail(key, f"must be numbers, got {value!r}")
+        if arr.ndim == 0:
+            arr = (
+                np.full(shape[0], float(arr)) if len(shape) == 1 else float(arr) * np.eye(shape[0])
+            )
+        elif len(shape) == 2 and arr.ndim == 1 and shape[0] == shape[1] and arr.size == shape[0]:
+            arr = np.diag(arr)
+        if arr.shape != tuple(shape):
+            self.fail(
+                key, f"must have shape {_shape_text(shape)}, got shape {_shape_text(arr.shape)}"
+            )
+        if not np.all(np.isfinite(arr)):
+            self.fail(key, "must be finite numbers")
+        return arr
+
+    def vector(self, key, value, n, *, positive=False, nonnegative=False) -> np.ndarray:
+        arr = self.array(key, value, (n,))
+        if positive and np.any(arr <= 0):
+            self.fail(key, f"every entry must be > 0, got {arr.tolist()}")
+        if nonnegative and np.any(arr < 0):
+            self.fail(key, f"every entry must be >= 0, got {arr.tolist()}")
+        return arr
+
+    def spd(self, key, value, n) -> np.ndarray:
+        arr = self.array(key, value, (n, n))
+        if not np.allclose(arr, arr.T, rtol=0, atol=1e-12 * max(1.0, np.abs(arr).max())):
+            self.fail(key, "must be symmetric")
+        lam = np.linalg.eigvalsh(arr).min()
+        if lam <= 0:
+            self.fail(key, f"must be positive definite; its smallest eigenvalue is {lam:.4g}")
+        return arr
+
+    def interval(self, key, value) -> tuple[float, float]:
+        arr = self.array(key, value, (2,))
+        if not arr[0] <= arr[1]:
+            self.fail(key, f"must be [low, high] with low <= high, got {arr.tolist()}")
+        return float(arr[0]), float(arr[1])
+
+
+def _shape_text(shape) -> str:
+    return str(tuple(int(s) for s in shape))
+
+
+def basis_size(basis, n: int) -> int:
+    """Number of functions of a named basis (or a basis object) for ``n`` joints."""
+    if basis == "paper":
+        return 8
+    if basis == "quadratic":
+        return n * (2 * n + 1)
+    if basis == "inertia":
+        return n * (n + 1)
+    return int(basis.size)
+
+
+def scenario_from_dict(
+    data: dict, source: str = "<dict>", base_dir: Path | None = None
+) -> Scenario:
+    """Validate a scenario given as nested dicts (the TOML layout) and return it.
+
+    Args:
+        data: the scenario's tables and keys.
+        source: what to call it in messages (a file path for files).
+        base_dir: folder that a relative ``robot`` path is resolved against.
+
+    Raises:
+        ScenarioError: any missing, unknown or invalid key.
+    """
+    rd = _Reader(source)
+    top = rd.table("scenario", data)
+    sections = {
+        "simulation",
+        "initial",
+        "reference",
+        "disturbance",
+        "cost",
+        "controller",
+        "learning",
+        "probe",
+        "uncertainty",
+    }
+    known_top = {"name", "robot", "duration", "seed", "mode", *sections}
+    got = {k: top.pop(k) for k in list(top) if k in known_top}
+    rd.leftovers("", top, known_top)
+    for key in ("robot", "duration", "reference", "cost", "controller", "learning"):
+        if key not in got:
+            rd.fail(key, "is required")
+
+    robot_key = rd.string("robot", got["robot"])
+    robot_ref = robot_key
+    if base_dir is not None and ("/" in robot_key or robot_key.endswith(".urdf")):
+        candidate = Path(robot_key)
+        robot_ref = str(candidate if candidate.is_absolute() else (base_dir / candidate))
+    try:
+        robot = load_robot(robot_ref)
+    except ArmrlError as exc:
+        rd.fail("robot", str(exc))
+    n = robot.nv
+
+    name = rd.string("name", got.get("name", Path(source).stem))
+    duration = rd.number("duration", got["duration"], positive=True)
+    seed = rd.integer("seed", got.get("seed", 0), low=0, high=2**32 - 1)
+    mode = rd.choice("mode", got.get("mode", "default"), MODES)
+
+    simulation = _simulation(rd, got.get("simulation", {}))
+    initial = _initial(rd, got.get("initial", {}), n)
+    reference = _reference(rd, got["reference"], n)
+    disturbance = _disturbance(rd, got.get("disturbance", {"kind": "none"}), n)
+    cost = rd.table("cost", got["cost"])
+    Q = rd.spd(
+        "cost.Q", cost.pop("Q", None) if "Q" in cost else rd.fail("cost.Q", "is required"), 2 * n
+    )  # noqa: N806
+    R = rd.spd(
+        "cost.R", cost.pop("R", None) if "R" in cost else rd.fail("cost.R", "is required"), n
+    )  # noqa: N806
+    rd.leftovers("cost", cost, {"Q", "R"})
+    controller = _controller(rd, got["controller"], n)
+    learning = _learning(rd, got["learning"], n)
+    probe = _probe(rd, got.get("probe", {}))
+    uncertainty = _uncertainty(rd, got.get("uncertainty", {}), n)
+    return Scenario(
+        name=name,
+        source=source,
+        robot=robot_ref,
+        duration=duration,
+        seed=seed,
+        mode=mode,
+        simulation=simulation,
+        initial=initial,
+        reference=reference,
+        disturbance=disturbance,
+        Q=Q,
+        R=R,
+        controller=controller,
+        learning=learning,
+        probe=probe,
+        uncertainty=uncertainty,
+        n=n,
+    )
+
+
+def _pop_all(rd: _Reader, section: str, value, spec: dict) -> dict:
+    """Read the keys of a table with ``spec = {key: reader(key_path, value)}``; reject others."""
+    table = rd.table(section, value)
+    out = {}
+    for key, read in spec.items():
+        if key in table:
+            out[key] = read(f"{section}.{key}", table.pop(key))
+    rd.leftovers(section, table, spec)
+    return out
+
+
+def _simulation(rd: _Reader, value) -> SimulationSpec:
+    got = _pop_all(
+        rd,
+        "simulation",
+        value,
+        {
+            "dt": lambda k, v: rd.number(k, v, positive=True),
+            "controller_rate": lambda k, v: rd.number(k, v, positive=True),
+            "integrator": lambda k, v: rd.choice(k, v, ("rk4", "euler")),
+            "log_rate": lambda k, v: rd.number(k, v, positive=True),
+            "max_speed": lambda k, v: rd.number(k, v, positive=True),
+        },
+    )
+    spec = SimulationSpec(**got)
+    steps = 1.0 / (spec.controller_rate * spec.dt)
+    if abs(steps - round(steps)) > 1e-9 * steps or round(steps) < 1:
+        rd.fail(
+            "simulation.controller_rate",
+            f"its period 1/{spec.controller_rate:g} s must be a whole multiple of "
+            f"dt = {spec.dt:g} s",
+        )
+    per_log = spec.controller_rate / spec.log_rate
+    if abs(per_log - round(per_log)) > 1e-9 * per_log or round(per_log) < 1:
+        rd.fail(
+            "simulation.log_rate",
+            f"must divide controller_rate = {spec.controller_rate:g} Hz, got {spec.log_rate:g} Hz",
+        )
+    return spec
+
+
+def _random_or_vector(rd: _Reader, n: int):
+    def read(key, value):
+        if value == "random":
+            return None
+        return rd.vector(key, value, n)
+
+    return read
+
+
+def _initial(rd: _Reader, value, n: int) -> InitialSpec:
+    got = _pop_all(
+        rd,
+        "initial",
+        value,
+        {
+            "q": _random_or_vector(rd, n),
+            "dq": _random_or_vector(rd, n),
+            "q_range": rd.interval,
+            "dq_range": rd.interval,
+        },
+    )
+    return InitialSpec(**got)
+
+
+def _reference(rd: _Reader, value, n: int) -> ReferenceSpec:
+    table = rd.table("reference", value)
+    kind = rd.choice(
+        "reference.kind", table.pop("kind", "sinusoid"), ("sinusoid", "step", "custom")
+    )
+    vec = lambda k, v: rd.vector(k, v, n)  # noqa: E731
+    if kind == "sinusoid":
+        got = _pop_all(
+            rd,
+            "reference",
+            table,
+            {
+                "amplitude": vec,
+                "frequency": vec,
+                "phase": vec,
+                "offset": vec,
+            },
+        )
+        if "amplitude" not in got or "frequency" not in got:
+            rd.fail("reference", "a sinusoid needs amplitude and frequency")
+        got.setdefault("phase", np.zeros(n))
+        got.setdefault("offset", np.zeros(n))
+    elif kind == "step":
+        got = _pop_all(rd, "reference", table, {"value": vec})
+        if "value" not in got:
+            rd.fail("reference.value", "is required for a step")
+    else:
+        got = _pop_all(
+            rd,
+            "reference",
+            table,
+            {
+                "trajectory": _callable(rd),
+                "exosystem": _callable(rd),
+            },
+        )
+        if "trajectory" not in got:
+            rd.fail("reference.trajectory", "is required for a custom reference")
+    return ReferenceSpec(kind=kind, **got)
+
+
+def _callable(rd: _Reader):
+    def read(key, value):
+        if not callable(value):
+            rd.fail(key, f"must be a callable, got {type(value).__name__}")
+        return value
+
+    return read
+
+
+def _disturbance(rd: _Reader, value, n: int) -> DisturbanceSpec:
+    table = rd.table("disturbance", value)
+    kind = rd.choice(
+        "disturbance.kind", table.pop("kind", "none"), ("none", "sinusoid", "random", "custom")
+    )
+    vec = lambda k, v: rd.vector(k, v, n)  # noqa: E731
+    if kind == "sinusoid":
+        got = _pop_all(
+            rd,
+            "disturbance",
+            table,
+            {
+                "amplitude": vec,
+                "frequency": vec,
+                "phase": vec,
+                "offset": vec,
+            },
+        )
+        if "amplitude" not in got:
+            rd.fail("disturbance.amplitude", "is required for a sinusoid")
+        got.setdefault("frequency", np.ones(n))
+        got.setdefault("phase", np.zeros(n))
+        got.setdefault("offset", np.zeros(n))
+    elif kind == "random":
+        got = _pop_all(
+            rd,
+            "disturbance",
+            table,
+            {
+                "low": vec,
+                "high": vec,
+                "hold": lambda k, v: rd.number(k, v, positive=True),
+            },
+        )
+        for key in ("low", "high", "hold"):
+            if key not in got:
+                rd.fail(f"disturbance.{key}", "is required for a random disturbance")
+        if np.any(got["low"] > got["high"]):
+            rd.fail("disturbance.low", f"must not exceed high; got {got['low'].tolist()}")
+    elif kind == "custom":
+        got = _pop_all(rd, "disturbance", table, {"function": _callable(rd)})
+        if "function" not in got:
+            rd.fail("disturbance.function", "is required for a custom disturbance")
+    else:
+        got = _pop_all(rd, "disturbance", table, {})
+    return DisturbanceSpec(kind=kind, **got)
+
+
+def _controller(rd: _Reader, value, n: int) -> ControllerSpec:
+    pos = lambda k, v: rd.vector(k, v, n, positive=True)  # noqa: E731
+    got = _pop_all(
+        rd,
+        "controller",
+        value,
+        {
+            "lambda1": lambda k, v: rd.spd(k, v, n),
+            "lambda2": pos,
+            "ks": pos,
+            "gamma1": pos,
+            "zeta1": lambda k, v: rd.number(k, v, nonnegative=True),
+            "zeta2": lambda k, v: rd.number(k, v, nonnegative=True),
+        },
+    )
+    for key in ("lambda1", "lambda2", "ks", "gamma1"):
+        if key not in got:
+            rd.fail(f"controller.{key}", "is required")
+    return ControllerSpec(**got)
+
+
+def _learning(rd: _Reader, value, n: int) -> LearningSpec:
+    table = rd.table("learning", value)
+    basis = table.pop("basis", "inertia")
+    if isinstance(basis, str):
+        basis = rd.choice("learning.basis", basis, BASES)
+        if basis == "paper" and n != 2:
+            rd.fail("learning.basis", f"'paper' is the 2-DOF basis (30); this robot has {n} joints")
+    elif not all(hasattr(basis, a) for a in ("size", "values", "grad_s", "rate")):
+        rd.fail(
+            "learning.basis",
+            "must be paper, quadratic, inertia, or an object with size, values, grad_s and rate",
+        )
+    size = basis_size(basis, n)
+    weights = lambda k, v: rd.vector(k, v, size)  # noqa: E731
+    got = _pop_all(
+        rd,
+        "learning",
+        table,
+        {
+            "kc": lambda k, v: rd.number(k, v, positive=True),
+            "nu": lambda k, v: rd.number(k, v, positive=True),
+            "ka1": lambda k, v: rd.number(k, v, nonnegative=True),
+            "ka2": lambda k, v: rd.number(k, v, nonnegative=True),
+            "gamma0": lambda k, v: rd.spd(k, v, size),
+            "phi1": lambda k, v: rd.number(k, v, positive=True),
+            "initial_weights": lambda k, v: None if v == "random" else weights(k, v),
+            "initial_weight_range": rd.interval,
+            "exact_weights": weights,
+            "extrapolation_points": lambda k, v: rd.integer(k, v, low=0, high=100_000),
+            "extrapolation_range": lambda k, v: tuple(rd.vector(k, v, 2, positive=True).tolist()),
+            "extrapolation_weight": lambda k, v: rd.number(k, v, positive=True),
+            "warm_start_gain": lambda k, v: rd.number(k, v, positive=True),
+            "check_points": lambda k, v: rd.integer(k, v, low=1, high=100_000),
+        },
+    )
+    for key in ("kc", "nu", "ka1", "ka2", "gamma0", "phi1"):
+        if key not in got:
+            rd.fail(f"learning.{key}", "is required")
+    lam0 = float(np.linalg.eigvalsh(got["gamma0"]).min())
+    if got["phi1"] >= lam0:
+        rd.fail(
+            "learning.phi1",
+            f"must be below the smallest eigenvalue of gamma0 ({lam0:g}); got {got['phi1']:g}",
+        )
+    return LearningSpec(basis=basis, **got)
+
+
+def _probe(rd: _Reader, value) -> ProbeSpec:
+    got = _pop_all(
+        rd,
+        "probe",
+        value,
+        {
+            "amplitude": lambda k, v: rd.number(k, v, nonnegative=True),
+            "frequencies": lambda k, v: tuple(
+                rd.array(k, v, (len(v) if isinstance(v, list) else 1,)).tolist()
+            ),
+            "until": lambda k, v: rd.number(k, v, nonnegative=True),
+        },
+    )
+    return ProbeSpec(**got)
+
+
+def _uncertainty(rd: _Reader, value, n: int) -> UncertaintySpec:
+    got = _pop_all(
+        rd,
+        "uncertainty",
+        value,
+        {
+            "mass_scale": lambda k, v: rd.number(k, v, positive=True),
+            "inertia_scale": lambda k, v: rd.number(k, v, positive=True),
+            "viscous_friction": lambda k, v: rd.vector(k, v, n, nonnegative=True),
+            "coulomb_friction": lambda k, v: rd.vector(k, v, n, nonnegative=True),
+        },
+    )
+    return UncertaintySpec(**got)
+
+
+def load_scenario(path: str | Path, **overrides) -> Scenario:
+    """Read and validate a scenario TOML file.
+
+    Args:
+        path: the file.
+        **overrides: top-level values to replace after reading (``seed``, ``duration``,
+            ``mode``, ``name``).
+
+    Raises:
+        ScenarioError: missing or malformed file, unknown key, or an invalid value.
+    """
+    path = Path(path)
+    source = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError(source, "", "no such scenario file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(source, "", f"cannot be read ({exc})") from exc
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(source, "", f"not valid TOML ({exc})") from exc
+    scenario = scenario_from_dict(data, source=source, base_dir=path.parent)
+    return scenario.with_overrides(**overrides) if overrides else scenario
+
+
+def controller_robot(scenario: Scenario) -> Robot:
+    """The controller's model: the scenario's robot with its mass and inertia scales applied."""
+    robot = load_robot(scenario.robot)
+    u = scenario.uncertainty
+    if u.mass_scale == 1.0 and u.inertia_scale == 1.0:
+        return robot
+    return robot.scaled(u.mass_scale, u.inertia_scale)

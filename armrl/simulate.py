@@ -1,0 +1,188 @@
+"""The simulator: a fixed-step plant, the controller sampled with a zero-order hold.
+
+The plant is the scenario's robot with the true masses, the friction of its URDF plus the extra
+friction of ``[uncertainty]``, and the disturbance ``d(t)``:
+``q̈ = FD(q, q̇, τ - F(q̇) - d(t))`` (Pinocchio's ABA). It is integrated with classical RK4 (or
+semi-implicit Euler) at ``simulation.dt``; the controller runs every ``1/controller_rate`` seconds
+and its torque is held in between. Only the simulator reads the plant's model and ``d``.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import numpy as np
+import pinocchio as pin
+
+from armrl.build import build_controller, initial_state, make_disturbance
+from armrl.controllers.adp_rise import AdpRiseController
+from armrl.controllers.rise import gain_condition
+from armrl.results import Result, RunLog, summarize
+from armrl.robot import load_robot
+from armrl.scenario import Scenario
+
+
+class Plant:
+    """The true robot, its unknown extra friction and the disturbance."""
+
+    def __init__(self, scenario: Scenario, disturbance):
+        self.robot = load_robot(scenario.robot)
+        u = scenario.uncertainty
+        zero = np.zeros(scenario.n)
+        extra_v = u.viscous_friction if u.viscous_friction is not None else zero
+        extra_c = u.coulomb_friction if u.coulomb_friction is not None else zero
+        self.viscous = self.robot.damping + extra_v
+        self.coulomb = self.robot.friction_coulomb + extra_c
+        self._has_friction = bool(np.any(self.viscous) or np.any(self.coulomb))
+        self.disturbance = disturbance
+        self._model, self._data = self.robot.model, self.robot.data
+
+    def _disturbance_at(self, t: float, h: float) -> np.ndarray:
+        """``d`` at ``t``, ``t + h/2``, ``t + h``: ``(3, n)``."""
+        d = self.disturbance
+        if hasattr(d, "at"):
+            return d.at(np.array([t, t + 0.5 * h, t + h]))
+        return np.array([d(t), d(t + 0.5 * h), d(t + h)])
+
+    def friction(self, dq: np.ndarray) -> np.ndarray:
+        """``F(q̇)`` of the plant, ``(n,)`` [N m]."""
+        return self.viscous * dq + self.coulomb * np.sign(dq)
+
+    def acceleration(self, q: np.ndarray, dq: np.ndarray, tau_net: np.ndarray) -> np.ndarray:
+        """``q̈`` ``(n,)`` under ``tau_net = τ - d`` (friction is added here)."""
+        if self._has_friction:
+            tau_net = tau_net - self.friction(dq)
+        return pin.aba(self._model, self._data, q, dq, tau_net)
+
+    def f_plus_d(self, t, q, dq, q_ref, dq_ref, ddq_ref, lambda1) -> np.ndarray:
+        """The true ``f + d`` of the sliding dynamics (6), ``(n,)`` [N m]."""
+        e, de = q_ref - q, dq_ref - dq
+        rb = self.robot
+        f = (
+            rb.mass_matrix(q) @ (ddq_ref + lambda1 @ de)
+            + rb.coriolis_matrix(q, dq) @ (dq_ref + lambda1 @ e)
+            + rb.gravity(q)
+            + self.friction(dq)
+        )
+        return f + self.disturbance(t)
+
+    def step_rk4(self, t: float, q, dq, tau, h: float):
+        """One classical Runge–Kutta step of ``h`` [s] with ``tau`` held."""
+        tau0, tau_mid, tau1 = tau - self._disturbance_at(t, h)
+        a1 = self.acceleration(q, dq, tau0)
+        dq2 = dq + 0.5 * h * a1
+        a2 = self.acceleration(q + 0.5 * h * dq, dq2, tau_mid)
+        dq3 = dq + 0.5 * h * a2
+        a3 = self.acceleration(q + 0.5 * h * dq2, dq3, tau_mid)
+        dq4 = dq + h * a3
+        a4 = self.acceleration(q + h * dq3, dq4, tau1)
+        q_new = q + (h / 6.0) * (dq + 2.0 * (dq2 + dq3) + dq4)
+        return q_new, dq + (h / 6.0) * (a1 + 2.0 * (a2 + a3) + a4)
+
+    def step_euler(self, t: float, q, dq, tau, h: float):
+        """One semi-implicit Euler step of ``h`` [s] with ``tau`` held."""
+        dq_new = dq + h * self.acceleration(q, dq, tau - self.disturbance(t))
+        return q + h * dq_new, dq_new
+
+
+def rise_bounds(scenario: Scenario, disturbance) -> tuple[float | None, float | None]:
+    """``(ζ1, ζ2)`` for the gain condition: the scenario's, or those of its disturbance."""
+    ctrl = scenario.controller
+    z1, z2 = disturbance.bounds()
+    return (
+        ctrl.zeta1 if ctrl.zeta1 is not None else z1,
+        ctrl.zeta2 if ctrl.zeta2 is not None else z2,
+    )
+
+
+def simulate(
+    scenario: Scenario,
+    *,
+    controller: AdpRiseController | None = None,
+    progress: bool | None = None,
+) -> Result:
+    """Run a scenario and return its :class:`~armrl.results.Result`.
+
+    Args:
+        scenario: the validated scenario.
+        controller: a controller to use instead of :func:`armrl.build_controller`'s.
+        progress: show a progress bar; None shows one on a terminal for runs over 10 s simulated.
+
+    A non-finite state, or a joint speed above ``simulation.max_speed``, stops the run with
+    ``status = "diverged"``; what was computed until then is kept.
+    """
+    wall0 = time.perf_counter()
+    controller = controller or build_controller(scenario)
+    n, sim = scenario.n, scenario.simulation
+    disturbance = make_disturbance(scenario.disturbance, n, scenario.duration, scenario.seed)
+    plant = Plant(scenario, disturbance)
+    integrate = plant.step_rk4 if sim.integrator == "rk4" else plant.step_euler
+    substeps = round(1.0 / (sim.controller_rate * sim.dt))
+    h = sim.dt
+    period = substeps * h
+    steps = int(np.floor(scenario.duration / period + 1e-9))
+    log_every = round(sim.controller_rate / sim.log_rate)
+    log = RunLog(steps, log_every, n, controller.basis.size, period)
+    lam = scenario.controller.lambda1
+    max_speed_sq = sim.max_speed**2
+
+    q, dq = initial_state(scenario)
+    status, message = "ok", ""
+    show = progress if progress is not None else (sys.stderr.isatty() and scenario.duration > 10)
+    bar = None
+    if show:
+        from tqdm import tqdm
+
+        bar = tqdm(total=steps, unit="step", desc=scenario.name, mininterval=0.5, leave=False)
+    k = 0
+    for k in range(steps):
+        t = k * period
+        tau = controller.step(t, q, dq)
+        rec = controller.last
+        log.fast(k, rec)
+        if k % log_every == 0:
+            q_ref, dq_ref, ddq_ref = controller.reference(t)
+            fd = plant.f_plus_d(t, q, dq, q_ref, dq_ref, ddq_ref, lam)
+            log.record(t, q, dq, rec, fd, controller.learner)
+        for j in range(substeps):
+            q, dq = integrate(t + j * h, q, dq, tau, h)
+        if not dq @ dq <= max_speed_sq:  # NaN fails this test too
+            speed = float(np.abs(dq).max())
+            status = "diverged"
+            message = (
+                f"diverged at t = {t + period:.3f} s: joint speed {speed:.3g} exceeds "
+                f"simulation.max_speed = {sim.max_speed:g}"
+                if np.all(np.isfinite(q)) and np.all(np.isfinite(dq))
+                else f"diverged at t = {t + period:.3f} s: the state is not finite"
+            )
+            break
+        if not math.isfinite(rec.delta):
+            status = "diverged"
+            message = f"diverged at t = {t + period:.3f} s: the weights are not finite"
+            break
+        if bar is not None and k % 1000 == 999:
+            bar.update(1000)
+    if bar is not None:
+        bar.close()
+    done = k + 1 if steps else 0
+    log.finish(done, scenario.Q, scenario.R)
+    zeta1, zeta2 = rise_bounds(scenario, disturbance)
+    rise = controller.rise.gains
+    condition = (
+        gain_condition(rise, zeta1, zeta2)
+        if zeta1 is not None and zeta2 is not None
+        else {"holds": None, "note": "no bounds stated for a custom disturbance"}
+    )
+    summary = summarize(
+        scenario,
+        controller,
+        log,
+        status,
+        message,
+        condition,
+        period,
+        wall0,
+    )
+    return Result(summary=summary, **log.arrays())

@@ -1,0 +1,23 @@
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ROOT / "scenarios"
+PAPER_ARM = ROOT / "robots" / "paper_arm.urdf"
+G = 9.81  # [m/s²]
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20261212)
+
+
+def paper_dynamics(q, dq):
+    """The paper's (28) with rho = (5, 1, 1, 1.2 g, g)."""
+    c, s = np.cos(q[1]), np.sin(q[1])
+    M = np.array([[5 + 2 * c, 1 + c], [1 + c, 1.0]])
+    C = np.array([[-s * dq[1], -s * (dq[0] + dq[1])], [s * dq[0], 0.0]])
+    Gv = np.array([1.2 * G * np.cos(q[0]) + G * np.cos(q[0] + q[1]), G * np.cos(q[0] + q[1])])
+    return M, C, Gv

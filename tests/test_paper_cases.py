@@ -1,0 +1,44 @@
+"""The bars of the paper's three cases, on full 150 s runs in the default mode (about 10 s each)."""
+
+import pytest
+from conftest import SCENARIOS
+
+import armrl
+
+SETTLE_BAR = {1: 4.0, 2: None, 3: 5.0}  # [s]
+
+
+@pytest.fixture(scope="module", params=[1, 2, 3], ids=lambda c: f"case{c}")
+def case_run(request):
+    scenario = armrl.load_scenario(SCENARIOS / f"paper_case{request.param}.toml", seed=2)
+    return request.param, armrl.simulate(scenario, progress=False).summary
+
+
+def test_learns_the_exact_weights_on_the_stabilizing_branch(case_run):
+    case, s = case_run
+    assert s["status"] == "ok", s["message"]
+    assert s["branch"] == "stabilizing", s["message"]
+    assert s["max_weight_error"] <= 1e-3, s["max_weight_error"]
+    assert s["duration_s"] == pytest.approx(150.0)
+
+
+def test_tracking(case_run):
+    case, s = case_run
+    tr = s["tracking"]
+    assert tr["settle_time_s"] is not None, s["message"]
+    if SETTLE_BAR[case] is not None:
+        assert tr["settle_time_s"] <= SETTLE_BAR[case]
+    assert tr["max_abs_error_after_settle_rad"] <= 0.05
+    assert tr["max_abs_error_after_probe_rad"] <= 0.05
+
+
+def test_summary_states_the_warm_start_and_gain_condition(case_run):
+    case, s = case_run
+    adj = s["initial_weights"]["adjustment"]
+    assert adj["policy"] == "u0 = -1 s" and adj["fit_residual"] < 1e-9
+    # e-block weights are kept from the random draw, in [-1, 1]
+    assert s["initial_weights"]["critic_start"][:3] == pytest.approx(
+        s["initial_weights"]["critic_drawn"][:3]
+    )
+    assert all(-1 <= w <= 1 for w in s["initial_weights"]["critic_drawn"])
+    assert s["rise_gain_condition"]["holds"] is False

@@ -1,0 +1,27 @@
+import numpy as np
+import pytest
+
+from armrl.controllers import Rise, RiseGains, gain_condition
+
+PAPER = RiseGains(
+    ks=np.array([140.0, 20.0]), lambda2=np.array([60.0, 35.0]), gamma1=np.array([5.0, 5.0])
+)
+
+
+def test_paper_case1_gains_violate_condition_27():
+    report = gain_condition(PAPER, zeta1=50.0, zeta2=50.0)
+    assert report["holds"] is False
+    assert report["required"] == pytest.approx([50 + 50 / 60, 50 + 50 / 35])
+    assert gain_condition(PAPER, zeta1=1.0, zeta2=10.0)["holds"] is True
+
+
+def test_rise_estimate_follows_25_26():
+    rise = Rise(PAPER)
+    dt = 1e-3
+    s_seq = [np.array([0.2, -0.1]), np.array([0.1, 0.05]), np.array([-0.3, 0.2])]
+    rho = np.zeros(2)
+    k1 = PAPER.ks + 1
+    for s in s_seq:
+        eps = rise.estimate(s, dt)
+        np.testing.assert_allclose(eps, k1 * (s - s_seq[0]) + rho)
+        rho = rho + dt * (k1 * PAPER.lambda2 * s + PAPER.gamma1 * np.sign(s))
