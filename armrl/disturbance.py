@@ -61,9 +61,13 @@ class RandomDisturbance:
 
     def __call__(self, t: float) -> np.ndarray:
         """``d(t)``, ``(n,)`` [N m]."""
-        k = min(int(t // self.hold), self._levels.shape[0] - 2)
-        frac = min(max(t / self.hold - k, 0.0), 1.0)
-        blend = 0.5 * (1.0 - np.cos(np.pi * frac))
+        return self.at(np.array([t]))[0]
+
+    def at(self, times: np.ndarray) -> np.ndarray:
+        """``d`` at several times ``(m,)`` [s], ``(m, n)``."""
+        k = np.minimum((times // self.hold).astype(int), self._levels.shape[0] - 2)
+        frac = np.clip(times / self.hold - k, 0.0, 1.0)
+        blend = (0.5 * (1.0 - np.cos(np.pi * frac)))[:, None]
         return self._levels[k] + blend * (self._levels[k + 1] - self._levels[k])
 
     def bounds(self) -> tuple[float, float]:

@@ -19,6 +19,7 @@ import pinocchio as pin
 from armrl.build import build_controller, initial_state, make_disturbance
 from armrl.controllers.adp_rise import AdpRiseController
 from armrl.controllers.rise import gain_condition
+from armrl.integrators import rk4_combine, rk4_stage
 from armrl.results import Result, RunLog, summarize
 from armrl.robot import load_robot
 from armrl.scenario import Scenario
@@ -38,13 +39,22 @@ class Plant:
         self._has_friction = bool(np.any(self.viscous) or np.any(self.coulomb))
         self.disturbance = disturbance
         self._model, self._data = self.robot.model, self.robot.data
+        self._grid, self._grid_start, self._grid_h = np.zeros((0, scenario.n)), 0, 0.0
 
     def _disturbance_at(self, t: float, h: float) -> np.ndarray:
-        """``d`` at ``t``, ``t + h/2``, ``t + h``: ``(3, n)``."""
+        """``d`` at ``t``, ``t + h/2``, ``t + h``, ``(3, n)``, from a grid filled in chunks."""
+        j = round(2.0 * t / h) - self._grid_start
+        if self._grid_h != h or not 0 <= j < self._grid.shape[0] - 2:
+            self._fill_grid(t, h)
+            j = 0
+        return self._grid[j : j + 3]
+
+    def _fill_grid(self, t: float, h: float, count: int = 4096) -> None:
+        start = round(2.0 * t / h)
+        times = (start + np.arange(2 * count + 1)) * (0.5 * h)
         d = self.disturbance
-        if hasattr(d, "at"):
-            return d.at(np.array([t, t + 0.5 * h, t + h]))
-        return np.array([d(t), d(t + 0.5 * h), d(t + h)])
+        self._grid = d.at(times) if hasattr(d, "at") else np.array([d(ti) for ti in times])
+        self._grid_start, self._grid_h = start, h
 
     def friction(self, dq: np.ndarray) -> np.ndarray:
         """``F(q̇)`` of the plant, ``(n,)`` [N m]."""
@@ -72,14 +82,13 @@ class Plant:
         """One classical Runge–Kutta step of ``h`` [s] with ``tau`` held."""
         tau0, tau_mid, tau1 = tau - self._disturbance_at(t, h)
         a1 = self.acceleration(q, dq, tau0)
-        dq2 = dq + 0.5 * h * a1
-        a2 = self.acceleration(q + 0.5 * h * dq, dq2, tau_mid)
-        dq3 = dq + 0.5 * h * a2
-        a3 = self.acceleration(q + 0.5 * h * dq2, dq3, tau_mid)
-        dq4 = dq + h * a3
-        a4 = self.acceleration(q + h * dq3, dq4, tau1)
-        q_new = q + (h / 6.0) * (dq + 2.0 * (dq2 + dq3) + dq4)
-        return q_new, dq + (h / 6.0) * (a1 + 2.0 * (a2 + a3) + a4)
+        q2, dq2 = rk4_stage(q, dq, dq, a1, 0.5 * h)
+        a2 = self.acceleration(q2, dq2, tau_mid)
+        q3, dq3 = rk4_stage(q, dq, dq2, a2, 0.5 * h)
+        a3 = self.acceleration(q3, dq3, tau_mid)
+        q4, dq4 = rk4_stage(q, dq, dq3, a3, h)
+        a4 = self.acceleration(q4, dq4, tau1)
+        return rk4_combine(q, dq, dq2, dq3, dq4, a1, a2, a3, a4, h)
 
     def step_euler(self, t: float, q, dq, tau, h: float):
         """One semi-implicit Euler step of ``h`` [s] with ``tau`` held."""

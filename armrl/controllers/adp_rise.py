@@ -102,6 +102,7 @@ class AdpRiseController:
         self.learn = learn
         self.actor = actor
         self.trust_region = trust_region
+        self._half = np.array(trust_region if trust_region is not None else (np.inf, np.inf))
         self.last: StepRecord | None = None
         N = basis.size  # noqa: N806
         k = 0 if extrapolation is None else extrapolation.r.size
@@ -139,21 +140,22 @@ class AdpRiseController:
         M_inv = robot.mass_matrix_inverse(q)  # noqa: N806
         p = Point(e, s, q_ref, dq_ref, ddq_ref, q, dq, M, C)
         lc = self.learner
-        if self.trust_region is not None:
-            e_half, s_half = self.trust_region
-            self._w[0] = 1.0 if np.abs(e).max() <= e_half and np.abs(s).max() <= s_half else 0.0
         phi_drift = self.basis.rate(p, s - lam_e, -M_inv @ (C @ s))
         u_actor = measured_row(
             self.basis.grad_s(p),
             phi_drift,
             M_inv,
             self.R_inv,
-            np.concatenate((e, s)),
+            e,
+            s,
             self.Q,
             lc.Wa,
             self._phi,
             self._G,
             self._r,
+            self._w,
+            1.0,
+            self._half,
         )
         if not self.actor:
             u_actor[:] = 0.0

@@ -178,13 +178,20 @@ def learn_step(
 
 
 @numba.njit(cache=True)
-def measured_row(g, phi_drift, M_inv, R_inv, x, Q, Wa, phi, G, r):  # noqa: N803
+def measured_row(g, phi_drift, M_inv, R_inv, e, s, Q, Wa, phi, G, r, w, w_inside, half):  # noqa: N803
     """Write the Bellman terms of the measured state into row 0; return the actor's input.
 
     With ``g = ∂ψ/∂s`` ``(N, n)``: ``D = g M⁻¹``, ``G_0 = D R⁻¹ Dᵀ``, ``Φ_0 = phi_drift``,
-    ``r_0 = ½ xᵀ Q x``, and ``û = -R⁻¹ Dᵀ Ŵa`` ``(n,)``.
+    ``r_0 = ½ xᵀ Q x`` with ``x = [e, s]``, and ``û = -R⁻¹ Dᵀ Ŵa`` ``(n,)``. The state's weight
+    ``w[0]`` is ``w_inside`` while ``|e_i| ≤ half[0]`` and ``|s_i| ≤ half[1]``, else 0.
     """
     N, n = g.shape  # noqa: N806
+    inside = True
+    for a in range(n):
+        if abs(e[a]) > half[0] or abs(s[a]) > half[1]:
+            inside = False
+    w[0] = w_inside if inside else 0.0
+    x = np.concatenate((e, s))
     D = np.dot(g, M_inv)  # noqa: N806
     DR = np.dot(D, R_inv)  # noqa: N806
     for i in range(N):

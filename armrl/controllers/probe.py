@@ -29,9 +29,10 @@ class Probe:
         self.config = config
         self._w = np.asarray(config.frequencies, float)
         self._phase = np.random.default_rng([seed, 7]).uniform(0, 2 * np.pi, (n, self._w.size))
+        self._amplitudes = np.full(self._w.size, config.amplitude)
 
     def __call__(self, t: float) -> np.ndarray:
         """The probe at time ``t`` [s], ``(n,)`` [N m]."""
         if t >= self.config.until or self._w.size == 0 or self.config.amplitude == 0.0:
             return np.zeros(self._phase.shape[0])
-        return self.config.amplitude * np.sin(self._w * t + self._phase).sum(axis=1)
+        return np.sin(self._w * t + self._phase) @ self._amplitudes

@@ -54,6 +54,7 @@ class Rise:
         self.gains = gains
         self._k1 = gains.ks + 1.0
         self._k1_lambda2 = self._k1 * gains.lambda2
+        self._dt = self._a = self._b = None
         self.reset()
 
     def reset(self) -> None:
@@ -67,5 +68,7 @@ class Rise:
             self._s0 = s.copy()
             self.rho = np.zeros_like(s)
         eps_hat = self._k1 * (s - self._s0) + self.rho
-        self.rho = self.rho + dt * (self._k1_lambda2 * s + self.gains.gamma1 * np.sign(s))
+        if dt != self._dt:  # dt-scaled gains, reused while dt stays the same
+            self._dt, self._a, self._b = dt, dt * self._k1_lambda2, dt * self.gains.gamma1
+        self.rho = self.rho + (self._a * s + self._b * np.sign(s))
         return eps_hat
