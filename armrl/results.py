@@ -15,6 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
+from armrl.build import check_terms
+from armrl.controllers.actor_critic import assess_branch
+
 SETTLE_THRESHOLD = 0.05  # [rad] max |e| below which tracking counts as settled
 
 #: Time series in ``result.npz``, with their shapes (T samples, n joints, N weights).
@@ -174,14 +177,10 @@ def _floats(a) -> list | None:
 
 def summarize(scenario, controller, log: RunLog, status, message, condition, period, wall0) -> dict:
     """Build the ``summary.json`` dict of a run."""
-    from armrl.build import check_terms
-
     learner = controller.learner
     Wc, Wa = learner.Wc, learner.Wa  # noqa: N806
     exact = scenario.learning.exact_weights
     terms = check_terms(scenario, controller)
-    from armrl.controllers.actor_critic import assess_branch
-
     finite = np.all(np.isfinite(Wc)) and np.all(np.isfinite(Wa))
     branch = assess_branch(terms, Wc, Wa) if finite else "unknown"
     _, delta = terms.errors(Wc, Wa) if finite else (None, np.array([np.inf]))
@@ -196,9 +195,20 @@ def summarize(scenario, controller, log: RunLog, status, message, condition, per
     tracking = tracking_metrics(
         log, probe.until if probe_on and probe.until < scenario.duration else None
     )
+    injecting = None
+    if finite:
+        # d/dt ½ sᵀMs = sᵀû on the nominal system: > 0 where the actor's policy injects energy
+        n = scenario.n
+        u = terms.policy(Wa, np.linalg.inv(scenario.R))
+        injecting = float(np.mean(np.einsum("ki,ki->k", terms.x[:, n:], u) > 0.0))
+    if status != "ok":
+        message = (
+            f"{message}; at the stop max |Wc| = {np.max(np.abs(Wc)):.3g}, "
+            f"max |Wa| = {np.max(np.abs(Wa)):.3g}"
+        )
     if status == "ok":
         message = _outcome(
-            branch, weight_error, other_error, tracking, float(np.max(np.abs(delta)))
+            branch, weight_error, other_error, tracking, float(np.max(np.abs(delta))), injecting
         )
     setup = controller.setup
     return {
@@ -220,6 +230,7 @@ def summarize(scenario, controller, log: RunLog, status, message, condition, per
         "max_weight_error_to_mirrored_solution": other_error,
         "branch": branch,
         "max_abs_bellman_error_at_check_states": float(np.max(np.abs(delta))) if finite else None,
+        "policy_injects_energy_fraction": injecting,
         "basis": list(controller.basis.names),
         "initial_weights": {
             "critic_drawn": _floats(setup.initial_critic_weights),
@@ -237,7 +248,7 @@ def summarize(scenario, controller, log: RunLog, status, message, condition, per
     }
 
 
-def _outcome(branch, weight_error, other_error, tracking, bellman) -> str:
+def _outcome(branch, weight_error, other_error, tracking, bellman, injecting) -> str:
     settle = tracking["settle_time_s"]
     track = (
         f"tracking settled at {settle:.2f} s (max |e| after: "
@@ -260,8 +271,16 @@ def _outcome(branch, weight_error, other_error, tracking, bellman) -> str:
             f"destabilise the nominal system, yet {track}, because RISE cancels the actor's input"
             + tail
         )
+    distances = (
+        f"max |W - W*| = {weight_error:.3g}, max |W - W'| = {other_error:.3g} to the mirrored "
+        "solution; "
+        if weight_error is not None
+        else ""
+    )
     return (
-        f"weights do not solve the HJB at the check states (max |delta| = {bellman:.3g}); {track}"
+        f"weights do not solve the HJB at the check states (max |delta| = {bellman:.3g}); "
+        f"{distances}the actor's policy injects energy into the sliding dynamics at "
+        f"{100 * injecting:.0f}% of them; {track}"
     )
 
 

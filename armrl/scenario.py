@@ -36,7 +36,7 @@ class SimulationSpec:
         integrator: ``"rk4"`` or ``"euler"`` (semi-implicit) for the plant.
         log_rate: rate of the logged time series [Hz]; its period is a multiple of the
             controller's.
-        max_speed: a joint speed above this [rad/s or m/s] counts as divergence.
+        max_speed: a joint-velocity norm above this [rad/s or m/s] counts as divergence.
     """
 
     dt: float = 0.001

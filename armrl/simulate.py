@@ -119,79 +119,78 @@ def simulate(
         controller: a controller to use instead of :func:`armrl.build_controller`'s.
         progress: show a progress bar; None shows one on a terminal for runs over 10 s simulated.
 
-    A non-finite state, or a joint speed above ``simulation.max_speed``, stops the run with
-    ``status = "diverged"``; what was computed until then is kept.
+    A non-finite state, or a joint-velocity norm above ``simulation.max_speed``, stops the run
+    with ``status = "diverged"``; what was computed until then is kept.
     """
     wall0 = time.perf_counter()
     controller = controller or build_controller(scenario)
     n, sim = scenario.n, scenario.simulation
     disturbance = make_disturbance(scenario.disturbance, n, scenario.duration, scenario.seed)
     plant = Plant(scenario, disturbance)
-    integrate = plant.step_rk4 if sim.integrator == "rk4" else plant.step_euler
     substeps = round(1.0 / (sim.controller_rate * sim.dt))
-    h = sim.dt
-    period = substeps * h
+    period = substeps * sim.dt
     steps = int(np.floor(scenario.duration / period + 1e-9))
-    log_every = round(sim.controller_rate / sim.log_rate)
-    log = RunLog(steps, log_every, n, controller.basis.size, period)
-    lam = scenario.controller.lambda1
-    max_speed_sq = sim.max_speed**2
-
-    q, dq = initial_state(scenario)
-    status, message = "ok", ""
+    log = RunLog(steps, round(sim.controller_rate / sim.log_rate), n, controller.basis.size, period)
     show = progress if progress is not None else (sys.stderr.isatty() and scenario.duration > 10)
     bar = None
     if show:
         from tqdm import tqdm
 
         bar = tqdm(total=steps, unit="step", desc=scenario.name, mininterval=0.5, leave=False)
-    k = 0
+    with np.errstate(over="ignore", invalid="ignore"):  # a diverging state is caught in the loop
+        done, status, message = _loop(scenario, controller, plant, log, steps, substeps, bar)
+    if bar is not None:
+        bar.close()
+    log.finish(done, scenario.Q, scenario.R)
+    zeta1, zeta2 = rise_bounds(scenario, disturbance)
+    condition = (
+        gain_condition(controller.rise.gains, zeta1, zeta2)
+        if zeta1 is not None and zeta2 is not None
+        else {"holds": None, "note": "no bounds stated for a custom disturbance"}
+    )
+    summary = summarize(scenario, controller, log, status, message, condition, period, wall0)
+    return Result(summary=summary, **log.arrays())
+
+
+def _loop(scenario, controller, plant, log, steps, substeps, bar) -> tuple[int, str, str]:
+    """Step controller and plant ``steps`` times; return ``(steps done, status, message)``."""
+    sim = scenario.simulation
+    integrate = plant.step_rk4 if sim.integrator == "rk4" else plant.step_euler
+    h = sim.dt
+    period = substeps * h
+    lam = scenario.controller.lambda1
+    max_speed_sq = sim.max_speed**2
+    q, dq = initial_state(scenario)
     for k in range(steps):
         t = k * period
         tau = controller.step(t, q, dq)
         rec = controller.last
         log.fast(k, rec)
-        if k % log_every == 0:
+        if k % log.log_every == 0:
             q_ref, dq_ref, ddq_ref = controller.reference(t)
             fd = plant.f_plus_d(t, q, dq, q_ref, dq_ref, ddq_ref, lam)
             log.record(t, q, dq, rec, fd, controller.learner)
         for j in range(substeps):
             q, dq = integrate(t + j * h, q, dq, tau, h)
         if not dq @ dq <= max_speed_sq:  # NaN fails this test too
-            speed = float(np.abs(dq).max())
-            status = "diverged"
-            message = (
-                f"diverged at t = {t + period:.3f} s: joint speed {speed:.3g} exceeds "
-                f"simulation.max_speed = {sim.max_speed:g}"
-                if np.all(np.isfinite(q)) and np.all(np.isfinite(dq))
-                else f"diverged at t = {t + period:.3f} s: the state is not finite"
+            where = f"diverged at t = {t + period:.3f} s"
+            if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
+                return k + 1, "diverged", f"{where}: the state is not finite"
+            speed = float(np.sqrt(dq @ dq))
+            return (
+                k + 1,
+                "diverged",
+                (
+                    f"{where}: joint-velocity norm {speed:.3g} exceeds "
+                    f"simulation.max_speed = {sim.max_speed:g}"
+                ),
             )
-            break
         if not math.isfinite(rec.delta):
-            status = "diverged"
-            message = f"diverged at t = {t + period:.3f} s: the weights are not finite"
-            break
+            return (
+                k + 1,
+                "diverged",
+                f"diverged at t = {t + period:.3f} s: the weights are not finite",
+            )
         if bar is not None and k % 1000 == 999:
             bar.update(1000)
-    if bar is not None:
-        bar.close()
-    done = k + 1 if steps else 0
-    log.finish(done, scenario.Q, scenario.R)
-    zeta1, zeta2 = rise_bounds(scenario, disturbance)
-    rise = controller.rise.gains
-    condition = (
-        gain_condition(rise, zeta1, zeta2)
-        if zeta1 is not None and zeta2 is not None
-        else {"holds": None, "note": "no bounds stated for a custom disturbance"}
-    )
-    summary = summarize(
-        scenario,
-        controller,
-        log,
-        status,
-        message,
-        condition,
-        period,
-        wall0,
-    )
-    return Result(summary=summary, **log.arrays())
+    return steps, "ok", ""

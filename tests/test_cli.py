@@ -118,6 +118,8 @@ BASE = (
         (["run", "{good}", "--seed", "-1"], "seed: must be >= 0"),
         (["run", "{good}", "--mode", "fast"], "invalid choice"),
         (["run", "{good}", "--seed", "x"], "invalid int value"),
+        (["run", "{badurdf}"], "not well-formed XML"),
+        (["run", "{nourdf}"], "no such URDF file"),
         (["run"], "required: scenario"),
         (["fly"], "invalid choice"),
     ],
@@ -127,8 +129,15 @@ def test_bad_input_one_line_exit_2_nothing_written(tmp_path, args, needle):
     good.write_text(BASE)
     bad = tmp_path / "bad.toml"
     bad.write_text(BASE.replace("kc = 800.0", "kc = -1.0"))
+    (tmp_path / "arm.urdf").write_text("<robot name='a'><link name='l'>")
+    badurdf = tmp_path / "badurdf.toml"
+    badurdf.write_text(BASE.replace('"paper_arm"', '"arm.urdf"'))
+    nourdf = tmp_path / "nourdf.toml"
+    nourdf.write_text(BASE.replace('"paper_arm"', '"gone.urdf"'))
     out = tmp_path / "out"
-    args = [a.format(dir=tmp_path, good=good, bad=bad) for a in args]
+    args = [
+        a.format(dir=tmp_path, good=good, bad=bad, badurdf=badurdf, nourdf=nourdf) for a in args
+    ]
     proc = armrl(*args, "--out", out) if args[0] == "run" and len(args) > 1 else armrl(*args)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
