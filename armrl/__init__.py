@@ -2,6 +2,7 @@
 
 from armrl.build import build_controller
 from armrl.errors import ArmrlError, RobotError, ScenarioError
+from armrl.ground_truth import ExactCost, exact_cost
 from armrl.results import Result
 from armrl.robot import Robot, load_robot
 from armrl.scenario import Scenario, load_scenario, scenario_from_dict
@@ -11,6 +12,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "ArmrlError",
+    "ExactCost",
     "Result",
     "Robot",
     "RobotError",
@@ -18,6 +20,7 @@ __all__ = [
     "ScenarioError",
     "__version__",
     "build_controller",
+    "exact_cost",
     "load_robot",
     "load_scenario",
     "scenario_from_dict",

@@ -60,14 +60,14 @@ def make_disturbance(spec: DisturbanceSpec, n: int, duration: float, seed: int) 
     return NoDisturbance(n)
 
 
-def make_basis(basis, n: int):
+def make_basis(basis, robot: Robot):
     """A basis object from its name (``paper``, ``quadratic``, ``inertia``) or a basis object."""
     if basis == "paper":
         return PaperBasis()
     if basis == "quadratic":
-        return QuadraticBasis(n)
+        return QuadraticBasis(robot.nv)
     if basis == "inertia":
-        return InertiaBasis(n)
+        return InertiaBasis.for_robot(robot)
     return basis
 
 
@@ -139,7 +139,7 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
     n = scenario.n
     learning, ctrl = scenario.learning, scenario.controller
     reference = make_reference(scenario.reference)
-    basis = make_basis(learning.basis, n)
+    basis = make_basis(learning.basis, robot)
     N = basis.size  # noqa: N806
 
     gen = rng(scenario.seed, STREAM_WEIGHTS)

@@ -14,6 +14,8 @@ import tempfile
 from pathlib import Path
 
 from armrl.errors import ArmrlError
+from armrl.results import current_umask
+from armrl.robot import load_robot
 
 EXIT_BAD_INPUT = 2
 
@@ -35,13 +37,23 @@ def _parser() -> argparse.ArgumentParser:
         "--mode", choices=("paper", "default"), help="learning laws (overrides the file)"
     )
     run.add_argument("--no-figures", action="store_true", help="do not draw the PNG figures")
+    run.add_argument("--no-html", action="store_true", help="do not write playback.html")
+    run.add_argument(
+        "--live", action="store_true", help="stream the run to a live Meshcat viewer (127.0.0.1)"
+    )
+    play = sub.add_parser("play", help="replay a saved run in a live Meshcat viewer")
+    play.add_argument("run_dir", help="a folder written by `armrl run`")
+    play.add_argument("--speed", type=float, default=1.0, help="playback speed (1 = real time)")
+    play.add_argument("--loop", action="store_true", help="repeat until interrupted")
     return parser
 
 
 def _stage(out: Path) -> Path:
     """A fresh folder beside ``out`` where results are written before they are moved in."""
     out.parent.mkdir(parents=True, exist_ok=True)
-    return Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+    stage.chmod(0o777 & ~current_umask())  # mkdtemp makes it private; it becomes the run folder
+    return stage
 
 
 def _publish(stage: Path, out: Path) -> None:
@@ -58,7 +70,7 @@ def _publish(stage: Path, out: Path) -> None:
 
 
 def _run(args) -> int:
-    from armrl.plots import save_figures
+    from armrl.plots import save_figures, table1
     from armrl.results import save_result
     from armrl.scenario import load_scenario
     from armrl.simulate import simulate
@@ -70,12 +82,26 @@ def _run(args) -> int:
     out = Path(args.out) if args.out else Path("runs") / scenario.name
     if out.exists() and not out.is_dir():
         raise ArmrlError(f"--out {out}: exists and is not a folder; choose another path")
-    result = simulate(scenario)
+    live = None
+    if args.live:
+        from armrl.viz.live import LiveViewer
+
+        live = LiveViewer(load_robot(scenario.robot))
+        print(f"live viewer: {live.url}", flush=True)
+    try:
+        result = simulate(scenario, on_sample=live.show if live else None)
+    finally:
+        if live is not None:
+            live.close()
     stage = _stage(out)
+    note = None
     try:
         save_result(result, stage)
         if not args.no_figures:
             save_figures(result, stage / "figures")
+        (stage / "table1.md").write_text(table1(result))
+        if not args.no_html:
+            note = _write_playback(result, scenario, stage / "playback.html")
         _publish(stage, out)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
@@ -91,6 +117,52 @@ def _run(args) -> int:
             f"after settling, cost J = {s['cost']:.4g}"
         )
     print(f"  wall {s['wall_time_s']:.1f} s; results in {out}/")
+    if note:
+        print(note)
+    return 0
+
+
+def _write_playback(result, scenario, path: Path) -> str | None:
+    """Write the playback page; return a one-line note where it is not available."""
+    from armrl.viz.playback import PlaybackUnavailable, playback_html
+
+    try:
+        html = playback_html(
+            load_robot(scenario.robot), result.t, result.q, result.q_ref, title=scenario.name
+        )
+    except PlaybackUnavailable as exc:
+        return f"  playback not available: {exc}"
+    path.write_text(html, encoding="utf-8")
+    return None
+
+
+def _play(args) -> int:
+    import json
+
+    import numpy as np
+
+    from armrl.viz.live import LiveViewer
+
+    folder = Path(args.run_dir)
+    try:
+        summary = json.loads((folder / "summary.json").read_text())
+        with np.load(folder / "result.npz", allow_pickle=False) as data:
+            t, q, q_ref = data["t"], data["q"], data["q_ref"]
+    except (OSError, ValueError, KeyError) as exc:
+        raise ArmrlError(
+            f"{folder}: not a run folder of `armrl run` (summary.json and result.npz): {exc}"
+        ) from exc
+    if not args.speed > 0:
+        raise ArmrlError(f"--speed: must be > 0, got {args.speed:g}")
+    viewer = LiveViewer(load_robot(summary["robot"]))
+    print(f"live viewer: {viewer.url} (Ctrl-C to stop)", flush=True)
+    try:
+        while True:
+            viewer.replay(t, q, q_ref, speed=args.speed)
+            if not args.loop:
+                break
+    finally:
+        viewer.close()
     return 0
 
 
@@ -100,6 +172,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "run":
             return _run(args)
+        if args.command == "play":
+            return _play(args)
     except ArmrlError as exc:
         print(f"armrl: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -12,6 +12,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from armrl.results import SETTLE_THRESHOLD, Result  # noqa: E402
@@ -53,9 +54,10 @@ def rise_estimate(result: Result) -> Figure:
         ax.plot(result.t, result.f_plus_d[:, j], "--", color="k", lw=1, label="true $f + d$")
         ax.plot(result.t, result.eps_hat[:, j], color=f"C{j}", lw=1, label=r"RISE $\hat\epsilon$")
         ax.set_ylabel(f"joint {j + 1} [N m]")
+        _clip_to_steady(ax, result, result.f_plus_d[:, j])
         ax.legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle(f"{result.summary['scenario']}: RISE estimate of f + d")
+    fig.suptitle(f"{result.summary['scenario']}: RISE estimate of f + d (transient clipped)")
     return fig
 
 
@@ -79,6 +81,44 @@ def _weights(result: Result, key: str, title: str) -> Figure:
     return fig
 
 
+def torque(result: Result) -> Figure:
+    """Joint torques ``τ`` and the actor's share ``û``."""
+    n = result.q.shape[1]
+    fig, axes = plt.subplots(n, 1, figsize=(9, 2.2 * n), sharex=True, layout="constrained")
+    for j in range(n):
+        ax = axes[j]
+        ax.plot(result.t, result.tau[:, j], color=f"C{j}", lw=1, label=r"$\tau$")
+        ax.plot(result.t, result.u_actor[:, j], "--", color="k", lw=0.8, label=r"actor $\hat u$")
+        ax.set_ylabel(f"joint {j + 1} [N m]")
+        _clip_to_steady(ax, result, result.tau[:, j])
+        ax.legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(f"{result.summary['scenario']}: torque (transient clipped)")
+    return fig
+
+
+def bellman_error(result: Result) -> Figure:
+    """The Bellman error at the measured state, ``|δ|`` on a log scale."""
+    fig, ax = plt.subplots(figsize=(9, 3.5), layout="constrained")
+    ax.semilogy(result.t, np.abs(result.delta) + 1e-300, lw=0.8, color="C3")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(r"$|\delta|$ at the measured state")
+    ax.set_title(f"{result.summary['scenario']}: Bellman error")
+    return fig
+
+
+def _clip_to_steady(ax, result: Result, y: np.ndarray) -> None:
+    """Limit the y axis to the range after settling, so the transient does not hide the rest."""
+    settle = result.summary["tracking"]["settle_time_s"]
+    if settle is None or result.t.size == 0:
+        return
+    tail = y[result.t >= settle]
+    if tail.size:
+        lo, hi = float(tail.min()), float(tail.max())
+        pad = 0.15 * max(hi - lo, 1e-9)
+        ax.set_ylim(lo - pad, hi + pad)
+
+
 def critic_weights(result: Result) -> Figure:
     """Critic weights ``Ŵc`` over time."""
     return _weights(result, "Wc", "critic weights")
@@ -89,12 +129,81 @@ def actor_weights(result: Result) -> Figure:
     return _weights(result, "Wa", "actor weights")
 
 
+def dashboard(result: Result) -> Figure:
+    """All panels of a run on one page."""
+    n = result.q.shape[1]
+    fig, axes = plt.subplots(3, 2, figsize=(14, 10), layout="constrained")
+    t = result.t
+    ax = axes[0, 0]
+    for j in range(n):
+        ax.plot(t, result.q_ref[:, j], "--", color="k", lw=0.8)
+        ax.plot(t, result.q[:, j], color=f"C{j}", lw=1, label=f"$q_{j + 1}$")
+    ax.set(title="joints (reference dashed)", ylabel="[rad]")
+    ax.legend(fontsize=7, loc="upper right")
+    ax = axes[0, 1]
+    for j in range(n):
+        ax.plot(t, result.e[:, j], color=f"C{j}", lw=0.8, label=f"$e_{j + 1}$")
+    for sign in (1, -1):
+        ax.axhline(sign * SETTLE_THRESHOLD, color="grey", ls=":", lw=1)
+    ax.set(title="tracking error", ylabel="[rad]", ylim=(-0.2, 0.2))
+    ax.legend(fontsize=7, loc="upper right")
+    ax = axes[1, 0]
+    for j in range(n):
+        ax.plot(t, result.f_plus_d[:, j], "--", color="k", lw=0.8)
+        ax.plot(t, result.eps_hat[:, j], color=f"C{j}", lw=0.8, label=rf"$\hat\epsilon_{j + 1}$")
+    _clip_to_steady(ax, result, result.f_plus_d)
+    ax.set(title="RISE estimate (true f + d dashed)", ylabel="[N m]")
+    ax.legend(fontsize=7, loc="upper right")
+    ax = axes[1, 1]
+    for j in range(n):
+        ax.plot(t, result.tau[:, j], color=f"C{j}", lw=0.8, label=rf"$\tau_{j + 1}$")
+    _clip_to_steady(ax, result, result.tau)
+    ax.set(title="torque", ylabel="[N m]")
+    ax.legend(fontsize=7, loc="upper right")
+    exact = result.summary["exact_weights"]
+    for ax, W, name in ((axes[2, 0], result.Wc, "critic"), (axes[2, 1], result.Wa, "actor")):  # noqa: N806
+        for i in range(W.shape[1]):
+            ax.plot(t, W[:, i], color=f"C{i % 10}", lw=1)
+            if exact is not None:
+                ax.axhline(exact[i], color=f"C{i % 10}", ls="--", lw=0.7)
+        ax.set(title=f"{name} weights (exact dashed)", xlabel="time [s]")
+    s = result.summary
+    err = s["max_weight_error"]
+    tail = f", max |W - W*| = {err:.1e}" if err is not None else ""
+    fig.suptitle(
+        f"{s['scenario']} seed {s['seed']} ({s['mode']} mode): {s['status']}, {s['branch']}{tail}"
+    )
+    return fig
+
+
 FIGURES = {
     "tracking": tracking,
     "rise_estimate": rise_estimate,
     "critic_weights": critic_weights,
     "actor_weights": actor_weights,
+    "torque": torque,
+    "bellman_error": bellman_error,
+    "dashboard": dashboard,
 }
+
+
+def table1(result: Result) -> str:
+    """Learned against exact weights, as the paper's Table 1, in Markdown."""
+    s = result.summary
+    exact = s["exact_weights"]
+    lines = [
+        f"# {s['scenario']}, seed {s['seed']}, {s['mode']} mode: learned and exact weights",
+        "",
+        f"Branch: {s['branch']}. Max weight error: "
+        + (f"{s['max_weight_error']:.2e}." if s["max_weight_error"] is not None else "n/a."),
+        "",
+        "| W | basis function | critic | actor | exact |",
+        "|---|---|---|---|---|",
+    ]
+    for i, (wc, wa) in enumerate(zip(s["critic_weights"], s["actor_weights"], strict=True)):
+        ex = f"{exact[i]:.4f}" if exact is not None else "–"
+        lines.append(f"| W{i + 1} | {s['basis'][i]} | {wc:.4f} | {wa:.4f} | {ex} |")
+    return "\n".join(lines) + "\n"
 
 
 def save_figures(result: Result, folder: Path) -> list[Path]:

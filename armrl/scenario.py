@@ -359,15 +359,11 @@ def _shape_text(shape) -> str:
     return str(tuple(int(s) for s in shape))
 
 
-def basis_size(basis, n: int) -> int:
-    """Number of functions of a named basis (or a basis object) for ``n`` joints."""
-    if basis == "paper":
-        return 8
-    if basis == "quadratic":
-        return n * (2 * n + 1)
-    if basis == "inertia":
-        return n * (n + 1)
-    return int(basis.size)
+def basis_size(basis, robot: Robot) -> int:
+    """Number of functions of a named basis (or a basis object) for ``robot``."""
+    from armrl.build import make_basis
+
+    return int(make_basis(basis, robot).size)
 
 
 def scenario_from_dict(
@@ -432,7 +428,7 @@ def scenario_from_dict(
     )  # noqa: N806
     rd.leftovers("cost", cost, {"Q", "R"})
     controller = _controller(rd, got["controller"], n)
-    learning = _learning(rd, got["learning"], n)
+    learning = _learning(rd, got["learning"], robot)
     probe = _probe(rd, got.get("probe", {}))
     uncertainty = _uncertainty(rd, got.get("uncertainty", {}), n)
     return Scenario(
@@ -499,7 +495,7 @@ def _simulation(rd: _Reader, value) -> SimulationSpec:
 
 def _random_or_vector(rd: _Reader, n: int):
     def read(key, value):
-        if value == "random":
+        if isinstance(value, str) and value == "random":
             return None
         return rd.vector(key, value, n)
 
@@ -640,7 +636,8 @@ def _controller(rd: _Reader, value, n: int) -> ControllerSpec:
     return ControllerSpec(**got)
 
 
-def _learning(rd: _Reader, value, n: int) -> LearningSpec:
+def _learning(rd: _Reader, value, robot: Robot) -> LearningSpec:
+    n = robot.nv
     table = rd.table("learning", value)
     basis = table.pop("basis", "inertia")
     if isinstance(basis, str):
@@ -652,7 +649,7 @@ def _learning(rd: _Reader, value, n: int) -> LearningSpec:
             "learning.basis",
             "must be paper, quadratic, inertia, or an object with size, values, grad_s and rate",
         )
-    size = basis_size(basis, n)
+    size = basis_size(basis, robot)
     weights = lambda k, v: rd.vector(k, v, size)  # noqa: E731
     got = _pop_all(
         rd,
@@ -665,7 +662,9 @@ def _learning(rd: _Reader, value, n: int) -> LearningSpec:
             "ka2": lambda k, v: rd.number(k, v, nonnegative=True),
             "gamma0": lambda k, v: rd.spd(k, v, size),
             "phi1": lambda k, v: rd.number(k, v, positive=True),
-            "initial_weights": lambda k, v: None if v == "random" else weights(k, v),
+            "initial_weights": lambda k, v: (
+                None if isinstance(v, str) and v == "random" else weights(k, v)
+            ),
             "initial_weight_range": rd.interval,
             "exact_weights": weights,
             "extrapolation_points": lambda k, v: rd.integer(k, v, low=0, high=100_000),

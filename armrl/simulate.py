@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
@@ -111,6 +112,7 @@ def simulate(
     *,
     controller: AdpRiseController | None = None,
     progress: bool | None = None,
+    on_sample: Callable[[float, np.ndarray, np.ndarray], None] | None = None,
 ) -> Result:
     """Run a scenario and return its :class:`~armrl.results.Result`.
 
@@ -118,6 +120,7 @@ def simulate(
         scenario: the validated scenario.
         controller: a controller to use instead of :func:`armrl.build_controller`'s.
         progress: show a progress bar; None shows one on a terminal for runs over 10 s simulated.
+        on_sample: called as ``on_sample(t, q, q_ref)`` at every log sample (a live viewer).
 
     A non-finite state, or a joint-velocity norm above ``simulation.max_speed``, stops the run
     with ``status = "diverged"``; what was computed until then is kept.
@@ -138,7 +141,9 @@ def simulate(
 
         bar = tqdm(total=steps, unit="step", desc=scenario.name, mininterval=0.5, leave=False)
     with np.errstate(over="ignore", invalid="ignore"):  # a diverging state is caught in the loop
-        done, status, message = _loop(scenario, controller, plant, log, steps, substeps, bar)
+        done, status, message = _loop(
+            scenario, controller, plant, log, steps, substeps, bar, on_sample
+        )
     if bar is not None:
         bar.close()
     log.finish(done, scenario.Q, scenario.R)
@@ -152,7 +157,9 @@ def simulate(
     return Result(summary=summary, **log.arrays())
 
 
-def _loop(scenario, controller, plant, log, steps, substeps, bar) -> tuple[int, str, str]:
+def _loop(
+    scenario, controller, plant, log, steps, substeps, bar, on_sample
+) -> tuple[int, str, str]:
     """Step controller and plant ``steps`` times; return ``(steps done, status, message)``."""
     sim = scenario.simulation
     integrate = plant.step_rk4 if sim.integrator == "rk4" else plant.step_euler
@@ -170,6 +177,8 @@ def _loop(scenario, controller, plant, log, steps, substeps, bar) -> tuple[int, 
             q_ref, dq_ref, ddq_ref = controller.reference(t)
             fd = plant.f_plus_d(t, q, dq, q_ref, dq_ref, ddq_ref, lam)
             log.record(t, q, dq, rec, fd, controller.learner)
+            if on_sample is not None:
+                on_sample(t, q, rec.q_ref)
         for j in range(substeps):
             q, dq = integrate(t + j * h, q, dq, tau, h)
         if not dq @ dq <= max_speed_sq:  # NaN fails this test too

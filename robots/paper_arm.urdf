@@ -33,7 +33,7 @@
     </inertial>
     <visual>
       <origin xyz="0.5 0 0" rpy="0 1.5707963267948966 0"/>
-      <geometry><cylinder radius="0.04" length="1.0"/></geometry>
+      <geometry><cylinder radius="0.07" length="1.0"/></geometry>
       <material name="blue"><color rgba="0.2 0.4 0.8 1"/></material>
     </visual>
   </link>
@@ -53,7 +53,7 @@
     </inertial>
     <visual>
       <origin xyz="0.5 0 0" rpy="0 1.5707963267948966 0"/>
-      <geometry><cylinder radius="0.03" length="1.0"/></geometry>
+      <geometry><cylinder radius="0.055" length="1.0"/></geometry>
       <material name="orange"><color rgba="0.9 0.5 0.1 1"/></material>
     </visual>
   </link>
@@ -67,7 +67,7 @@
 
   <link name="tool">
     <visual>
-      <geometry><sphere radius="0.05"/></geometry>
+      <geometry><sphere radius="0.09"/></geometry>
       <material name="red"><color rgba="0.8 0.1 0.1 1"/></material>
     </visual>
   </link>

@@ -21,3 +21,19 @@ def paper_dynamics(q, dq):
     C = np.array([[-s * dq[1], -s * (dq[0] + dq[1])], [s * dq[0], 0.0]])
     Gv = np.array([1.2 * G * np.cos(q[0]) + G * np.cos(q[0] + q[1]), G * np.cos(q[0] + q[1])])
     return M, C, Gv
+
+
+@pytest.fixture(scope="session")
+def paper_runs():
+    """Full 150 s default-mode runs of the paper's cases (seed 2), computed once per session."""
+    import armrl
+
+    cache = {}
+
+    def get(case: int):
+        if case not in cache:
+            scenario = armrl.load_scenario(SCENARIOS / f"paper_case{case}.toml", seed=2)
+            cache[case] = armrl.simulate(scenario, progress=False)
+        return cache[case]
+
+    return get

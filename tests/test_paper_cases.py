@@ -1,17 +1,13 @@
 """The bars of the paper's three cases, on full 150 s runs in the default mode (about 10 s each)."""
 
 import pytest
-from conftest import SCENARIOS
-
-import armrl
 
 SETTLE_BAR = {1: 4.0, 2: None, 3: 5.0}  # [s]
 
 
-@pytest.fixture(scope="module", params=[1, 2, 3], ids=lambda c: f"case{c}")
-def case_run(request):
-    scenario = armrl.load_scenario(SCENARIOS / f"paper_case{request.param}.toml", seed=2)
-    return request.param, armrl.simulate(scenario, progress=False).summary
+@pytest.fixture(params=[1, 2, 3], ids=lambda c: f"case{c}")
+def case_run(request, paper_runs):
+    return request.param, paper_runs(request.param).summary
 
 
 def test_learns_the_exact_weights_on_the_stabilizing_branch(case_run):

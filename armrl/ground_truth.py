@@ -1,0 +1,85 @@
+"""A closed-form optimal value for any robot, to check learned weights against.
+
+For the nominal error system (``ė = -λ1 e + s``, ``M ṡ = -C s + u``), ``V* = eᵀ P e + ½ sᵀ M(q) s``
+solves the HJB exactly (``Ṁ - 2C`` is skew) for the cost
+
+    Q = [[2 (P λ1 + λ1ᵀ P), -2 P],
+         [-2 P,              R⁻¹]],        with u* = -R⁻¹ s,
+
+and ``Q ≻ 0`` iff ``2 (P λ1 + λ1ᵀ P) - 4 P R P ≻ 0``. In the inertia-weighted basis the exact
+weights are ``P_ii``, ``2 P_ij`` and ``½``, ``1`` (:class:`~armrl.basis.InertiaBasis`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from armrl.basis import InertiaBasis
+from armrl.errors import ArmrlError
+from armrl.robot import Robot
+
+
+@dataclass(frozen=True)
+class ExactCost:
+    """The cost with a known optimal value, its basis and exact weights.
+
+    Attributes:
+        Q: ``(2n, 2n)`` state weight, symmetric positive definite.
+        R: ``(n, n)`` input weight.
+        basis: the inertia-weighted basis (without the s-terms of entries of ``M`` that are
+            zero at every configuration, for a robot).
+        weights: exact weights ``(n (n + 1),)`` of ``V* = eᵀ P e + ½ sᵀ M s`` in ``basis``.
+    """
+
+    Q: np.ndarray
+    R: np.ndarray
+    basis: InertiaBasis
+    weights: np.ndarray
+
+
+def _spd(name: str, a: np.ndarray, n: int) -> np.ndarray:
+    a = np.asarray(a, float)
+    if a.ndim == 0:
+        a = a * np.eye(n)
+    elif a.ndim == 1 and a.size == n:
+        a = np.diag(a)
+    if a.shape != (n, n):
+        raise ArmrlError(f"exact_cost: {name} must be ({n}, {n}) for this robot, got {a.shape}")
+    if not np.allclose(a, a.T, atol=1e-12 * max(1.0, np.abs(a).max())):
+        raise ArmrlError(f"exact_cost: {name} must be symmetric")
+    lam = np.linalg.eigvalsh(a).min()
+    if lam <= 0:
+        raise ArmrlError(
+            f"exact_cost: {name} must be positive definite; smallest eigenvalue {lam:.4g}"
+        )
+    return a
+
+
+def exact_cost(robot: Robot | int, P, lambda1, R) -> ExactCost:  # noqa: N803
+    """The cost for which ``V* = eᵀ P e + ½ sᵀ M s`` is optimal, with its basis and weights.
+
+    Args:
+        robot: the robot (or its number of joints ``n``).
+        P: ``(n, n)`` symmetric positive definite (a scalar or a diagonal vector also do).
+        lambda1: ``(n, n)`` sliding-variable gain, symmetric positive definite [1/s].
+        R: ``(n, n)`` input weight, symmetric positive definite.
+
+    Raises:
+        ArmrlError: a matrix of the wrong shape or not positive definite, or a resulting ``Q``
+            that is not positive definite (the message names the condition that fails).
+    """
+    n = robot if isinstance(robot, int) else robot.nv
+    P, lam, R = _spd("P", P, n), _spd("lambda1", lambda1, n), _spd("R", R, n)  # noqa: N806
+    schur = 2.0 * (P @ lam + lam.T @ P) - 4.0 * P @ R @ P
+    smallest = float(np.linalg.eigvalsh(0.5 * (schur + schur.T)).min())
+    if smallest <= 0:
+        raise ArmrlError(
+            "exact_cost: Q is not positive definite: 2 (P lambda1 + lambda1' P) - 4 P R P has "
+            f"smallest eigenvalue {smallest:.4g}; use a smaller R or P, or a larger lambda1"
+        )
+    Q = np.block([[2.0 * (P @ lam + lam.T @ P), -2.0 * P], [-2.0 * P, np.linalg.inv(R)]])  # noqa: N806
+    Q = 0.5 * (Q + Q.T)  # noqa: N806
+    basis = InertiaBasis(n) if isinstance(robot, int) else InertiaBasis.for_robot(robot)
+    return ExactCost(Q=Q, R=R, basis=basis, weights=basis.exact_weights(P))

@@ -1,0 +1,175 @@
+"""The playback of a run: the robot, a translucent ghost at the reference, the end-effector path.
+
+:func:`build_scene` fills any Meshcat visualizer (a :class:`~armrl.viz.recorder.SceneRecorder`
+for a file, a live server for ``armrl play``); :func:`playback_html` makes the self-contained
+page that ``armrl run`` writes as ``playback.html``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import meshcat
+import meshcat.geometry as mg
+import numpy as np
+import pinocchio as pin
+from meshcat.animation import Animation, AnimationClip, AnimationTrack
+from pinocchio.visualize import MeshcatVisualizer
+from scipy.spatial.transform import Rotation
+
+from armrl.errors import ArmrlError
+from armrl.robot import Robot
+from armrl.viz.recorder import SceneRecorder
+
+FPS = 30  # frames per second of simulated time
+GHOST_RGBA = [0.1, 0.75, 0.3, 0.3]
+
+
+class PlaybackUnavailable(ArmrlError):
+    """The robot's visual geometry cannot be loaded (missing meshes, say)."""
+
+
+@dataclass(frozen=True)
+class Frames:
+    """A run resampled for playback.
+
+    Attributes:
+        t: ``(F,)`` [s].
+        q: ``(F, n)`` joint positions.
+        q_ref: ``(F, n)`` reference.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    q_ref: np.ndarray
+
+
+def resample(t: np.ndarray, q: np.ndarray, q_ref: np.ndarray, fps: float = FPS) -> Frames:
+    """Resample logged series ``(T,)``, ``(T, n)`` to ``fps`` frames per simulated second."""
+    if t.size == 0:
+        return Frames(t, q, q_ref)
+    grid = np.arange(t[0], t[-1] + 1e-9, 1.0 / fps)
+    idx = np.minimum(np.searchsorted(t, grid), t.size - 1)
+    return Frames(t[idx], q[idx], q_ref[idx])
+
+
+def visual_model(robot: Robot) -> pin.GeometryModel:
+    """The robot's visual geometry, meshes resolved in its package folders.
+
+    Raises:
+        PlaybackUnavailable: a mesh cannot be found or read.
+    """
+    dirs = [str(p) for p in robot.source.package_dirs]
+    try:
+        return pin.buildGeomFromUrdfString(
+            robot.model, robot.xml, pin.GeometryType.VISUAL, package_dirs=dirs
+        )
+    except (RuntimeError, ValueError, OSError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise PlaybackUnavailable(
+            f"the visual geometry of {robot.source.urdf} cannot be loaded ({first})"
+        ) from exc
+
+
+def end_effector_frame(robot: Robot) -> int:
+    """The frame drawn as end effector: the last frame of the model's kinematic tree."""
+    return robot.model.nframes - 1
+
+
+def _path_points(robot: Robot, q: np.ndarray, frame: int) -> np.ndarray:
+    data = robot.model.createData()
+    pts = np.empty((3, q.shape[0]))
+    for k, qk in enumerate(q):
+        pin.framesForwardKinematics(robot.model, data, qk)
+        pts[:, k] = data.oMf[frame].translation
+    return pts
+
+
+def build_scene(vis: meshcat.Visualizer, robot: Robot, geometry: pin.GeometryModel, frames: Frames):
+    """Load robot, ghost and paths into ``vis``; return the two Pinocchio visualizers."""
+    actual = MeshcatVisualizer(robot.model, None, geometry)
+    actual.initViewer(viewer=vis)
+    actual.loadViewerModel(rootNodeName="robot")
+    ghost = MeshcatVisualizer(robot.model, None, geometry.copy())
+    ghost.initViewer(viewer=vis)
+    ghost.loadViewerModel(rootNodeName="reference", visual_color=GHOST_RGBA)
+    frame = end_effector_frame(robot)
+    reach = 0.5  # [m] at least
+    if frames.t.size > 1:
+        for name, q, color in (
+            ("path", frames.q, 0xD62728),
+            ("reference_path", frames.q_ref, 0x2CA02C),
+        ):
+            points = _path_points(robot, q, frame)
+            reach = max(reach, float(np.linalg.norm(points, axis=0).max()))
+            vis[name].set_object(
+                mg.Line(mg.PointsGeometry(points), mg.LineBasicMaterial(color=color))
+            )
+    # Camera in front of the world x-z plane, a little above: world (x, y, z) is (x, z, -y) in
+    # the viewer's y-up frame.
+    vis["/Cameras/default/rotated/<object>"].set_property(
+        "position", [0.4 * reach, 0.5 * reach, 1.9 * reach]
+    )
+    if frames.t.size:
+        actual.display(frames.q[0])
+        ghost.display(frames.q_ref[0])
+    return actual, ghost
+
+
+def _moving_tracks(
+    viz: MeshcatVisualizer, q: np.ndarray
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Positions ``(F, 3)`` and quaternions ``(F, 4)`` (``x y z w``) along ``q`` ``(F, n)``.
+
+    By viewer name, for the geometries that joints move; those fixed to the world keep their
+    first placement.
+    """
+    moving = [k for k, g in enumerate(viz.visual_model.geometryObjects) if g.parentJoint != 0]
+    pos = np.empty((len(moving), q.shape[0], 3))
+    rot = np.empty((len(moving), q.shape[0], 3, 3))
+    for f, qf in enumerate(q):
+        pin.forwardKinematics(viz.model, viz.data, qf)
+        pin.updateGeometryPlacements(viz.model, viz.data, viz.visual_model, viz.visual_data)
+        for m, k in enumerate(moving):
+            placement = viz.visual_data.oMg[k]
+            pos[m, f], rot[m, f] = placement.translation, placement.rotation
+    tracks = {}
+    for m, k in enumerate(moving):
+        name = viz.getViewerNodeName(viz.visual_model.geometryObjects[k], pin.GeometryType.VISUAL)
+        tracks[name] = (pos[m], Rotation.from_matrix(rot[m]).as_quat())
+    return tracks
+
+
+def animate(vis: meshcat.Visualizer, actual, ghost, frames: Frames, fps: float = FPS) -> None:
+    """Add the run as a Meshcat animation (its play/pause and time controls)."""
+    anim = Animation(default_framerate=fps)
+    keys = list(range(frames.t.size))
+    for viz, q in ((actual, frames.q), (ghost, frames.q_ref)):
+        for name, (pos, quat) in _moving_tracks(viz, q).items():
+            anim.clips[vis[name].path] = AnimationClip(
+                tracks={
+                    "position": AnimationTrack("position", "vector3", keys, pos.tolist()),
+                    "quaternion": AnimationTrack("quaternion", "quaternion", keys, quat.tolist()),
+                },
+                fps=fps,
+            )
+    vis.set_animation(anim, play=True, repetitions=1000)
+
+
+def playback_html(robot: Robot, t, q, q_ref, *, title: str = "armrl", fps: float = FPS) -> str:
+    """The self-contained playback page of a run (arrays as in ``result.npz``).
+
+    Raises:
+        PlaybackUnavailable: the robot's meshes cannot be loaded.
+    """
+    geometry = visual_model(robot)
+    frames = resample(np.asarray(t), np.asarray(q), np.asarray(q_ref), fps)
+    recorder = SceneRecorder()
+    vis = meshcat.Visualizer(window=recorder)
+    actual, ghost = build_scene(vis, robot, geometry, frames)
+    animate(vis, actual, ghost, frames, fps)
+    caption = (
+        f"{title}: robot solid, reference translucent green; end-effector path red, "
+        f"reference path green; {frames.t[-1] if frames.t.size else 0:.1f} s at {fps:g} frames/s"
+    )
+    return recorder.static_html(title=title, caption=caption)
