@@ -142,37 +142,39 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
     basis = make_basis(learning.basis, robot)
     N = basis.size  # noqa: N806
 
+    # States sampled near the reference: the extrapolation states of the default mode, and
+    # where the basis is measured for normalisation and the warm start fitted.
+    count = learning.extrapolation_points or 30
+    samples = point_terms(
+        scenario,
+        robot,
+        basis,
+        sample_points(scenario, robot, reference, count, rng(scenario.seed, STREAM_EXTRAPOLATION)),
+    )
+    scale = None
+    if learning.normalize:
+        rms = np.sqrt(np.mean(samples.values**2, axis=0))
+        scale = np.where(rms > 0, 1.0 / np.where(rms > 0, rms, 1.0), 1.0)
+
     gen = rng(scenario.seed, STREAM_WEIGHTS)
     if learning.initial_weights is not None:
         wc0 = learning.initial_weights.copy()
         wa0 = learning.initial_weights.copy()
     else:
-        wc0 = gen.uniform(*learning.initial_weight_range, size=N)
-        wa0 = gen.uniform(*learning.initial_weight_range, size=N)
+        unit = 1.0 if scale is None else scale  # with normalisation, drawn for W / d
+        wc0 = unit * gen.uniform(*learning.initial_weight_range, size=N)
+        wa0 = unit * gen.uniform(*learning.initial_weight_range, size=N)
 
     extrapolation, warm = None, None
     wc, wa = wc0, wa0
     if scenario.mode == "default":
-        count = learning.extrapolation_points
-        if count:
-            points = sample_points(
-                scenario, robot, reference, count, rng(scenario.seed, STREAM_EXTRAPOLATION)
-            )
-            extrapolation = point_terms(scenario, robot, basis, points)
-            fit_terms = extrapolation
-        else:
-            fit_terms = point_terms(
-                scenario,
-                robot,
-                basis,
-                sample_points(
-                    scenario, robot, reference, 30, rng(scenario.seed, STREAM_EXTRAPOLATION)
-                ),
-            )
-        wc, res_c = admissible_weights(fit_terms, scenario.R, wc0, learning.warm_start_gain)
-        wa, res_a = admissible_weights(fit_terms, scenario.R, wa0, learning.warm_start_gain)
+        if learning.extrapolation_points:
+            extrapolation = samples
+        k0 = learning.warm_start_gain
+        wc, res_c = admissible_weights(samples, scenario.R, wc0, k0, scale)
+        wa, res_a = admissible_weights(samples, scenario.R, wa0, k0, scale)
         warm = {
-            "policy": f"u0 = -{learning.warm_start_gain:g} s",
+            "policy": f"u0 = -{k0:g} s",
             "what": "initial critic and actor weights replaced by the weights closest to their "
             "random draws whose policy is u0 (weights of functions of e alone are kept)",
             "fit_residual": max(res_c, res_a),
@@ -200,7 +202,7 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
         Q=scenario.Q,
         R=scenario.R,
         basis=basis,
-        learner=ActorCritic(gains, wc, wa),
+        learner=ActorCritic(gains, wc, wa, scale),
         period=1.0 / sim.controller_rate,
         probe=probe,
         extrapolation=extrapolation,

@@ -142,6 +142,8 @@ class LearningSpec:
         warm_start_gain: ``k0`` of the admissible initial policy ``u0 = -k0 s`` (default mode)
             [N m s/rad].
         check_points: number of states the learned branch is checked at.
+        normalize: run the laws for the basis scaled to unit RMS over the sampled states
+            (``Γ(0)``, ``φ1`` and random initial weights then refer to the scaled basis).
     """
 
     basis: Any
@@ -159,6 +161,7 @@ class LearningSpec:
     extrapolation_weight: float = 1.0
     warm_start_gain: float = 1.0
     check_points: int = 200
+    normalize: bool = False
 
 
 @dataclass(frozen=True)
@@ -289,6 +292,11 @@ class _Reader:
         if high is not None and value > high:
             self.fail(key, f"must be <= {high}, got {value}")
         return int(value)
+
+    def boolean(self, key, value) -> bool:
+        if not isinstance(value, bool):
+            self.fail(key, f"must be true or false, got {type(value).__name__} {value!r}")
+        return value
 
     def string(self, key, value) -> str:
         if not isinstance(value, str):
@@ -672,6 +680,7 @@ def _learning(rd: _Reader, value, robot: Robot) -> LearningSpec:
             "extrapolation_weight": lambda k, v: rd.number(k, v, positive=True),
             "warm_start_gain": lambda k, v: rd.number(k, v, positive=True),
             "check_points": lambda k, v: rd.integer(k, v, low=1, high=100_000),
+            "normalize": rd.boolean,
         },
     )
     for key in ("kc", "nu", "ka1", "ka2", "gamma0", "phi1"):

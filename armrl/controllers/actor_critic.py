@@ -53,10 +53,22 @@ class ActorCritic:
     ``Γ`` is kept as ``Γ⁻¹`` and its Cholesky factor: the laws need ``σᵀ Γ σ`` and ``Γ v`` only.
     """
 
-    def __init__(self, gains: LearningGains, Wc0: np.ndarray, Wa0: np.ndarray):  # noqa: N803
+    def __init__(
+        self,
+        gains: LearningGains,
+        Wc0: np.ndarray,  # noqa: N803
+        Wa0: np.ndarray,  # noqa: N803
+        scale: np.ndarray | None = None,
+    ):
+        """Args: gains; initial weights ``(N,)``; ``scale`` ``d`` ``(N,)``: learn ``W / d``.
+
+        With ``scale``, the laws run for the basis ``d ⊙ ψ`` and ``Γ`` (with ``Γ(0)``, ``φ1``) is
+        that of its weights ``W / d``: ``d = 1 / rms(ψ)`` puts every function on one scale.
+        """
         self.gains = gains
         self.Wc = np.array(Wc0, float)
         self.Wa = np.array(Wa0, float)
+        self.scale = np.ones(self.Wc.size) if scale is None else np.asarray(scale, float)
         self._gamma0_inv = np.linalg.inv(gains.gamma0)
         self.resets = 0
         self.reset_covariance()
@@ -111,6 +123,7 @@ class ActorCritic:
             g.ka1,
             g.ka2,
             1.0 / g.phi1,
+            self.scale,
         )
         self.resets += int(reset)
         return float(delta0)

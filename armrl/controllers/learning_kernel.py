@@ -99,14 +99,22 @@ def learn_step(
     ka1,
     ka2,
     reset_bound,
+    d,
 ):
     """One step of the critic and actor laws; updates ``Wc``, ``Wa``, ``gamma_inv`` and ``chol``.
 
-    ``chol`` is the lower Cholesky factor of ``gamma_inv`` (``Γ⁻¹``). Returns ``(δ_0, reset)``:
-    the Bellman error at the first state before the step, and whether ``Γ`` was reset.
+    The laws run in the coordinates ``w = W / d`` of the basis ``d ⊙ ψ`` (``d = 1``: the
+    basis as given); ``Γ`` is that of ``w``. ``chol`` is the lower Cholesky factor of
+    ``gamma_inv`` (``Γ⁻¹``). Returns ``(δ_0, reset)``: the Bellman error at the first state
+    before the step, and whether ``Γ`` was reset.
     """
     K, N = phi.shape  # noqa: N806
     sigma, delta, rest = bellman_errors(phi, G, r, Wc, Wa)
+    for k in range(K):  # σ·W = (d ⊙ σ)·w
+        for i in range(N):
+            sigma[k, i] *= d[i]
+    wc = Wc / d
+    wa = Wa / d
     S = np.zeros((N, N))  # noqa: N806
     b = np.zeros(N)
     z = np.empty(N)
@@ -147,13 +155,13 @@ def learn_step(
     v = b.copy()
     for i in range(N):
         for j in range(N):
-            v[i] += S[i, j] * Wc[j]
+            v[i] += S[i, j] * wc[j]
     step = _backward_t(chol, _forward(chol, v))
     for i in range(N):
-        Wc[i] -= step[i]
+        wc[i] -= step[i]
     # Actor: d(Ŵa - Ŵc)/dt = -(ka2 I + ka1 Σ_k c_k G_k)(Ŵa - Ŵc), with the symmetric matrix
     # frozen over the step and integrated exactly (growth where c_k δ_k < 0 is kept, not damped).
-    diff = (Wa - Wc) * np.exp(-ka2 * dt)
+    diff = (wa - wc) * np.exp(-ka2 * dt)
     if ka1 > 0.0:
         A = np.zeros((N, N))  # noqa: N806  (dt ka1 Σ_k c_k G_k)
         for k in range(K):
@@ -165,7 +173,7 @@ def learn_step(
             scale = ka1 * dt * w_actor[k] * delta[k] / np.sqrt(1.0 + ss)
             for i in range(N):
                 for j in range(N):
-                    A[i, j] += scale * G[k, i, j]
+                    A[i, j] += scale * d[i] * G[k, i, j] * d[j]
         if np.sum(A * A) < 1e-4:  # exp(-A) by its series, to O(|A|³) < 2e-7
             y = np.dot(A, diff)
             diff = diff - y + 0.5 * np.dot(A, y)
@@ -173,7 +181,8 @@ def learn_step(
             lam, V = np.linalg.eigh(A)  # noqa: N806
             diff = np.dot(V, np.exp(-lam) * np.dot(V.T, diff))
     for i in range(N):
-        Wa[i] = Wc[i] + diff[i]
+        Wc[i] = d[i] * wc[i]
+        Wa[i] = d[i] * (wc[i] + diff[i])
     return delta[0], reset
 
 

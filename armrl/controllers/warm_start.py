@@ -16,15 +16,16 @@ from armrl.controllers.bellman import BellmanTerms
 
 def admissible_weights(
     terms: BellmanTerms,
-    R: np.ndarray,
-    W0: np.ndarray,
-    gain: float,  # noqa: N803
+    R: np.ndarray,  # noqa: N803
+    W0: np.ndarray,  # noqa: N803
+    gain: float,
+    scale: np.ndarray | None = None,
 ) -> tuple[np.ndarray, float]:
     """Weights closest to ``W0`` whose policy is ``û = -gain · s`` at the states of ``terms``.
 
     Solves ``min |W - W0|`` subject to ``Dᵀ W = gain R s`` at every state in the least-squares
-    sense. Weights that do not enter the policy (those of functions of ``e`` alone) keep their
-    values from ``W0``.
+    sense (with ``scale`` ``d``, the distance is that of ``W / d``). Weights that do not enter
+    the policy (those of functions of ``e`` alone) keep their values from ``W0``.
 
     Returns:
         ``(W, residual)``: the weights ``(N,)`` and the relative residual of the fit (0 where the
@@ -34,7 +35,8 @@ def admissible_weights(
     s = terms.x[:, n:]
     A = np.concatenate([Dk.T for Dk in terms.D])  # noqa: N806  (K n, N)
     y = np.concatenate([gain * (R @ sk) for sk in s])
-    correction, *_ = np.linalg.lstsq(A, y - A @ W0, rcond=None)
-    W = W0 + correction  # noqa: N806
+    d = np.ones(W0.size) if scale is None else scale
+    correction, *_ = np.linalg.lstsq(A * d, y - A @ W0, rcond=None)
+    W = W0 + d * correction  # noqa: N806
     residual = float(np.linalg.norm(A @ W - y) / max(np.linalg.norm(y), 1e-300))
     return W, residual
