@@ -75,6 +75,9 @@ def initial_state(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
     """``(q(0), q̇(0))``, each ``(n,)``: the scenario's, or uniform draws in its ranges."""
     gen = rng(scenario.seed, STREAM_INITIAL_STATE)
     init, n = scenario.initial, scenario.n
+    if init.on_reference:
+        q_ref, dq_ref, _ = make_reference(scenario.reference)(0.0)
+        return np.array(q_ref, float), np.array(dq_ref, float)
     q = init.q if init.q is not None else gen.uniform(*init.q_range, size=n)
     dq = init.dq if init.dq is not None else gen.uniform(*init.dq_range, size=n)
     return np.array(q, float), np.array(dq, float)
@@ -173,8 +176,9 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
         k0 = learning.warm_start_gain
         wc, res_c = admissible_weights(samples, scenario.R, wc0, k0, scale)
         wa, res_a = admissible_weights(samples, scenario.R, wa0, k0, scale)
+        gain = f"{k0:g}" if np.ndim(k0) == 0 else "diag(" + ", ".join(f"{g:.3g}" for g in k0) + ")"
         warm = {
-            "policy": f"u0 = -{k0:g} s",
+            "policy": f"u0 = -{gain} s",
             "what": "initial critic and actor weights replaced by the weights closest to their "
             "random draws whose policy is u0 (weights of functions of e alone are kept)",
             "fit_residual": max(res_c, res_a),
@@ -208,6 +212,7 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
         extrapolation=extrapolation,
         actor=actor,
         trust_region=learning.extrapolation_range if scenario.mode == "default" else None,
+        batch=learning.extrapolation_batch,
     )
     controller.setup = Setup(
         initial_critic_weights=wc0,

@@ -16,6 +16,7 @@ from pathlib import Path
 from armrl.errors import ArmrlError
 from armrl.results import current_umask
 from armrl.robot import load_robot
+from armrl.scenario import scenario_robot
 
 EXIT_BAD_INPUT = 2
 
@@ -36,6 +37,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--mode", choices=("paper", "default"), help="learning laws (overrides the file)"
     )
+    run.add_argument("--robot", help="robot name or URDF path (overrides the file)")
     run.add_argument("--no-figures", action="store_true", help="do not draw the PNG figures")
     run.add_argument("--no-html", action="store_true", help="do not write playback.html")
     run.add_argument(
@@ -76,7 +78,9 @@ def _run(args) -> int:
     from armrl.simulate import simulate
 
     overrides = {
-        k: getattr(args, k) for k in ("seed", "duration", "mode") if getattr(args, k) is not None
+        k: getattr(args, k)
+        for k in ("seed", "duration", "mode", "robot")
+        if getattr(args, k) is not None
     }
     scenario = load_scenario(args.scenario, **overrides)
     out = Path(args.out) if args.out else Path("runs") / scenario.name
@@ -86,7 +90,7 @@ def _run(args) -> int:
     if args.live:
         from armrl.viz.live import LiveViewer
 
-        live = LiveViewer(load_robot(scenario.robot))
+        live = LiveViewer(scenario_robot(scenario))
         print(f"live viewer: {live.url}", flush=True)
     try:
         result = simulate(scenario, on_sample=live.show if live else None)
@@ -128,7 +132,7 @@ def _write_playback(result, scenario, path: Path) -> str | None:
 
     try:
         html = playback_html(
-            load_robot(scenario.robot), result.t, result.q, result.q_ref, title=scenario.name
+            scenario_robot(scenario), result.t, result.q, result.q_ref, title=scenario.name
         )
     except PlaybackUnavailable as exc:
         return f"  playback not available: {exc}"
@@ -154,7 +158,7 @@ def _play(args) -> int:
         ) from exc
     if not args.speed > 0:
         raise ArmrlError(f"--speed: must be > 0, got {args.speed:g}")
-    viewer = LiveViewer(load_robot(summary["robot"]))
+    viewer = LiveViewer(load_robot(summary["robot"], lock=summary.get("lock", [])))
     print(f"live viewer: {viewer.url} (Ctrl-C to stop)", flush=True)
     try:
         while True:

@@ -215,6 +215,7 @@ def summarize(scenario, controller, log: RunLog, status, message, condition, per
         "scenario": scenario.name,
         "scenario_file": scenario.source,
         "robot": scenario.robot,
+        "lock": list(scenario.lock),
         "seed": scenario.seed,
         "mode": scenario.mode,
         "duration_s": float(log.steps_done * period),

@@ -8,6 +8,7 @@ The plant of the paper's eq. (1), ``M(q) q̈ + C(q, q̇) q̇ + G(q) + F(q̇) + d
 from __future__ import annotations
 
 import copy
+import fnmatch
 import sys
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -92,11 +93,47 @@ class JointInfo:
     friction: float  # [N m] or [N]
 
 
-def _parse_urdf(source: RobotSource) -> tuple[str, list[JointInfo]]:
+def _lock(joint: ET.Element, where: str) -> None:
+    """Make a movable joint fixed, at 0 or at the limit nearest to it."""
+    name = joint.get("name", "?")
+    limit = joint.find("limit")
+    value = 0.0
+    if limit is not None and joint.get("type") != "continuous":
+        try:
+            lo, hi = float(limit.get("lower", "-inf")), float(limit.get("upper", "inf"))
+        except ValueError as exc:
+            raise RobotError(f"{where}: joint '{name}': its limits are not numbers") from exc
+        value = min(max(0.0, lo), hi)
+    if value != 0.0:
+        axis_el = joint.find("axis")
+        axis = np.array(
+            [
+                float(x)
+                for x in (axis_el.get("xyz", "1 0 0") if axis_el is not None else "1 0 0").split()
+            ]
+        )
+        axis = axis / np.linalg.norm(axis)
+        origin = joint.find("origin")
+        if origin is None:
+            origin = ET.SubElement(joint, "origin")
+        xyz = np.array([float(x) for x in origin.get("xyz", "0 0 0").split()])
+        rpy = np.array([float(x) for x in origin.get("rpy", "0 0 0").split()])
+        rot = pin.rpy.rpyToMatrix(*rpy)
+        if joint.get("type") == "prismatic":
+            xyz = xyz + rot @ (value * axis)
+        else:
+            rot = rot @ pin.exp3(value * axis)
+        origin.set("xyz", " ".join(f"{v:.17g}" for v in xyz))
+        origin.set("rpy", " ".join(f"{v:.17g}" for v in pin.rpy.matrixToRpy(rot)))
+    joint.set("type", "fixed")
+
+
+def _parse_urdf(source: RobotSource, lock: tuple[str, ...] = ()) -> tuple[str, list[JointInfo]]:
     """Read the URDF, check its joints, and return Pinocchio-ready XML and the joint list.
 
     Continuous joints become revolute joints with infinite limits, so that each has one
-    coordinate (``nq == nv``).
+    coordinate (``nq == nv``). Movable joints whose names match a pattern of ``lock``
+    (``fnmatch``) become fixed joints at 0, or at the limit nearest to 0.
     """
     where = f"URDF {source.urdf}"
     try:
@@ -131,6 +168,9 @@ def _parse_urdf(source: RobotSource) -> tuple[str, list[JointInfo]]:
             if link not in links:
                 raise RobotError(f"{where}: joint '{name}' names {tag} link '{link}', not defined")
         if kind == "fixed":
+            continue
+        if any(fnmatch.fnmatchcase(name, pattern) for pattern in lock):
+            _lock(joint, where)
             continue
         limit = joint.find("limit")
         dyn = joint.find("dynamics")
@@ -286,14 +326,19 @@ class Robot:
         return Robot(model, copy.deepcopy(list(self.joints)), self.source, self.xml)
 
 
-def load_robot(path_or_name: str | Path) -> Robot:
+def load_robot(path_or_name: str | Path, lock: tuple[str, ...] | list[str] = ()) -> Robot:
     """Load a robot from a URDF path or an example-robot-data name (``panda``, ``ur5``, ...).
+
+    Args:
+        path_or_name: a URDF file, or a name of :data:`EXAMPLE_ROBOTS` or ``paper_arm``.
+        lock: ``fnmatch`` patterns of joints to lock (fixed at 0, or at the limit nearest it),
+            e.g. ``["*finger*"]`` for a gripper that should not move.
 
     Raises:
         RobotError: missing or malformed URDF, or a joint armrl does not support.
     """
     source = resolve_robot(path_or_name)
-    xml, joints = _parse_urdf(source)
+    xml, joints = _parse_urdf(source, tuple(lock))
     try:
         model = pin.buildModelFromXML(xml)
     except (RuntimeError, ValueError) as exc:

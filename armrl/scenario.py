@@ -52,6 +52,8 @@ class InitialSpec:
 
     Attributes:
         q, dq: ``(n,)`` or None.
+        on_reference: start on the reference (``q = "reference"``): ``q(0) = q_ref(0)``,
+            ``q̇(0) = q̇_ref(0)``.
         q_range: ``(low, high)`` of random ``q(0)`` [rad or m].
         dq_range: ``(low, high)`` of random ``q̇(0)`` [rad/s or m/s].
     """
@@ -60,6 +62,7 @@ class InitialSpec:
     dq: np.ndarray | None = None
     q_range: tuple[float, float] = (-1.0, 1.0)
     dq_range: tuple[float, float] = (-1.0, 1.0)
+    on_reference: bool = False
 
 
 @dataclass(frozen=True)
@@ -110,8 +113,11 @@ class ControllerSpec:
     Attributes:
         lambda1: ``λ1`` ``(n, n)``, symmetric positive definite [1/s].
         lambda2: ``Λ2`` diagonal ``(n,)`` [1/s].
-        ks: ``Ks`` diagonal ``(n,)``.
-        gamma1: ``Γ1`` diagonal ``(n,)`` [N m].
+        ks: ``Ks`` diagonal ``(n,)``. A scenario may give ``rise_bandwidth`` ``ω`` [rad/s]
+            instead: then ``(Ks + I)_j = ω m_j`` with ``m_j = 1 / (M⁻¹)_jj`` at the reference's
+            centre, which keeps the sliding dynamics near ``ω`` on light and heavy joints alike
+            (and may give ``-1 < ks_j < 0`` on light joints).
+        gamma1: ``Γ1`` diagonal ``(n,)`` [N m]; or ``gamma1_per_inertia`` ``g``: ``Γ1_j = g m_j``.
         zeta1, zeta2: bounds for the gain condition (27) [N m], [N m/s]; None derives them from
             the disturbance.
     """
@@ -136,11 +142,14 @@ class LearningSpec:
         initial_weights: ``(N,)``, or None for uniform draws in ``initial_weight_range``.
         initial_weight_range: ``(low, high)``.
         exact_weights: the known optimal weights ``(N,)``, or None.
-        extrapolation_points: number of fixed extrapolation states (default mode).
+        extrapolation_points: number of fixed extrapolation states (default mode); ``"auto"``
+            in a file: ``max(30, 4 N)``.
+        extrapolation_batch: how many of them each step uses, in turn.
         extrapolation_range: half-widths ``(e [rad], s [rad/s])`` of the sampled errors.
         extrapolation_weight: total weight of the extrapolation states in the critic law.
         warm_start_gain: ``k0`` of the admissible initial policy ``u0 = -k0 s`` (default mode)
-            [N m s/rad].
+            [N m s/rad], a number or one per joint ``(n,)``; a scenario may give
+            ``warm_start_bandwidth`` ``ω0`` [1/s] instead, for ``k0_j = ω0 m_j``.
         check_points: number of states the learned branch is checked at.
         normalize: run the laws for the basis scaled to unit RMS over the sampled states
             (``Γ(0)``, ``φ1`` and random initial weights then refer to the scaled basis).
@@ -157,9 +166,10 @@ class LearningSpec:
     initial_weight_range: tuple[float, float] = (-1.0, 1.0)
     exact_weights: np.ndarray | None = None
     extrapolation_points: int = 30
+    extrapolation_batch: int = 30
     extrapolation_range: tuple[float, float] = (0.5, 1.0)
     extrapolation_weight: float = 1.0
-    warm_start_gain: float = 1.0
+    warm_start_gain: float | np.ndarray = 1.0
     check_points: int = 200
     normalize: bool = False
 
@@ -210,6 +220,7 @@ class Scenario:
     probe: ProbeSpec
     uncertainty: UncertaintySpec
     n: int = field(default=0)
+    lock: tuple[str, ...] = ()
 
     def with_overrides(self, **overrides) -> Scenario:
         """A copy with top-level fields replaced (``seed``, ``duration``, ``mode``), re-checked."""
@@ -400,7 +411,7 @@ def scenario_from_dict(
         "probe",
         "uncertainty",
     }
-    known_top = {"name", "robot", "duration", "seed", "mode", *sections}
+    known_top = {"name", "robot", "lock", "duration", "seed", "mode", *sections}
     got = {k: top.pop(k) for k in list(top) if k in known_top}
     rd.leftovers("", top, known_top)
     for key in ("robot", "duration", "reference", "cost", "controller", "learning"):
@@ -412,8 +423,11 @@ def scenario_from_dict(
     if base_dir is not None and ("/" in robot_key or robot_key.endswith(".urdf")):
         candidate = Path(robot_key)
         robot_ref = str(candidate if candidate.is_absolute() else (base_dir / candidate))
+    lock = got.get("lock", [])
+    if not isinstance(lock, list) or not all(isinstance(p, str) for p in lock):
+        rd.fail("lock", f"must be a list of joint-name patterns, got {lock!r}")
     try:
-        robot = load_robot(robot_ref)
+        robot = load_robot(robot_ref, lock=lock)
     except ArmrlError as exc:
         rd.fail("robot", str(exc))
     n = robot.nv
@@ -425,24 +439,20 @@ def scenario_from_dict(
 
     simulation = _simulation(rd, got.get("simulation", {}))
     initial = _initial(rd, got.get("initial", {}), n)
-    reference = _reference(rd, got["reference"], n)
+    reference = _reference(rd, got["reference"], robot)
     disturbance = _disturbance(rd, got.get("disturbance", {"kind": "none"}), n)
-    cost = rd.table("cost", got["cost"])
-    Q = rd.spd(
-        "cost.Q", cost.pop("Q", None) if "Q" in cost else rd.fail("cost.Q", "is required"), 2 * n
-    )  # noqa: N806
-    R = rd.spd(
-        "cost.R", cost.pop("R", None) if "R" in cost else rd.fail("cost.R", "is required"), n
-    )  # noqa: N806
-    rd.leftovers("cost", cost, {"Q", "R"})
-    controller = _controller(rd, got["controller"], n)
-    learning = _learning(rd, got["learning"], robot)
+    controller = _controller(rd, got["controller"], robot, reference)
+    Q, R, exact = _cost(rd, got["cost"], robot, controller, reference)  # noqa: N806
+    learning = _learning(rd, got["learning"], robot, reference)
+    if learning.exact_weights is None and exact is not None and learning.basis == "inertia":
+        learning = dataclasses.replace(learning, exact_weights=exact)
     probe = _probe(rd, got.get("probe", {}))
     uncertainty = _uncertainty(rd, got.get("uncertainty", {}), n)
     return Scenario(
         name=name,
         source=source,
         robot=robot_ref,
+        lock=tuple(lock),
         duration=duration,
         seed=seed,
         mode=mode,
@@ -458,6 +468,42 @@ def scenario_from_dict(
         uncertainty=uncertainty,
         n=n,
     )
+
+
+def _cost(rd: _Reader, value, robot: Robot, controller: ControllerSpec, reference):
+    """``(Q, R, exact weights or None)``: ``Q`` as given, or built from ``P`` (ground truth)."""
+    n = robot.nv
+    cost = rd.table("cost", value)
+    if ("R" in cost) == ("R_bandwidth" in cost):
+        rd.fail("cost.R", "give exactly one of R and R_bandwidth")
+    m = _joint_inertia(robot, reference)
+    if "R" in cost:
+        R = rd.spd("cost.R", cost.pop("R"), n)  # noqa: N806
+    else:  # R = diag(1 / (ω m_j)): u* = -R⁻¹ s then acts at ω [rad/s] on every joint
+        omega = rd.number("cost.R_bandwidth", cost.pop("R_bandwidth"), positive=True)
+        R = np.diag(1.0 / (omega * m))  # noqa: N806
+    if "P_per_inertia" in cost:
+        if "P" in cost:
+            rd.fail("cost.P", "give P or P_per_inertia, not both")
+        p = rd.number("cost.P_per_inertia", cost.pop("P_per_inertia"), positive=True)
+        cost["P"] = p * np.diag(m)
+    if "Q" in cost and "P" in cost:
+        rd.fail("cost", "give Q, or P (for the cost whose optimal value is known), not both")
+    if "P" in cost:
+        P = rd.spd("cost.P", cost.pop("P"), n)  # noqa: N806
+        rd.leftovers("cost", cost, {"P", "P_per_inertia", "R", "R_bandwidth"})
+        from armrl.ground_truth import exact_cost
+
+        try:
+            exact = exact_cost(robot, P, controller.lambda1, R)
+        except ArmrlError as exc:
+            rd.fail("cost.P", str(exc).removeprefix("exact_cost: "))
+        return exact.Q, R, exact.weights
+    if "Q" not in cost:
+        rd.fail("cost.Q", "is required (or P, for the cost whose optimal value is known)")
+    Q = rd.spd("cost.Q", cost.pop("Q"), 2 * n)  # noqa: N806
+    rd.leftovers("cost", cost, {"Q", "R", "R_bandwidth", "P", "P_per_inertia"})
+    return Q, R, None
 
 
 def _pop_all(rd: _Reader, section: str, value, spec: dict) -> dict:
@@ -511,6 +557,13 @@ def _random_or_vector(rd: _Reader, n: int):
 
 
 def _initial(rd: _Reader, value, n: int) -> InitialSpec:
+    table = rd.table("initial", value)
+    if isinstance(table.get("q"), str) and table["q"] == "reference":
+        table.pop("q")
+        if "dq" in table:
+            rd.fail("initial.dq", 'is set by q = "reference"; remove it')
+        return InitialSpec(on_reference=True, **_pop_all(rd, "initial", table, {}))
+    value = table
     got = _pop_all(
         rd,
         "initial",
@@ -525,8 +578,33 @@ def _initial(rd: _Reader, value, n: int) -> InitialSpec:
     return InitialSpec(**got)
 
 
-def _reference(rd: _Reader, value, n: int) -> ReferenceSpec:
+def joint_ranges(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """``(lower, upper)`` of each joint, with unbounded ones taken as ``[-π, π]``, ``(n,)``."""
+    lo, hi = robot.lower.copy(), robot.upper.copy()
+    unbounded = ~np.isfinite(lo) | ~np.isfinite(hi) | (hi <= lo)
+    lo[unbounded], hi[unbounded] = -np.pi, np.pi
+    return lo, hi
+
+
+def _reference(rd: _Reader, value, robot: Robot) -> ReferenceSpec:
+    n = robot.nv
     table = rd.table("reference", value)
+    fractions = {}
+    for key in ("amplitude_fraction", "offset_fraction"):
+        if key in table:
+            frac = rd.vector(f"reference.{key}", table.pop(key), n, nonnegative=True)
+            if np.any(frac > 1):
+                rd.fail(f"reference.{key}", f"must be in [0, 1], got {frac.tolist()}")
+            plain = key.removesuffix("_fraction")
+            if plain in table:
+                rd.fail(f"reference.{key}", f"give {key} or {plain}, not both")
+            fractions[plain] = frac
+    if fractions:  # fractions of each joint's range
+        lo, hi = joint_ranges(robot)
+        if "amplitude" in fractions:
+            table["amplitude"] = 0.5 * fractions["amplitude"] * (hi - lo)
+        if "offset" in fractions:
+            table["offset"] = lo + fractions["offset"] * (hi - lo)
     kind = rd.choice(
         "reference.kind", table.pop("kind", "sinusoid"), ("sinusoid", "step", "custom")
     )
@@ -623,7 +701,8 @@ def _disturbance(rd: _Reader, value, n: int) -> DisturbanceSpec:
     return DisturbanceSpec(kind=kind, **got)
 
 
-def _controller(rd: _Reader, value, n: int) -> ControllerSpec:
+def _controller(rd: _Reader, value, robot: Robot, reference: ReferenceSpec) -> ControllerSpec:
+    n = robot.nv
     pos = lambda k, v: rd.vector(k, v, n, positive=True)  # noqa: E731
     got = _pop_all(
         rd,
@@ -634,17 +713,39 @@ def _controller(rd: _Reader, value, n: int) -> ControllerSpec:
             "lambda2": pos,
             "ks": pos,
             "gamma1": pos,
+            "rise_bandwidth": lambda k, v: rd.number(k, v, positive=True),
+            "gamma1_per_inertia": lambda k, v: rd.number(k, v, positive=True),
             "zeta1": lambda k, v: rd.number(k, v, nonnegative=True),
             "zeta2": lambda k, v: rd.number(k, v, nonnegative=True),
         },
     )
-    for key in ("lambda1", "lambda2", "ks", "gamma1"):
+    for plain, scaled in (("ks", "rise_bandwidth"), ("gamma1", "gamma1_per_inertia")):
+        if (plain in got) == (scaled in got):
+            rd.fail(f"controller.{plain}", f"give exactly one of {plain} and {scaled}")
+    if "rise_bandwidth" in got or "gamma1_per_inertia" in got:
+        m = _joint_inertia(robot, reference)
+        if "rise_bandwidth" in got:  # (Ks + I)_j = bandwidth · m_j
+            got["ks"] = got.pop("rise_bandwidth") * m - 1.0
+        if "gamma1_per_inertia" in got:
+            got["gamma1"] = got.pop("gamma1_per_inertia") * m
+    for key in ("lambda1", "lambda2"):
         if key not in got:
             rd.fail(f"controller.{key}", "is required")
     return ControllerSpec(**got)
 
 
-def _learning(rd: _Reader, value, robot: Robot) -> LearningSpec:
+def _joint_inertia(robot: Robot, reference: ReferenceSpec) -> np.ndarray:
+    """``1 / (M⁻¹)_jj`` at the reference's centre, ``(n,)``: the inertia each joint moves alone."""
+    if reference.kind == "sinusoid":
+        q = reference.offset
+    elif reference.kind == "step":
+        q = reference.value
+    else:
+        q = np.asarray(reference.trajectory(0.0)[0], float)
+    return 1.0 / np.diag(robot.mass_matrix_inverse(q))
+
+
+def _learning(rd: _Reader, value, robot: Robot, reference) -> LearningSpec:
     n = robot.nv
     table = rd.table("learning", value)
     basis = table.pop("basis", "inertia")
@@ -675,10 +776,16 @@ def _learning(rd: _Reader, value, robot: Robot) -> LearningSpec:
             ),
             "initial_weight_range": rd.interval,
             "exact_weights": weights,
-            "extrapolation_points": lambda k, v: rd.integer(k, v, low=0, high=100_000),
+            "extrapolation_points": lambda k, v: (
+                max(30, 4 * size)
+                if isinstance(v, str) and v == "auto"
+                else rd.integer(k, v, low=0, high=100_000)
+            ),
+            "extrapolation_batch": lambda k, v: rd.integer(k, v, low=1, high=100_000),
             "extrapolation_range": lambda k, v: tuple(rd.vector(k, v, 2, positive=True).tolist()),
             "extrapolation_weight": lambda k, v: rd.number(k, v, positive=True),
             "warm_start_gain": lambda k, v: rd.number(k, v, positive=True),
+            "warm_start_bandwidth": lambda k, v: rd.number(k, v, positive=True),
             "check_points": lambda k, v: rd.integer(k, v, low=1, high=100_000),
             "normalize": rd.boolean,
         },
@@ -686,6 +793,12 @@ def _learning(rd: _Reader, value, robot: Robot) -> LearningSpec:
     for key in ("kc", "nu", "ka1", "ka2", "gamma0", "phi1"):
         if key not in got:
             rd.fail(f"learning.{key}", "is required")
+    if "warm_start_gain" in got and "warm_start_bandwidth" in got:
+        rd.fail(
+            "learning.warm_start_gain", "give warm_start_gain or warm_start_bandwidth, not both"
+        )
+    if "warm_start_bandwidth" in got:  # u0 = -ω0 diag(m) s
+        got["warm_start_gain"] = got.pop("warm_start_bandwidth") * _joint_inertia(robot, reference)
     lam0 = float(np.linalg.eigvalsh(got["gamma0"]).min())
     if got["phi1"] >= lam0:
         rd.fail(
@@ -731,8 +844,8 @@ def load_scenario(path: str | Path, **overrides) -> Scenario:
 
     Args:
         path: the file.
-        **overrides: top-level values to replace after reading (``seed``, ``duration``,
-            ``mode``, ``name``).
+        **overrides: top-level values to replace (``seed``, ``duration``, ``mode``, ``name``,
+            and ``robot``: a name or a URDF path, relative to the working folder).
 
     Raises:
         ScenarioError: missing or malformed file, unknown key, or an invalid value.
@@ -749,13 +862,23 @@ def load_scenario(path: str | Path, **overrides) -> Scenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(source, "", f"not valid TOML ({exc})") from exc
+    robot = overrides.pop("robot", None)
+    if robot is not None:
+        robot = str(robot)
+        looks_like_path = "/" in robot or robot.endswith(".urdf")
+        data["robot"] = str(Path(robot).resolve()) if looks_like_path else robot
     scenario = scenario_from_dict(data, source=source, base_dir=path.parent)
     return scenario.with_overrides(**overrides) if overrides else scenario
 
 
+def scenario_robot(scenario: Scenario) -> Robot:
+    """The scenario's robot, with its locked joints locked (the plant's model)."""
+    return load_robot(scenario.robot, lock=scenario.lock)
+
+
 def controller_robot(scenario: Scenario) -> Robot:
     """The controller's model: the scenario's robot with its mass and inertia scales applied."""
-    robot = load_robot(scenario.robot)
+    robot = scenario_robot(scenario)
     u = scenario.uncertainty
     if u.mass_scale == 1.0 and u.inertia_scale == 1.0:
         return robot

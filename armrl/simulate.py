@@ -22,15 +22,14 @@ from armrl.controllers.adp_rise import AdpRiseController
 from armrl.controllers.rise import gain_condition
 from armrl.integrators import rk4_combine, rk4_stage
 from armrl.results import Result, RunLog, summarize
-from armrl.robot import load_robot
-from armrl.scenario import Scenario
+from armrl.scenario import Scenario, scenario_robot
 
 
 class Plant:
     """The true robot, its unknown extra friction and the disturbance."""
 
     def __init__(self, scenario: Scenario, disturbance):
-        self.robot = load_robot(scenario.robot)
+        self.robot = scenario_robot(scenario)
         u = scenario.uncertainty
         zero = np.zeros(scenario.n)
         extra_v = u.viscous_friction if u.viscous_friction is not None else zero

@@ -91,6 +91,7 @@ class ActorCritic:
         r: np.ndarray,
         weights: np.ndarray,
         actor_weights: np.ndarray | None = None,
+        rows: np.ndarray | None = None,
     ) -> float:
         """Advance the weights by ``dt`` [s] from the Bellman terms of ``K`` states.
 
@@ -101,9 +102,11 @@ class ActorCritic:
             r: ``r`` ``(K,)``.
             weights: ``w_k`` of the critic law, ``(K,)``.
             actor_weights: ``w_k`` of the actor's gradient term ``(K,)``; None uses ``weights``.
+            rows: the states that take part in this step (indices, the first one's Bellman
+                error is returned); None: all ``K``.
 
         Returns:
-            The Bellman error ``δ_0`` at the first state, before the step.
+            The Bellman error at the first state of ``rows``, before the step.
         """
         g = self.gains
         delta0, reset = learn_step(
@@ -124,6 +127,7 @@ class ActorCritic:
             g.ka2,
             1.0 / g.phi1,
             self.scale,
+            np.arange(len(r)) if rows is None else rows,
         )
         self.resets += int(reset)
         return float(delta0)

@@ -58,6 +58,8 @@ class AdpRiseController:
         period: control period [s] (RISE and the learning laws are integrated with it).
         probe: exploration signal, or None.
         extrapolation: Bellman terms at fixed extrapolation states, or None (on-trajectory only).
+            Each step uses ``batch`` of them, taken in turn, so that over several steps a pool
+            larger than the basis identifies every weight at the cost of ``batch`` per step.
             With them, the actor's gradient term (the ``ka1`` term of (24)) uses the
             extrapolation states only: at the measured state, far from the reference, that term
             grows like ``|x|²`` and, where ``δ < 0``, drives ``Ŵa`` away from ``Ŵc``.
@@ -86,6 +88,7 @@ class AdpRiseController:
         learn: bool = True,
         actor: bool = True,
         trust_region: tuple[float, float] | None = None,
+        batch: int = 30,
     ):
         self.robot = robot
         self.reference = reference
@@ -106,6 +109,13 @@ class AdpRiseController:
         self.last: StepRecord | None = None
         N = basis.size  # noqa: N806
         k = 0 if extrapolation is None else extrapolation.r.size
+        b = max(1, min(batch, k))
+        windows = max(1, k // np.gcd(k, b)) if k else 1
+        # Row 0 is the measured state; window m adds rows 1 + (m b + j) mod k, j < b.
+        self._windows = np.array(
+            [[0] + [1 + (m * b + j) % k for j in range(b if k else 0)] for m in range(windows)]
+        )
+        self._step = 0
         # Row 0 holds the measured state, rows 1.. the fixed extrapolation states.
         self._phi = np.zeros((k + 1, N))
         self._G = np.zeros((k + 1, N, N))
@@ -118,7 +128,7 @@ class AdpRiseController:
                 extrapolation.G,
                 extrapolation.r,
             )
-            self._w[1:] = learner.gains.extrapolation_weight / k
+            self._w[1:] = learner.gains.extrapolation_weight / b
             self._w_actor = self._w.copy()
             self._w_actor[0] = 0.0
 
@@ -159,11 +169,15 @@ class AdpRiseController:
         )
         if not self.actor:
             u_actor[:] = 0.0
+        rows = self._windows[self._step % self._windows.shape[0]]
+        self._step += 1
         if self.learn:
-            delta0 = lc.update(self.period, self._phi, self._G, self._r, self._w, self._w_actor)
+            delta0 = lc.update(
+                self.period, self._phi, self._G, self._r, self._w, self._w_actor, rows
+            )
         else:
             delta0 = float(
-                bellman_errors(self._phi[:1], self._G[:1], self._r[:1], lc.Wc, lc.Wa)[1][0]
+                bellman_errors(self._phi, self._G, self._r, lc.Wc, lc.Wa, rows[:1])[1][0]
             )
         u = u_actor + self.probe(t) if self.probe is not None else u_actor
         tau = eps_hat - u

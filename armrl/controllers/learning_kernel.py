@@ -60,24 +60,28 @@ def _cholesky(A, L):  # noqa: N803
 
 
 @numba.njit(cache=True)
-def bellman_errors(phi, G, r, Wc, Wa):  # noqa: N803
-    """``(σ (K, N), δ (K,), r + ½ Ŵaᵀ G Ŵa (K,))`` at the current weights."""
-    K, N = phi.shape  # noqa: N806
+def bellman_errors(phi, G, r, Wc, Wa, rows):  # noqa: N803
+    """``(σ (K, N), δ (K,), r + ½ Ŵaᵀ G Ŵa (K,))`` at the current weights.
+
+    For the ``K`` states ``rows`` of the arrays.
+    """
+    K, N = rows.size, phi.shape[1]  # noqa: N806
     sigma = np.empty((K, N))
     delta = np.empty(K)
     rest = np.empty(K)
-    for k in range(K):
+    for kk in range(K):
+        k = rows[kk]
         quad = 0.0
         lin = 0.0
         for i in range(N):
             gw = 0.0
             for j in range(N):
                 gw += G[k, i, j] * Wa[j]
-            sigma[k, i] = phi[k, i] - gw
+            sigma[kk, i] = phi[k, i] - gw
             quad += gw * Wa[i]
-            lin += sigma[k, i] * Wc[i]
-        rest[k] = r[k] + 0.5 * quad
-        delta[k] = lin + rest[k]
+            lin += sigma[kk, i] * Wc[i]
+        rest[kk] = r[k] + 0.5 * quad
+        delta[kk] = lin + rest[kk]
     return sigma, delta, rest
 
 
@@ -100,16 +104,18 @@ def learn_step(
     ka2,
     reset_bound,
     d,
+    rows,
 ):
     """One step of the critic and actor laws; updates ``Wc``, ``Wa``, ``gamma_inv`` and ``chol``.
 
     The laws run in the coordinates ``w = W / d`` of the basis ``d ⊙ ψ`` (``d = 1``: the
     basis as given); ``Γ`` is that of ``w``. ``chol`` is the lower Cholesky factor of
-    ``gamma_inv`` (``Γ⁻¹``). Returns ``(δ_0, reset)``: the Bellman error at the first state
-    before the step, and whether ``Γ`` was reset.
+    ``gamma_inv`` (``Γ⁻¹``). Only the states ``rows`` ``(K,)`` of the arrays take part.
+    Returns ``(δ, reset)``: the Bellman error at the state ``rows[0]`` before the step, and
+    whether ``Γ`` was reset.
     """
-    K, N = phi.shape  # noqa: N806
-    sigma, delta, rest = bellman_errors(phi, G, r, Wc, Wa)
+    K, N = rows.size, phi.shape[1]  # noqa: N806
+    sigma, delta, rest = bellman_errors(phi, G, r, Wc, Wa, rows)
     for k in range(K):  # σ·W = (d ⊙ σ)·w
         for i in range(N):
             sigma[k, i] *= d[i]
@@ -119,7 +125,7 @@ def learn_step(
     b = np.zeros(N)
     z = np.empty(N)
     for k in range(K):
-        if w[k] == 0.0:
+        if w[rows[k]] == 0.0:
             continue
         zz = 0.0  # |L⁻¹ σ_k|² = σ_kᵀ Γ σ_k
         for i in range(N):
@@ -128,7 +134,7 @@ def learn_step(
                 acc -= chol[i, j] * z[j]
             z[i] = acc / chol[i, i]
             zz += z[i] * z[i]
-        c = dt * kc * w[k] / (1.0 + nu * zz)
+        c = dt * kc * w[rows[k]] / (1.0 + nu * zz)
         for i in range(N):
             ci = c * sigma[k, i]
             b[i] += ci * rest[k]
@@ -165,15 +171,16 @@ def learn_step(
     if ka1 > 0.0:
         A = np.zeros((N, N))  # noqa: N806  (dt ka1 Σ_k c_k G_k)
         for k in range(K):
-            if w_actor[k] == 0.0:
+            if w_actor[rows[k]] == 0.0:
                 continue
             ss = 0.0
             for i in range(N):
                 ss += sigma[k, i] * sigma[k, i]
-            scale = ka1 * dt * w_actor[k] * delta[k] / np.sqrt(1.0 + ss)
+            scale = ka1 * dt * w_actor[rows[k]] * delta[k] / np.sqrt(1.0 + ss)
+            g = G[rows[k]]
             for i in range(N):
                 for j in range(N):
-                    A[i, j] += scale * d[i] * G[k, i, j] * d[j]
+                    A[i, j] += scale * d[i] * g[i, j] * d[j]
         if np.sum(A * A) < 1e-4:  # exp(-A) by its series, to O(|A|³) < 2e-7
             y = np.dot(A, diff)
             diff = diff - y + 0.5 * np.dot(A, y)

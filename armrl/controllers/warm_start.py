@@ -18,10 +18,10 @@ def admissible_weights(
     terms: BellmanTerms,
     R: np.ndarray,  # noqa: N803
     W0: np.ndarray,  # noqa: N803
-    gain: float,
+    gain: float | np.ndarray,
     scale: np.ndarray | None = None,
 ) -> tuple[np.ndarray, float]:
-    """Weights closest to ``W0`` whose policy is ``û = -gain · s`` at the states of ``terms``.
+    """Weights closest to ``W0`` whose policy is ``û = -gain ⊙ s`` at the states of ``terms``.
 
     Solves ``min |W - W0|`` subject to ``Dᵀ W = gain R s`` at every state in the least-squares
     sense (with ``scale`` ``d``, the distance is that of ``W / d``). Weights that do not enter
@@ -34,7 +34,7 @@ def admissible_weights(
     n = terms.D.shape[2]
     s = terms.x[:, n:]
     A = np.concatenate([Dk.T for Dk in terms.D])  # noqa: N806  (K n, N)
-    y = np.concatenate([gain * (R @ sk) for sk in s])
+    y = np.concatenate([R @ (gain * sk) for sk in s])
     d = np.ones(W0.size) if scale is None else scale
     correction, *_ = np.linalg.lstsq(A * d, y - A @ W0, rcond=None)
     W = W0 + d * correction  # noqa: N806
