@@ -43,6 +43,20 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--live", action="store_true", help="stream the run to a live Meshcat viewer (127.0.0.1)"
     )
+    sw = sub.add_parser("sweep", help="one run per seed, in parallel; resumable")
+    sw.add_argument("scenario", help="scenario TOML file")
+    sw.add_argument("--seeds", required=True, help="A:B, seeds A to B-1")
+    sw.add_argument("--out", required=True, help="output folder")
+    sw.add_argument("--workers", type=int, default=2, help="local worker processes")
+    sw.add_argument("--scheduler", help="Dask scheduler address (tcp://host:port)")
+    sw.add_argument("--duration", type=float, help="simulated time [s] (overrides the file)")
+    sw.add_argument("--mode", choices=("paper", "default"), help="learning laws")
+    sw.add_argument("--robot", help="robot name or URDF path (overrides the file)")
+    bench = sub.add_parser("bench", help="time the controller step and the simulation")
+    bench.add_argument("--steps", type=int, default=3000, help="controller steps timed per case")
+    bench.add_argument(
+        "--run-seconds", type=float, default=10.0, help="simulated time of each full run [s]"
+    )
     play = sub.add_parser("play", help="replay a saved run in a live Meshcat viewer")
     play.add_argument("run_dir", help="a folder written by `armrl run`")
     play.add_argument("--speed", type=float, default=1.0, help="playback speed (1 = real time)")
@@ -140,6 +154,48 @@ def _write_playback(result, scenario, path: Path) -> str | None:
     return None
 
 
+def _sweep(args) -> int:
+    from armrl.sweep import parse_seeds, sweep
+
+    seeds = parse_seeds(args.seeds)
+    if args.workers < 1:
+        raise ArmrlError(f"--workers: must be >= 1, got {args.workers}")
+    overrides = {
+        k: getattr(args, k) for k in ("duration", "mode", "robot") if getattr(args, k) is not None
+    }
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ArmrlError(f"--out {out}: exists and is not a folder; choose another path")
+    s = sweep(
+        args.scenario,
+        seeds,
+        out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        overrides=overrides,
+    )
+    q = s["quantiles"]["max_weight_error"]
+    print(
+        f"{s['seeds_done']} seeds: {s['ok']} ok, {s['stabilizing']} stabilizing "
+        f"(success rate {s['success_rate']:.0%})"
+    )
+    if q:
+        print(
+            f"  max weight error: median {q['median']:.3g}, p95 {q['p95']:.3g}, max {q['max']:.3g}"
+        )
+    print(f"  {out}/sweep.csv, {out}/sweep_summary.json")
+    return 0
+
+
+def _bench(args) -> int:
+    from armrl.bench import format_table, run_bench
+
+    if args.steps < 1 or args.run_seconds < 0:
+        raise ArmrlError("--steps must be >= 1 and --run-seconds >= 0")
+    print(format_table(run_bench(args.run_seconds, args.steps)))
+    return 0
+
+
 def _play(args) -> int:
     import json
 
@@ -178,6 +234,10 @@ def main(argv: list[str] | None = None) -> int:
             return _run(args)
         if args.command == "play":
             return _play(args)
+        if args.command == "bench":
+            return _bench(args)
+        if args.command == "sweep":
+            return _sweep(args)
     except ArmrlError as exc:
         print(f"armrl: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -1,0 +1,176 @@
+"""Monte Carlo: one simulation per seed, in parallel, resumable.
+
+Each finished seed's summary is written at once to ``DIR/seeds/<seed>.json`` (atomically), so an
+interrupted sweep loses nothing and a second call runs only the seeds still missing. The table
+``DIR/sweep.csv`` and ``DIR/sweep_summary.json`` are rewritten from all the seeds' files at the end.
+Seeds run in a local process pool, or on a Dask distributed cluster when a scheduler address is
+given.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import sys
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+import numpy as np
+
+from armrl.errors import ArmrlError
+from armrl.results import _atomic_write
+
+COLUMNS = (
+    "seed",
+    "status",
+    "branch",
+    "max_weight_error",
+    "settle_time_s",
+    "max_abs_error_after_settle_rad",
+    "rms_error_rad",
+    "max_abs_error_after_probe_rad",
+    "cost",
+    "wall_time_s",
+)
+
+
+def parse_seeds(text: str) -> range:
+    """``"A:B"`` → seeds ``A`` to ``B - 1``."""
+    try:
+        lo, hi = (int(part) for part in text.split(":"))
+    except ValueError:
+        raise ArmrlError(f"--seeds {text}: expected A:B with whole numbers, e.g. 0:100") from None
+    if not 0 <= lo < hi <= 2**32:
+        raise ArmrlError(f"--seeds {text}: need 0 <= A < B <= 2^32")
+    return range(lo, hi)
+
+
+def run_seed(path: str, seed: int, overrides: dict) -> dict:
+    """Simulate one seed of a scenario file; return its summary (runs in a worker)."""
+    from armrl.scenario import load_scenario
+    from armrl.simulate import simulate
+
+    scenario = load_scenario(path, seed=seed, **overrides)
+    return simulate(scenario, progress=False).summary
+
+
+def _row(summary: dict) -> dict:
+    tr = summary["tracking"]
+    return {
+        "seed": summary["seed"],
+        "status": summary["status"],
+        "branch": summary["branch"],
+        "max_weight_error": summary["max_weight_error"],
+        "settle_time_s": tr["settle_time_s"],
+        "max_abs_error_after_settle_rad": tr["max_abs_error_after_settle_rad"],
+        "rms_error_rad": tr["rms_error_rad"],
+        "max_abs_error_after_probe_rad": tr["max_abs_error_after_probe_rad"],
+        "cost": summary["cost"],
+        "wall_time_s": summary["wall_time_s"],
+    }
+
+
+def _quantiles(values) -> dict | None:
+    v = np.array([x for x in values if x is not None], float)
+    if v.size == 0:
+        return None
+    qs = np.quantile(v, [0.0, 0.05, 0.25, 0.5, 0.75, 0.95, 1.0])
+    return dict(
+        zip(("min", "p5", "p25", "median", "p75", "p95", "max"), map(float, qs), strict=True)
+    )
+
+
+def summarize_sweep(rows: list[dict], requested: int) -> dict:
+    """Success rate (``ok`` and ``stabilizing``) and quantiles of the figures over seeds."""
+    good = [r for r in rows if r["status"] == "ok" and r["branch"] == "stabilizing"]
+    return {
+        "seeds_requested": requested,
+        "seeds_done": len(rows),
+        "ok": sum(r["status"] == "ok" for r in rows),
+        "stabilizing": sum(r["branch"] == "stabilizing" for r in rows),
+        "success_rate": len(good) / len(rows) if rows else None,
+        "failed_seeds": [r["seed"] for r in rows if r not in good],
+        "quantiles": {key: _quantiles(r[key] for r in rows) for key in COLUMNS[3:]},
+    }
+
+
+def _pending(seeds: range, folder: Path) -> list[int]:
+    return [s for s in seeds if not (folder / f"{s}.json").exists()]
+
+
+def _save_seed(folder: Path, summary: dict) -> None:
+    text = json.dumps(summary, indent=1, allow_nan=False, default=str)
+    _atomic_write(folder / f"{summary['seed']}.json", lambda fh: fh.write(text.encode()))
+
+
+def sweep(
+    path: str | Path,
+    seeds: range,
+    out: Path,
+    *,
+    workers: int = 2,
+    scheduler: str | None = None,
+    overrides: dict | None = None,
+    progress: bool | None = None,
+) -> dict:
+    """Run every seed not already done, then write ``sweep.csv`` and ``sweep_summary.json``.
+
+    Returns:
+        The contents of ``sweep_summary.json``.
+    """
+    from armrl.scenario import load_scenario
+
+    overrides = overrides or {}
+    load_scenario(path, **overrides)  # bad input fails here, before any file is written
+    folder = out / "seeds"
+    folder.mkdir(parents=True, exist_ok=True)
+    todo = _pending(seeds, folder)
+    show = progress if progress is not None else sys.stderr.isatty()
+    bar = None
+    if show and todo:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(seeds), initial=len(seeds) - len(todo), unit="seed", leave=False)
+    if todo:
+        if scheduler:
+            _run_dask(str(path), todo, overrides, folder, scheduler, bar)
+        else:
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                futures = [pool.submit(run_seed, str(path), s, overrides) for s in todo]
+                for future in as_completed(futures):
+                    _save_seed(folder, future.result())
+                    if bar is not None:
+                        bar.update(1)
+    if bar is not None:
+        bar.close()
+    rows = [_row(json.loads((folder / f"{s}.json").read_text())) for s in seeds]
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    _atomic_write(out / "sweep.csv", lambda fh: fh.write(buffer.getvalue().encode()))
+    summary = summarize_sweep(rows, len(seeds))
+    summary["scenario"] = str(path)
+    summary["overrides"] = overrides
+    text = json.dumps(summary, indent=2) + "\n"
+    _atomic_write(out / "sweep_summary.json", lambda fh: fh.write(text.encode()))
+    return summary
+
+
+def _run_dask(path, todo, overrides, folder, scheduler, bar) -> None:
+    try:
+        from dask.distributed import Client
+        from dask.distributed import as_completed as dask_completed
+    except ImportError:
+        raise ArmrlError("--scheduler needs Dask: pip install 'dask[distributed]'") from None
+    try:
+        client = Client(scheduler, timeout="10s")
+    except OSError as exc:
+        raise ArmrlError(f"--scheduler {scheduler}: cannot connect ({exc})") from exc
+    with client:
+        futures = [client.submit(run_seed, path, s, overrides, pure=False) for s in todo]
+        for future in dask_completed(futures):
+            _save_seed(folder, future.result())
+            if bar is not None:
+                bar.update(1)

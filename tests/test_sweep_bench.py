@@ -1,0 +1,82 @@
+"""Monte Carlo sweeps (local pool and Dask), their resumption, and the benchmark table."""
+
+import csv
+import json
+import subprocess
+import sys
+import time
+
+import pytest
+from conftest import SCENARIOS
+
+from armrl.bench import format_table, measure
+from armrl.scenario import load_scenario
+from armrl.sweep import sweep
+
+CASE1 = SCENARIOS / "paper_case1.toml"
+
+
+def _cli(*args):
+    return subprocess.run(
+        [sys.executable, "-m", "armrl.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+
+
+def test_sweep_of_6_seeds_with_2_workers_then_resumed(tmp_path):
+    out = tmp_path / "sweep"
+    first = _cli("sweep", CASE1, "--seeds", "0:6", "--workers", 2, "--out", out, "--duration", 3)
+    assert first.returncode == 0, first.stderr
+    rows = list(csv.DictReader((out / "sweep.csv").open()))
+    assert [int(r["seed"]) for r in rows] == list(range(6))
+    assert all(r["status"] == "ok" for r in rows)
+    summary = json.loads((out / "sweep_summary.json").read_text())
+    assert summary["seeds_done"] == 6 and summary["quantiles"]["max_weight_error"]["max"] > 0
+    stamps = {p.name: p.stat().st_mtime_ns for p in (out / "seeds").iterdir()}
+    start = time.perf_counter()
+    again = _cli("sweep", CASE1, "--seeds", "0:6", "--workers", 2, "--out", out, "--duration", 3)
+    assert again.returncode == 0 and time.perf_counter() - start < 5.0
+    assert stamps == {p.name: p.stat().st_mtime_ns for p in (out / "seeds").iterdir()}
+
+
+def test_interrupted_sweep_runs_only_the_missing_seeds(tmp_path):
+    out = tmp_path / "sweep"
+    sweep(CASE1, range(0, 3), out, workers=1, overrides={"duration": 0.5}, progress=False)
+    (out / "seeds" / "1.json").unlink()  # as if interrupted before seed 1 finished
+    kept = (out / "seeds" / "0.json").stat().st_mtime_ns
+    summary = sweep(CASE1, range(0, 4), out, workers=1, overrides={"duration": 0.5}, progress=False)
+    assert summary["seeds_done"] == 4 and (out / "seeds" / "1.json").exists()
+    assert (out / "seeds" / "0.json").stat().st_mtime_ns == kept
+
+
+def test_sweep_on_a_dask_cluster(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+    ) as cluster:
+        summary = sweep(
+            CASE1,
+            range(0, 2),
+            tmp_path / "d",
+            scheduler=cluster.scheduler_address,
+            overrides={"duration": 0.5},
+            progress=False,
+        )
+    assert summary["seeds_done"] == 2 and summary["ok"] == 2
+
+
+@pytest.mark.parametrize("seeds", ["5", "3:1", "a:b", "-1:4"])
+def test_bad_seed_ranges(tmp_path, seeds):
+    proc = _cli("sweep", CASE1, "--seeds", seeds, "--out", tmp_path / "s")
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
+    assert "--seeds" in proc.stderr and not (tmp_path / "s").exists()
+
+
+def test_bench_row_and_table():
+    row = measure("case 1", load_scenario(CASE1), run_seconds=0.5, steps=200)
+    assert row.dof == 2 and row.basis_size == 8 and row.step_p50_us > 0
+    assert row.step_p99_us >= row.step_p50_us and row.realtime_factor > 0
+    table = format_table([row])
+    assert "| case 1 | paper_arm | 2 | 8 | 30 (30/step) |" in table
