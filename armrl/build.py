@@ -213,6 +213,7 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
         actor=actor,
         trust_region=learning.extrapolation_range if scenario.mode == "default" else None,
         batch=learning.extrapolation_batch,
+        torque_limit=robot.effort if ctrl.anti_windup else None,
     )
     controller.setup = Setup(
         initial_critic_weights=wc0,

@@ -43,6 +43,11 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--live", action="store_true", help="stream the run to a live Meshcat viewer (127.0.0.1)"
     )
+    cmp = sub.add_parser("compare", help="the paper's controller against three baselines")
+    cmp.add_argument("scenario", help="scenario TOML file")
+    cmp.add_argument("--out", required=True, help="output folder")
+    cmp.add_argument("--seed", type=int, help="seed (overrides the file)")
+    cmp.add_argument("--duration", type=float, help="simulated time [s] (overrides the file)")
     sw = sub.add_parser("sweep", help="one run per seed, in parallel; resumable")
     sw.add_argument("scenario", help="scenario TOML file")
     sw.add_argument("--seeds", required=True, help="A:B, seeds A to B-1")
@@ -154,6 +159,42 @@ def _write_playback(result, scenario, path: Path) -> str | None:
     return None
 
 
+def _compare(args) -> int:
+    import json
+
+    import matplotlib.pyplot as plt
+
+    from armrl.compare import compare, error_figure
+    from armrl.scenario import load_scenario
+
+    overrides = {k: getattr(args, k) for k in ("seed", "duration") if getattr(args, k) is not None}
+    scenario = load_scenario(args.scenario, **overrides)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ArmrlError(f"--out {out}: exists and is not a folder; choose another path")
+    runs = compare(scenario)
+    stage = _stage(out)
+    try:
+        rows = [run.row for run in runs]
+        (stage / "compare.json").write_text(json.dumps(rows, indent=2) + "\n")
+        fig = error_figure(runs, scenario.name)
+        fig.savefig(stage / "compare_errors.png", dpi=110)
+        plt.close(fig)
+        _publish(stage, out)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    header = ("controller", "status", "cost J", "RMS e [rad]", "peak τ [N m]")
+    print(f"{header[0]:16s} {header[1]:9s} {header[2]:>12s} {header[3]:>12s} {header[4]:>13s}")
+    for r in rows:
+        print(
+            f"{r['controller']:16s} {r['status']:9s} {r['cost']:12.5g} "
+            f"{r['rms_error_rad']:12.4g} {r['peak_torque_Nm']:13.4g}"
+        )
+    print(f"  {out}/compare.json, {out}/compare_errors.png")
+    return 0
+
+
 def _sweep(args) -> int:
     from armrl.sweep import parse_seeds, sweep
 
@@ -238,6 +279,8 @@ def main(argv: list[str] | None = None) -> int:
             return _bench(args)
         if args.command == "sweep":
             return _sweep(args)
+        if args.command == "compare":
+            return _compare(args)
     except ArmrlError as exc:
         print(f"armrl: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -6,6 +6,7 @@ log rate, each ``(T, ·)`` with ``T`` samples.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import tempfile
@@ -136,6 +137,31 @@ class Result:
         return {key: getattr(self, key) for key in SERIES}
 
 
+def versions() -> dict:
+    """Versions of armrl and of the libraries that decide a run's numbers."""
+    import numba
+    import pinocchio
+
+    import armrl
+
+    return {
+        "armrl": armrl.__version__,
+        "pinocchio": pinocchio.__version__,
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+    }
+
+
+def scenario_hash(scenario) -> str:
+    """SHA-256 of the resolved scenario.
+
+    Every value after defaults and overrides counts; the name of the file it came from does not.
+    """
+    resolved = {k: v for k, v in scenario.to_dict().items() if k != "source"}
+    text = json.dumps(resolved, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
 def tracking_metrics(log: RunLog, probe_until: float | None) -> dict:
     """Tracking figures from the per-step errors.
 
@@ -214,6 +240,8 @@ def summarize(scenario, controller, log: RunLog, status, message, condition, per
     return {
         "scenario": scenario.name,
         "scenario_file": scenario.source,
+        "scenario_hash": scenario_hash(scenario),
+        "versions": versions(),
         "robot": scenario.robot,
         "lock": list(scenario.lock),
         "seed": scenario.seed,
@@ -290,6 +318,26 @@ def current_umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+def check_expectations(expect: dict, summary: dict) -> dict | None:
+    """Compare a run with the bounds its scenario states (``[expect]``).
+
+    Returns ``{"holds": bool, key: {"bound", "value", "holds"}}``, or None without bounds.
+    """
+    if not expect:
+        return None
+    out, holds = {}, True
+    for key, bound in expect.items():
+        if key == "status":
+            value, ok = summary["status"], summary["status"] == bound
+        else:
+            value = summary["tracking"].get(key)
+            ok = value is not None and value <= bound
+        out[key] = {"bound": bound, "value": value, "holds": ok}
+        holds = holds and ok
+    out["holds"] = holds
+    return out
 
 
 def _atomic_write(path: Path, write) -> None:

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from armrl.errors import ArmrlError, ScenarioError
+from armrl.faults import FaultSpec
 from armrl.robot import Robot, load_robot
 
 MODES = ("default", "paper")
@@ -120,6 +121,8 @@ class ControllerSpec:
         gamma1: ``Γ1`` diagonal ``(n,)`` [N m]; or ``gamma1_per_inertia`` ``g``: ``Γ1_j = g m_j``.
         zeta1, zeta2: bounds for the gain condition (27) [N m], [N m/s]; None derives them from
             the disturbance.
+        anti_windup: clip the torque at the model's effort limits and hold RISE's integral on
+            the joints that saturate.
     """
 
     lambda1: np.ndarray
@@ -128,6 +131,7 @@ class ControllerSpec:
     gamma1: np.ndarray
     zeta1: float | None = None
     zeta2: float | None = None
+    anti_windup: bool = False
 
 
 @dataclass(frozen=True)
@@ -221,6 +225,8 @@ class Scenario:
     uncertainty: UncertaintySpec
     n: int = field(default=0)
     lock: tuple[str, ...] = ()
+    faults: FaultSpec = field(default_factory=FaultSpec)
+    expect: dict = field(default_factory=dict)
 
     def with_overrides(self, **overrides) -> Scenario:
         """A copy with top-level fields replaced (``seed``, ``duration``, ``mode``), re-checked."""
@@ -410,6 +416,8 @@ def scenario_from_dict(
         "learning",
         "probe",
         "uncertainty",
+        "faults",
+        "expect",
     }
     known_top = {"name", "robot", "lock", "duration", "seed", "mode", *sections}
     got = {k: top.pop(k) for k in list(top) if k in known_top}
@@ -448,6 +456,8 @@ def scenario_from_dict(
         learning = dataclasses.replace(learning, exact_weights=exact)
     probe = _probe(rd, got.get("probe", {}))
     uncertainty = _uncertainty(rd, got.get("uncertainty", {}), n)
+    faults = _faults(rd, got.get("faults", {}))
+    expect = _expect(rd, got.get("expect", {}))
     return Scenario(
         name=name,
         source=source,
@@ -467,6 +477,8 @@ def scenario_from_dict(
         probe=probe,
         uncertainty=uncertainty,
         n=n,
+        faults=faults,
+        expect=expect,
     )
 
 
@@ -717,6 +729,7 @@ def _controller(rd: _Reader, value, robot: Robot, reference: ReferenceSpec) -> C
             "gamma1_per_inertia": lambda k, v: rd.number(k, v, positive=True),
             "zeta1": lambda k, v: rd.number(k, v, nonnegative=True),
             "zeta2": lambda k, v: rd.number(k, v, nonnegative=True),
+            "anti_windup": rd.boolean,
         },
     )
     for plain, scaled in (("ks", "rise_bandwidth"), ("gamma1", "gamma1_per_inertia")):
@@ -808,6 +821,39 @@ def _learning(rd: _Reader, value, robot: Robot, reference) -> LearningSpec:
     return LearningSpec(basis=basis, **got)
 
 
+def _faults(rd: _Reader, value) -> FaultSpec:
+    nonneg = lambda k, v: rd.number(k, v, nonnegative=True)  # noqa: E731
+    got = _pop_all(
+        rd,
+        "faults",
+        value,
+        {
+            "sensor_noise_q": nonneg,
+            "sensor_noise_dq": nonneg,
+            "torque_saturation": rd.boolean,
+            "payload_mass": nonneg,
+            "payload_time": nonneg,
+            "actuator_delay_steps": lambda k, v: rd.integer(k, v, low=0, high=1000),
+        },
+    )
+    return FaultSpec(**got)
+
+
+EXPECTABLE = (
+    "settle_time_s",
+    "max_abs_error_after_settle_rad",
+    "rms_error_rad",
+    "max_abs_error_after_probe_rad",
+    "max_abs_error_rad",
+)
+
+
+def _expect(rd: _Reader, value) -> dict:
+    spec = {key: (lambda k, v: rd.number(k, v, nonnegative=True)) for key in EXPECTABLE}
+    spec["status"] = lambda k, v: rd.choice(k, v, ("ok", "diverged"))
+    return _pop_all(rd, "expect", value, spec)
+
+
 def _probe(rd: _Reader, value) -> ProbeSpec:
     got = _pop_all(
         rd,
@@ -839,6 +885,47 @@ def _uncertainty(rd: _Reader, value, n: int) -> UncertaintySpec:
     return UncertaintySpec(**got)
 
 
+def _absolute_robot(data: dict, folder: Path) -> dict:
+    robot = data.get("robot")
+    if isinstance(robot, str) and ("/" in robot or robot.endswith(".urdf")):
+        candidate = Path(robot)
+        data["robot"] = str(
+            candidate if candidate.is_absolute() else (folder / candidate).resolve()
+        )
+    return data
+
+
+def _merge(base: dict, child: dict) -> dict:
+    out = dict(base)
+    for key, value in child.items():
+        out[key] = (
+            _merge(out[key], value)
+            if isinstance(value, dict) and isinstance(out.get(key), dict)
+            else value
+        )
+    return out
+
+
+def _extend(data: dict, path: Path, seen: tuple) -> dict:
+    """``extends = "other.toml"``: the other file's tables, with this file's keys on top."""
+    if "extends" not in data:
+        return data
+    base_path = data.pop("extends")
+    if not isinstance(base_path, str):
+        raise ScenarioError(str(path), "extends", f"must be a file name, got {base_path!r}")
+    full = (path.parent / base_path).resolve()
+    if full in seen:
+        raise ScenarioError(str(path), "extends", f"{base_path} extends itself, in a loop")
+    try:
+        base = tomllib.loads(full.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ScenarioError(str(path), "extends", f"no such scenario file {full}") from None
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ScenarioError(str(path), "extends", f"{full} cannot be read ({exc})") from exc
+    base = _absolute_robot(_extend(base, full, (*seen, full)), full.parent)
+    return _merge(base, _absolute_robot(data, path.parent))
+
+
 def load_scenario(path: str | Path, **overrides) -> Scenario:
     """Read and validate a scenario TOML file.
 
@@ -862,6 +949,7 @@ def load_scenario(path: str | Path, **overrides) -> Scenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(source, "", f"not valid TOML ({exc})") from exc
+    data = _extend(data, path, seen=(path.resolve(),))
     robot = overrides.pop("robot", None)
     if robot is not None:
         robot = str(robot)

@@ -20,8 +20,9 @@ import pinocchio as pin
 from armrl.build import build_controller, initial_state, make_disturbance
 from armrl.controllers.adp_rise import AdpRiseController
 from armrl.controllers.rise import gain_condition
+from armrl.faults import Faults
 from armrl.integrators import rk4_combine, rk4_stage
-from armrl.results import Result, RunLog, summarize
+from armrl.results import Result, RunLog, check_expectations, summarize
 from armrl.scenario import Scenario, scenario_robot
 
 
@@ -133,6 +134,7 @@ def simulate(
     period = substeps * sim.dt
     steps = int(np.floor(scenario.duration / period + 1e-9))
     log = RunLog(steps, round(sim.controller_rate / sim.log_rate), n, controller.basis.size, period)
+    faults = Faults(scenario.faults, plant, scenario.seed, period) if scenario.faults.any else None
     show = progress if progress is not None else (sys.stderr.isatty() and scenario.duration > 10)
     bar = None
     if show:
@@ -141,7 +143,7 @@ def simulate(
         bar = tqdm(total=steps, unit="step", desc=scenario.name, mininterval=0.5, leave=False)
     with np.errstate(over="ignore", invalid="ignore"):  # a diverging state is caught in the loop
         done, status, message = _loop(
-            scenario, controller, plant, log, steps, substeps, bar, on_sample
+            scenario, controller, plant, log, steps, substeps, bar, on_sample, faults
         )
     if bar is not None:
         bar.close()
@@ -153,11 +155,14 @@ def simulate(
         else {"holds": None, "note": "no bounds stated for a custom disturbance"}
     )
     summary = summarize(scenario, controller, log, status, message, condition, period, wall0)
+    clipped = getattr(controller, "clipped_steps", 0)
+    summary["faults"] = faults.report(clipped) if faults is not None else None
+    summary["expectations"] = check_expectations(scenario.expect, summary)
     return Result(summary=summary, **log.arrays())
 
 
 def _loop(
-    scenario, controller, plant, log, steps, substeps, bar, on_sample
+    scenario, controller, plant, log, steps, substeps, bar, on_sample, faults
 ) -> tuple[int, str, str]:
     """Step controller and plant ``steps`` times; return ``(steps done, status, message)``."""
     sim = scenario.simulation
@@ -169,7 +174,10 @@ def _loop(
     q, dq = initial_state(scenario)
     for k in range(steps):
         t = k * period
-        tau = controller.step(t, q, dq)
+        if faults is None:
+            tau = controller.step(t, q, dq)
+        else:
+            tau = faults.actuate(t, controller.step(t, *faults.measure(q, dq)))
         rec = controller.last
         log.fast(k, rec)
         if k % log.log_every == 0:

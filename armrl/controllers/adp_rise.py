@@ -65,6 +65,8 @@ class AdpRiseController:
             grows like ``|x|²`` and, where ``δ < 0``, drives ``Ŵa`` away from ``Ŵc``.
         learn: update the weights (False freezes them).
         actor: apply the actor's input (False gives RISE alone).
+        torque_limit: ``(n,)`` [N m]; where given, the torque is clipped to it and RISE's
+            integral holds on the joints that saturate (anti-windup).
         trust_region: half-widths ``(e [rad], s [rad/s])``; where given, the measured state
             enters the learning laws only while every ``|e_i|`` and ``|s_i|`` lies within them.
             Far outside (the initial transient, with ``|s|`` in the tens), its Bellman error is
@@ -89,6 +91,7 @@ class AdpRiseController:
         actor: bool = True,
         trust_region: tuple[float, float] | None = None,
         batch: int = 30,
+        torque_limit: np.ndarray | None = None,
     ):
         self.robot = robot
         self.reference = reference
@@ -105,6 +108,8 @@ class AdpRiseController:
         self.learn = learn
         self.actor = actor
         self.trust_region = trust_region
+        self.torque_limit = torque_limit
+        self.clipped_steps = 0  # steps whose torque the limit clipped
         self._half = np.array(trust_region if trust_region is not None else (np.inf, np.inf))
         self.last: StepRecord | None = None
         N = basis.size  # noqa: N806
@@ -181,5 +186,12 @@ class AdpRiseController:
             )
         u = u_actor + self.probe(t) if self.probe is not None else u_actor
         tau = eps_hat - u
+        if self.torque_limit is not None:
+            clipped = np.clip(tau, -self.torque_limit, self.torque_limit)
+            saturated = clipped != tau
+            if saturated.any():
+                self.rise.hold(saturated)
+                self.clipped_steps += 1
+                tau = clipped
         self.last = StepRecord(e, s, q_ref, eps_hat, u_actor, u, tau, delta0)
         return tau

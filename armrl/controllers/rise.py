@@ -62,12 +62,20 @@ class Rise:
         self._s0: np.ndarray | None = None
         self.rho: np.ndarray | None = None
 
+    def hold(self, joints: np.ndarray) -> None:
+        """Undo the last step of ``ρ`` on ``joints`` (a mask).
+
+        Conditional integration: the integral does not wind up while those joints saturate.
+        """
+        self.rho = np.where(joints, self._rho_before, self.rho)
+
     def estimate(self, s: np.ndarray, dt: float) -> np.ndarray:
         """Return ``ε̂`` ``(n,)`` for the current ``s``, then advance ``ρ`` by ``dt`` [s]."""
         if self._s0 is None:
             self._s0 = s.copy()
             self.rho = np.zeros_like(s)
         eps_hat = self._k1 * (s - self._s0) + self.rho
+        self._rho_before = self.rho
         if dt != self._dt:  # dt-scaled gains, reused while dt stays the same
             self._dt, self._a, self._b = dt, dt * self._k1_lambda2, dt * self.gains.gamma1
         self.rho = self.rho + (self._a * s + self._b * np.sign(s))

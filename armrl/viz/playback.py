@@ -7,7 +7,9 @@ page that ``armrl run`` writes as ``playback.html``.
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+from pathlib import Path
 
 import meshcat
 import meshcat.geometry as mg
@@ -60,8 +62,9 @@ def visual_model(robot: Robot) -> pin.GeometryModel:
         PlaybackUnavailable: a mesh cannot be found or read.
     """
     dirs = [str(p) for p in robot.source.package_dirs]
+    _check_meshes(robot)
     try:
-        return pin.buildGeomFromUrdfString(
+        geometry = pin.buildGeomFromUrdfString(
             robot.model, robot.xml, pin.GeometryType.VISUAL, package_dirs=dirs
         )
     except (RuntimeError, ValueError, OSError) as exc:
@@ -69,6 +72,34 @@ def visual_model(robot: Robot) -> pin.GeometryModel:
         raise PlaybackUnavailable(
             f"the visual geometry of {robot.source.urdf} cannot be loaded ({first})"
         ) from exc
+    return geometry
+
+
+def _check_meshes(robot: Robot) -> None:
+    """Check that every mesh of the URDF exists inside the robot's package folders.
+
+    It runs before any mesh is read, so a URDF cannot make armrl open a file elsewhere.
+    """
+    roots = [Path(d).resolve() for d in robot.source.package_dirs]
+    for mesh in ET.fromstring(robot.xml).iter("mesh"):
+        name = mesh.get("filename", "")
+        if name.startswith("package://"):
+            candidates = [root / name.removeprefix("package://") for root in roots]
+        else:
+            rel = Path(name.removeprefix("file://"))
+            candidates = [rel if rel.is_absolute() else robot.source.urdf.parent / rel]
+        inside = [
+            c.resolve()
+            for c in candidates
+            if any(c.resolve().is_relative_to(root) for root in roots)
+        ]
+        if not inside:
+            raise PlaybackUnavailable(
+                f"mesh {name} of {robot.source.urdf} lies outside the robot's package folders "
+                f"({', '.join(map(str, roots))}); armrl reads no file outside them"
+            )
+        if not any(c.is_file() for c in inside):
+            raise PlaybackUnavailable(f"mesh {name} of {robot.source.urdf} not found")
 
 
 def end_effector_frame(robot: Robot) -> int:

@@ -1,0 +1,105 @@
+"""Faults injected between the plant and the controller, and in the plant itself.
+
+Sensor noise on the measured ``q`` and ``q̇`` (Gaussian, seeded), a delay of whole controller
+samples on the torque, saturation at the URDF's effort limits, and a payload added to the last
+link at a given time. The controller sees only the corrupted measurements; it is not told.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+STREAM_NOISE = 5
+
+
+@dataclass(frozen=True)
+class FaultSpec:
+    """What goes wrong in a run.
+
+    Attributes:
+        sensor_noise_q: standard deviation of the noise on each measured ``q_j`` [rad or m].
+        sensor_noise_dq: standard deviation on each measured ``q̇_j`` [rad/s or m/s].
+        torque_saturation: clip the applied torque to the URDF's effort limits.
+        payload_mass: mass added to the last link, at its joint's origin [kg].
+        payload_time: when the payload is added [s].
+        actuator_delay_steps: controller samples between computing a torque and applying it.
+    """
+
+    sensor_noise_q: float = 0.0
+    sensor_noise_dq: float = 0.0
+    torque_saturation: bool = False
+    payload_mass: float = 0.0
+    payload_time: float = 0.0
+    actuator_delay_steps: int = 0
+
+    @property
+    def any(self) -> bool:
+        """Whether any fault is configured."""
+        return bool(
+            self.sensor_noise_q
+            or self.sensor_noise_dq
+            or self.torque_saturation
+            or self.payload_mass
+            or self.actuator_delay_steps
+        )
+
+
+class Faults:
+    """The faults of one run, applied step by step by the simulator."""
+
+    def __init__(self, spec: FaultSpec, plant, seed: int, period: float):
+        self.spec = spec
+        self.plant = plant
+        self.period = period  # [s]
+        n = plant.robot.nv
+        self._rng = np.random.default_rng([seed, STREAM_NOISE])
+        self._queue = deque([np.zeros(n)] * spec.actuator_delay_steps)
+        self._limit = plant.robot.effort
+        self._payload_due = spec.payload_mass > 0
+        self.saturated_steps = 0
+
+    def measure(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """What the sensors report for the true ``(q, q̇)``."""
+        s = self.spec
+        if s.sensor_noise_q:
+            q = q + self._rng.normal(0.0, s.sensor_noise_q, q.shape)
+        if s.sensor_noise_dq:
+            dq = dq + self._rng.normal(0.0, s.sensor_noise_dq, dq.shape)
+        return q, dq
+
+    def actuate(self, t: float, tau: np.ndarray) -> np.ndarray:
+        """The torque the actuators apply at ``t`` [s] when the controller asks for ``tau``."""
+        if self._payload_due and t >= self.spec.payload_time:
+            add_payload(self.plant.robot.model, self.spec.payload_mass)
+            self._payload_due = False
+        if self.spec.actuator_delay_steps:
+            self._queue.append(tau)
+            tau = self._queue.popleft()
+        if self.spec.torque_saturation:
+            clipped = np.clip(tau, -self._limit, self._limit)
+            self.saturated_steps += bool(np.any(clipped != tau))
+            tau = clipped
+        return tau
+
+    def report(self, controller_clipped_steps: int = 0) -> dict:
+        """The faults and how long the torque saturated [s], for the summary.
+
+        ``saturation_time_s`` counts the steps the actuators clipped the torque, and those in
+        which the controller clipped it itself (anti-windup).
+        """
+        return {
+            **{k: getattr(self.spec, k) for k in FaultSpec.__dataclass_fields__},
+            "saturation_time_s": (self.saturated_steps + controller_clipped_steps) * self.period,
+        }
+
+
+def add_payload(model: pin.Model, mass: float) -> None:
+    """Add a point-like ``mass`` [kg] to the last body of ``model``, at its joint's origin."""
+    body = model.njoints - 1
+    model.inertias[body] = model.inertias[body] + pin.Inertia(
+        mass, np.zeros(3), 1e-6 * mass * np.eye(3)
+    )

@@ -1,0 +1,136 @@
+"""Faults (shipped examples and others like them), baselines, and reproducibility."""
+
+import dataclasses
+import hashlib
+import json
+import subprocess
+import sys
+
+import pytest
+from conftest import SCENARIOS
+
+import armrl
+from armrl.compare import CONTROLLERS, compare
+from armrl.faults import FaultSpec
+
+FAULTS = sorted((SCENARIOS / "faults").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", FAULTS, ids=[p.stem for p in FAULTS])
+def test_shipped_fault_scenarios_hold_what_their_files_state(path):
+    scenario = armrl.load_scenario(path)
+    assert scenario.expect, f"{path.name} states no bounds"
+    s = armrl.simulate(scenario, progress=False).summary
+    assert s["status"] == "ok", s["message"]
+    assert s["expectations"]["holds"], s["expectations"]
+
+
+def test_five_kinds_of_fault_are_shipped():
+    names = {p.stem for p in FAULTS}
+    assert {
+        "sensor_noise",
+        "torque_saturation",
+        "payload",
+        "model_error",
+        "actuator_delay",
+    } <= names
+
+
+@pytest.mark.parametrize(
+    "faults",
+    [
+        FaultSpec(sensor_noise_q=0.002, sensor_noise_dq=0.02),
+        FaultSpec(actuator_delay_steps=2),
+        FaultSpec(payload_mass=0.5, payload_time=5.0),
+        FaultSpec(
+            sensor_noise_q=0.0005, actuator_delay_steps=1, payload_mass=0.3, payload_time=8.0
+        ),
+    ],
+    ids=["more noise", "two-sample delay", "lighter payload sooner", "combined"],
+)
+def test_faults_not_shipped_behave_the_same(faults):
+    base = armrl.load_scenario(SCENARIOS / "faults" / "sensor_noise.toml", seed=7, duration=15.0)
+    s = armrl.simulate(dataclasses.replace(base, faults=faults), progress=False).summary
+    assert s["status"] == "ok", s["message"]
+    assert s["tracking"]["settle_time_s"] is not None and s["tracking"]["settle_time_s"] < 10.0
+    assert s["tracking"]["max_abs_error_after_settle_rad"] <= 0.05
+
+
+def test_saturation_without_anti_windup_is_reported_as_it_goes():
+    sc = armrl.load_scenario(SCENARIOS / "faults" / "torque_saturation.toml", duration=8.0)
+    plain = dataclasses.replace(
+        sc, controller=dataclasses.replace(sc.controller, anti_windup=False)
+    )
+    s = armrl.simulate(plain, progress=False).summary
+    assert s["faults"]["saturation_time_s"] > 0
+    assert s["expectations"]["holds"] is False  # RISE's integral winds up: a finding, kept visible
+
+
+def test_compare_has_all_four_controllers_with_their_cost():
+    scenario = armrl.load_scenario(SCENARIOS / "paper_case1.toml", duration=4.0)
+    rows = [run.row for run in compare(scenario)]
+    assert [r["controller"] for r in rows] == list(CONTROLLERS)
+    for r in rows:
+        assert r["status"] == "ok" and r["cost"] > 0 and r["peak_torque_Nm"] > 0
+        assert r["rms_error_rad"] > 0
+
+
+def test_compare_cli_writes_json_and_figure(tmp_path):
+    out = tmp_path / "cmp"
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "armrl.cli",
+            "compare",
+            str(SCENARIOS / "paper_case1.toml"),
+            "--out",
+            str(out),
+            "--duration",
+            "2",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    rows = json.loads((out / "compare.json").read_text())
+    assert {r["controller"] for r in rows} == set(CONTROLLERS)
+    assert all(
+        {"cost", "rms_error_rad", "max_abs_error_after_settle_rad", "peak_torque_Nm", "status"}
+        <= r.keys()
+        for r in rows
+    )
+    assert (out / "compare_errors.png").stat().st_size > 10_000
+
+
+def test_same_scenario_and_seed_give_identical_result_files(tmp_path):
+    digests = []
+    for k in range(2):
+        out = tmp_path / f"run{k}"
+        proc = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "armrl.cli",
+                "run",
+                str(SCENARIOS / "paper_case2.toml"),
+                "--out",
+                str(out),
+                "--duration",
+                "2",
+                "--seed",
+                "3",
+                "--no-figures",
+                "--no-html",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+        assert proc.returncode == 0, proc.stderr
+        digests.append(hashlib.sha256((out / "result.npz").read_bytes()).hexdigest())
+        summary = json.loads((out / "summary.json").read_text())
+        assert {"armrl", "pinocchio", "numpy"} <= summary["versions"].keys()
+        assert len(summary["scenario_hash"]) == 64
+    assert digests[0] == digests[1]
