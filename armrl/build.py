@@ -164,9 +164,8 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
         wc0 = learning.initial_weights.copy()
         wa0 = learning.initial_weights.copy()
     else:
-        unit = 1.0 if scale is None else scale  # with normalisation, drawn for W / d
-        wc0 = unit * gen.uniform(*learning.initial_weight_range, size=N)
-        wa0 = unit * gen.uniform(*learning.initial_weight_range, size=N)
+        wc0 = gen.uniform(*learning.initial_weight_range, size=N)
+        wa0 = gen.uniform(*learning.initial_weight_range, size=N)
 
     extrapolation, warm = None, None
     wc, wa = wc0, wa0
@@ -192,6 +191,7 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
         gamma0=learning.gamma0,
         phi1=learning.phi1,
         extrapolation_weight=learning.extrapolation_weight,
+        projection_margin=learning.projection_margin if scenario.mode == "default" else 0.0,
     )
     sim = scenario.simulation
     probe = None
@@ -214,6 +214,7 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
         trust_region=learning.extrapolation_range if scenario.mode == "default" else None,
         batch=learning.extrapolation_batch,
         torque_limit=robot.effort if ctrl.anti_windup else None,
+        deploy_tolerance=learning.deploy_tolerance if scenario.mode == "default" else None,
     )
     controller.setup = Setup(
         initial_critic_weights=wc0,

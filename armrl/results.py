@@ -269,6 +269,7 @@ def summarize(scenario, controller, log: RunLog, status, message, condition, per
             "adjustment": setup.warm_start,
         },
         "extrapolation_points": setup.extrapolation_points,
+        "actor_deployed_at_s": getattr(controller, "deployed_at", None),
         "covariance_resets": learner.resets,
         "rise_gain_condition": condition,
         "tracking": tracking,

@@ -155,8 +155,12 @@ class LearningSpec:
             [N m s/rad], a number or one per joint ``(n,)``; a scenario may give
             ``warm_start_bandwidth`` ``ω0`` [1/s] instead, for ``k0_j = ω0 m_j``.
         check_points: number of states the learned branch is checked at.
+        projection_margin: ``μ``: project the actor's weights so that its policy removes at least
+            ``μ sᵀ R⁻¹ s`` of energy at the states used (default mode); 0: no projection.
+        deploy_tolerance: apply the actor's input only once the weights solve the HJB at the
+            extrapolation states to within this relative Bellman error (default mode).
         normalize: run the laws for the basis scaled to unit RMS over the sampled states
-            (``Γ(0)``, ``φ1`` and random initial weights then refer to the scaled basis).
+            (``Γ(0)`` and ``φ1`` then refer to the scaled basis; initial weights do not).
     """
 
     basis: Any
@@ -176,6 +180,8 @@ class LearningSpec:
     warm_start_gain: float | np.ndarray = 1.0
     check_points: int = 200
     normalize: bool = False
+    deploy_tolerance: float | None = None
+    projection_margin: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -801,6 +807,8 @@ def _learning(rd: _Reader, value, robot: Robot, reference) -> LearningSpec:
             "warm_start_bandwidth": lambda k, v: rd.number(k, v, positive=True),
             "check_points": lambda k, v: rd.integer(k, v, low=1, high=100_000),
             "normalize": rd.boolean,
+            "deploy_tolerance": lambda k, v: rd.number(k, v, positive=True),
+            "projection_margin": lambda k, v: rd.number(k, v, nonnegative=True),
         },
     )
     for key in ("kc", "nu", "ka1", "ka2", "gamma0", "phi1"):

@@ -54,7 +54,7 @@ def test_ground_truth_scenario_follows_the_robot():
     assert np.all(sc.controller.ks > -1.0)
 
 
-@pytest.mark.parametrize("robot", ["ur5"])
+@pytest.mark.parametrize("robot", ["ur5", "panda"])
 def test_ground_truth_learns_the_exact_weights(robot):
     sc = armrl.load_scenario(SCENARIOS / "ground_truth.toml", robot=robot)
     s = armrl.simulate(sc, progress=False).summary

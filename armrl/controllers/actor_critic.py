@@ -36,6 +36,8 @@ class LearningGains:
         gamma0: ``Γ(0)``, ``(N, N)``, symmetric positive definite.
         phi1: covariance-resetting threshold on ``λmin(Γ)``.
         extrapolation_weight: total weight of the extrapolation states against the measured one.
+        projection_margin: ``μ > 0`` keeps the actor's policy dissipative at the states used:
+            ``sᵀ û ≤ -μ sᵀ R⁻¹ s`` (a projection of ``Ŵa``, after Bhasin et al. 2013); 0: off.
     """
 
     kc: float
@@ -45,6 +47,7 @@ class LearningGains:
     gamma0: np.ndarray
     phi1: float
     extrapolation_weight: float = 1.0
+    projection_margin: float = 0.0
 
 
 class ActorCritic:
@@ -71,6 +74,7 @@ class ActorCritic:
         self.scale = np.ones(self.Wc.size) if scale is None else np.asarray(scale, float)
         self._gamma0_inv = np.linalg.inv(gains.gamma0)
         self.resets = 0
+        self.worst_relative_error = np.inf  # of the last step's extrapolation states
         self.reset_covariance()
 
     def reset_covariance(self) -> None:
@@ -92,6 +96,8 @@ class ActorCritic:
         weights: np.ndarray,
         actor_weights: np.ndarray | None = None,
         rows: np.ndarray | None = None,
+        pa: np.ndarray | None = None,
+        pb: np.ndarray | None = None,
     ) -> float:
         """Advance the weights by ``dt`` [s] from the Bellman terms of ``K`` states.
 
@@ -104,12 +110,15 @@ class ActorCritic:
             actor_weights: ``w_k`` of the actor's gradient term ``(K,)``; None uses ``weights``.
             rows: the states that take part in this step (indices, the first one's Bellman
                 error is returned); None: all ``K``.
+            pa: ``D R⁻¹ s`` ``(K, N)`` of the states, for the projection of the actor's weights
+                (``gains.projection_margin > 0``).
+            pb: ``sᵀ R⁻¹ s`` ``(K,)`` of the states, for the same.
 
         Returns:
             The Bellman error at the first state of ``rows``, before the step.
         """
         g = self.gains
-        delta0, reset = learn_step(
+        delta0, reset, self.worst_relative_error = learn_step(
             phi,
             G,
             r,
@@ -128,6 +137,9 @@ class ActorCritic:
             1.0 / g.phi1,
             self.scale,
             np.arange(len(r)) if rows is None else rows,
+            np.zeros_like(phi) if pa is None else pa,
+            np.zeros(len(r)) if pb is None else pb,
+            g.projection_margin,
         )
         self.resets += int(reset)
         return float(delta0)

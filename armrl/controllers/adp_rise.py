@@ -65,6 +65,9 @@ class AdpRiseController:
             grows like ``|x|²`` and, where ``δ < 0``, drives ``Ŵa`` away from ``Ŵc``.
         learn: update the weights (False freezes them).
         actor: apply the actor's input (False gives RISE alone).
+        deploy_tolerance: where given, the actor's input is applied only while the weights
+            solve the HJB at every extrapolation state (over the last full turn of batches) to
+            within this Bellman error relative to the running cost; until then RISE acts alone.
         torque_limit: ``(n,)`` [N m]; where given, the torque is clipped to it and RISE's
             integral holds on the joints that saturate (anti-windup).
         trust_region: half-widths ``(e [rad], s [rad/s])``; where given, the measured state
@@ -92,6 +95,7 @@ class AdpRiseController:
         trust_region: tuple[float, float] | None = None,
         batch: int = 30,
         torque_limit: np.ndarray | None = None,
+        deploy_tolerance: float | None = None,
     ):
         self.robot = robot
         self.reference = reference
@@ -121,13 +125,20 @@ class AdpRiseController:
             [[0] + [1 + (m * b + j) % k for j in range(b if k else 0)] for m in range(windows)]
         )
         self._step = 0
+        self.deploy_tolerance = deploy_tolerance
+        self._turn = np.full(self._windows.shape[0], np.inf)  # worst error of each batch
+        # [s] when the actor's input was first applied (None: not yet, or never)
+        self.deployed_at: float | None = 0.0 if deploy_tolerance is None and actor else None
         # Row 0 holds the measured state, rows 1.. the fixed extrapolation states.
         self._phi = np.zeros((k + 1, N))
         self._G = np.zeros((k + 1, N, N))
+        self._pa = np.zeros((k + 1, N))
+        self._pb = np.zeros(k + 1)
         self._r = np.zeros(k + 1)
         self._w = np.ones(k + 1)
         self._w_actor = None
         if extrapolation is not None:
+            self._pa[1:], self._pb[1:] = extrapolation.pa, extrapolation.pb
             self._phi[1:], self._G[1:], self._r[1:] = (
                 extrapolation.phi,
                 extrapolation.G,
@@ -171,15 +182,32 @@ class AdpRiseController:
             self._w,
             1.0,
             self._half,
+            self._pa,
+            self._pb,
         )
         if not self.actor:
             u_actor[:] = 0.0
-        rows = self._windows[self._step % self._windows.shape[0]]
+        window = self._step % self._windows.shape[0]
+        rows = self._windows[window]
         self._step += 1
         if self.learn:
             delta0 = lc.update(
-                self.period, self._phi, self._G, self._r, self._w, self._w_actor, rows
+                self.period,
+                self._phi,
+                self._G,
+                self._r,
+                self._w,
+                self._w_actor,
+                rows,
+                self._pa,
+                self._pb,
             )
+            self._turn[window] = lc.worst_relative_error
+        if self.deploy_tolerance is not None and self.actor:
+            if self._turn.max() > self.deploy_tolerance:
+                u_actor[:] = 0.0
+            elif self.deployed_at is None:
+                self.deployed_at = t
         else:
             delta0 = float(
                 bellman_errors(self._phi, self._G, self._r, lc.Wc, lc.Wa, rows[:1])[1][0]

@@ -31,6 +31,8 @@ class BellmanTerms:
         r: ``½ xᵀ Q x``, ``(K,)``.
         x: ``[e, s]`` of each state, ``(K, 2n)``.
         values: ``ψ`` at each state, ``(K, N)``.
+        pa: ``D R⁻¹ s`` at each state, ``(K, N)``: ``sᵀ û = -pa · Ŵa``.
+        pb: ``sᵀ R⁻¹ s`` at each state, ``(K,)``.
     """
 
     phi: np.ndarray
@@ -39,6 +41,8 @@ class BellmanTerms:
     r: np.ndarray
     x: np.ndarray
     values: np.ndarray
+    pa: np.ndarray | None = None
+    pb: np.ndarray | None = None
 
     def policy(self, Wa: np.ndarray, R_inv: np.ndarray) -> np.ndarray:  # noqa: N803
         """``û = -R⁻¹ Dᵀ Ŵa`` at each state, ``(K, n)``."""
@@ -73,6 +77,16 @@ def bellman_terms(
         values.append(basis.values(p))
     D = np.array(D)  # noqa: N806
     G = np.einsum("kNi,ij,kMj->kNM", D, R_inv, D)  # noqa: N806
+    s = np.array([p.s for p in points])
+    pa = np.einsum("kNi,ij,kj->kN", D, R_inv, s)
+    pb = np.einsum("ki,ij,kj->k", s, R_inv, s)
     return BellmanTerms(
-        phi=np.array(phi), D=D, G=G, r=np.array(r), x=np.array(x), values=np.array(values)
+        phi=np.array(phi),
+        D=D,
+        G=G,
+        r=np.array(r),
+        x=np.array(x),
+        values=np.array(values),
+        pa=pa,
+        pb=pb,
     )

@@ -105,14 +105,21 @@ def learn_step(
     reset_bound,
     d,
     rows,
+    pa,
+    pb,
+    margin,
 ):
     """One step of the critic and actor laws; updates ``Wc``, ``Wa``, ``gamma_inv`` and ``chol``.
 
     The laws run in the coordinates ``w = W / d`` of the basis ``d ⊙ ψ`` (``d = 1``: the
     basis as given); ``Γ`` is that of ``w``. ``chol`` is the lower Cholesky factor of
     ``gamma_inv`` (``Γ⁻¹``). Only the states ``rows`` ``(K,)`` of the arrays take part.
-    Returns ``(δ, reset)``: the Bellman error at the state ``rows[0]`` before the step, and
-    whether ``Γ`` was reset.
+    With ``margin > 0`` the actor's weights are then projected onto the half-spaces
+    ``pa_k · Ŵa ≥ margin · pb_k`` of those states: there ``sᵀ û = -pa_k · Ŵa``, so the policy
+    removes at least ``margin`` times the energy ``sᵀ R⁻¹ s`` that ``u* = -R⁻¹ s`` would.
+    Returns ``(δ, reset, worst)``: the Bellman error at the state ``rows[0]`` before the step,
+    whether ``Γ`` was reset, and the largest Bellman error relative to the running cost among the
+    other rows.
     """
     K, N = rows.size, phi.shape[1]  # noqa: N806
     sigma, delta, rest = bellman_errors(phi, G, r, Wc, Wa, rows)
@@ -187,19 +194,38 @@ def learn_step(
         else:
             lam, V = np.linalg.eigh(A)  # noqa: N806
             diff = np.dot(V, np.exp(-lam) * np.dot(V.T, diff))
+    wa = wc + diff
+    if margin > 0.0:
+        for _ in range(3):  # Kaczmarz sweeps over the violated half-spaces
+            for k in range(K):
+                row = rows[k]
+                val = 0.0
+                nn = 0.0
+                for i in range(N):
+                    ad = pa[row, i] * d[i]
+                    val += ad * wa[i]
+                    nn += ad * ad
+                gap = margin * pb[row] - val
+                if gap > 0.0 and nn > 0.0:
+                    for i in range(N):
+                        wa[i] += gap / nn * pa[row, i] * d[i]
     for i in range(N):
         Wc[i] = d[i] * wc[i]
-        Wa[i] = d[i] * (wc[i] + diff[i])
-    return delta[0], reset
+        Wa[i] = d[i] * wa[i]
+    worst = 0.0  # the largest |δ_k| / (r_k + ½ Ŵaᵀ G_k Ŵa) among the extrapolation rows
+    for k in range(1, K):
+        worst = max(worst, abs(delta[k]) / max(rest[k], 1e-300))
+    return delta[0], reset, worst
 
 
 @numba.njit(cache=True)
-def measured_row(g, phi_drift, M_inv, R_inv, e, s, Q, Wa, phi, G, r, w, w_inside, half):  # noqa: N803
+def measured_row(g, phi_drift, M_inv, R_inv, e, s, Q, Wa, phi, G, r, w, w_inside, half, pa, pb):  # noqa: N803
     """Write the Bellman terms of the measured state into row 0; return the actor's input.
 
     With ``g = ∂ψ/∂s`` ``(N, n)``: ``D = g M⁻¹``, ``G_0 = D R⁻¹ Dᵀ``, ``Φ_0 = phi_drift``,
     ``r_0 = ½ xᵀ Q x`` with ``x = [e, s]``, and ``û = -R⁻¹ Dᵀ Ŵa`` ``(n,)``. The state's weight
-    ``w[0]`` is ``w_inside`` while ``|e_i| ≤ half[0]`` and ``|s_i| ≤ half[1]``, else 0.
+    ``w[0]`` is ``w_inside`` while ``|e_i| ≤ half[0]`` and ``|s_i| ≤ half[1]``, else 0. The
+    projection terms of the row are ``pa_0 = D R⁻¹ s`` and ``pb_0 = sᵀ R⁻¹ s``.
     """
     N, n = g.shape  # noqa: N806
     inside = True
@@ -223,6 +249,12 @@ def measured_row(g, phi_drift, M_inv, R_inv, e, s, Q, Wa, phi, G, r, w, w_inside
         for j in range(m):
             acc += x[i] * Q[i, j] * x[j]
     r[0] = 0.5 * acc
+    for i in range(N):
+        acc = 0.0
+        for a in range(n):
+            acc += DR[i, a] * s[a]
+        pa[0, i] = acc
+    pb[0] = np.dot(s, np.dot(R_inv, s))
     u = np.zeros(n)
     for a in range(n):
         for i in range(N):
