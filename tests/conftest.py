@@ -1,3 +1,5 @@
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -37,3 +39,14 @@ def paper_runs():
         return cache[case]
 
     return get
+
+
+def run_cli(*args, cwd=None, timeout=300) -> subprocess.CompletedProcess:
+    """Run ``armrl ARGS`` as a user would, in a fresh process; capture its output."""
+    return subprocess.run(
+        [sys.executable, "-m", "armrl.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=timeout,
+    )

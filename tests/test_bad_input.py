@@ -1,12 +1,10 @@
 """Malformed input, tried wholesale: one line naming what is wrong, exit code 2, nothing written."""
 
 import string
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
-from conftest import PAPER_ARM, SCENARIOS
+from conftest import PAPER_ARM, SCENARIOS, run_cli
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -200,13 +198,7 @@ FLAG_CASES = [
 
 
 def _armrl(args, cwd):
-    return subprocess.run(
-        [sys.executable, "-m", "armrl.cli", *args],
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-        timeout=120,
-    )
+    return run_cli(*args, cwd=cwd, timeout=120)
 
 
 def _check_one_line(proc, needle, out):

@@ -1,12 +1,10 @@
 """The command line: a short run end to end, and bad input answered in one line with exit 2."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
-from conftest import SCENARIOS
+from conftest import SCENARIOS, run_cli
 
 SUMMARY_KEYS = {
     "scenario",
@@ -49,14 +47,7 @@ NPZ_KEYS = {
 }
 
 
-def armrl(*args, cwd=None):
-    return subprocess.run(
-        [sys.executable, "-m", "armrl.cli", *map(str, args)],
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-        timeout=300,
-    )
+armrl = run_cli
 
 
 def test_run_writes_summary_arrays_and_figures(tmp_path):

@@ -3,11 +3,9 @@
 import dataclasses
 import hashlib
 import json
-import subprocess
-import sys
 
 import pytest
-from conftest import SCENARIOS
+from conftest import SCENARIOS, run_cli
 
 import armrl
 from armrl.compare import CONTROLLERS, compare
@@ -77,22 +75,7 @@ def test_compare_has_all_four_controllers_with_their_cost():
 
 def test_compare_cli_writes_json_and_figure(tmp_path):
     out = tmp_path / "cmp"
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "armrl.cli",
-            "compare",
-            str(SCENARIOS / "paper_case1.toml"),
-            "--out",
-            str(out),
-            "--duration",
-            "2",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    proc = run_cli("compare", SCENARIOS / "paper_case1.toml", "--out", out, "--duration", "2")
     assert proc.returncode == 0, proc.stderr
     rows = json.loads((out / "compare.json").read_text())
     assert {r["controller"] for r in rows} == set(CONTROLLERS)
@@ -108,25 +91,17 @@ def test_same_scenario_and_seed_give_identical_result_files(tmp_path):
     digests = []
     for k in range(2):
         out = tmp_path / f"run{k}"
-        proc = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "armrl.cli",
-                "run",
-                str(SCENARIOS / "paper_case2.toml"),
-                "--out",
-                str(out),
-                "--duration",
-                "2",
-                "--seed",
-                "3",
-                "--no-figures",
-                "--no-html",
-            ],
-            capture_output=True,
-            text=True,
-            timeout=300,
+        proc = run_cli(
+            "run",
+            SCENARIOS / "paper_case2.toml",
+            "--out",
+            out,
+            "--duration",
+            "2",
+            "--seed",
+            "3",
+            "--no-figures",
+            "--no-html",
         )
         assert proc.returncode == 0, proc.stderr
         digests.append(hashlib.sha256((out / "result.npz").read_bytes()).hexdigest())

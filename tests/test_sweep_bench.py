@@ -2,12 +2,10 @@
 
 import csv
 import json
-import subprocess
-import sys
 import time
 
 import pytest
-from conftest import SCENARIOS
+from conftest import SCENARIOS, run_cli
 
 from armrl.bench import format_table, measure
 from armrl.scenario import load_scenario
@@ -16,13 +14,7 @@ from armrl.sweep import sweep
 CASE1 = SCENARIOS / "paper_case1.toml"
 
 
-def _cli(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "armrl.cli", *map(str, args)],
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+_cli = run_cli
 
 
 def test_sweep_of_6_seeds_with_2_workers_then_resumed(tmp_path):

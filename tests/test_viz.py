@@ -1,13 +1,11 @@
 """Playback: the self-contained HTML of a run, in a real browser; live viewers on 127.0.0.1."""
 
 import re
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 from browser import MESH_COUNT_JS, open_page, require_chromium
-from conftest import SCENARIOS
+from conftest import SCENARIOS, run_cli
 
 import armrl
 from armrl.viz.playback import PlaybackUnavailable, playback_html, resample
@@ -68,23 +66,7 @@ def test_missing_meshes_keep_the_results_and_say_why_in_one_line(tmp_path):
     scenario = (SCENARIOS / "paper_case1.toml").read_text()
     (tmp_path / "s.toml").write_text(scenario.replace('"../robots/paper_arm.urdf"', '"arm.urdf"'))
     out = tmp_path / "out"
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "armrl.cli",
-            "run",
-            str(tmp_path / "s.toml"),
-            "--out",
-            str(out),
-            "--duration",
-            "0.5",
-            "--no-figures",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    proc = run_cli("run", tmp_path / "s.toml", "--out", out, "--duration", "0.5", "--no-figures")
     assert proc.returncode == 0, proc.stderr
     notes = [line for line in proc.stdout.splitlines() if "playback not available" in line]
     assert len(notes) == 1 and "gone.stl" in notes[0]
@@ -94,23 +76,15 @@ def test_missing_meshes_keep_the_results_and_say_why_in_one_line(tmp_path):
 
 def test_no_html_writes_no_html(tmp_path):
     out = tmp_path / "out"
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "armrl.cli",
-            "run",
-            str(SCENARIOS / "paper_case1.toml"),
-            "--out",
-            str(out),
-            "--duration",
-            "0.5",
-            "--no-html",
-            "--no-figures",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
+    proc = run_cli(
+        "run",
+        SCENARIOS / "paper_case1.toml",
+        "--out",
+        out,
+        "--duration",
+        "0.5",
+        "--no-html",
+        "--no-figures",
     )
     assert proc.returncode == 0, proc.stderr
     assert (out / "summary.json").exists() and not list(out.rglob("*.html"))
@@ -118,43 +92,25 @@ def test_no_html_writes_no_html(tmp_path):
 
 def test_run_live_then_play_on_loopback(tmp_path):
     out = tmp_path / "out"
-    run = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "armrl.cli",
-            "run",
-            str(SCENARIOS / "paper_case1.toml"),
-            "--out",
-            str(out),
-            "--duration",
-            "1",
-            "--live",
-            "--no-figures",
-            "--no-html",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
+    run = run_cli(
+        "run",
+        SCENARIOS / "paper_case1.toml",
+        "--out",
+        out,
+        "--duration",
+        "1",
+        "--live",
+        "--no-figures",
+        "--no-html",
     )
     assert run.returncode == 0, run.stderr
     assert re.search(r"live viewer: http://127\.0\.0\.1:\d+/static/", run.stdout), run.stdout
-    play = subprocess.run(
-        [sys.executable, "-m", "armrl.cli", "play", str(out), "--speed", "20"],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    play = run_cli("play", out, "--speed", "20")
     assert play.returncode == 0, play.stderr
     assert re.search(r"live viewer: http://127\.0\.0\.1:\d+/static/", play.stdout)
 
 
 def test_play_rejects_a_folder_that_is_not_a_run(tmp_path):
-    proc = subprocess.run(
-        [sys.executable, "-m", "armrl.cli", "play", str(tmp_path)],
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    proc = run_cli("play", tmp_path)
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1 and "not a run folder" in proc.stderr
