@@ -73,7 +73,7 @@ def measure(label: str, scenario: Scenario, run_seconds: float, steps: int) -> B
     times = step_times(scenario, steps)
     controller = build_controller(scenario)
     ext = controller.setup.extrapolation_points
-    batch = controller._windows.shape[1] - 1 if ext else 0
+    batch = controller.batch_size
     rtf, status = None, "not run"
     if run_seconds > 0:
         short = scenario.with_overrides(duration=run_seconds)

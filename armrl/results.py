@@ -341,7 +341,7 @@ def check_expectations(expect: dict, summary: dict) -> dict | None:
     return out
 
 
-def _atomic_write(path: Path, write) -> None:
+def atomic_write(path: Path, write) -> None:
     """Write through a temporary file in the same folder, then rename it into place."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -357,6 +357,6 @@ def _atomic_write(path: Path, write) -> None:
 def save_result(result: Result, out_dir: Path) -> None:
     """Write ``summary.json`` and ``result.npz`` into ``out_dir``, each atomically."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    _atomic_write(out_dir / "result.npz", lambda fh: np.savez_compressed(fh, **result.series()))
+    atomic_write(out_dir / "result.npz", lambda fh: np.savez_compressed(fh, **result.series()))
     text = json.dumps(result.summary, indent=2, allow_nan=False, default=str) + "\n"
-    _atomic_write(out_dir / "summary.json", lambda fh: fh.write(text.encode()))
+    atomic_write(out_dir / "summary.json", lambda fh: fh.write(text.encode()))

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from armrl.errors import ArmrlError
-from armrl.results import _atomic_write
+from armrl.results import atomic_write
 
 COLUMNS = (
     "seed",
@@ -101,7 +101,7 @@ def _pending(seeds: range, folder: Path) -> list[int]:
 
 def _save_seed(folder: Path, summary: dict) -> None:
     text = json.dumps(summary, indent=1, allow_nan=False, default=str)
-    _atomic_write(folder / f"{summary['seed']}.json", lambda fh: fh.write(text.encode()))
+    atomic_write(folder / f"{summary['seed']}.json", lambda fh: fh.write(text.encode()))
 
 
 def sweep(
@@ -149,12 +149,12 @@ def sweep(
     writer = csv.DictWriter(buffer, fieldnames=COLUMNS, lineterminator="\n")
     writer.writeheader()
     writer.writerows(rows)
-    _atomic_write(out / "sweep.csv", lambda fh: fh.write(buffer.getvalue().encode()))
+    atomic_write(out / "sweep.csv", lambda fh: fh.write(buffer.getvalue().encode()))
     summary = summarize_sweep(rows, len(seeds))
     summary["scenario"] = str(path)
     summary["overrides"] = overrides
     text = json.dumps(summary, indent=2) + "\n"
-    _atomic_write(out / "sweep_summary.json", lambda fh: fh.write(text.encode()))
+    atomic_write(out / "sweep_summary.json", lambda fh: fh.write(text.encode()))
     return summary
 
 

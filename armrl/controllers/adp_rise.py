@@ -148,6 +148,11 @@ class AdpRiseController:
             self._w_actor = self._w.copy()
             self._w_actor[0] = 0.0
 
+    @property
+    def batch_size(self) -> int:
+        """How many extrapolation states each step uses (0 without extrapolation)."""
+        return self._windows.shape[1] - 1
+
     def reset(self) -> None:
         """Restart RISE (its ``s(0)`` and integral); the learned weights are kept."""
         self.rise.reset()
