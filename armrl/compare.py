@@ -18,11 +18,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 
 from armrl.build import build_controller, initial_state, make_disturbance, make_reference
-from armrl.results import SETTLE_THRESHOLD
+from armrl.results import SETTLE_THRESHOLD, tracking_metrics
 from armrl.scenario import Scenario, controller_robot
 from armrl.simulate import Plant
 
@@ -108,18 +109,16 @@ def run_controller(scenario: Scenario, kind: str, log_every: int = 10) -> Baseli
             if not dq @ dq <= sim.max_speed**2 or not math.isfinite(cost):
                 status, done = "diverged", k + 1
                 break
-    emax, esq = emax[:done], esq[:done]
-    above = np.nonzero(emax > SETTLE_THRESHOLD)[0]
-    settled = not (above.size and above[-1] == done - 1)
-    start = 0 if above.size == 0 else above[-1] + 1
+    errors = SimpleNamespace(t_fast=np.arange(done) * period, emax=emax[:done], esq=esq[:done])
+    tracking = tracking_metrics(errors, None)
     row = {
         "controller": kind,
         "status": status,
         "cost": cost,
-        "rms_error_rad": float(np.sqrt(esq.mean())) if done else None,
-        "settle_time_s": float(start * period) if settled else None,
-        "max_abs_error_after_settle_rad": float(emax[start:].max()) if settled else None,
-        "max_abs_error_last_half_rad": float(emax[done // 2 :].max()) if done else None,
+        "rms_error_rad": float(np.sqrt(errors.esq.mean())) if done else None,
+        "settle_time_s": tracking["settle_time_s"],
+        "max_abs_error_after_settle_rad": tracking["max_abs_error_after_settle_rad"],
+        "max_abs_error_last_half_rad": float(errors.emax[done // 2 :].max()) if done else None,
         "peak_torque_Nm": peak,
     }
     return BaselineRun(row, np.array(t_log), np.array(e_log))
