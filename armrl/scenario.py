@@ -159,8 +159,9 @@ class LearningSpec:
             ``μ sᵀ R⁻¹ s`` of energy at the states used (default mode); 0: no projection.
         deploy_tolerance: apply the actor's input only once the weights solve the HJB at the
             extrapolation states to within this relative Bellman error (default mode).
-        normalize: run the laws for the basis scaled to unit RMS over the sampled states
-            (``Γ(0)`` and ``φ1`` then refer to the scaled basis; initial weights do not).
+        normalize: run the laws for the basis scaled towards unit RMS over the sampled states,
+            by at most a factor 10 (``Γ(0)`` and ``φ1`` then refer to the scaled basis; initial
+            weights do not).
     """
 
     basis: Any

@@ -54,9 +54,16 @@ def test_ground_truth_scenario_follows_the_robot():
     assert np.all(sc.controller.ks > -1.0)
 
 
-@pytest.mark.parametrize("robot", ["ur5", "panda"])
-def test_ground_truth_learns_the_exact_weights(robot):
-    sc = armrl.load_scenario(SCENARIOS / "ground_truth.toml", robot=robot)
+@pytest.mark.parametrize(
+    "robot, file",
+    [
+        ("ur5", "ground_truth.toml"),
+        ("panda", "ground_truth.toml"),
+        ("double_pendulum", "ground_truth_light.toml"),
+    ],
+)
+def test_ground_truth_learns_the_exact_weights(robot, file):
+    sc = armrl.load_scenario(SCENARIOS / file, robot=robot)
     s = armrl.simulate(sc, progress=False).summary
     assert s["status"] == "ok" and s["branch"] == "stabilizing"
     assert s["max_weight_error"] <= 0.01
