@@ -45,20 +45,34 @@ def tracking(result: Result) -> Figure:
     return fig
 
 
-def rise_estimate(result: Result) -> Figure:
-    """RISE's estimate ``ε̂`` against the true ``f + d``."""
+def _joint_panels(result: Result, solid, dashed, clip_to, title: str) -> Figure:
+    """One panel per joint [N m]: ``solid = (label, (T, n))`` in colour, ``dashed`` in black.
+
+    The y axis is limited to the range of ``clip_to`` ``(T, n)`` after settling.
+    """
     n = result.q.shape[1]
-    fig, axes = plt.subplots(n, 1, figsize=(9, 2.4 * n), sharex=True, layout="constrained")
+    fig, axes = plt.subplots(n, 1, figsize=(9, 2.3 * n), sharex=True, layout="constrained")
     for j in range(n):
         ax = axes[j]
-        ax.plot(result.t, result.f_plus_d[:, j], "--", color="k", lw=1, label="true $f + d$")
-        ax.plot(result.t, result.eps_hat[:, j], color=f"C{j}", lw=1, label=r"RISE $\hat\epsilon$")
+        ax.plot(result.t, dashed[1][:, j], "--", color="k", lw=0.9, label=dashed[0])
+        ax.plot(result.t, solid[1][:, j], color=f"C{j}", lw=1, label=solid[0])
         ax.set_ylabel(f"joint {j + 1} [N m]")
-        _clip_to_steady(ax, result, result.f_plus_d[:, j])
+        _clip_to_steady(ax, result, clip_to[:, j])
         ax.legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle(f"{result.summary['scenario']}: RISE estimate of f + d (transient clipped)")
+    fig.suptitle(f"{result.summary['scenario']}: {title} (transient clipped)")
     return fig
+
+
+def rise_estimate(result: Result) -> Figure:
+    """RISE's estimate ``ε̂`` against the true ``f + d``."""
+    return _joint_panels(
+        result,
+        (r"RISE $\hat\epsilon$", result.eps_hat),
+        ("true $f + d$", result.f_plus_d),
+        result.f_plus_d,
+        "RISE estimate of f + d",
+    )
 
 
 def _weights(result: Result, key: str, title: str) -> Figure:
@@ -83,18 +97,9 @@ def _weights(result: Result, key: str, title: str) -> Figure:
 
 def torque(result: Result) -> Figure:
     """Joint torques ``τ`` and the actor's share ``û``."""
-    n = result.q.shape[1]
-    fig, axes = plt.subplots(n, 1, figsize=(9, 2.2 * n), sharex=True, layout="constrained")
-    for j in range(n):
-        ax = axes[j]
-        ax.plot(result.t, result.tau[:, j], color=f"C{j}", lw=1, label=r"$\tau$")
-        ax.plot(result.t, result.u_actor[:, j], "--", color="k", lw=0.8, label=r"actor $\hat u$")
-        ax.set_ylabel(f"joint {j + 1} [N m]")
-        _clip_to_steady(ax, result, result.tau[:, j])
-        ax.legend(loc="upper right", fontsize=8)
-    axes[-1].set_xlabel("time [s]")
-    fig.suptitle(f"{result.summary['scenario']}: torque (transient clipped)")
-    return fig
+    return _joint_panels(
+        result, (r"$\tau$", result.tau), (r"actor $\hat u$", result.u_actor), result.tau, "torque"
+    )
 
 
 def bellman_error(result: Result) -> Figure:

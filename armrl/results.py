@@ -11,7 +11,7 @@ import json
 import os
 import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -125,7 +125,6 @@ class Result:
     Wa: np.ndarray  # noqa: N815
     gamma_eig: np.ndarray
     delta: np.ndarray
-    extras: dict = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:

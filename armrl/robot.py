@@ -7,7 +7,6 @@ The plant of the paper's eq. (1), ``M(q) q̈ + C(q, q̇) q̇ + G(q) + F(q̇) + d
 
 from __future__ import annotations
 
-import copy
 import fnmatch
 import sys
 import xml.etree.ElementTree as ET
@@ -323,7 +322,7 @@ class Robot:
                 inertia.lever.copy(),
                 inertia.inertia * inertia_scale,
             )
-        return Robot(model, copy.deepcopy(list(self.joints)), self.source, self.xml)
+        return Robot(model, list(self.joints), self.source, self.xml)
 
 
 def load_robot(path_or_name: str | Path, lock: tuple[str, ...] | list[str] = ()) -> Robot:

@@ -75,7 +75,7 @@ class InertiaBasis:
         """``dψ/dt`` along ``(ė, ṡ, q̇)``, ``(N,)``."""
         ei, ej, si, sj = self._ei, self._ej, self._si, self._sj
         e_part = de[ei] * p.e[ej] + p.e[ei] * de[ej]
-        M_dot = p.C + p.C.T  # noqa: N806
+        M_dot = p.M_dot  # noqa: N806
         s_part = (ds[si] * p.s[sj] + p.s[si] * ds[sj]) * p.M[si, sj] + p.s[si] * p.s[sj] * M_dot[
             si, sj
         ]
