@@ -8,7 +8,10 @@ from __future__ import annotations
 
 
 class ArmrlError(Exception):
-    """Base class of every error armrl raises for bad input."""
+    """Base class of every error armrl raises for bad input; its message is one line."""
+
+    def __str__(self) -> str:
+        return super().__str__().replace("\r", "\\r").replace("\n", "\\n")
 
 
 class RobotError(ArmrlError):

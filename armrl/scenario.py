@@ -330,7 +330,7 @@ class _Reader:
     def choice(self, key, value, options) -> str:
         value = self.string(key, value)
         if value not in options:
-            self.fail(key, f"must be one of {', '.join(options)}; got '{value}'")
+            self.fail(key, f"must be one of {', '.join(options)}; got {value!r}")
         return value
 
     def array(self, key, value, shape) -> np.ndarray:

@@ -248,6 +248,12 @@ def test_mesh_outside_the_package_folders_is_refused(tmp_path):
         visual_model(armrl.load_robot(tmp_path / "pkg" / "arm.urdf"))
 
 
+def test_a_value_with_a_newline_still_gets_one_line(tmp_path):
+    with pytest.raises(ScenarioError) as info:
+        armrl.load_scenario(SCENARIOS / "paper_case1.toml", mode="fast\nand more")
+    assert "\n" not in str(info.value) and "fast\\nand more" in str(info.value)
+
+
 # Property-based: the loader either returns a scenario or raises ScenarioError with one line.
 VALUES = st.one_of(
     st.none(),
