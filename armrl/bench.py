@@ -52,7 +52,7 @@ def step_times(scenario: Scenario, steps: int = 3000, warmup: int = 300) -> np.n
     controller = build_controller(scenario)
     plant = Plant(scenario, make_disturbance(scenario.disturbance, scenario.n, 1e9, scenario.seed))
     q, dq = initial_state(scenario)
-    period, h = controller.period, scenario.simulation.dt
+    period = controller.period
     out = np.empty(steps)
     clock = time.perf_counter_ns
     for k in range(warmup + steps):
@@ -62,7 +62,7 @@ def step_times(scenario: Scenario, steps: int = 3000, warmup: int = 300) -> np.n
         stop = clock()
         if k >= warmup:
             out[k - warmup] = (stop - start) * 1e-3
-        q_new, dq_new = plant.step_rk4(t, q, dq, tau, h)
+        q_new, dq_new = plant.advance(t, q, dq, tau, period)
         if np.all(np.isfinite(dq_new)) and dq_new @ dq_new < 1e6:
             q, dq = q_new, dq_new  # a diverging plant is held where it was: only timing matters
     return out

@@ -33,10 +33,6 @@ STREAM_INITIAL_STATE = 1
 STREAM_WEIGHTS = 2
 STREAM_EXTRAPOLATION = 3
 STREAM_CHECK = 4
-# Normalisation scales a basis function by at most this factor: fully normalised, functions with
-# an entry of M as small as 1e-5 (a wrist's coupling) got learning coordinates so coarse that
-# the first steps threw their weights by 1e4 and the learning diverged (UR3, UR10).
-NORMALIZE_LIMIT = 10.0
 
 
 def rng(seed: int, stream: int) -> np.random.Generator:
@@ -159,10 +155,9 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
         sample_points(scenario, robot, reference, count, rng(scenario.seed, STREAM_EXTRAPOLATION)),
     )
     scale = None
-    if learning.normalize:  # towards unit RMS, by at most a factor NORMALIZE_LIMIT either way
+    if learning.normalize:  # to unit RMS over the sampled states
         rms = np.sqrt(np.mean(samples.values**2, axis=0))
-        raw = np.where(rms > 0, 1.0 / np.where(rms > 0, rms, 1.0), 1.0)
-        scale = np.clip(raw, 1.0 / NORMALIZE_LIMIT, NORMALIZE_LIMIT)
+        scale = 1.0 / np.where(rms > 0, rms, 1.0)
 
     gen = rng(scenario.seed, STREAM_WEIGHTS)
     if learning.initial_weights is not None:
@@ -197,6 +192,7 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
         phi1=learning.phi1,
         extrapolation_weight=learning.extrapolation_weight,
         projection_margin=learning.projection_margin if scenario.mode == "default" else 0.0,
+        reset_keep=learning.reset_keep,
     )
     sim = scenario.simulation
     probe = None

@@ -104,8 +104,7 @@ def run_controller(scenario: Scenario, kind: str, log_every: int = 10) -> Baseli
             if k % log_every == 0:
                 t_log.append(t)
                 e_log.append(float(np.linalg.norm(e)))
-            for j in range(substeps):
-                q, dq = plant.step_rk4(t + j * sim.dt, q, dq, tau, sim.dt)
+            q, dq = plant.advance(t, q, dq, tau, period)
             if not dq @ dq <= sim.max_speed**2 or not math.isfinite(cost):
                 status, done = "diverged", k + 1
                 break

@@ -159,9 +159,10 @@ class LearningSpec:
             ``μ sᵀ R⁻¹ s`` of energy at the states used (default mode); 0: no projection.
         deploy_tolerance: apply the actor's input only once the weights solve the HJB at the
             extrapolation states to within this relative Bellman error (default mode).
-        normalize: run the laws for the basis scaled towards unit RMS over the sampled states,
-            by at most a factor 10 (``Γ(0)`` and ``φ1`` then refer to the scaled basis; initial
-            weights do not).
+        normalize: run the laws for the basis scaled to unit RMS over the sampled states
+            (``Γ(0)`` and ``φ1`` then refer to the scaled basis; initial weights do not).
+        reset_keep: ``κ`` in ``[0, 1)``: a covariance reset sets ``Γ⁻¹ ← κ Γ⁻¹ + Γ(0)⁻¹``;
+            0 is the paper's ``Γ ← Γ(0)``.
     """
 
     basis: Any
@@ -183,6 +184,7 @@ class LearningSpec:
     normalize: bool = False
     deploy_tolerance: float | None = None
     projection_margin: float = 0.0
+    reset_keep: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -306,6 +308,13 @@ class _Reader:
             self.fail(key, f"must be >= {low:g}, got {value:g}")
         if high is not None and value > high:
             self.fail(key, f"must be <= {high:g}, got {value:g}")
+        return value
+
+    def fraction(self, key, value) -> float:
+        """A number in ``[0, 1)``."""
+        value = self.number(key, value, nonnegative=True)
+        if value >= 1.0:
+            self.fail(key, f"must be below 1, got {value:g}")
         return value
 
     def integer(self, key, value, *, low=None, high=None) -> int:
@@ -810,6 +819,7 @@ def _learning(rd: _Reader, value, robot: Robot, reference) -> LearningSpec:
             "normalize": rd.boolean,
             "deploy_tolerance": lambda k, v: rd.number(k, v, positive=True),
             "projection_margin": lambda k, v: rd.number(k, v, nonnegative=True),
+            "reset_keep": lambda k, v: rd.fraction(k, v),
         },
     )
     for key in ("kc", "nu", "ka1", "ka2", "gamma0", "phi1"):

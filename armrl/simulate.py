@@ -4,7 +4,10 @@ The plant is the scenario's robot with the true masses, the friction of its URDF
 friction of ``[uncertainty]``, and the disturbance ``d(t)``:
 ``q̈ = FD(q, q̇, τ - F(q̇) - d(t))`` (Pinocchio's ABA). It is integrated with classical RK4 (or
 semi-implicit Euler) at ``simulation.dt``; the controller runs every ``1/controller_rate`` seconds
-and its torque is held in between. Only the simulator reads the plant's model and ``d``.
+and its torque is held in between. Where the URDF's joint damping is too stiff for that step (the
+xArm7 URDF damps a joint that moves 1.4e-4 kg m² with 2 N m s/rad: a 70 µs decay), the plant splits
+each step so that the explicit integrator stays stable. Only the simulator reads the plant's
+model and ``d``.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
+import scipy.linalg
 
 from armrl.build import build_controller, initial_state, make_disturbance
 from armrl.controllers.adp_rise import AdpRiseController
@@ -24,6 +28,10 @@ from armrl.faults import Faults
 from armrl.integrators import rk4_combine, rk4_stage
 from armrl.results import Result, RunLog, check_expectations, summarize
 from armrl.scenario import Scenario, scenario_robot
+
+# RK4 and semi-implicit Euler are stable for a decay rate a with h a below 2.78 and 2; the
+# plant's step keeps h a below this.
+STABLE_DECAY_STEP = 1.5
 
 
 class Plant:
@@ -41,6 +49,9 @@ class Plant:
         self.disturbance = disturbance
         self._model, self._data = self.robot.model, self.robot.data
         self._grid, self._grid_start, self._grid_h = np.zeros((0, scenario.n)), 0, 0.0
+        sim = scenario.simulation
+        self.h = sim.dt / self.splits(sim.dt)  # [s] the integration step
+        self._integrate = self.step_rk4 if sim.integrator == "rk4" else self.step_euler
 
     def _disturbance_at(self, t: float, h: float) -> np.ndarray:
         """``d`` at ``t``, ``t + h/2``, ``t + h``, ``(3, n)``, from a grid filled in chunks."""
@@ -56,6 +67,32 @@ class Plant:
         d = self.disturbance
         self._grid = d.at(times) if hasattr(d, "at") else np.array([d(ti) for ti in times])
         self._grid_start, self._grid_h = start, h
+
+    def damping_rate(self, samples: int = 16) -> float:
+        """The fastest decay the viscous friction alone gives [1/s]: ``max λ(M⁻¹ diag(c))``.
+
+        Over ``samples`` configurations drawn in the joint ranges (clipped to ±π).
+        """
+        if not np.any(self.viscous):
+            return 0.0
+        robot = self.robot
+        lo, hi = np.clip(robot.lower, -np.pi, np.pi), np.clip(robot.upper, -np.pi, np.pi)
+        configs = np.random.default_rng(0).uniform(lo, hi, size=(samples, robot.nv))
+        return max(
+            float(scipy.linalg.eigh(np.diag(self.viscous), robot.mass_matrix(q))[0][-1])
+            for q in configs
+        )
+
+    def splits(self, dt: float) -> int:
+        """How many steps the plant divides ``dt`` [s] into, for its damping to stay stable."""
+        return max(1, math.ceil(dt * self.damping_rate() / STABLE_DECAY_STEP))
+
+    def advance(self, t: float, q, dq, tau, duration: float):
+        """``(q, q̇)`` after ``duration`` [s] from ``t`` [s] with ``tau`` held (zero-order hold)."""
+        h = self.h
+        for j in range(round(duration / h)):
+            q, dq = self._integrate(t + j * h, q, dq, tau, h)
+        return q, dq
 
     def friction(self, dq: np.ndarray) -> np.ndarray:
         """``F(q̇)`` of the plant, ``(n,)`` [N m]."""
@@ -156,6 +193,7 @@ def simulate(
     )
     summary = summarize(scenario, controller, log, status, message, condition, period, wall0)
     clipped = getattr(controller, "clipped_steps", 0)
+    summary["plant_dt_s"] = plant.h
     summary["faults"] = faults.report(clipped) if faults is not None else None
     summary["expectations"] = check_expectations(scenario.expect, summary)
     return Result(summary=summary, **log.arrays())
@@ -166,9 +204,7 @@ def _loop(
 ) -> tuple[int, str, str]:
     """Step controller and plant ``steps`` times; return ``(steps done, status, message)``."""
     sim = scenario.simulation
-    integrate = plant.step_rk4 if sim.integrator == "rk4" else plant.step_euler
-    h = sim.dt
-    period = substeps * h
+    period = substeps * sim.dt
     lam = scenario.controller.lambda1
     max_speed_sq = sim.max_speed**2
     q, dq = initial_state(scenario)
@@ -186,8 +222,7 @@ def _loop(
             log.record(t, q, dq, rec, fd, controller.learner)
             if on_sample is not None:
                 on_sample(t, q, rec.q_ref)
-        for j in range(substeps):
-            q, dq = integrate(t + j * h, q, dq, tau, h)
+        q, dq = plant.advance(t, q, dq, tau, period)
         if not dq @ dq <= max_speed_sq:  # NaN fails this test too
             where = f"diverged at t = {t + period:.3f} s"
             if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):

@@ -83,3 +83,24 @@ def test_covariance_is_reset_when_its_smallest_eigenvalue_reaches_phi1(rng):
         smallest.append(ac.gamma_eigenvalues()[0])
     assert ac.resets > 0
     assert min(smallest) > 0.5 - 1e-12  # after every step λmin(Γ) > φ1
+
+
+
+@pytest.mark.parametrize("keep", [0.0, 0.01, 0.5])
+def test_a_reset_keeps_the_stated_fraction_of_the_information(rng, keep):
+    """At a reset ``Γ⁻¹ ← κ (Γ⁻¹ + S) + Γ(0)⁻¹``; κ = 0 is the paper's ``Γ ← Γ(0)``."""
+    phi, G, r = _problem(rng, K=10, N=3)
+    gamma0 = np.diag([1.0, 2.0, 4.0])
+    gains = LearningGains(
+        kc=800.0, nu=1.0, ka1=0.0, ka2=1.0, gamma0=gamma0, phi1=0.1, reset_keep=keep
+    )
+    ac = ActorCritic(gains, np.zeros(3), np.zeros(3))
+    w = np.ones(10)
+    for _ in range(1000):
+        grown = _reference_step(ac, 1e-3, phi, G, r, w, w)[2]  # Γ⁻¹ + S of this step
+        ac.update(1e-3, phi, G, r, w)
+        if ac.resets:
+            break
+    assert ac.resets == 1
+    np.testing.assert_allclose(ac.gamma_inv, keep * grown + np.linalg.inv(gamma0), rtol=1e-9)
+    assert ac.gamma_eigenvalues()[0] > 0.1  # here a reset leaves λmin(Γ) above φ1

@@ -144,6 +144,16 @@ CASES = [
     ),
     ("negative gain", scenario_case("kc = 800.0", "kc = -800.0"), "learning.kc: must be > 0"),
     (
+        "reset_keep of 1",
+        scenario_case("kc = 800.0", "kc = 800.0\nreset_keep = 1.0"),
+        "learning.reset_keep: must be below 1, got 1",
+    ),
+    (
+        "negative reset_keep",
+        scenario_case("kc = 800.0", "kc = 800.0\nreset_keep = -0.1"),
+        "learning.reset_keep: must be >= 0",
+    ),
+    (
         "zero gain",
         scenario_case("gamma1 = [5.0, 5.0]", "gamma1 = [5.0, 0.0]"),
         "controller.gamma1: every entry must be > 0",

@@ -6,6 +6,7 @@ from conftest import SCENARIOS
 
 import armrl
 from armrl.errors import ArmrlError
+from armrl.robot import example_robot_data_share
 
 
 def test_exact_cost_reproduces_the_papers_q():
@@ -54,16 +55,43 @@ def test_ground_truth_scenario_follows_the_robot():
     assert np.all(sc.controller.ks > -1.0)
 
 
+def test_ground_truth_locks_hands_and_nothing_else():
+    lock = armrl.load_scenario(SCENARIOS / "ground_truth.toml").lock
+    joints = {
+        "panda": 7,  # two finger joints locked
+        "z1": 6,  # its jointGripper locked
+        _example("so_arm_description/urdf/so100.urdf"): 5,  # its gripper locked
+        _example("finger_edu_description/robots/finger_edu.urdf"): 3,  # a finger, not a hand
+    }
+    for robot, n in joints.items():
+        assert armrl.load_robot(robot, lock=lock).nv == n, robot
+
+
+def _example(path):
+    """A URDF of example-robot-data that armrl has no name for."""
+    return str(example_robot_data_share() / "example-robot-data" / "robots" / path)
+
+
+# Beyond the issue's panda and ur5: light wrists whose couplings M_ij are 1e-4 of the shoulder's
+# (ur3, kinova, so100), Coulomb friction (z1), joint damping too stiff for the 1 ms step (xarm7),
+# a 2-DOF arm of 1e-3 kg m² (double pendulum), a manipulator named "finger" (finger_edu: the
+# lock patterns must not take its joints).
 @pytest.mark.parametrize(
-    "robot, file",
+    "robot",
     [
-        ("ur5", "ground_truth.toml"),
-        ("panda", "ground_truth.toml"),
-        ("double_pendulum", "ground_truth_light.toml"),
+        "ur5",
+        "panda",
+        "ur3",
+        "kinova",
+        "z1",
+        "xarm7",
+        "double_pendulum",
+        _example("so_arm_description/urdf/so100.urdf"),
+        _example("finger_edu_description/robots/finger_edu.urdf"),
     ],
 )
-def test_ground_truth_learns_the_exact_weights(robot, file):
-    sc = armrl.load_scenario(SCENARIOS / file, robot=robot)
+def test_ground_truth_learns_the_exact_weights(robot):
+    sc = armrl.load_scenario(SCENARIOS / "ground_truth.toml", robot=robot)
     s = armrl.simulate(sc, progress=False).summary
     assert s["status"] == "ok" and s["branch"] == "stabilizing"
     assert s["max_weight_error"] <= 0.01

@@ -66,3 +66,23 @@ def test_controller_in_a_users_own_loop():
         dq = dq + dt * ddq
         q = q + dt * dq
     assert np.abs(controller.last.e).max() < 0.05
+
+
+def test_stiff_joint_damping_splits_the_plant_step():
+    """The xArm7's URDF damps joints far faster than 1 ms: the plant integrates in smaller steps."""
+    from armrl.build import make_disturbance
+    from armrl.simulate import STABLE_DECAY_STEP, Plant
+
+    def plant(robot):
+        sc = armrl.load_scenario(SCENARIOS / "ground_truth.toml", robot=robot, duration=0.2)
+        return sc, Plant(sc, make_disturbance(sc.disturbance, sc.n, 1.0, 0))
+
+    sc, arm = plant("xarm7")
+    rate = arm.damping_rate()  # [1/s]
+    assert rate * sc.simulation.dt > 2.8  # RK4 at dt alone would be unstable
+    assert arm.h < sc.simulation.dt and arm.h * rate <= STABLE_DECAY_STEP
+    q = sc.reference.offset.copy()
+    q, dq = arm.advance(0.0, q, np.zeros(sc.n), np.zeros(sc.n), 0.1)  # 0.1 s falling, damped
+    assert np.all(np.isfinite(dq)) and np.linalg.norm(dq) < 10.0
+    sc, ur5 = plant("ur5")  # no damping in its URDF: the scenario's step as it is
+    assert ur5.damping_rate() == 0.0 and ur5.h == sc.simulation.dt

@@ -4,9 +4,10 @@ In continuous time, for a set of states ``k`` with weights ``w_k`` (the measured
 default mode a fixed set of extrapolation states),
 
     Ŵc' = -kc Γ Σ w_k σ_k δ_k / ρ_k,        ρ_k = 1 + ν σ_kᵀ Γ σ_k,
-    Γ'  = -kc Γ (Σ w_k σ_k σ_kᵀ / ρ_k) Γ,   Γ ← Γ(0) when λmin(Γ) ≤ φ1,
+    Γ'  = -kc Γ (Σ w_k σ_k σ_kᵀ / ρ_k) Γ,   Γ⁻¹ ← κ Γ⁻¹ + Γ(0)⁻¹ when λmin(Γ) ≤ φ1,
     Ŵa' = -ka1 Σ w_k G_k (Ŵa - Ŵc) δ_k / √(1 + σ_kᵀ σ_k) - ka2 (Ŵa - Ŵc).
 
+(``κ = 0``, the paper's covariance resetting ``Γ ← Γ(0)``, unless ``reset_keep`` says otherwise.)
 The discretisation is chosen to be stable for any step ``dt``: ``Γ⁻¹`` grows by the positive
 semi-definite ``S = dt kc Σ w σ σᵀ / ρ`` (the exact form of ``d(Γ⁻¹)/dt``), the critic takes the
 recursive-least-squares step ``Ŵc ← Ŵc - Γ⁺ (S Ŵc + b)`` with the new ``Γ⁺`` (a contraction towards
@@ -38,6 +39,10 @@ class LearningGains:
         extrapolation_weight: total weight of the extrapolation states against the measured one.
         projection_margin: ``μ > 0`` keeps the actor's policy dissipative at the states used:
             ``sᵀ û ≤ -μ sᵀ R⁻¹ s`` (a projection of ``Ŵa``, after Bhasin et al. 2013); 0: off.
+        reset_keep: ``κ`` in ``[0, 1)``: a covariance reset sets ``Γ⁻¹ ← κ Γ⁻¹ + Γ(0)⁻¹``
+            instead of the paper's ``Γ ← Γ(0)`` (``κ = 0``). With ``κ > 0`` the reset keeps
+            the shape of what was learned: directions the data excite weakly keep their
+            information instead of starting again from ``Γ(0)`` after every reset.
     """
 
     kc: float
@@ -48,6 +53,7 @@ class LearningGains:
     phi1: float
     extrapolation_weight: float = 1.0
     projection_margin: float = 0.0
+    reset_keep: float = 0.0
 
 
 class ActorCritic:
@@ -140,6 +146,7 @@ class ActorCritic:
             np.zeros_like(phi) if pa is None else pa,
             np.zeros(len(r)) if pb is None else pb,
             g.projection_margin,
+            g.reset_keep,
         )
         self.resets += int(reset)
         return float(delta0)

@@ -208,15 +208,17 @@ class AdpRiseController:
                 self._pb,
             )
             self._turn[window] = lc.worst_relative_error
+        else:  # frozen weights: the same errors, without the step
+            _, delta, rest = bellman_errors(self._phi, self._G, self._r, lc.Wc, lc.Wa, rows)
+            delta0 = float(delta[0])
+            self._turn[window] = np.max(
+                np.abs(delta[1:]) / np.maximum(rest[1:], 1e-300), initial=0.0
+            )
         if self.deploy_tolerance is not None and self.actor:
             if self._turn.max() > self.deploy_tolerance:
                 u_actor[:] = 0.0
             elif self.deployed_at is None:
                 self.deployed_at = t
-        else:
-            delta0 = float(
-                bellman_errors(self._phi, self._G, self._r, lc.Wc, lc.Wa, rows[:1])[1][0]
-            )
         u = u_actor + self.probe(t) if self.probe is not None else u_actor
         tau = eps_hat - u
         if self.torque_limit is not None:

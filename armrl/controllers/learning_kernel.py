@@ -108,6 +108,7 @@ def learn_step(
     pa,
     pb,
     margin,
+    keep,
 ):
     """One step of the critic and actor laws; updates ``Wc``, ``Wa``, ``gamma_inv`` and ``chol``.
 
@@ -117,6 +118,7 @@ def learn_step(
     With ``margin > 0`` the actor's weights are then projected onto the half-spaces
     ``pa_k · Ŵa ≥ margin · pb_k`` of those states: there ``sᵀ û = -pa_k · Ŵa``, so the policy
     removes at least ``margin`` times the energy ``sᵀ R⁻¹ s`` that ``u* = -R⁻¹ s`` would.
+    A covariance reset sets ``Γ⁻¹ ← keep Γ⁻¹ + Γ(0)⁻¹`` (``keep = 0``: the paper's ``Γ ← Γ(0)``).
     Returns ``(δ, reset, worst)``: the Bellman error at the state ``rows[0]`` before the step,
     whether ``Γ`` was reset, and the largest Bellman error relative to the running cost among the
     other rows.
@@ -160,7 +162,7 @@ def learn_step(
         frob >= reset_bound * reset_bound and np.linalg.eigvalsh(gamma_inv)[N - 1] >= reset_bound
     )
     if reset:
-        gamma_inv[:, :] = gamma0_inv
+        gamma_inv[:, :] = keep * gamma_inv + gamma0_inv
     if not _cholesky(gamma_inv, chol):
         reset = True
         gamma_inv[:, :] = gamma0_inv
