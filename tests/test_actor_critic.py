@@ -85,7 +85,6 @@ def test_covariance_is_reset_when_its_smallest_eigenvalue_reaches_phi1(rng):
     assert min(smallest) > 0.5 - 1e-12  # after every step λmin(Γ) > φ1
 
 
-
 @pytest.mark.parametrize("keep", [0.0, 0.01, 0.5])
 def test_a_reset_keeps_the_stated_fraction_of_the_information(rng, keep):
     """At a reset ``Γ⁻¹ ← κ (Γ⁻¹ + S) + Γ(0)⁻¹``; κ = 0 is the paper's ``Γ ← Γ(0)``."""

@@ -7,7 +7,7 @@ default mode a fixed set of extrapolation states),
     Γ'  = -kc Γ (Σ w_k σ_k σ_kᵀ / ρ_k) Γ,   Γ⁻¹ ← κ Γ⁻¹ + Γ(0)⁻¹ when λmin(Γ) ≤ φ1,
     Ŵa' = -ka1 Σ w_k G_k (Ŵa - Ŵc) δ_k / √(1 + σ_kᵀ σ_k) - ka2 (Ŵa - Ŵc).
 
-(``κ = 0``, the paper's covariance resetting ``Γ ← Γ(0)``, unless ``reset_keep`` says otherwise.)
+``κ`` is ``reset_keep``; ``κ = 0``, the default, is the paper's covariance resetting ``Γ ← Γ(0)``.
 The discretisation is chosen to be stable for any step ``dt``: ``Γ⁻¹`` grows by the positive
 semi-definite ``S = dt kc Σ w σ σᵀ / ρ`` (the exact form of ``d(Γ⁻¹)/dt``), the critic takes the
 recursive-least-squares step ``Ŵc ← Ŵc - Γ⁺ (S Ŵc + b)`` with the new ``Γ⁺`` (a contraction towards
