@@ -27,7 +27,7 @@ from armrl.controllers.rise import gain_condition
 from armrl.faults import Faults
 from armrl.integrators import rk4_combine, rk4_stage
 from armrl.results import Result, RunLog, check_expectations, summarize
-from armrl.scenario import Scenario, scenario_robot
+from armrl.scenario import Scenario, joint_ranges, scenario_robot
 
 # RK4 and semi-implicit Euler are stable for a decay rate a with h a below 2.78 and 2; the
 # plant's step keeps h a below this.
@@ -71,12 +71,12 @@ class Plant:
     def damping_rate(self, samples: int = 16) -> float:
         """The fastest decay the viscous friction alone gives [1/s]: ``max λ(M⁻¹ diag(c))``.
 
-        Over ``samples`` configurations drawn in the joint ranges (clipped to ±π).
+        Over ``samples`` configurations drawn in the joint ranges (unbounded joints: ±π).
         """
         if not np.any(self.viscous):
             return 0.0
         robot = self.robot
-        lo, hi = np.clip(robot.lower, -np.pi, np.pi), np.clip(robot.upper, -np.pi, np.pi)
+        lo, hi = joint_ranges(robot)
         configs = np.random.default_rng(0).uniform(lo, hi, size=(samples, robot.nv))
         return max(
             float(scipy.linalg.eigh(np.diag(self.viscous), robot.mass_matrix(q))[0][-1])
