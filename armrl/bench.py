@@ -8,15 +8,14 @@ states of a closed-loop run; the real-time factor is simulated time over wall ti
 from __future__ import annotations
 
 import dataclasses
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from armrl.build import build_controller, initial_state, make_disturbance
+from armrl.build import build_controller
 from armrl.scenario import Scenario, load_scenario
-from armrl.simulate import Plant, simulate
+from armrl.simulate import simulate
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -48,24 +47,16 @@ class BenchRow:
 
 
 def step_times(scenario: Scenario, steps: int = 3000, warmup: int = 300) -> np.ndarray:
-    """Wall time of each ``controller.step`` [µs], ``(steps,)``, in a closed loop with the plant."""
-    controller = build_controller(scenario)
-    plant = Plant(scenario, make_disturbance(scenario.disturbance, scenario.n, 1e9, scenario.seed))
-    q, dq = initial_state(scenario)
-    period = controller.period
-    out = np.empty(steps)
-    clock = time.perf_counter_ns
-    for k in range(warmup + steps):
-        t = k * period
-        start = clock()
-        tau = controller.step(t, q, dq)
-        stop = clock()
-        if k >= warmup:
-            out[k - warmup] = (stop - start) * 1e-3
-        q_new, dq_new = plant.advance(t, q, dq, tau, period)
-        if np.all(np.isfinite(dq_new)) and dq_new @ dq_new < 1e6:
-            q, dq = q_new, dq_new  # a diverging plant is held where it was: only timing matters
-    return out
+    """Wall time of each ``controller.step`` [µs], ``(steps,)``, in a closed loop with the plant.
+
+    The run is :func:`armrl.simulate` of ``warmup + steps`` controller periods (its disturbance
+    sized to them); the first ``warmup`` steps are not reported. A run that diverges reports
+    the steps it took.
+    """
+    period = 1.0 / scenario.simulation.controller_rate
+    short = scenario.with_overrides(duration=(warmup + steps) * period)
+    times = simulate(short, progress=False, time_steps=True).step_time_us
+    return times[warmup:] if times.size > warmup else times
 
 
 def measure(label: str, scenario: Scenario, run_seconds: float, steps: int) -> BenchRow:

@@ -216,14 +216,14 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
         batch=learning.extrapolation_batch,
         torque_limit=robot.effort if ctrl.anti_windup else None,
         deploy_tolerance=learning.deploy_tolerance if scenario.mode == "default" else None,
-    )
-    controller.setup = Setup(
-        initial_critic_weights=wc0,
-        initial_actor_weights=wa0,
-        start_critic_weights=wc.copy(),
-        start_actor_weights=wa.copy(),
-        warm_start=warm,
-        extrapolation_points=0 if extrapolation is None else extrapolation.r.size,
+        setup=Setup(
+            initial_critic_weights=wc0,
+            initial_actor_weights=wa0,
+            start_critic_weights=wc.copy(),
+            start_actor_weights=wa.copy(),
+            warm_start=warm,
+            extrapolation_points=0 if extrapolation is None else extrapolation.r.size,
+        ),
     )
     return controller
 

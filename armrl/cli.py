@@ -7,15 +7,12 @@ one line on standard error naming what is wrong, and exit code 2; nothing is wri
 from __future__ import annotations
 
 import argparse
-import os
-import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 from armrl.errors import ArmrlError
-from armrl.results import current_umask
 from armrl.robot import load_robot
+from armrl.run_folder import check_out, write_folder
 from armrl.scenario import scenario_robot
 
 EXIT_BAD_INPUT = 2
@@ -69,27 +66,6 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _stage(out: Path) -> Path:
-    """A fresh folder beside ``out`` where results are written before they are moved in."""
-    out.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
-    stage.chmod(0o777 & ~current_umask())  # mkdtemp makes it private; it becomes the run folder
-    return stage
-
-
-def _publish(stage: Path, out: Path) -> None:
-    """Move the staged results into ``out`` (each file replaced atomically)."""
-    if not out.exists():
-        os.replace(stage, out)
-        return
-    for path in sorted(stage.rglob("*")):
-        if path.is_file():
-            target = out / path.relative_to(stage)
-            target.parent.mkdir(parents=True, exist_ok=True)
-            os.replace(path, target)
-    shutil.rmtree(stage, ignore_errors=True)
-
-
 def _run(args) -> int:
     from armrl.plots import save_figures, table1
     from armrl.results import save_result
@@ -103,8 +79,7 @@ def _run(args) -> int:
     }
     scenario = load_scenario(args.scenario, **overrides)
     out = Path(args.out) if args.out else Path("runs") / scenario.name
-    if out.exists() and not out.is_dir():
-        raise ArmrlError(f"--out {out}: exists and is not a folder; choose another path")
+    check_out(out)
     live = None
     if args.live:
         from armrl.viz.live import LiveViewer
@@ -116,19 +91,18 @@ def _run(args) -> int:
     finally:
         if live is not None:
             live.close()
-    stage = _stage(out)
-    note = None
-    try:
-        save_result(result, stage)
+    notes = []
+
+    def fill(folder: Path) -> None:
+        save_result(result, folder)
         if not args.no_figures:
-            save_figures(result, stage / "figures")
-        (stage / "table1.md").write_text(table1(result))
+            save_figures(result, folder / "figures")
+        (folder / "table1.md").write_text(table1(result))
         if not args.no_html:
-            note = _write_playback(result, scenario, stage / "playback.html")
-        _publish(stage, out)
-    except BaseException:
-        shutil.rmtree(stage, ignore_errors=True)
-        raise
+            notes.append(_write_playback(result, scenario, folder / "playback.html"))
+
+    write_folder(out, fill)
+    note = next((n for n in notes if n), None)
     s = result.summary
     print(f"{s['scenario']} seed {s['seed']} ({s['mode']} mode): {s['status']}: {s['message']}")
     tr = s["tracking"]
@@ -137,7 +111,7 @@ def _run(args) -> int:
     if tr["rms_error_rad"] is not None:
         print(
             f"  settle {tr['settle_time_s']:.2f} s, RMS error {tr['rms_error_rad']:.4f} rad "
-            f"after settling, cost J = {s['cost']:.4g}"
+            f"after settling, cost J = {s['cost_u']:.4g}"
         )
     print(f"  wall {s['wall_time_s']:.1f} s; results in {out}/")
     if note:
@@ -160,37 +134,27 @@ def _write_playback(result, scenario, path: Path) -> str | None:
 
 
 def _compare(args) -> int:
-    import json
-
     import matplotlib.pyplot as plt
 
-    from armrl.compare import compare, error_figure
+    from armrl.compare import compare, error_figure, table
+    from armrl.results import json_bytes
     from armrl.scenario import load_scenario
 
     overrides = {k: getattr(args, k) for k in ("seed", "duration") if getattr(args, k) is not None}
     scenario = load_scenario(args.scenario, **overrides)
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ArmrlError(f"--out {out}: exists and is not a folder; choose another path")
+    check_out(out)
     runs = compare(scenario)
-    stage = _stage(out)
-    try:
-        rows = [run.row for run in runs]
-        (stage / "compare.json").write_text(json.dumps(rows, indent=2) + "\n")
+    rows = [run.row for run in runs]
+
+    def fill(folder: Path) -> None:
+        (folder / "compare.json").write_bytes(json_bytes(rows))
         fig = error_figure(runs, scenario.name)
-        fig.savefig(stage / "compare_errors.png", dpi=110)
+        fig.savefig(folder / "compare_errors.png", dpi=110)
         plt.close(fig)
-        _publish(stage, out)
-    except BaseException:
-        shutil.rmtree(stage, ignore_errors=True)
-        raise
-    header = ("controller", "status", "cost J", "RMS e [rad]", "peak τ [N m]")
-    print(f"{header[0]:16s} {header[1]:9s} {header[2]:>12s} {header[3]:>12s} {header[4]:>13s}")
-    for r in rows:
-        print(
-            f"{r['controller']:16s} {r['status']:9s} {r['cost']:12.5g} "
-            f"{r['rms_error_rad']:12.4g} {r['peak_torque_Nm']:13.4g}"
-        )
+
+    write_folder(out, fill)
+    print(table(rows))
     print(f"  {out}/compare.json, {out}/compare_errors.png")
     return 0
 
@@ -205,8 +169,7 @@ def _sweep(args) -> int:
         k: getattr(args, k) for k in ("duration", "mode", "robot") if getattr(args, k) is not None
     }
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ArmrlError(f"--out {out}: exists and is not a folder; choose another path")
+    check_out(out)
     s = sweep(
         args.scenario,
         seeds,
@@ -217,7 +180,8 @@ def _sweep(args) -> int:
     )
     q = s["quantiles"]["max_weight_error"]
     print(
-        f"{s['seeds_done']} seeds: {s['ok']} ok, {s['stabilizing']} stabilizing "
+        f"{s['seeds_done']} seeds: {s['ok']} ok, {s['diverged']} diverged, "
+        f"{s['stabilizing']} stabilizing "
         f"(success rate {s['success_rate']:.0%})"
     )
     if q:

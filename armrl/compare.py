@@ -1,6 +1,7 @@
 """Baselines on the same scenario: does the learning help?
 
-Four controllers run on the same plant, seed, initial state, reference and disturbance:
+Four controllers run through the same :func:`armrl.simulate` loop, on the same plant, seed,
+initial state, reference, disturbance and faults:
 
 - ``adp_rise``: the paper's controller (RISE plus the learned actor), as in ``armrl run``;
 - ``rise_only``: the same with the actor's input switched off (RISE and the probe);
@@ -8,26 +9,69 @@ Four controllers run on the same plant, seed, initial state, reference and distu
 - ``computed_torque``: ``τ = M̂ (q̈_ref + λ1 ė) + Ĉ (q̇_ref + λ1 e) + Ĝ + (Ks + I) s``, the
   controller's nominal model (no friction, no disturbance) with the same feedback.
 
-All four are scored by one loop with the same cost, ``J = ∫ ½ (xᵀ Q x + u_effᵀ R u_eff) dt``,
-where ``u_eff = f + d - τ`` is the input the nominal error system (9) actually receives (for the
-paper's controller with a perfect RISE estimate, ``u_eff = u``).
+All four are scored with one cost, ``cost_u_eff = ∫ ½ (xᵀ Q x + u_effᵀ R u_eff) dt``, where
+``u_eff = f + d - τ`` is the input the nominal error system (9) actually receives (for the
+paper's controller with a perfect RISE estimate, ``u_eff = u``; ``summary.json``'s ``cost_u``
+scores the commanded ``u`` instead).
 """
 
 from __future__ import annotations
 
-import math
-from collections.abc import Callable
 from dataclasses import dataclass
-from types import SimpleNamespace
 
 import numpy as np
 
-from armrl.build import build_controller, initial_state, make_disturbance, make_reference
-from armrl.results import SETTLE_THRESHOLD, tracking_metrics
+from armrl.build import build_controller, make_reference
 from armrl.scenario import Scenario, controller_robot
-from armrl.simulate import Plant
+from armrl.simulate import simulate
+from armrl.tracking import SETTLE_THRESHOLD, worst
 
 CONTROLLERS = ("adp_rise", "rise_only", "pd", "computed_torque")
+
+
+class PD:
+    """``τ = (Ks + I) s``: RISE's proportional term alone, on the measured state."""
+
+    def __init__(self, scenario: Scenario):
+        self.reference = make_reference(scenario.reference)
+        self.lambda1 = scenario.controller.lambda1
+        self.gain = scenario.controller.ks + 1.0
+
+    def sliding(self, t: float, q: np.ndarray, dq: np.ndarray):
+        """``(q_ref, q̇_ref, q̈_ref, e, ė)`` at ``t`` [s]."""
+        q_ref, dq_ref, ddq_ref = self.reference(t)
+        return q_ref, dq_ref, ddq_ref, q_ref - q, dq_ref - dq
+
+    def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Torque ``(n,)`` [N m]."""
+        *_, e, de = self.sliding(t, q, dq)
+        return self.gain * (de + self.lambda1 @ e)
+
+
+class ComputedTorque(PD):
+    """The controller's nominal model fed forward, plus the feedback of :class:`PD`."""
+
+    def __init__(self, scenario: Scenario):
+        super().__init__(scenario)
+        self.model = controller_robot(scenario)
+
+    def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Torque ``(n,)`` [N m]."""
+        _, dq_ref, ddq_ref, e, de = self.sliding(t, q, dq)
+        lam, model = self.lambda1, self.model
+        f_hat = (
+            model.mass_matrix(q) @ (ddq_ref + lam @ de)
+            + model.coriolis_matrix(q, dq) @ (dq_ref + lam @ e)
+            + model.gravity(q)
+        )
+        return f_hat + self.gain * (de + lam @ e)
+
+
+def make_controller(scenario: Scenario, kind: str):
+    """The controller ``kind`` (one of :data:`CONTROLLERS`) for ``scenario``."""
+    if kind in ("adp_rise", "rise_only"):
+        return build_controller(scenario, actor=(kind == "adp_rise"))
+    return {"pd": PD, "computed_torque": ComputedTorque}[kind](scenario)
 
 
 @dataclass
@@ -39,93 +83,47 @@ class BaselineRun:
     error_norm: np.ndarray
 
 
-def _feedback(
-    scenario: Scenario, kind: str
-) -> Callable[[float, np.ndarray, np.ndarray], np.ndarray]:
-    ref = make_reference(scenario.reference)
-    lam = scenario.controller.lambda1
-    k1 = scenario.controller.ks + 1.0
-    if kind == "pd":
-
-        def pd(t, q, dq):
-            q_ref, dq_ref, _ = ref(t)
-            return k1 * (dq_ref - dq + lam @ (q_ref - q))
-
-        return pd
-    model = controller_robot(scenario)
-
-    def computed_torque(t, q, dq):
-        q_ref, dq_ref, ddq_ref = ref(t)
-        e, de = q_ref - q, dq_ref - dq
-        f_hat = (
-            model.mass_matrix(q) @ (ddq_ref + lam @ de)
-            + model.coriolis_matrix(q, dq) @ (dq_ref + lam @ e)
-            + model.gravity(q)
-        )
-        return f_hat + k1 * (de + lam @ e)
-
-    return computed_torque
-
-
-def run_controller(scenario: Scenario, kind: str, log_every: int = 10) -> BaselineRun:
+def run_controller(scenario: Scenario, kind: str) -> BaselineRun:
     """Simulate ``scenario`` under controller ``kind`` (one of :data:`CONTROLLERS`)."""
-    if kind in ("adp_rise", "rise_only"):
-        controller = build_controller(scenario, actor=(kind == "adp_rise"))
-        step = controller.step
-    else:
-        step = _feedback(scenario, kind)
-    sim = scenario.simulation
-    plant = Plant(
-        scenario,
-        make_disturbance(scenario.disturbance, scenario.n, scenario.duration, scenario.seed),
+    result = simulate(
+        scenario, controller=make_controller(scenario, kind), progress=False, effective_cost=True
     )
-    ref = make_reference(scenario.reference)
-    lam, Q, R = scenario.controller.lambda1, scenario.Q, scenario.R  # noqa: N806
-    substeps = round(1.0 / (sim.controller_rate * sim.dt))
-    period = substeps * sim.dt
-    steps = int(np.floor(scenario.duration / period + 1e-9))
-    q, dq = initial_state(scenario)
-    emax = np.zeros(steps)
-    esq = np.zeros(steps)
-    cost, peak, status = 0.0, 0.0, "ok"
-    t_log, e_log = [], []
-    done = steps
-    with np.errstate(over="ignore", invalid="ignore"):
-        for k in range(steps):
-            t = k * period
-            tau = step(t, q, dq)
-            q_ref, dq_ref, ddq_ref = ref(t)
-            e = q_ref - q
-            x = np.concatenate([e, dq_ref - dq + lam @ e])
-            u_eff = plant.f_plus_d(t, q, dq, q_ref, dq_ref, ddq_ref, lam) - tau
-            cost += 0.5 * period * float(x @ Q @ x + u_eff @ R @ u_eff)
-            peak = max(peak, float(np.abs(tau).max()))
-            emax[k], esq[k] = np.abs(e).max(), (e * e).mean()
-            if k % log_every == 0:
-                t_log.append(t)
-                e_log.append(float(np.linalg.norm(e)))
-            q, dq = plant.advance(t, q, dq, tau, period)
-            if not dq @ dq <= sim.max_speed**2 or not math.isfinite(cost):
-                status, done = "diverged", k + 1
-                break
-    errors = SimpleNamespace(t_fast=np.arange(done) * period, emax=emax[:done], esq=esq[:done])
-    tracking = tracking_metrics(errors, None)
+    s, tr = result.summary, result.summary["tracking"]
     row = {
         "controller": kind,
-        "status": status,
-        "cost": cost,
-        "rms_error_rad": float(np.sqrt(errors.esq.mean())) if done else None,
-        "settle_time_s": tracking["settle_time_s"],
-        "max_abs_error_after_settle_rad": tracking["max_abs_error_after_settle_rad"],
-        "max_abs_error_last_half_rad": float(errors.emax[done // 2 :].max()) if done else None,
-        "peak_torque_Nm": peak,
+        "status": s["status"],
+        "cost_u_eff": s["cost_u_eff"],
+        "rms_error_rad": tr["rms_error_rad"],
+        "settle_time_s": tr["settle_time_s"],
+        "max_abs_error_last_half_rad": tr["max_abs_error_last_half_rad"],
+        "max_abs_error_after_5s_rad": tr["max_abs_error_after_5s_rad"],
+        "peak_torque_Nm": s["peak_torque_Nm"],
+        "faults": s["faults"],
     }
-    return BaselineRun(row, np.array(t_log), np.array(e_log))
+    return BaselineRun(row, result.t, np.linalg.norm(result.e, axis=1))
 
 
 def compare(scenario: Scenario, kinds=CONTROLLERS) -> list[BaselineRun]:
     """Run every controller of ``kinds`` on ``scenario``."""
     return [run_controller(scenario, kind) for kind in kinds]
+
+
+def table(rows: list[dict]) -> str:
+    """The rows as a plain-text table (worst joint where a figure is per joint)."""
+
+    def fmt(value, spec):
+        v = worst(value)
+        return format(v, spec) if v is not None else "–"
+
+    header = ("controller", "status", "cost J_eff", "max |e| last half", "peak |τ| [N m]")
+    lines = [f"{header[0]:16s} {header[1]:9s} {header[2]:>12s} {header[3]:>18s} {header[4]:>15s}"]
+    for r in rows:
+        lines.append(
+            f"{r['controller']:16s} {r['status']:9s} {fmt(r['cost_u_eff'], '12.5g')} "
+            f"{fmt(r['max_abs_error_last_half_rad'], '18.4g')} "
+            f"{fmt(r['peak_torque_Nm'], '15.4g')}"
+        )
+    return "\n".join(lines)
 
 
 def error_figure(runs: list[BaselineRun], title: str):

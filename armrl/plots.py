@@ -15,7 +15,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from armrl.results import SETTLE_THRESHOLD, Result  # noqa: E402
+from armrl.results import Result  # noqa: E402
+from armrl.tracking import SETTLE_THRESHOLD  # noqa: E402
 
 
 def tracking(result: Result) -> Figure:

@@ -220,10 +220,8 @@ def _check_inertial(where: str, link: ET.Element) -> None:
         i = {k: float(inertia.get(k, 0.0)) for k in keys} if inertia is not None else None
     except (TypeError, ValueError) as exc:
         raise RobotError(f"{where}: link '{name}': inertial values are not numbers") from exc
-    if m < 0.0 or (m == 0.0 and i is not None and any(i.values())):
-        raise RobotError(
-            f"{where}: link '{name}' has mass {m:g}; a link with inertia must have positive mass"
-        )
+    if m < 0.0:  # zero is fine: frames, flanges and welded bases carry none (as in Pinocchio)
+        raise RobotError(f"{where}: link '{name}' has mass {m:g}; a mass must be >= 0")
     if i is not None:
         inertia_matrix = np.array(
             [
@@ -350,10 +348,28 @@ def load_robot(path_or_name: str | Path, lock: tuple[str, ...] | list[str] = ())
     order = [model.names[i] for i in range(1, model.njoints)]
     by_name = {j.name: j for j in joints}
     robot = Robot(model, [by_name[name] for name in order], source, xml)
-    q = np.clip(np.zeros(robot.nq), robot.lower, robot.upper)
-    if np.linalg.eigvalsh(robot.mass_matrix(q)).min() <= 0.0:
-        raise RobotError(
-            f"URDF {source.urdf}: the mass matrix is singular at q = {q.tolist()}: "
-            "some joint moves no mass; give its child link a positive mass and inertia"
-        )
+    _check_mass_matrix(robot)
     return robot
+
+
+def _check_mass_matrix(robot: Robot, samples: int = 8) -> None:
+    """Refuse a robot whose ``M(q)`` is singular: a moving joint that moves no mass.
+
+    Checked at ``q = 0`` (clipped to the limits) and at ``samples`` configurations drawn in the
+    joint ranges (unbounded joints: ±π). The joint named is the one the null direction of
+    ``M`` moves most.
+    """
+    lo, hi = robot.lower.copy(), robot.upper.copy()
+    unbounded = ~np.isfinite(lo) | ~np.isfinite(hi) | (hi <= lo)
+    lo[unbounded], hi[unbounded] = -np.pi, np.pi
+    configs = [np.clip(np.zeros(robot.nq), robot.lower, robot.upper)]
+    configs += list(np.random.default_rng(0).uniform(lo, hi, size=(samples, robot.nq)))
+    for q in configs:
+        lam, vec = np.linalg.eigh(robot.mass_matrix(q))
+        if lam[0] <= 1e-12 * max(1.0, lam[-1]):
+            joint = robot.joint_names[int(np.argmax(np.abs(vec[:, 0])))]
+            raise RobotError(
+                f"URDF {robot.source.urdf}: joint '{joint}' moves no mass (M(q) is singular at "
+                f"q = {np.round(q, 3).tolist()}); give the links it moves a positive mass or "
+                "inertia, or lock it (scenario key lock, or load_robot(..., lock=[...]))"
+            )

@@ -19,9 +19,11 @@ from typing import Any
 
 import numpy as np
 
+from armrl.basis.base import check_basis
 from armrl.errors import ArmrlError, ScenarioError
 from armrl.faults import FaultSpec
 from armrl.robot import Robot, load_robot
+from armrl.tracking import SCALARS, WINDOWS
 
 MODES = ("default", "paper")
 BASES = ("paper", "quadratic", "inertia")
@@ -444,9 +446,9 @@ def scenario_from_dict(
 
     robot_key = rd.string("robot", got["robot"])
     robot_ref = robot_key
-    if base_dir is not None and ("/" in robot_key or robot_key.endswith(".urdf")):
-        candidate = Path(robot_key)
-        robot_ref = str(candidate if candidate.is_absolute() else (base_dir / candidate))
+    if "/" in robot_key or robot_key.endswith(".urdf"):  # a path: made absolute, so that the
+        # run can be replayed from any folder
+        robot_ref = str((Path(base_dir or ".") / robot_key).resolve())
     lock = got.get("lock", [])
     if not isinstance(lock, list) or not all(isinstance(p, str) for p in lock):
         rd.fail("lock", f"must be a list of joint-name patterns, got {lock!r}")
@@ -473,7 +475,7 @@ def scenario_from_dict(
     probe = _probe(rd, got.get("probe", {}))
     uncertainty = _uncertainty(rd, got.get("uncertainty", {}), n)
     faults = _faults(rd, got.get("faults", {}))
-    expect = _expect(rd, got.get("expect", {}))
+    expect = _expect(rd, got.get("expect", {}), n)
     return Scenario(
         name=name,
         source=source,
@@ -782,11 +784,11 @@ def _learning(rd: _Reader, value, robot: Robot, reference) -> LearningSpec:
         basis = rd.choice("learning.basis", basis, BASES)
         if basis == "paper" and n != 2:
             rd.fail("learning.basis", f"'paper' is the 2-DOF basis (30); this robot has {n} joints")
-    elif not all(hasattr(basis, a) for a in ("size", "values", "grad_s", "rate")):
-        rd.fail(
-            "learning.basis",
-            "must be paper, quadratic, inertia, or an object with size, values, grad_s and rate",
-        )
+    else:
+        try:
+            check_basis(basis)
+        except ArmrlError as exc:
+            rd.fail("learning.basis", f"must be paper, quadratic, inertia or a basis object: {exc}")
     size = basis_size(basis, robot)
     weights = lambda k, v: rd.vector(k, v, size)  # noqa: E731
     got = _pop_all(
@@ -858,17 +860,16 @@ def _faults(rd: _Reader, value) -> FaultSpec:
     return FaultSpec(**got)
 
 
-EXPECTABLE = (
-    "settle_time_s",
-    "max_abs_error_after_settle_rad",
-    "rms_error_rad",
-    "max_abs_error_after_probe_rad",
-    "max_abs_error_rad",
-)
+def _expect(rd: _Reader, value, n: int) -> dict:
+    """Bounds on the run's figures: a number, or for a per-joint window one bound per joint."""
 
+    def per_joint(key, v):
+        if isinstance(v, list):
+            return rd.vector(key, v, n, nonnegative=True).tolist()
+        return rd.number(key, v, nonnegative=True)
 
-def _expect(rd: _Reader, value) -> dict:
-    spec = {key: (lambda k, v: rd.number(k, v, nonnegative=True)) for key in EXPECTABLE}
+    spec = {key: (lambda k, v: rd.number(k, v, nonnegative=True)) for key in SCALARS}
+    spec.update({key: per_joint for key in WINDOWS})
     spec["status"] = lambda k, v: rd.choice(k, v, ("ok", "diverged"))
     return _pop_all(rd, "expect", value, spec)
 

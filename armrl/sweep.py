@@ -1,7 +1,9 @@
 """Monte Carlo: one simulation per seed, in parallel, resumable.
 
 Each finished seed's summary is written at once to ``DIR/seeds/<seed>.json`` (atomically), so an
-interrupted sweep loses nothing and a second call runs only the seeds still missing. The table
+interrupted sweep loses nothing and a second call runs only the seeds still missing. A seed's file
+is reused only when its ``scenario_hash`` is that of the scenario asked for now (same file
+contents, overrides, robot and seed); otherwise the sweep is refused before anything runs. The table
 ``DIR/sweep.csv`` and ``DIR/sweep_summary.json`` are rewritten from all the seeds' files at the end.
 Seeds run in a local process pool, or on a Dask distributed cluster when a scheduler address is
 given.
@@ -19,7 +21,9 @@ from pathlib import Path
 import numpy as np
 
 from armrl.errors import ArmrlError
-from armrl.results import atomic_write
+from armrl.results import atomic_write, json_bytes
+from armrl.summary import scenario_hash
+from armrl.tracking import worst
 
 COLUMNS = (
     "seed",
@@ -27,10 +31,11 @@ COLUMNS = (
     "branch",
     "max_weight_error",
     "settle_time_s",
-    "max_abs_error_after_settle_rad",
     "rms_error_rad",
     "max_abs_error_after_probe_rad",
-    "cost",
+    "max_abs_error_last_half_rad",
+    "max_abs_error_after_5s_rad",
+    "cost_u",
     "wall_time_s",
 )
 
@@ -56,19 +61,11 @@ def run_seed(path: str, seed: int, overrides: dict) -> dict:
 
 
 def _row(summary: dict) -> dict:
+    """One seed's row; per-joint figures by their worst joint."""
     tr = summary["tracking"]
-    return {
-        "seed": summary["seed"],
-        "status": summary["status"],
-        "branch": summary["branch"],
-        "max_weight_error": summary["max_weight_error"],
-        "settle_time_s": tr["settle_time_s"],
-        "max_abs_error_after_settle_rad": tr["max_abs_error_after_settle_rad"],
-        "rms_error_rad": tr["rms_error_rad"],
-        "max_abs_error_after_probe_rad": tr["max_abs_error_after_probe_rad"],
-        "cost": summary["cost"],
-        "wall_time_s": summary["wall_time_s"],
-    }
+    row = {key: summary.get(key) for key in COLUMNS}
+    row.update({key: worst(tr.get(key)) for key in COLUMNS if key in tr})
+    return row
 
 
 def _quantiles(values) -> dict | None:
@@ -88,6 +85,7 @@ def summarize_sweep(rows: list[dict], requested: int) -> dict:
         "seeds_requested": requested,
         "seeds_done": len(rows),
         "ok": sum(r["status"] == "ok" for r in rows),
+        "diverged": sum(r["status"] == "diverged" for r in rows),
         "stabilizing": sum(r["branch"] == "stabilizing" for r in rows),
         "success_rate": len(good) / len(rows) if rows else None,
         "failed_seeds": [r["seed"] for r in rows if r not in good],
@@ -95,13 +93,30 @@ def summarize_sweep(rows: list[dict], requested: int) -> dict:
     }
 
 
-def _pending(seeds: range, folder: Path) -> list[int]:
-    return [s for s in seeds if not (folder / f"{s}.json").exists()]
+def _pending(scenario, seeds: range, folder: Path) -> list[int]:
+    """Seeds without a file; refuse where a file holds a run of another scenario."""
+    todo = []
+    for seed in seeds:
+        path = folder / f"{seed}.json"
+        if not path.exists():
+            todo.append(seed)
+            continue
+        try:
+            stored = json.loads(path.read_text()).get("scenario_hash")
+        except (OSError, ValueError, AttributeError):
+            stored = None
+        if stored != scenario_hash(scenario.with_overrides(seed=seed)):
+            raise ArmrlError(
+                f"{path}: seed {seed} was run with another scenario (its file, --duration, "
+                f"--mode or --robot differ); give a new --out, or delete {folder.parent} to "
+                "start afresh"
+            )
+    return todo
 
 
 def _save_seed(folder: Path, summary: dict) -> None:
-    text = json.dumps(summary, indent=1, allow_nan=False, default=str)
-    atomic_write(folder / f"{summary['seed']}.json", lambda fh: fh.write(text.encode()))
+    text = json_bytes(summary, indent=1)
+    atomic_write(folder / f"{summary['seed']}.json", lambda fh: fh.write(text))
 
 
 def sweep(
@@ -122,10 +137,10 @@ def sweep(
     from armrl.scenario import load_scenario
 
     overrides = overrides or {}
-    load_scenario(path, **overrides)  # bad input fails here, before any file is written
+    scenario = load_scenario(path, **overrides)  # bad input fails here, before any file is written
     folder = out / "seeds"
+    todo = _pending(scenario, seeds, folder) if folder.is_dir() else list(seeds)
     folder.mkdir(parents=True, exist_ok=True)
-    todo = _pending(seeds, folder)
     show = progress if progress is not None else sys.stderr.isatty()
     bar = None
     if show and todo:
@@ -153,8 +168,8 @@ def sweep(
     summary = summarize_sweep(rows, len(seeds))
     summary["scenario"] = str(path)
     summary["overrides"] = overrides
-    text = json.dumps(summary, indent=2) + "\n"
-    atomic_write(out / "sweep_summary.json", lambda fh: fh.write(text.encode()))
+    text = json_bytes(summary)
+    atomic_write(out / "sweep_summary.json", lambda fh: fh.write(text))
     return summary
 
 

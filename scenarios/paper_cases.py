@@ -33,8 +33,8 @@ def one(job: tuple[int, int, str, float | None]) -> dict:
         "branch": s["branch"],
         "max_weight_error": s["max_weight_error"],
         "settle_time_s": tr["settle_time_s"],
-        "max_abs_error_after_settle_rad": tr["max_abs_error_after_settle_rad"],
         "rms_error_rad": tr["rms_error_rad"],
+        "max_abs_error_after_5s_rad": tr["max_abs_error_after_5s_rad"],
         "max_abs_error_after_probe_rad": tr["max_abs_error_after_probe_rad"],
         "duration_s": s["duration_s"],
         "wall_time_s": s["wall_time_s"],
@@ -43,6 +43,8 @@ def one(job: tuple[int, int, str, float | None]) -> dict:
 
 
 def _fmt(value, spec):
+    if isinstance(value, list):  # per joint
+        return " / ".join(format(v, spec) for v in value)
     return "–" if value is None else format(value, spec)
 
 
@@ -63,16 +65,17 @@ def main() -> None:
         rows = list(pool.map(one, jobs))
     print(
         "| case | mode | seed | status | branch | max weight error | settle [s] "
-        "| max e after settle [rad] | RMS e [rad] | max e after probe [rad] | wall [s] |"
+        "| max e after 5 s, per joint [rad] | RMS e [rad] | max e after probe, per joint [rad] "
+        "| wall [s] |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(
             f"| {r['case']} | {r['mode']} | {r['seed']} | {r['status']} | {r['branch']} "
             f"| {_fmt(r['max_weight_error'], '.1e')} | {_fmt(r['settle_time_s'], '.2f')} "
-            f"| {_fmt(r['max_abs_error_after_settle_rad'], '.3f')} "
+            f"| {_fmt(r['max_abs_error_after_5s_rad'], '.4f')} "
             f"| {_fmt(r['rms_error_rad'], '.4f')} "
-            f"| {_fmt(r['max_abs_error_after_probe_rad'], '.3f')} | {r['wall_time_s']:.1f} |"
+            f"| {_fmt(r['max_abs_error_after_probe_rad'], '.4f')} | {r['wall_time_s']:.1f} |"
         )
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))

@@ -27,9 +27,12 @@ def require_chromium():
     pytest.skip("Chromium is not installed (apt-get install chromium)")
 
 
-def open_page(playwright, path):
+def open_page(playwright, path, requests=None):
+    """Open ``path`` in headless Chromium; every URL the page asks for goes into ``requests``."""
     browser = playwright.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
     page = browser.new_page(viewport={"width": 800, "height": 600})
+    if requests is not None:
+        page.on("request", lambda request: requests.append(request.url))
     page.goto(path.resolve().as_uri())
     page.wait_for_function("window.armrlReady === true", timeout=60_000)
     return browser, page

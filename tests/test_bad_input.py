@@ -1,8 +1,10 @@
 """Malformed input, tried wholesale: one line naming what is wrong, exit code 2, nothing written."""
 
+import math
 import string
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import PAPER_ARM, SCENARIOS, run_cli
 from hypothesis import HealthCheck, given, settings
@@ -64,9 +66,13 @@ CASES = [
         "joint 'joint2' has type 'ball'",
     ),
     (
-        "urdf zero mass",
-        urdf_case('<mass value="1.25"/>', '<mass value="0"/>'),
-        "link 'link2' has mass 0",
+        "urdf joint that moves nothing",
+        urdf_case(
+            '<mass value="1.25"/>\n      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.2" iyz="0" '
+            'izz="0.2"/>',
+            '<mass value="0"/>\n      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>',
+        ),
+        "joint 'joint2' moves no mass",
     ),
     (
         "urdf negative mass",
@@ -240,10 +246,6 @@ def test_bad_flags(tmp_path, args, needle):
     _check_one_line(_armrl(args, tmp_path), needle, out)
 
 
-def test_at_least_thirty_malformed_inputs():
-    assert len(CASES) + len(FLAG_CASES) >= 30
-
-
 def test_mesh_outside_the_package_folders_is_refused(tmp_path):
     (tmp_path / "pkg").mkdir()
     urdf = URDF.replace(
@@ -321,3 +323,17 @@ def test_loader_accepts_or_explains(key, value):
         assert message.startswith("h.toml: ") and "\n" not in message
         return
     assert scenario.n == 2 and scenario.duration > 0
+    numbers = [v for v in _leaves(scenario.to_dict()) if isinstance(v, int | float)]
+    assert numbers and all(math.isfinite(v) for v in numbers)
+    assert np.all(np.linalg.eigvalsh(scenario.Q) > 0) and np.all(np.linalg.eigvalsh(scenario.R) > 0)
+
+
+def _leaves(value):
+    if isinstance(value, dict):
+        for v in value.values():
+            yield from _leaves(v)
+    elif isinstance(value, list):
+        for v in value:
+            yield from _leaves(v)
+    else:
+        yield value

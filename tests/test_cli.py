@@ -20,15 +20,19 @@ SUMMARY_KEYS = {
     "max_weight_error",
     "branch",
     "tracking",
-    "cost",
+    "cost_u",
+    "cost_u_eff",
+    "peak_torque_Nm",
     "wall_time_s",
     "rise_gain_condition",
 }
 TRACKING_KEYS = {
     "settle_time_s",
-    "max_abs_error_after_settle_rad",
     "rms_error_rad",
+    "max_abs_error_rad",
     "max_abs_error_after_probe_rad",
+    "max_abs_error_last_half_rad",
+    "max_abs_error_after_5s_rad",
 }
 NPZ_KEYS = {
     "t",
@@ -57,11 +61,9 @@ def test_run_writes_summary_arrays_and_figures(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert SUMMARY_KEYS <= summary.keys() and TRACKING_KEYS <= summary["tracking"].keys()
     assert (summary["seed"], summary["mode"], summary["duration_s"]) == (5, "default", 3.0)
-    assert summary["status"] == "ok" and summary["branch"] in {
-        "stabilizing",
-        "anti-stabilizing",
-        "unknown",
-    }
+    # 3 s is enough for the default mode's extrapolation to reach the stabilizing solution
+    assert summary["status"] == "ok" and summary["branch"] == "stabilizing", summary["message"]
+    assert len(summary["tracking"]["max_abs_error_last_half_rad"]) == 2
     cond = summary["rise_gain_condition"]
     assert cond["holds"] is False and cond["zeta1"] == 50.0 and cond["zeta2"] == 50.0
     with np.load(out / "result.npz", allow_pickle=False) as data:

@@ -8,7 +8,7 @@ import pytest
 from conftest import SCENARIOS, run_cli
 
 import armrl
-from armrl.compare import CONTROLLERS, compare
+from armrl.compare import CONTROLLERS, compare, run_controller
 from armrl.faults import FaultSpec
 
 FAULTS = sorted((SCENARIOS / "faults").glob("*.toml"))
@@ -51,7 +51,9 @@ def test_faults_not_shipped_behave_the_same(faults):
     s = armrl.simulate(dataclasses.replace(base, faults=faults), progress=False).summary
     assert s["status"] == "ok", s["message"]
     assert s["tracking"]["settle_time_s"] is not None and s["tracking"]["settle_time_s"] < 10.0
-    assert s["tracking"]["max_abs_error_after_settle_rad"] <= 0.05
+    assert (
+        max(s["tracking"]["max_abs_error_after_5s_rad"]) <= 0.045
+    )  # the shipped files' worst bound
 
 
 def test_saturation_without_anti_windup_is_reported_as_it_goes():
@@ -69,8 +71,8 @@ def test_compare_has_all_four_controllers_with_their_cost():
     rows = [run.row for run in compare(scenario)]
     assert [r["controller"] for r in rows] == list(CONTROLLERS)
     for r in rows:
-        assert r["status"] == "ok" and r["cost"] > 0 and r["peak_torque_Nm"] > 0
-        assert r["rms_error_rad"] > 0
+        assert r["status"] == "ok" and r["cost_u_eff"] > 0 and max(r["peak_torque_Nm"]) > 0
+        assert min(r["max_abs_error_last_half_rad"]) > 0
 
 
 def test_compare_cli_writes_json_and_figure(tmp_path):
@@ -80,7 +82,7 @@ def test_compare_cli_writes_json_and_figure(tmp_path):
     rows = json.loads((out / "compare.json").read_text())
     assert {r["controller"] for r in rows} == set(CONTROLLERS)
     assert all(
-        {"cost", "rms_error_rad", "max_abs_error_after_settle_rad", "peak_torque_Nm", "status"}
+        {"cost_u_eff", "rms_error_rad", "max_abs_error_last_half_rad", "peak_torque_Nm", "status"}
         <= r.keys()
         for r in rows
     )
@@ -109,3 +111,24 @@ def test_same_scenario_and_seed_give_identical_result_files(tmp_path):
         assert {"armrl", "pinocchio", "numpy"} <= summary["versions"].keys()
         assert len(summary["scenario_hash"]) == 64
     assert digests[0] == digests[1]
+
+
+def test_compare_applies_the_scenario_s_faults_to_every_controller():
+    scenario = armrl.load_scenario(SCENARIOS / "faults" / "torque_saturation.toml", duration=1.0)
+    limit = 1000.0  # [N m], the paper arm's URDF effort
+    rows = [run.row for run in compare(scenario)]
+    for r in rows:
+        assert r["faults"]["torque_saturation"] is True, r["controller"]
+        assert max(r["peak_torque_Nm"]) <= limit + 1e-9, r["controller"]
+    # without the fault the same start asks for more than the limit
+    free = dataclasses.replace(scenario, faults=FaultSpec())
+    assert max(run_controller(free, "pd").row["peak_torque_Nm"]) > limit
+
+
+def test_the_two_costs_have_two_names():
+    scenario = armrl.load_scenario(SCENARIOS / "paper_case1.toml", duration=0.5)
+    row = run_controller(scenario, "adp_rise").row
+    summary = armrl.simulate(scenario, progress=False).summary
+    assert "cost" not in row and "cost" not in summary
+    assert row["cost_u_eff"] > 0 and summary["cost_u"] > 0 and summary["cost_u_eff"] is None
+    assert row["cost_u_eff"] != summary["cost_u"]

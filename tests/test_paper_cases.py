@@ -3,6 +3,8 @@
 import pytest
 
 SETTLE_BAR = {1: 4.0, 2: None, 3: 5.0}  # [s]
+AFTER_5S_BAR = {1: 0.03, 2: 0.015, 3: 0.021}  # [rad] max |e| of every joint over t >= 5 s
+AFTER_PROBE_BAR = {1: 0.026, 2: 0.013, 3: 0.018}  # [rad] over t >= 100 s, the probe off
 
 
 @pytest.fixture(params=[1, 2, 3], ids=lambda c: f"case{c}")
@@ -24,8 +26,9 @@ def test_tracking(case_run):
     assert tr["settle_time_s"] is not None, s["message"]
     if SETTLE_BAR[case] is not None:
         assert tr["settle_time_s"] <= SETTLE_BAR[case]
-    assert tr["max_abs_error_after_settle_rad"] <= 0.05
-    assert tr["max_abs_error_after_probe_rad"] <= 0.05
+    # per joint, over windows that do not depend on the settle time (README, "Results")
+    assert max(tr["max_abs_error_after_5s_rad"]) <= AFTER_5S_BAR[case]
+    assert max(tr["max_abs_error_after_probe_rad"]) <= AFTER_PROBE_BAR[case]
 
 
 def test_summary_states_the_warm_start_and_gain_condition(case_run):

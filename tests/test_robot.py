@@ -95,3 +95,40 @@ def test_bad_urdf_names_the_problem(tmp_path, text, needle):
 def test_unknown_robot_name():
     with pytest.raises(RobotError, match="not a known robot name"):
         armrl.load_robot("no_such_robot")
+
+
+# Two moving links, a massless base that carries inertia (as PyBullet's KUKA iiwa has) and a
+# massless flange (as its Panda's link8); {m2}, {i2}: the second link's mass and inertia.
+MASSLESS = """<robot name="m">
+<link name="world"/>
+<link name="base"><inertial><mass value="0"/>
+<inertia ixx="0.05" ixy="0" ixz="0" iyy="0.06" iyz="0" izz="0.03"/></inertial></link>
+<joint name="weld" type="fixed"><parent link="world"/><child link="base"/></joint>
+<link name="l1"><inertial><origin xyz="0.2 0 0"/><mass value="1"/>
+<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>
+<limit lower="-3" upper="3" effort="10" velocity="1"/></joint>
+<link name="l2"><inertial><origin xyz="0.2 0 0"/><mass value="{m2}"/>
+<inertia ixx="{i2}" ixy="0" ixz="0" iyy="{i2}" iyz="0" izz="{i2}"/></inertial></link>
+<joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0.4 0 0"/>
+<axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="10" velocity="1"/></joint>
+<link name="flange"><inertial><mass value="0"/>
+<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>
+<joint name="mount" type="fixed"><parent link="l2"/><child link="flange"/></joint>
+</robot>"""
+
+
+def test_massless_frames_and_bases_are_accepted_as_pinocchio_does(tmp_path):
+    path = tmp_path / "m.urdf"
+    path.write_text(MASSLESS.format(m2=0.5, i2=0.002))
+    robot = armrl.load_robot(path)
+    assert robot.joint_names == ("j1", "j2")
+    assert np.linalg.eigvalsh(robot.mass_matrix(np.array([0.3, -0.7]))).min() > 0
+
+
+def test_a_joint_that_moves_no_mass_is_refused_by_name(tmp_path):
+    path = tmp_path / "m.urdf"
+    path.write_text(MASSLESS.format(m2=0, i2=0))
+    with pytest.raises(RobotError, match="joint 'j2' moves no mass") as info:
+        armrl.load_robot(path)
+    assert "lock" in str(info.value) and "\n" not in str(info.value)

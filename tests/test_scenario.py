@@ -161,4 +161,18 @@ def test_scenario_from_dict_with_callables():
     assert sc.learning.gamma0.shape == (6, 6)
     result = armrl.simulate(sc, progress=False)
     assert result.summary["status"] == "ok"
-    assert dataclasses.replace(sc, seed=3).seed == 3
+    # another seed is another run: other initial weights, another trajectory
+    other = armrl.simulate(dataclasses.replace(sc, seed=3), progress=False)
+    drawn = result.summary["initial_weights"]["critic_drawn"]
+    assert other.summary["initial_weights"]["critic_drawn"] != drawn
+    assert not np.array_equal(other.q, result.q)
+
+
+@pytest.mark.parametrize(
+    "path",
+    sorted(SCENARIOS.rglob("*.toml")),
+    ids=lambda p: str(p.relative_to(SCENARIOS)),
+)
+def test_every_shipped_scenario_loads(path):
+    scenario = armrl.load_scenario(path)
+    assert scenario.duration > 0 and scenario.n >= 2

@@ -1,10 +1,20 @@
 import dataclasses
+import json
+import os
+import re
+import subprocess
+import sys
+import types
 
 import numpy as np
-from conftest import SCENARIOS
+import pytest
+from conftest import SCENARIOS, run_cli
 
 import armrl
+from armrl.errors import ArmrlError, ScenarioError
 from armrl.scenario import UncertaintySpec
+
+CASE1 = SCENARIOS / "paper_case1.toml"
 
 
 def _case1(**overrides):
@@ -71,7 +81,7 @@ def test_controller_in_a_users_own_loop():
 def test_stiff_joint_damping_splits_the_plant_step():
     """The xArm7's URDF damps joints far faster than 1 ms: the plant integrates in smaller steps."""
     from armrl.build import make_disturbance
-    from armrl.simulate import STABLE_DECAY_STEP, Plant
+    from armrl.plant import STABLE_DECAY_STEP, Plant
 
     def plant(robot):
         sc = armrl.load_scenario(SCENARIOS / "ground_truth.toml", robot=robot, duration=0.2)
@@ -86,3 +96,117 @@ def test_stiff_joint_damping_splits_the_plant_step():
     assert np.all(np.isfinite(dq)) and np.linalg.norm(dq) < 10.0
     sc, ur5 = plant("ur5")  # no damping in its URDF: the scenario's step as it is
     assert ur5.damping_rate() == 0.0 and ur5.h == sc.simulation.dt
+
+
+def test_a_diverging_run_reports_instead_of_raising(tmp_path):
+    # paper mode: seed 4242 used to raise LinAlgError inside the compiled step, seed 3 to fail
+    # writing NaN into summary.json
+    for seed in (4242, 3):
+        out = tmp_path / str(seed)
+        proc = run_cli(
+            "run", CASE1, "--mode", "paper", "--seed", seed, "--out", out, "--no-html",
+            "--no-figures",
+        )  # fmt: skip
+        assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
+        summary = json.loads((out / "summary.json").read_text(), parse_constant=_no_constants)
+        assert summary["status"] == "diverged"
+        assert re.match(r"diverged at t = \d+\.\d{3} s: ", summary["message"])
+        assert "not finite" in summary["message"] or "exceeds" in summary["message"]
+        with np.load(out / "result.npz", allow_pickle=False) as data:
+            assert 0 < data["t"].size and data["t"][-1] <= summary["duration_s"]
+
+
+def _no_constants(name):
+    raise AssertionError(f"summary.json holds {name}")
+
+
+def test_a_non_finite_gain_matrix_is_reported_not_raised():
+    controller = armrl.build_controller(_case1(duration=0.2))
+    controller.learner.gamma_inv[0, 0] = np.inf
+    result = armrl.simulate(_case1(duration=0.2), controller=controller, progress=False)
+    assert result.summary["status"] == "diverged"
+    assert "Gamma" in result.summary["message"]
+
+
+class Damper:
+    """A user's controller: nothing but step()."""
+
+    def __init__(self, n):
+        self.n = n
+
+    def step(self, t, q, dq):
+        return [-50.0 * v for v in dq]  # a list: the loop takes any sequence of n numbers
+
+
+def test_any_object_with_step_is_a_controller():
+    result = armrl.simulate(_case1(duration=0.5), controller=Damper(2), progress=False)
+    s = result.summary
+    assert s["status"] == "ok" and s["controller"] == "Damper"
+    assert s["critic_weights"] is None and s["branch"] is None and s["cost_u"] is None
+    assert result.Wc.shape == (50, 0) and s["tracking"]["max_abs_error_rad"] > 0
+
+
+@pytest.mark.parametrize(
+    "controller, needle",
+    [
+        (object(), "has no method step"),
+        (types.SimpleNamespace(step=lambda t, q, dq: np.zeros(2), period=0.01), "period"),
+    ],
+)
+def test_bad_controllers_are_refused_before_the_run(controller, needle):
+    with pytest.raises(ArmrlError, match=needle) as info:
+        armrl.simulate(_case1(duration=0.5), controller=controller, progress=False)
+    assert "\n" not in str(info.value)
+
+
+def test_a_basis_without_names_is_refused_when_built():
+    from armrl.basis import PaperBasis
+
+    class Nameless:
+        size = 8
+
+        def __init__(self):
+            self._b = PaperBasis()
+            self.values, self.grad_s, self.rate = self._b.values, self._b.grad_s, self._b.rate
+
+    sc = _case1(duration=0.5)
+    with pytest.raises(ScenarioError, match="learning.basis: .* has no names"):
+        armrl.scenario_from_dict(
+            {**_case1_data(), "learning": {**_case1_data()["learning"], "basis": Nameless()}},
+            source="x",
+        )
+    assert sc.learning.basis == "paper"
+
+
+def _case1_data():
+    import tomllib
+
+    data = tomllib.loads(CASE1.read_text())
+    data["robot"] = "paper_arm"
+    data["learning"].pop("exact_weights")
+    return data
+
+
+def test_a_user_basis_prints_no_library_warning(tmp_path):
+    # a basis whose grad_s is a non-contiguous view used to make Numba warn about np.dot
+    script = tmp_path / "user.py"
+    script.write_text(
+        "import numpy as np, tomllib, armrl\n"
+        "from armrl.basis import CustomBasis\n"
+        f"data = tomllib.loads(open({str(CASE1)!r}).read())\n"
+        "data['robot'] = 'paper_arm'\n"
+        "data['duration'] = 0.05\n"
+        "data['learning'].pop('exact_weights')\n"
+        "def psi(X):\n"
+        "    e, s = X[:2], X[2:4]\n"
+        "    return np.array([e[0]**2, e[0]*e[1], e[1]**2, s[0]**2, s[0]*s[1], s[1]**2, "
+        "e[0]*s[0], e[1]*s[1]])\n"
+        "data['learning']['basis'] = CustomBasis(psi, 2)\n"
+        "r = armrl.simulate(armrl.scenario_from_dict(data), progress=False)\n"
+        "print(r.summary['status'])\n"
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}  # compile afresh
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env,
+                          timeout=300)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "ok" and "Warning" not in proc.stderr, proc.stderr

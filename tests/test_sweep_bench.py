@@ -72,3 +72,51 @@ def test_bench_row_and_table():
     assert row.step_p99_us >= row.step_p50_us and row.realtime_factor > 0
     table = format_table([row])
     assert "| case 1 | paper_arm | 2 | 8 | 30 (30/step) |" in table
+
+
+def test_sweep_refuses_to_resume_with_another_scenario(tmp_path):
+    out = tmp_path / "sweep"
+    first = _cli("sweep", CASE1, "--seeds", "0:2", "--workers", 1, "--out", out, "--duration", 0.3)
+    assert first.returncode == 0, first.stderr
+    table = (out / "sweep.csv").read_text()
+    for change in (["--duration", 0.4], ["--duration", 0.3, "--mode", "paper"],
+                   ["--duration", 0.3, "--robot", SCENARIOS.parent / "robots" / "paper_arm.urdf",
+                    "--seeds", "0:3"]):  # fmt: skip
+        args = ["sweep", CASE1, "--seeds", "0:2", "--workers", 1, "--out", out, *change]
+        proc = _cli(*args)
+        if "--robot" in change:  # the same URDF by path: the same experiment, resumed
+            assert proc.returncode == 0, proc.stderr
+            continue
+        assert proc.returncode == 2, proc.stdout
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 1 and "another scenario" in lines[0] and "--out" in lines[0]
+        assert (out / "sweep.csv").read_text() == table
+
+
+def test_sweep_over_diverging_seeds_completes_and_counts_them(tmp_path):
+    out = tmp_path / "sweep"
+    proc = _cli(
+        "sweep", CASE1, "--seeds", "3:5", "--workers", 1, "--out", out, "--mode", "paper",
+        "--duration", 1,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((out / "sweep_summary.json").read_text())
+    assert summary["seeds_done"] == 2 and summary["diverged"] == 2 and summary["ok"] == 0
+    assert "2 diverged" in proc.stdout
+
+
+def test_bench_sizes_the_disturbance_to_what_it_runs(monkeypatch):
+    import armrl.build
+    from armrl.disturbance import RandomDisturbance
+
+    sizes = []
+
+    class Recording(RandomDisturbance):
+        def __init__(self, low, high, hold, duration, seed):
+            sizes.append(duration)
+            super().__init__(low, high, hold, duration, seed)
+
+    monkeypatch.setattr(armrl.build, "RandomDisturbance", Recording)
+    row = measure("case 2", load_scenario(SCENARIOS / "paper_case2.toml"), 0.0, steps=100)
+    assert row.step_p50_us > 0
+    assert sizes and max(sizes) <= 1.0  # [s]: 400 controller periods of 1 ms, not 1e9 s

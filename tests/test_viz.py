@@ -24,8 +24,6 @@ def case1_html(tmp_path_factory, paper_runs):
 
 def test_playback_of_a_150_s_run_is_under_5_mb(case1_html):
     assert case1_html.stat().st_size < 5_000_000
-    text = case1_html.read_text()
-    assert "<script" in text and "http://" not in text.split("<script>", 1)[0]  # nothing fetched
 
 
 def test_resampled_at_30_frames_per_second():
@@ -39,10 +37,13 @@ def test_playback_draws_the_robot_and_it_moves(case1_html):
     require_chromium()
     from playwright.sync_api import sync_playwright
 
+    requests = []
     with sync_playwright() as pw:
-        browser, page = open_page(pw, case1_html)
+        browser, page = open_page(pw, case1_html, requests)
         try:
-            assert page.evaluate(MESH_COUNT_JS) >= 2
+            # the paper arm's four visuals (base, two links, tool), for the robot and
+            # for the reference's ghost
+            assert page.evaluate(MESH_COUNT_JS) == 8
             page.wait_for_timeout(300)
             first = page.screenshot()
             page.wait_for_timeout(2000)
@@ -50,6 +51,8 @@ def test_playback_draws_the_robot_and_it_moves(case1_html):
             assert first != second
         finally:
             browser.close()
+    fetched = [url for url in requests if not url.startswith(("file://", "data:", "blob:"))]
+    assert requests and not fetched, fetched  # the page is self-contained: nothing fetched
 
 
 def test_missing_meshes_keep_the_results_and_say_why_in_one_line(tmp_path):

@@ -91,3 +91,31 @@ class Basis(Protocol):
 
         ``de`` is always ``s - λ1 e`` (the definition of ``s``); ``ds`` is free.
         """
+
+
+def check_basis(basis) -> None:
+    """Refuse, in one line, an object that does not provide the :class:`Basis` protocol.
+
+    Raises:
+        ArmrlError: a missing method or attribute, or ``names`` that do not label ``size``
+            functions.
+    """
+    from armrl.errors import ArmrlError
+
+    kind = type(basis).__name__
+    missing = [a for a in ("size", "names", "values", "grad_s", "rate") if not hasattr(basis, a)]
+    if missing:
+        raise ArmrlError(
+            f"basis: a {kind} has no {', '.join(missing)}; a basis provides size, names, "
+            "values(p), grad_s(p) and rate(p, de, ds) (armrl.basis.Basis)"
+        )
+    size = basis.size
+    if isinstance(size, bool) or not isinstance(size, int | np.integer) or size < 1:
+        raise ArmrlError(f"basis: size must be a whole number >= 1, got {size!r}")
+    names = basis.names
+    try:
+        count = len(list(names)) if not isinstance(names, str) else -1
+    except TypeError:
+        count = -1
+    if count != size:
+        raise ArmrlError(f"basis: names must label each of the {size} functions, got {names!r}")

@@ -152,7 +152,9 @@ class ActorCritic:
         return float(delta0)
 
     def gamma_eigenvalues(self) -> np.ndarray:
-        """Eigenvalues of ``Γ``, ascending, ``(N,)``."""
+        """Eigenvalues of ``Γ``, ascending, ``(N,)`` (NaN once ``Γ`` is not finite)."""
+        if not np.all(np.isfinite(self.gamma_inv)):
+            return np.full(self.Wc.size, np.nan)
         return np.sort(1.0 / np.linalg.eigvalsh(self.gamma_inv))
 
 

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armrl.basis.base import Basis, Point
+from armrl.basis.base import Basis, Point, check_basis
 from armrl.controllers.actor_critic import ActorCritic
 from armrl.controllers.bellman import BellmanTerms
 from armrl.controllers.learning_kernel import bellman_errors, measured_row
@@ -68,6 +68,8 @@ class AdpRiseController:
         deploy_tolerance: where given, the actor's input is applied only while the weights
             solve the HJB at every extrapolation state (over the last full turn of batches) to
             within this Bellman error relative to the running cost; until then RISE acts alone.
+        setup: what built it (:class:`armrl.build.Setup`: drawn and starting weights, the warm
+            start), reported in the summary; None for a controller built by hand.
         torque_limit: ``(n,)`` [N m]; where given, the torque is clipped to it and RISE's
             integral holds on the joints that saturate (anti-windup).
         trust_region: half-widths ``(e [rad], s [rad/s])``; where given, the measured state
@@ -96,7 +98,10 @@ class AdpRiseController:
         batch: int = 30,
         torque_limit: np.ndarray | None = None,
         deploy_tolerance: float | None = None,
+        setup=None,
     ):
+        check_basis(basis)
+        self.setup = setup
         self.robot = robot
         self.reference = reference
         self.lambda1 = lambda1
@@ -152,6 +157,23 @@ class AdpRiseController:
     def batch_size(self) -> int:
         """How many extrapolation states each step uses (0 without extrapolation)."""
         return self._windows.shape[1] - 1
+
+    def nonfinite(self) -> str | None:
+        """What in the controller is not finite (weights, ``Γ``, RISE, torque), or None.
+
+        E.g. ``"not finite: the actor weights, the torque"``.
+        """
+        lc, last = self.learner, self.last
+        parts = {
+            "the critic weights": lc.Wc,
+            "the actor weights": lc.Wa,
+            "the critic's gain matrix Gamma": lc.gamma_inv,
+            "RISE's estimate": None if last is None else last.eps_hat,
+            "the measured state's Bellman error": None if last is None else last.delta,
+            "the torque": None if last is None else last.tau,
+        }
+        bad = [name for name, v in parts.items() if v is not None and not np.all(np.isfinite(v))]
+        return "not finite: " + ", ".join(bad) if bad else None
 
     def reset(self) -> None:
         """Restart RISE (its ``s(0)`` and integral); the learned weights are kept."""

@@ -39,6 +39,38 @@ def _backward_t(L, v):  # noqa: N803
 
 
 @numba.njit(cache=True)
+def _matvec(A, v):  # noqa: N803
+    """``A v`` for any memory layout of ``A`` (``np.dot`` wants contiguous arrays)."""
+    out = np.zeros(A.shape[0])
+    for i in range(A.shape[0]):
+        for j in range(A.shape[1]):
+            out[i] += A[i, j] * v[j]
+    return out
+
+
+@numba.njit(cache=True)
+def _matvec_t(A, v):  # noqa: N803
+    """``Aᵀ v`` for any memory layout of ``A``."""
+    out = np.zeros(A.shape[1])
+    for i in range(A.shape[0]):
+        for j in range(A.shape[1]):
+            out[j] += A[i, j] * v[i]
+    return out
+
+
+@numba.njit(cache=True)
+def _matmul(A, B):  # noqa: N803
+    """``A B`` for any memory layout of ``A`` and ``B``."""
+    out = np.zeros((A.shape[0], B.shape[1]))
+    for i in range(A.shape[0]):
+        for k in range(A.shape[1]):
+            a = A[i, k]
+            for j in range(B.shape[1]):
+                out[i, j] += a * B[k, j]
+    return out
+
+
+@numba.njit(cache=True)
 def _cholesky(A, L):  # noqa: N803
     """Lower Cholesky factor of ``A`` into ``L``; False if ``A`` is not positive definite."""
     n = A.shape[0]
@@ -121,7 +153,8 @@ def learn_step(
     A covariance reset sets ``Γ⁻¹ ← keep Γ⁻¹ + Γ(0)⁻¹`` (``keep = 0``: the paper's ``Γ ← Γ(0)``).
     Returns ``(δ, reset, worst)``: the Bellman error at the state ``rows[0]`` before the step,
     whether ``Γ`` was reset, and the largest Bellman error relative to the running cost among the
-    other rows.
+    other rows. Where ``Γ⁻¹`` is no longer finite (a diverging run) it is set to NaN and ``δ`` is
+    NaN: nothing here raises, the caller sees the NaN and stops the run.
     """
     K, N = rows.size, phi.shape[1]  # noqa: N806
     sigma, delta, rest = bellman_errors(phi, G, r, Wc, Wa, rows)
@@ -158,6 +191,9 @@ def learn_step(
             gamma_inv[i, j] += S[i, j]
             frob += gamma_inv[i, j] * gamma_inv[i, j]
     # ‖Γ⁻¹‖_F bounds λmax(Γ⁻¹) from above; λmax itself is computed only near the bound.
+    if not np.isfinite(frob):  # diverged: return NaN for the caller to notice; raise nothing
+        gamma_inv[:, :] = np.nan
+        return np.nan, False, np.inf
     reset = (
         frob >= reset_bound * reset_bound and np.linalg.eigvalsh(gamma_inv)[N - 1] >= reset_bound
     )
@@ -190,12 +226,15 @@ def learn_step(
             for i in range(N):
                 for j in range(N):
                     A[i, j] += scale * d[i] * g[i, j] * d[j]
-        if np.sum(A * A) < 1e-4:  # exp(-A) by its series, to O(|A|³) < 2e-7
-            y = np.dot(A, diff)
-            diff = diff - y + 0.5 * np.dot(A, y)
+        size = np.sum(A * A)
+        if not np.isfinite(size):  # diverged: the weights become NaN and the caller stops
+            diff[:] = np.nan
+        elif size < 1e-4:  # exp(-A) by its series, to O(|A|³) < 2e-7
+            y = _matvec(A, diff)
+            diff = diff - y + 0.5 * _matvec(A, y)
         else:
             lam, V = np.linalg.eigh(A)  # noqa: N806
-            diff = np.dot(V, np.exp(-lam) * np.dot(V.T, diff))
+            diff = _matvec(V, np.exp(-lam) * _matvec_t(V, diff))
     wa = wc + diff
     if margin > 0.0:
         for _ in range(3):  # Kaczmarz sweeps over the violated half-spaces
@@ -236,8 +275,8 @@ def measured_row(g, phi_drift, M_inv, R_inv, e, s, Q, Wa, phi, G, r, w, w_inside
             inside = False
     w[0] = w_inside if inside else 0.0
     x = np.concatenate((e, s))
-    D = np.dot(g, M_inv)  # noqa: N806
-    DR = np.dot(D, R_inv)  # noqa: N806
+    D = _matmul(g, M_inv)  # noqa: N806
+    DR = _matmul(D, R_inv)  # noqa: N806
     for i in range(N):
         phi[0, i] = phi_drift[i]
         for j in range(N):
@@ -256,7 +295,7 @@ def measured_row(g, phi_drift, M_inv, R_inv, e, s, Q, Wa, phi, G, r, w, w_inside
         for a in range(n):
             acc += DR[i, a] * s[a]
         pa[0, i] = acc
-    pb[0] = np.dot(s, np.dot(R_inv, s))
+    pb[0] = np.dot(s, _matvec(R_inv, s))
     u = np.zeros(n)
     for a in range(n):
         for i in range(N):

@@ -1,0 +1,125 @@
+"""The plant: the true robot, its friction, and the disturbance, integrated at a fixed step.
+
+The plant is the scenario's robot with the true masses, the friction of its URDF plus the extra
+friction of ``[uncertainty]``, and the disturbance ``d(t)``:
+``q̈ = FD(q, q̇, τ - F(q̇) - d(t))`` (Pinocchio's ABA). It is integrated with classical RK4 (or
+semi-implicit Euler) at ``simulation.dt``. Where the URDF's joint damping is too stiff for that
+step (the xArm7 URDF damps a joint that moves 1.4e-4 kg m² with 2 N m s/rad: a 70 µs decay), the
+plant splits each step so that the explicit integrator stays stable. Only the simulator reads the
+plant's model and ``d``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import scipy.linalg
+
+from armrl.integrators import rk4_combine, rk4_stage
+from armrl.scenario import Scenario, joint_ranges, scenario_robot
+
+# RK4 and semi-implicit Euler are stable for a decay rate a with h a below 2.78 and 2; the
+# plant's step keeps h a below this.
+STABLE_DECAY_STEP = 1.5
+
+
+class Plant:
+    """The true robot, its unknown extra friction and the disturbance."""
+
+    def __init__(self, scenario: Scenario, disturbance):
+        self.robot = scenario_robot(scenario)
+        u = scenario.uncertainty
+        zero = np.zeros(scenario.n)
+        extra_v = u.viscous_friction if u.viscous_friction is not None else zero
+        extra_c = u.coulomb_friction if u.coulomb_friction is not None else zero
+        self.viscous = self.robot.damping + extra_v
+        self.coulomb = self.robot.friction_coulomb + extra_c
+        self._has_friction = bool(np.any(self.viscous) or np.any(self.coulomb))
+        self.disturbance = disturbance
+        self._model, self._data = self.robot.model, self.robot.data
+        self._grid, self._grid_start, self._grid_h = np.zeros((0, scenario.n)), 0, 0.0
+        sim = scenario.simulation
+        self.h = sim.dt / self.splits(sim.dt)  # [s] the integration step
+        self._integrate = self.step_rk4 if sim.integrator == "rk4" else self.step_euler
+
+    def _disturbance_at(self, t: float, h: float) -> np.ndarray:
+        """``d`` at ``t``, ``t + h/2``, ``t + h``, ``(3, n)``, from a grid filled in chunks."""
+        j = round(2.0 * t / h) - self._grid_start
+        if self._grid_h != h or not 0 <= j < self._grid.shape[0] - 2:
+            self._fill_grid(t, h)
+            j = 0
+        return self._grid[j : j + 3]
+
+    def _fill_grid(self, t: float, h: float, count: int = 4096) -> None:
+        start = round(2.0 * t / h)
+        times = (start + np.arange(2 * count + 1)) * (0.5 * h)
+        d = self.disturbance
+        self._grid = d.at(times) if hasattr(d, "at") else np.array([d(ti) for ti in times])
+        self._grid_start, self._grid_h = start, h
+
+    def damping_rate(self, samples: int = 16) -> float:
+        """The fastest decay the viscous friction alone gives [1/s]: ``max λ(M⁻¹ diag(c))``.
+
+        Over ``samples`` configurations drawn in the joint ranges (unbounded joints: ±π).
+        """
+        if not np.any(self.viscous):
+            return 0.0
+        robot = self.robot
+        lo, hi = joint_ranges(robot)
+        configs = np.random.default_rng(0).uniform(lo, hi, size=(samples, robot.nv))
+        return max(
+            float(scipy.linalg.eigh(np.diag(self.viscous), robot.mass_matrix(q))[0][-1])
+            for q in configs
+        )
+
+    def splits(self, dt: float) -> int:
+        """How many steps the plant divides ``dt`` [s] into, for its damping to stay stable."""
+        return max(1, math.ceil(dt * self.damping_rate() / STABLE_DECAY_STEP))
+
+    def advance(self, t: float, q, dq, tau, duration: float):
+        """``(q, q̇)`` after ``duration`` [s] from ``t`` [s] with ``tau`` held (zero-order hold)."""
+        h = self.h
+        for j in range(round(duration / h)):
+            q, dq = self._integrate(t + j * h, q, dq, tau, h)
+        return q, dq
+
+    def friction(self, dq: np.ndarray) -> np.ndarray:
+        """``F(q̇)`` of the plant, ``(n,)`` [N m]."""
+        return self.viscous * dq + self.coulomb * np.sign(dq)
+
+    def acceleration(self, q: np.ndarray, dq: np.ndarray, tau_net: np.ndarray) -> np.ndarray:
+        """``q̈`` ``(n,)`` under ``tau_net = τ - d`` (friction is added here)."""
+        if self._has_friction:
+            tau_net = tau_net - self.friction(dq)
+        return pin.aba(self._model, self._data, q, dq, tau_net)
+
+    def f_plus_d(self, t, q, dq, q_ref, dq_ref, ddq_ref, lambda1) -> np.ndarray:
+        """The true ``f + d`` of the sliding dynamics (6), ``(n,)`` [N m]."""
+        e, de = q_ref - q, dq_ref - dq
+        rb = self.robot
+        f = (
+            rb.mass_matrix(q) @ (ddq_ref + lambda1 @ de)
+            + rb.coriolis_matrix(q, dq) @ (dq_ref + lambda1 @ e)
+            + rb.gravity(q)
+            + self.friction(dq)
+        )
+        return f + self.disturbance(t)
+
+    def step_rk4(self, t: float, q, dq, tau, h: float):
+        """One classical Runge–Kutta step of ``h`` [s] with ``tau`` held."""
+        tau0, tau_mid, tau1 = tau - self._disturbance_at(t, h)
+        a1 = self.acceleration(q, dq, tau0)
+        q2, dq2 = rk4_stage(q, dq, dq, a1, 0.5 * h)
+        a2 = self.acceleration(q2, dq2, tau_mid)
+        q3, dq3 = rk4_stage(q, dq, dq2, a2, 0.5 * h)
+        a3 = self.acceleration(q3, dq3, tau_mid)
+        q4, dq4 = rk4_stage(q, dq, dq3, a3, h)
+        a4 = self.acceleration(q4, dq4, tau1)
+        return rk4_combine(q, dq, dq2, dq3, dq4, a1, a2, a3, a4, h)
+
+    def step_euler(self, t: float, q, dq, tau, h: float):
+        """One semi-implicit Euler step of ``h`` [s] with ``tau`` held."""
+        dq_new = dq + h * self.acceleration(q, dq, tau - self.disturbance(t))
+        return q + h * dq_new, dq_new
