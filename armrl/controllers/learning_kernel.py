@@ -49,16 +49,6 @@ def _matvec(A, v):  # noqa: N803
 
 
 @numba.njit(cache=True)
-def _matvec_t(A, v):  # noqa: N803
-    """``Aᵀ v`` for any memory layout of ``A``."""
-    out = np.zeros(A.shape[1])
-    for i in range(A.shape[0]):
-        for j in range(A.shape[1]):
-            out[j] += A[i, j] * v[i]
-    return out
-
-
-@numba.njit(cache=True)
 def _matmul(A, B):  # noqa: N803
     """``A B`` for any memory layout of ``A`` and ``B``."""
     out = np.zeros((A.shape[0], B.shape[1]))
@@ -234,7 +224,7 @@ def learn_step(
             diff = diff - y + 0.5 * _matvec(A, y)
         else:
             lam, V = np.linalg.eigh(A)  # noqa: N806
-            diff = _matvec(V, np.exp(-lam) * _matvec_t(V, diff))
+            diff = _matvec(V, np.exp(-lam) * _matvec(V.T, diff))
     wa = wc + diff
     if margin > 0.0:
         for _ in range(3):  # Kaczmarz sweeps over the violated half-spaces
