@@ -2,6 +2,7 @@
 
 from armrl.build import build_controller
 from armrl.errors import ArmrlError, RobotError, ScenarioError
+from armrl.gains import GainDesign, design_gains
 from armrl.ground_truth import ExactCost, exact_cost
 from armrl.results import Result
 from armrl.robot import Robot, load_robot
@@ -13,6 +14,7 @@ __version__ = "0.1.0"
 __all__ = [
     "ArmrlError",
     "ExactCost",
+    "GainDesign",
     "Result",
     "Robot",
     "RobotError",
@@ -20,6 +22,7 @@ __all__ = [
     "ScenarioError",
     "__version__",
     "build_controller",
+    "design_gains",
     "exact_cost",
     "load_robot",
     "load_scenario",

@@ -15,6 +15,7 @@ from armrl.basis import InertiaBasis, PaperBasis, Point, QuadraticBasis, make_po
 from armrl.controllers.actor_critic import ActorCritic, LearningGains
 from armrl.controllers.adp_rise import AdpRiseController
 from armrl.controllers.bellman import BellmanTerms, bellman_terms
+from armrl.controllers.feedforward import ModelFeedforward
 from armrl.controllers.probe import Probe, ProbeConfig
 from armrl.controllers.rise import Rise, RiseGains
 from armrl.controllers.warm_start import admissible_weights
@@ -24,8 +25,16 @@ from armrl.disturbance import (
     NoDisturbance,
     RandomDisturbance,
     SinusoidalDisturbance,
+    SumDisturbance,
 )
-from armrl.reference import CustomReference, Reference, Sinusoid, Step, sample_reference_states
+from armrl.reference import (
+    Blend,
+    CustomReference,
+    Reference,
+    Sinusoid,
+    Step,
+    sample_reference_states,
+)
 from armrl.robot import Robot
 from armrl.scenario import DisturbanceSpec, ReferenceSpec, Scenario, controller_robot
 
@@ -41,12 +50,14 @@ def rng(seed: int, stream: int) -> np.random.Generator:
 
 
 def make_reference(spec: ReferenceSpec) -> Reference:
-    """The reference object of a reference spec."""
+    """The reference object of a reference spec (a :class:`Blend` into it where ``blend > 0``)."""
     if spec.kind == "sinusoid":
-        return Sinusoid(spec.amplitude, spec.frequency, spec.phase, spec.offset)
-    if spec.kind == "step":
-        return Step(spec.value)
-    return CustomReference(spec.trajectory, spec.exosystem)
+        nominal = Sinusoid(spec.amplitude, spec.frequency, spec.phase, spec.offset)
+    elif spec.kind == "step":
+        nominal = Step(spec.value)
+    else:
+        nominal = CustomReference(spec.trajectory, spec.exosystem)
+    return Blend(nominal, spec.blend) if spec.blend > 0 else nominal
 
 
 def make_disturbance(spec: DisturbanceSpec, n: int, duration: float, seed: int) -> Disturbance:
@@ -57,6 +68,13 @@ def make_disturbance(spec: DisturbanceSpec, n: int, duration: float, seed: int) 
         return RandomDisturbance(spec.low, spec.high, spec.hold, duration, seed)
     if spec.kind == "custom":
         return CustomDisturbance(spec.function)
+    if spec.kind == "sum":  # each random part draws from its own stream
+        return SumDisturbance(
+            tuple(
+                make_disturbance(part, n, duration, seed + 7919 * k)
+                for k, part in enumerate(spec.parts)
+            )
+        )
     return NoDisturbance(n)
 
 
@@ -89,6 +107,8 @@ def sample_points(
     """``count`` augmented states near the reference, errors uniform in the extrapolation range."""
     n = scenario.n
     e_half, s_half = scenario.learning.extrapolation_range
+    if isinstance(reference, Blend):  # the learning samples the nominal reference
+        reference = reference.nominal
     q_ref, dq_ref, ddq_ref = sample_reference_states(reference, scenario.duration, count, gen)
     if isinstance(reference, CustomReference) and reference.exosystem is None:
         accel = ddq_ref
@@ -216,6 +236,10 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
         batch=learning.extrapolation_batch,
         torque_limit=robot.effort if ctrl.anti_windup else None,
         deploy_tolerance=learning.deploy_tolerance if scenario.mode == "default" else None,
+        feedforward=ModelFeedforward(robot) if ctrl.feedforward == "model" else None,
+        gain_schedule=ctrl.design.k
+        if ctrl.design is not None and ctrl.design.schedule is not None
+        else None,
         setup=Setup(
             initial_critic_weights=wc0,
             initial_actor_weights=wa0,

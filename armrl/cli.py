@@ -45,6 +45,7 @@ def _parser() -> argparse.ArgumentParser:
     cmp.add_argument("--out", required=True, help="output folder")
     cmp.add_argument("--seed", type=int, help="seed (overrides the file)")
     cmp.add_argument("--duration", type=float, help="simulated time [s] (overrides the file)")
+    cmp.add_argument("--robot", help="robot name or URDF path (overrides the file)")
     sw = sub.add_parser("sweep", help="one run per seed, in parallel; resumable")
     sw.add_argument("scenario", help="scenario TOML file")
     sw.add_argument("--seeds", required=True, help="A:B, seeds A to B-1")
@@ -140,7 +141,9 @@ def _compare(args) -> int:
     from armrl.results import json_bytes
     from armrl.scenario import load_scenario
 
-    overrides = {k: getattr(args, k) for k in ("seed", "duration") if getattr(args, k) is not None}
+    overrides = {
+        k: getattr(args, k) for k in ("seed", "duration", "robot") if getattr(args, k) is not None
+    }
     scenario = load_scenario(args.scenario, **overrides)
     out = Path(args.out)
     check_out(out)

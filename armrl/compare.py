@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from armrl.build import build_controller, make_reference
+from armrl.reference import anchor_at_start
 from armrl.scenario import Scenario, controller_robot
 from armrl.simulate import simulate
 from armrl.tracking import SETTLE_THRESHOLD, worst
@@ -30,30 +31,40 @@ CONTROLLERS = ("adp_rise", "rise_only", "pd", "computed_torque")
 
 
 class PD:
-    """``τ = (Ks + I) s``: RISE's proportional term alone, on the measured state."""
+    """``τ = (Ks + I) s``: RISE's proportional term alone, on the measured state.
+
+    With designed gains that are scheduled (``c M(q) / T``), the same schedule, from the
+    controller's model.
+    """
 
     def __init__(self, scenario: Scenario):
         self.reference = make_reference(scenario.reference)
         self.lambda1 = scenario.controller.lambda1
-        self.gain = scenario.controller.ks + 1.0
+        self.model = controller_robot(scenario)
+        design = scenario.controller.design
+        self._schedule = design if design is not None and design.schedule is not None else None
+        self._gain = scenario.controller.ks + 1.0
+
+    def feedback(self, q: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """``(Ks + I) s`` ``(n,)`` [N m] at ``q``."""
+        if self._schedule is None:
+            return self._gain * s
+        return self._schedule.k(self.model.mass_matrix(q)) @ s
 
     def sliding(self, t: float, q: np.ndarray, dq: np.ndarray):
         """``(q_ref, q̇_ref, q̈_ref, e, ė)`` at ``t`` [s]."""
+        anchor_at_start(self.reference, t, q, dq)
         q_ref, dq_ref, ddq_ref = self.reference(t)
         return q_ref, dq_ref, ddq_ref, q_ref - q, dq_ref - dq
 
     def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Torque ``(n,)`` [N m]."""
         *_, e, de = self.sliding(t, q, dq)
-        return self.gain * (de + self.lambda1 @ e)
+        return self.feedback(q, de + self.lambda1 @ e)
 
 
 class ComputedTorque(PD):
     """The controller's nominal model fed forward, plus the feedback of :class:`PD`."""
-
-    def __init__(self, scenario: Scenario):
-        super().__init__(scenario)
-        self.model = controller_robot(scenario)
 
     def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Torque ``(n,)`` [N m]."""
@@ -64,7 +75,7 @@ class ComputedTorque(PD):
             + model.coriolis_matrix(q, dq) @ (dq_ref + lam @ e)
             + model.gravity(q)
         )
-        return f_hat + self.gain * (de + lam @ e)
+        return f_hat + self.feedback(q, de + lam @ e)
 
 
 def make_controller(scenario: Scenario, kind: str):

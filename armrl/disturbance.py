@@ -35,10 +35,20 @@ class SinusoidalDisturbance:
             + self.offset
         )
 
-    def bounds(self) -> tuple[float, float]:
-        """``(ζ1, ζ2)``: bounds on ``|d|`` [N m] and ``|ḋ|`` [N m/s]."""
+    def joint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(ζ1, ζ2)`` per joint, ``(n,)`` each: bounds on ``|d_j|`` [N m], ``|ḋ_j|`` [N m/s]."""
         a = np.abs(self.amplitude)
-        return float(np.max(a + np.abs(self.offset))), float(np.max(a * np.abs(self.frequency)))
+        return a + np.abs(self.offset), a * np.abs(self.frequency)
+
+    def joint_rate_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds on ``|ḋ_j|`` [N m/s] and ``|d̈_j|`` [N m/s²] per joint, ``(n,)`` each."""
+        a, w = np.abs(self.amplitude), np.abs(self.frequency)
+        return a * w, a * w * w
+
+    def bounds(self) -> tuple[float, float]:
+        """``(ζ1, ζ2)``: bounds on ``|d|`` [N m] and ``|ḋ|`` [N m/s] over the joints."""
+        z1, z2 = self.joint_bounds()
+        return float(np.max(z1)), float(np.max(z2))
 
 
 class RandomDisturbance:
@@ -70,11 +80,20 @@ class RandomDisturbance:
         blend = (0.5 * (1.0 - np.cos(np.pi * frac)))[:, None]
         return self._levels[k] + blend * (self._levels[k + 1] - self._levels[k])
 
+    def joint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(ζ1, ζ2)`` per joint, ``(n,)`` each: bounds on ``|d_j|`` [N m], ``|ḋ_j|`` [N m/s]."""
+        zeta1 = np.maximum(np.abs(self.low), np.abs(self.high))
+        return zeta1, np.pi * (self.high - self.low) / (2.0 * self.hold)
+
+    def joint_rate_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds on ``|ḋ_j|`` [N m/s] and ``|d̈_j|`` [N m/s²] per joint, ``(n,)`` each."""
+        span = self.high - self.low
+        return np.pi * span / (2.0 * self.hold), np.pi**2 * span / (2.0 * self.hold**2)
+
     def bounds(self) -> tuple[float, float]:
-        """``(ζ1, ζ2)``: bounds on ``|d|`` [N m] and ``|ḋ|`` [N m/s]."""
-        zeta1 = float(np.max(np.maximum(np.abs(self.low), np.abs(self.high))))
-        zeta2 = float(np.max(np.pi * (self.high - self.low) / (2.0 * self.hold)))
-        return zeta1, zeta2
+        """``(ζ1, ζ2)``: bounds on ``|d|`` [N m] and ``|ḋ|`` [N m/s] over the joints."""
+        z1, z2 = self.joint_bounds()
+        return float(np.max(z1)), float(np.max(z2))
 
 
 @dataclass(frozen=True)
@@ -108,5 +127,52 @@ class NoDisturbance:
         """``(0, 0)``."""
         return 0.0, 0.0
 
+    def joint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Zero per joint."""
+        return np.zeros(self.n), np.zeros(self.n)
 
-Disturbance = SinusoidalDisturbance | RandomDisturbance | CustomDisturbance | NoDisturbance
+    joint_rate_bounds = joint_bounds
+
+
+@dataclass(frozen=True)
+class SumDisturbance:
+    """The sum of several disturbances (e.g. a sinusoid and random levels); bounds add up."""
+
+    parts: tuple
+
+    def __call__(self, t: float) -> np.ndarray:
+        """``d(t)``, ``(n,)`` [N m]."""
+        return sum(part(t) for part in self.parts)
+
+    def at(self, times: np.ndarray) -> np.ndarray:
+        """``d`` at several times ``(m,)`` [s], ``(m, n)``."""
+        return sum(
+            part.at(times) if hasattr(part, "at") else np.array([part(t) for t in times])
+            for part in self.parts
+        )
+
+    def joint_bounds(self) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The parts' bounds added per joint (None where a part states none)."""
+        bounds = [part.joint_bounds() if hasattr(part, "joint_bounds") else (None, None)
+                  for part in self.parts]  # fmt: skip
+        if any(b[0] is None or b[1] is None for b in bounds):
+            return None, None
+        return sum(b[0] for b in bounds), sum(b[1] for b in bounds)
+
+    def joint_rate_bounds(self) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The parts' rate bounds added per joint (None where a part states none)."""
+        bounds = [part.joint_rate_bounds() if hasattr(part, "joint_rate_bounds") else (None, None)
+                  for part in self.parts]  # fmt: skip
+        if any(b[0] is None for b in bounds):
+            return None, None
+        return sum(b[0] for b in bounds), sum(b[1] for b in bounds)
+
+    def bounds(self) -> tuple[float | None, float | None]:
+        """``(ζ1, ζ2)`` over the joints (None where a part states none)."""
+        z1, z2 = self.joint_bounds()
+        return (None, None) if z1 is None else (float(np.max(z1)), float(np.max(z2)))
+
+
+Disturbance = (
+    SinusoidalDisturbance | RandomDisturbance | CustomDisturbance | NoDisturbance | SumDisturbance
+)

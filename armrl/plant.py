@@ -3,7 +3,11 @@
 The plant is the scenario's robot with the true masses, the friction of its URDF plus the extra
 friction of ``[uncertainty]``, and the disturbance ``d(t)``:
 ``q̈ = FD(q, q̇, τ - F(q̇) - d(t))`` (Pinocchio's ABA). It is integrated with classical RK4 (or
-semi-implicit Euler) at ``simulation.dt``. Where the URDF's joint damping is too stiff for that
+semi-implicit Euler) at ``simulation.dt``. A plant with Coulomb friction takes its friction in
+an implicit step after each one: the damping implicitly, the Coulomb friction as a constraint
+that lets a joint stick (as MuJoCo's ``frictionloss`` does); integrated as ``f_c sign(q̇)`` it
+would flip sign every step on a light joint, by ``h f_c / m`` in velocity (0.7 rad/s on the
+xArm7's last joint at 0.1 ms). Where the URDF's joint damping is too stiff for that
 step (the xArm7 URDF damps a joint that moves 1.4e-4 kg m² with 2 N m s/rad: a 70 µs decay), the
 plant splits each step so that the explicit integrator stays stable. Only the simulator reads the
 plant's model and ``d``.
@@ -17,8 +21,9 @@ import numpy as np
 import pinocchio as pin
 import scipy.linalg
 
-from armrl.integrators import rk4_combine, rk4_stage
-from armrl.scenario import Scenario, joint_ranges, scenario_robot
+from armrl.integrators import friction_step, rk4_combine, rk4_stage
+from armrl.robot import joint_ranges
+from armrl.scenario import Scenario, scenario_robot
 
 # RK4 and semi-implicit Euler are stable for a decay rate a with h a below 2.78 and 2; the
 # plant's step keeps h a below this.
@@ -36,7 +41,8 @@ class Plant:
         extra_c = u.coulomb_friction if u.coulomb_friction is not None else zero
         self.viscous = self.robot.damping + extra_v
         self.coulomb = self.robot.friction_coulomb + extra_c
-        self._has_friction = bool(np.any(self.viscous) or np.any(self.coulomb))
+        self._has_viscous = bool(np.any(self.viscous))
+        self._has_coulomb = bool(np.any(self.coulomb))
         self.disturbance = disturbance
         self._model, self._data = self.robot.model, self.robot.data
         self._grid, self._grid_start, self._grid_h = np.zeros((0, scenario.n)), 0, 0.0
@@ -83,16 +89,34 @@ class Plant:
         h = self.h
         for j in range(round(duration / h)):
             q, dq = self._integrate(t + j * h, q, dq, tau, h)
+            if self._has_coulomb:
+                q, dq = self._friction(q, dq, h)
         return q, dq
+
+    def _friction(self, q, dq, h: float):
+        """Joint friction over one step of ``h`` [s], for a plant with Coulomb friction.
+
+        The rigid-body step ran without friction; :func:`~armrl.integrators.friction_step` then
+        takes the velocity to where the damping (implicitly) and the Coulomb friction (as a
+        constraint that lets a joint stick) put it, and the position moves by half the change
+        times ``h`` (the friction acting over the step).
+        """
+        M = pin.crba(self._model, self._data, q)  # noqa: N806
+        dq_new = friction_step(M, dq, h * self.viscous, h * self.coulomb)
+        return q + 0.5 * h * (dq_new - dq), dq_new
 
     def friction(self, dq: np.ndarray) -> np.ndarray:
         """``F(q̇)`` of the plant, ``(n,)`` [N m]."""
         return self.viscous * dq + self.coulomb * np.sign(dq)
 
     def acceleration(self, q: np.ndarray, dq: np.ndarray, tau_net: np.ndarray) -> np.ndarray:
-        """``q̈`` ``(n,)`` under ``tau_net = τ - d`` (friction is added here)."""
-        if self._has_friction:
-            tau_net = tau_net - self.friction(dq)
+        """``q̈`` ``(n,)`` under ``tau_net = τ - d``.
+
+        With the viscous friction, unless the plant has Coulomb friction: then all friction
+        acts after each step (:meth:`_friction`).
+        """
+        if self._has_viscous and not self._has_coulomb:
+            tau_net = tau_net - self.viscous * dq
         return pin.aba(self._model, self._data, q, dq, tau_net)
 
     def f_plus_d(self, t, q, dq, q_ref, dq_ref, ddq_ref, lambda1) -> np.ndarray:

@@ -110,3 +110,69 @@ def sample_reference_states(
     times = rng.uniform(0.0, max(duration, 1e-9), size=count)
     rows = [reference(float(t)) for t in times]
     return tuple(np.array([row[k] for row in rows]) for k in range(3))
+
+
+class Blend:
+    """A reference that starts where the robot is and blends into ``nominal`` over ``duration``.
+
+    ``q_ref = q_nominal + Δq h0(τ) + Δv T h1(τ)``, ``τ = (t - t0) / T``, with the quintic
+    Hermite blends ``h0 = 1 - 10τ³ + 15τ⁴ - 6τ⁵`` and ``h1 = τ - 6τ³ + 8τ⁴ - 3τ⁵``: at ``t0`` the
+    reference is the measured ``(q, q̇)`` (so ``e = ė = s = 0``: no transient to reject), at
+    ``t0 + T`` it has joined the nominal reference with its velocity and acceleration, and in
+    between its extra acceleration is at most ``5.8 |Δq| / T² + 3.5 |Δv| / T``. Until
+    :meth:`anchor` is called (by the controller, at its first measurement) it is the nominal
+    reference. Its exosystem, for the learning, is the nominal one.
+
+    Attributes:
+        nominal: the reference it blends into.
+        duration: ``T`` [s].
+    """
+
+    def __init__(self, nominal: Reference, duration: float):
+        self.nominal = nominal
+        self.duration = float(duration)
+        self.t0: float | None = None
+        self.dq0 = self.dv0 = None
+
+    @property
+    def anchored(self) -> bool:
+        """Whether the start has been set."""
+        return self.t0 is not None
+
+    def anchor(self, t: float, q: np.ndarray, dq: np.ndarray) -> None:
+        """Start at the measured ``q`` [rad], ``q̇`` [rad/s] at time ``t`` [s]."""
+        q_n, dq_n, _ = self.nominal(t)
+        self.t0 = float(t)
+        self.dq0 = np.asarray(q, float) - q_n
+        self.dv0 = np.asarray(dq, float) - dq_n
+
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return ``(q_ref, q̇_ref, q̈_ref)`` at time ``t`` [s], each ``(n,)``."""
+        q, dq, ddq = self.nominal(t)
+        if self.t0 is None or t - self.t0 >= self.duration:
+            return q, dq, ddq
+        T = self.duration  # noqa: N806
+        u = max(t - self.t0, 0.0) / T
+        u2, u3 = u * u, u * u * u
+        h0 = 1.0 - 10.0 * u3 + 15.0 * u3 * u - 6.0 * u3 * u2
+        h0d = -30.0 * u2 + 60.0 * u3 - 30.0 * u2 * u2
+        h0dd = -60.0 * u + 180.0 * u2 - 120.0 * u3
+        h1 = u - 6.0 * u3 + 8.0 * u3 * u - 3.0 * u3 * u2
+        h1d = 1.0 - 18.0 * u2 + 32.0 * u3 - 15.0 * u2 * u2
+        h1dd = -36.0 * u + 96.0 * u2 - 60.0 * u3
+        a, v = self.dq0, self.dv0
+        return (
+            q + a * h0 + v * (T * h1),
+            dq + a * (h0d / T) + v * h1d,
+            ddq + a * (h0dd / (T * T)) + v * (h1dd / T),
+        )
+
+    def accel(self, q_ref: np.ndarray, dq_ref: np.ndarray) -> np.ndarray:
+        """The nominal exosystem's acceleration (for the states the learning samples)."""
+        return self.nominal.accel(q_ref, dq_ref)
+
+
+def anchor_at_start(reference, t: float, q: np.ndarray, dq: np.ndarray) -> None:
+    """Anchor a :class:`Blend` at the first measurement; any other reference is left as it is."""
+    if isinstance(reference, Blend) and not reference.anchored:
+        reference.anchor(t, q, dq)

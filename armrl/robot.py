@@ -283,8 +283,27 @@ class Robot:
 
     @property
     def effort(self) -> np.ndarray:
-        """Effort limits ``(n,)`` [N m or N]."""
-        return np.array([j.effort for j in self.joints])
+        """Effort limits ``(n,)`` [N m or N].
+
+        ``inf`` where the URDF states none, or 0, which URDFs use for "not stated" (the double
+        pendulum of example-robot-data).
+        """
+        effort = np.array([j.effort for j in self.joints])
+        return np.where(effort > 0, effort, np.inf)
+
+    def effort_scale(self, samples: int = 64) -> np.ndarray:
+        """What "a fraction of the effort" refers to, ``(n,)`` [N m or N].
+
+        The effort limit, or where none is stated the largest gravity torque of the joint over
+        its range.
+        """
+        effort = self.effort
+        if np.all(np.isfinite(effort)):
+            return effort
+        lo, hi = joint_ranges(self)
+        configs = np.random.default_rng(0).uniform(lo, hi, size=(samples, self.nv))
+        gravity = np.max([np.abs(self.gravity(q)) for q in configs], axis=0)
+        return np.where(np.isfinite(effort), effort, gravity)
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """Joint-space inertia ``M(q)``, ``(n, n)``, symmetric positive definite."""
@@ -323,6 +342,14 @@ class Robot:
         return Robot(model, list(self.joints), self.source, self.xml)
 
 
+def joint_ranges(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """``(lower, upper)`` of each joint, with unbounded ones taken as ``[-π, π]``, ``(n,)``."""
+    lo, hi = robot.lower.copy(), robot.upper.copy()
+    unbounded = ~np.isfinite(lo) | ~np.isfinite(hi) | (hi <= lo)
+    lo[unbounded], hi[unbounded] = -np.pi, np.pi
+    return lo, hi
+
+
 def load_robot(path_or_name: str | Path, lock: tuple[str, ...] | list[str] = ()) -> Robot:
     """Load a robot from a URDF path or an example-robot-data name (``panda``, ``ur5``, ...).
 
@@ -359,9 +386,7 @@ def _check_mass_matrix(robot: Robot, samples: int = 8) -> None:
     joint ranges (unbounded joints: ±π). The joint named is the one the null direction of
     ``M`` moves most.
     """
-    lo, hi = robot.lower.copy(), robot.upper.copy()
-    unbounded = ~np.isfinite(lo) | ~np.isfinite(hi) | (hi <= lo)
-    lo[unbounded], hi[unbounded] = -np.pi, np.pi
+    lo, hi = joint_ranges(robot)
     configs = [np.clip(np.zeros(robot.nq), robot.lower, robot.upper)]
     configs += list(np.random.default_rng(0).uniform(lo, hi, size=(samples, robot.nq)))
     for q in configs:

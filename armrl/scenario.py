@@ -22,7 +22,7 @@ import numpy as np
 from armrl.basis.base import check_basis
 from armrl.errors import ArmrlError, ScenarioError
 from armrl.faults import FaultSpec
-from armrl.robot import Robot, load_robot
+from armrl.robot import Robot, joint_ranges, load_robot
 from armrl.tracking import SCALARS, WINDOWS
 
 MODES = ("default", "paper")
@@ -57,7 +57,8 @@ class InitialSpec:
         q, dq: ``(n,)`` or None.
         on_reference: start on the reference (``q = "reference"``): ``q(0) = q_ref(0)``,
             ``q̇(0) = q̇_ref(0)``.
-        q_range: ``(low, high)`` of random ``q(0)`` [rad or m].
+        q_range: ``(low, high)`` of random ``q(0)`` [rad or m], numbers or ``(n,)`` each (a
+            scenario's ``q_range_fraction`` gives them as fractions of each joint's range).
         dq_range: ``(low, high)`` of random ``q̇(0)`` [rad/s or m/s].
     """
 
@@ -76,6 +77,8 @@ class ReferenceSpec:
         amplitude, frequency, phase, offset: sinusoid, ``(n,)`` each ([rad], [rad/s], [rad], [rad]).
         value: step, ``(n,)`` [rad].
         trajectory, exosystem: custom callables (see :class:`armrl.reference.CustomReference`).
+        blend: where > 0, the reference starts at the measured state and blends into this one
+            over ``blend`` [s] (:class:`armrl.reference.Blend`).
     """
 
     kind: str
@@ -86,11 +89,12 @@ class ReferenceSpec:
     value: np.ndarray | None = None
     trajectory: Callable | None = None
     exosystem: Callable | None = None
+    blend: float = 0.0
 
 
 @dataclass(frozen=True)
 class DisturbanceSpec:
-    """The disturbance: ``kind`` is ``"none"``, ``"sinusoid"``, ``"random"`` or ``"custom"``.
+    """The disturbance: ``kind`` is none, sinusoid, random, custom or sum (of ``parts``).
 
     Attributes:
         amplitude, frequency, phase, offset: sinusoid, ``(n,)`` each ([N m], [rad/s], [rad], [N m]).
@@ -107,6 +111,7 @@ class DisturbanceSpec:
     high: np.ndarray | None = None
     hold: float | None = None
     function: Callable | None = None
+    parts: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -125,6 +130,9 @@ class ControllerSpec:
             the disturbance.
         anti_windup: clip the torque at the model's effort limits and hold RISE's integral on
             the joints that saturate.
+        feedforward: ``"none"`` (the paper's ``τ = ε̂ - u``) or ``"model"`` (``τ = f̂ + ε̂ - u``
+            with the model's ``f̂`` at the reference).
+        design: the :class:`armrl.gains.GainDesign` where ``gains = "auto"``, else None.
     """
 
     lambda1: np.ndarray
@@ -134,6 +142,8 @@ class ControllerSpec:
     zeta1: float | None = None
     zeta2: float | None = None
     anti_windup: bool = False
+    feedforward: str = "none"
+    design: Any = None
 
 
 @dataclass(frozen=True)
@@ -464,16 +474,23 @@ def scenario_from_dict(
     mode = rd.choice("mode", got.get("mode", "default"), MODES)
 
     simulation = _simulation(rd, got.get("simulation", {}))
-    initial = _initial(rd, got.get("initial", {}), n)
+    initial = _initial(rd, got.get("initial", {}), robot)
     reference = _reference(rd, got["reference"], robot)
-    disturbance = _disturbance(rd, got.get("disturbance", {"kind": "none"}), n)
-    controller = _controller(rd, got["controller"], robot, reference)
+    disturbance = _disturbance(rd, got.get("disturbance", {"kind": "none"}), robot)
+    uncertainty = _uncertainty(rd, got.get("uncertainty", {}), robot)
+    auto = {  # what gains = "auto" designs from: the controller's model, not the plant
+        "model": _scaled(robot, uncertainty),
+        "disturbance": disturbance,
+        "period": 1.0 / simulation.controller_rate,
+        "horizon": duration,
+        "start_range": _start_range(initial),
+    }
+    controller = _controller(rd, got["controller"], robot, reference, auto)
     Q, R, exact = _cost(rd, got["cost"], robot, controller, reference)  # noqa: N806
     learning = _learning(rd, got["learning"], robot, reference)
     if learning.exact_weights is None and exact is not None and learning.basis == "inertia":
         learning = dataclasses.replace(learning, exact_weights=exact)
     probe = _probe(rd, got.get("probe", {}))
-    uncertainty = _uncertainty(rd, got.get("uncertainty", {}), n)
     faults = _faults(rd, got.get("faults", {}))
     expect = _expect(rd, got.get("expect", {}), n)
     return Scenario(
@@ -586,8 +603,17 @@ def _random_or_vector(rd: _Reader, n: int):
     return read
 
 
-def _initial(rd: _Reader, value, n: int) -> InitialSpec:
+def _initial(rd: _Reader, value, robot: Robot) -> InitialSpec:
+    n = robot.nv
     table = rd.table("initial", value)
+    if "q_range_fraction" in table:  # of each joint's range: (low (n,), high (n,))
+        if "q_range" in table:
+            rd.fail("initial.q_range_fraction", "give q_range_fraction or q_range, not both")
+        f0, f1 = rd.interval("initial.q_range_fraction", table.pop("q_range_fraction"))
+        if f0 < 0 or f1 > 1:
+            rd.fail("initial.q_range_fraction", f"must lie in [0, 1], got {[f0, f1]}")
+        lo, hi = joint_ranges(robot)
+        table["q_range"] = (lo + f0 * (hi - lo), lo + f1 * (hi - lo))
     if isinstance(table.get("q"), str) and table["q"] == "reference":
         table.pop("q")
         if "dq" in table:
@@ -601,19 +627,11 @@ def _initial(rd: _Reader, value, n: int) -> InitialSpec:
         {
             "q": _random_or_vector(rd, n),
             "dq": _random_or_vector(rd, n),
-            "q_range": rd.interval,
+            "q_range": lambda k, v: v if isinstance(v, tuple) else rd.interval(k, v),
             "dq_range": rd.interval,
         },
     )
     return InitialSpec(**got)
-
-
-def joint_ranges(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
-    """``(lower, upper)`` of each joint, with unbounded ones taken as ``[-π, π]``, ``(n,)``."""
-    lo, hi = robot.lower.copy(), robot.upper.copy()
-    unbounded = ~np.isfinite(lo) | ~np.isfinite(hi) | (hi <= lo)
-    lo[unbounded], hi[unbounded] = -np.pi, np.pi
-    return lo, hi
 
 
 def _reference(rd: _Reader, value, robot: Robot) -> ReferenceSpec:
@@ -635,6 +653,7 @@ def _reference(rd: _Reader, value, robot: Robot) -> ReferenceSpec:
             table["amplitude"] = 0.5 * fractions["amplitude"] * (hi - lo)
         if "offset" in fractions:
             table["offset"] = lo + fractions["offset"] * (hi - lo)
+    blend = rd.number("reference.blend", table.pop("blend", 0.0), nonnegative=True)
     kind = rd.choice(
         "reference.kind", table.pop("kind", "sinusoid"), ("sinusoid", "step", "custom")
     )
@@ -671,7 +690,7 @@ def _reference(rd: _Reader, value, robot: Robot) -> ReferenceSpec:
         )
         if "trajectory" not in got:
             rd.fail("reference.trajectory", "is required for a custom reference")
-    return ReferenceSpec(kind=kind, **got)
+    return ReferenceSpec(kind=kind, blend=blend, **got)
 
 
 def _callable(rd: _Reader):
@@ -683,16 +702,35 @@ def _callable(rd: _Reader):
     return read
 
 
-def _disturbance(rd: _Reader, value, n: int) -> DisturbanceSpec:
-    table = rd.table("disturbance", value)
+def _effort_fractions(rd: _Reader, section: str, table: dict, keys, robot: Robot) -> None:
+    """Replace ``KEY_effort_fraction`` by ``KEY = fraction × effort`` per joint, in place.
+
+    Where a joint states no effort limit, the fraction is of its largest gravity torque
+    (:meth:`armrl.robot.Robot.effort_scale`).
+    """
+    for key in keys:
+        name = f"{key}_effort_fraction"
+        if name in table:
+            if key in table:
+                rd.fail(f"{section}.{name}", f"give {name} or {key}, not both")
+            frac = rd.vector(f"{section}.{name}", table.pop(name), robot.nv)
+            table[key] = frac * robot.effort_scale()
+
+
+def _disturbance(rd: _Reader, value, robot: Robot, where: str = "disturbance") -> DisturbanceSpec:
+    n = robot.nv
+    table = rd.table(where, value)
     kind = rd.choice(
-        "disturbance.kind", table.pop("kind", "none"), ("none", "sinusoid", "random", "custom")
+        f"{where}.kind",
+        table.pop("kind", "none"),
+        ("none", "sinusoid", "random", "custom", "sum"),
     )
     vec = lambda k, v: rd.vector(k, v, n)  # noqa: E731
     if kind == "sinusoid":
+        _effort_fractions(rd, where, table, ("amplitude", "offset"), robot)
         got = _pop_all(
             rd,
-            "disturbance",
+            where,
             table,
             {
                 "amplitude": vec,
@@ -702,14 +740,15 @@ def _disturbance(rd: _Reader, value, n: int) -> DisturbanceSpec:
             },
         )
         if "amplitude" not in got:
-            rd.fail("disturbance.amplitude", "is required for a sinusoid")
+            rd.fail(f"{where}.amplitude", "is required for a sinusoid")
         got.setdefault("frequency", np.ones(n))
         got.setdefault("phase", np.zeros(n))
         got.setdefault("offset", np.zeros(n))
     elif kind == "random":
+        _effort_fractions(rd, where, table, ("low", "high"), robot)
         got = _pop_all(
             rd,
-            "disturbance",
+            where,
             table,
             {
                 "low": vec,
@@ -719,19 +758,32 @@ def _disturbance(rd: _Reader, value, n: int) -> DisturbanceSpec:
         )
         for key in ("low", "high", "hold"):
             if key not in got:
-                rd.fail(f"disturbance.{key}", "is required for a random disturbance")
+                rd.fail(f"{where}.{key}", "is required for a random disturbance")
         if np.any(got["low"] > got["high"]):
-            rd.fail("disturbance.low", f"must not exceed high; got {got['low'].tolist()}")
+            rd.fail(f"{where}.low", f"must not exceed high; got {got['low'].tolist()}")
     elif kind == "custom":
-        got = _pop_all(rd, "disturbance", table, {"function": _callable(rd)})
+        got = _pop_all(rd, where, table, {"function": _callable(rd)})
         if "function" not in got:
-            rd.fail("disturbance.function", "is required for a custom disturbance")
+            rd.fail(f"{where}.function", "is required for a custom disturbance")
+    elif kind == "sum":
+        parts = table.pop("parts", None)
+        if not isinstance(parts, list) or not parts:
+            rd.fail(f"{where}.parts", "a sum needs a list of disturbance tables ([[...parts]])")
+        got = {
+            "parts": tuple(
+                _disturbance(rd, part, robot, f"{where}.parts[{k}]") for k, part in enumerate(parts)
+            )
+        }
+        rd.leftovers(where, table, ("kind", "parts"))
     else:
-        got = _pop_all(rd, "disturbance", table, {})
+        got = _pop_all(rd, where, table, {})
     return DisturbanceSpec(kind=kind, **got)
 
 
-def _controller(rd: _Reader, value, robot: Robot, reference: ReferenceSpec) -> ControllerSpec:
+def _controller(
+    rd: _Reader, value, robot: Robot, reference: ReferenceSpec, auto: dict
+) -> ControllerSpec:
+    """The ``[controller]`` table; ``auto`` has what ``gains = "auto"`` designs from."""
     n = robot.nv
     pos = lambda k, v: rd.vector(k, v, n, positive=True)  # noqa: E731
     got = _pop_all(
@@ -739,6 +791,12 @@ def _controller(rd: _Reader, value, robot: Robot, reference: ReferenceSpec) -> C
         "controller",
         value,
         {
+            "gains": lambda k, v: rd.choice(k, v, ("auto",)),
+            "gain_margin": lambda k, v: rd.number(k, v, low=1.0),
+            "model_error": lambda k, v: rd.number(k, v, nonnegative=True),
+            "lambda1_max": lambda k, v: rd.number(k, v, positive=True),
+            "gain_schedule": rd.boolean,
+            "feedforward": lambda k, v: rd.choice(k, v, ("none", "model")),
             "lambda1": lambda k, v: rd.spd(k, v, n),
             "lambda2": pos,
             "ks": pos,
@@ -750,6 +808,17 @@ def _controller(rd: _Reader, value, robot: Robot, reference: ReferenceSpec) -> C
             "anti_windup": rd.boolean,
         },
     )
+    design_keys = ("gain_margin", "model_error", "lambda1_max", "gain_schedule")
+    if got.pop("gains", None) == "auto":
+        given = [k for k in GAIN_KEYS if k in got and k != "lambda1"]
+        if given:
+            rd.fail(f"controller.{given[0]}", 'is designed by gains = "auto"; remove it')
+        options = {k: got.pop(k) for k in design_keys if k in got}
+        got.update(_design(rd, robot, reference, auto, got, options))
+        return ControllerSpec(**got)
+    for key in design_keys:
+        if key in got:
+            rd.fail(f"controller.{key}", 'applies to gains = "auto" only')
     for plain, scaled in (("ks", "rise_bandwidth"), ("gamma1", "gamma1_per_inertia")):
         if (plain in got) == (scaled in got):
             rd.fail(f"controller.{plain}", f"give exactly one of {plain} and {scaled}")
@@ -763,6 +832,52 @@ def _controller(rd: _Reader, value, robot: Robot, reference: ReferenceSpec) -> C
         if key not in got:
             rd.fail(f"controller.{key}", "is required")
     return ControllerSpec(**got)
+
+
+GAIN_KEYS = ("lambda1", "lambda2", "ks", "gamma1", "rise_bandwidth", "gamma1_per_inertia")
+_DESIGN_ARGS = {"gain_margin": "margin", "gain_schedule": "schedule"}
+
+
+def _design(rd: _Reader, robot: Robot, reference: ReferenceSpec, auto: dict, got, options):
+    """Gains from :func:`armrl.gains.design_gains` for the controller's model of ``robot``."""
+    from armrl.build import make_disturbance, make_reference
+    from armrl.gains import design_gains
+
+    n = robot.nv
+    disturbance = make_disturbance(auto["disturbance"], n, auto["horizon"], 0)
+    z1, z2 = disturbance.joint_bounds() if hasattr(disturbance, "joint_bounds") else (None, None)
+    if "zeta1" in got:
+        z1 = np.full(n, got["zeta1"])
+    if "zeta2" in got:
+        z2 = np.full(n, got["zeta2"])
+    if z1 is None or z2 is None:
+        rd.fail("controller.gains", "needs zeta1 and zeta2 for a custom disturbance: state them")
+    nominal = dataclasses.replace(reference, blend=0.0)
+    try:
+        design = design_gains(
+            auto["model"],
+            auto["period"],
+            make_reference(nominal),
+            zeta1=z1,
+            zeta2=z2,
+            rates=disturbance.joint_rate_bounds()
+            if hasattr(disturbance, "joint_rate_bounds") and "zeta2" not in got
+            else None,
+            feedforward=got.get("feedforward", "none"),
+            horizon=auto["horizon"],
+            lambda1=got.get("lambda1"),
+            start_range=auto["start_range"],
+            **{_DESIGN_ARGS.get(k, k): v for k, v in options.items()},
+        )
+    except ArmrlError as exc:
+        rd.fail("controller.gains", str(exc).removeprefix('gains = "auto": '))
+    return {
+        "lambda1": design.lambda1,
+        "lambda2": design.lambda2,
+        "ks": design.ks,
+        "gamma1": design.gamma1,
+        "design": design,
+    }
 
 
 def _joint_inertia(robot: Robot, reference: ReferenceSpec) -> np.ndarray:
@@ -890,11 +1005,14 @@ def _probe(rd: _Reader, value) -> ProbeSpec:
     return ProbeSpec(**got)
 
 
-def _uncertainty(rd: _Reader, value, n: int) -> UncertaintySpec:
+def _uncertainty(rd: _Reader, value, robot: Robot) -> UncertaintySpec:
+    n = robot.nv
+    table = rd.table("uncertainty", value)
+    _effort_fractions(rd, "uncertainty", table, ("viscous_friction", "coulomb_friction"), robot)
     got = _pop_all(
         rd,
         "uncertainty",
-        value,
+        table,
         {
             "mass_scale": lambda k, v: rd.number(k, v, positive=True),
             "inertia_scale": lambda k, v: rd.number(k, v, positive=True),
@@ -986,8 +1104,19 @@ def scenario_robot(scenario: Scenario) -> Robot:
 
 def controller_robot(scenario: Scenario) -> Robot:
     """The controller's model: the scenario's robot with its mass and inertia scales applied."""
-    robot = scenario_robot(scenario)
-    u = scenario.uncertainty
+    return _scaled(scenario_robot(scenario), scenario.uncertainty)
+
+
+def _start_range(initial: InitialSpec) -> tuple[np.ndarray, np.ndarray] | None:
+    """Where the robot may start, ``(low, high)`` per joint (None: on the reference)."""
+    if initial.on_reference:
+        return None
+    if initial.q is not None:
+        return initial.q, initial.q
+    return tuple(np.asarray(v, float) for v in initial.q_range)
+
+
+def _scaled(robot: Robot, u: UncertaintySpec) -> Robot:
     if u.mass_scale == 1.0 and u.inertia_scale == 1.0:
         return robot
     return robot.scaled(u.mass_scale, u.inertia_scale)

@@ -133,6 +133,7 @@ def simulate(
         "rise_gain_condition": condition,
         "faults": faults.report(clipped) if faults is not None else None,
         "clipped_steps": clipped,
+        "effort": plant.robot.effort,
     }
     summary = summarize(scenario, controller, log, run, wall0)
     summary["expectations"] = check_expectations(scenario.expect, summary)
@@ -146,7 +147,9 @@ def _loop(
     """Step controller and plant ``steps`` times; return ``(steps done, status, message)``."""
     sim = scenario.simulation
     lam = scenario.controller.lambda1
-    reference = make_reference(scenario.reference)
+    # tracking is scored against the reference the controller follows (a blended start is
+    # anchored by the controller); a controller without one is scored against the scenario's
+    reference = getattr(controller, "reference", None) or make_reference(scenario.reference)
     max_speed_sq = sim.max_speed**2
     learning = isinstance(controller, AdpRiseController)
     learner = controller.learner if learning else None

@@ -150,6 +150,8 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> dic
             f"max |Wa| = {np.max(np.abs(Wa)):.3g}"
         )
     tau = np.abs(log.tau)
+    effort = run["effort"]
+    design = scenario.controller.design
     return {
         "scenario": scenario.name,
         "scenario_file": scenario.source,
@@ -171,7 +173,14 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> dic
         "rise_gain_condition": run["rise_gain_condition"],
         "tracking": tracking,
         "peak_torque_Nm": [float(v) for v in tau.max(axis=0)] if tau.size else None,
+        "effort_Nm": [float(v) for v in effort],
+        "peak_torque_over_effort": [float(v) for v in tau.max(axis=0) / effort]
+        if tau.size
+        else None,
         "clipped_steps": run["clipped_steps"],
+        "gain_design": None if design is None else design.to_dict(),
+        "feedforward": scenario.controller.feedforward,
+        "reference_blend_s": scenario.reference.blend,
         "cost_u": log.cost(scenario.Q, scenario.R, log.u),
         "cost_u_eff": log.cost(scenario.Q, scenario.R, log.u_eff),
         "faults": run["faults"],

@@ -32,6 +32,17 @@ def scenario_case(old, new):
     return {"s.toml": _replace(BASE, old, new)}
 
 
+CONTROLLER = BASE[BASE.index("[controller]") : BASE.index("[learning]")]
+
+
+def auto_case(controller, *edits):
+    """The base scenario with its [controller] table replaced, and other edits."""
+    text = _replace(BASE, CONTROLLER, controller + "\n\n")
+    for old, new in edits:
+        text = _replace(text, old, new)
+    return {"s.toml": text}
+
+
 JOINT2 = '<joint name="joint2" type="revolute">'
 CASES = [
     # URDF
@@ -102,6 +113,58 @@ CASES = [
     ),
     # scenario
     ("toml malformed", {"s.toml": "duration = = 1"}, "not valid TOML"),
+    (
+        "auto gains and a stated gain",
+        scenario_case("[controller]", '[controller]\ngains = "auto"'),
+        'controller.lambda2: is designed by gains = "auto"',
+    ),
+    (
+        "design option without auto",
+        scenario_case("[controller]", "[controller]\ngain_margin = 2.0"),
+        'controller.gain_margin: applies to gains = "auto" only',
+    ),
+    (
+        "gain margin below 1",
+        auto_case('[controller]\ngains = "auto"\ngain_margin = 0.5'),
+        "controller.gain_margin: must be >= 1",
+    ),
+    (
+        "no gains meet the effort limits",
+        auto_case(
+            '[controller]\ngains = "auto"',
+            ("amplitude = [50.0, 50.0]", "amplitude = [5000.0, 50.0]"),
+        ),
+        "controller.gains: joint 'joint1' needs about",
+    ),
+    (
+        "feedforward unknown",
+        scenario_case("[controller]", '[controller]\nfeedforward = "perfect"'),
+        "controller.feedforward: must be one of none, model",
+    ),
+    (
+        "blend negative",
+        scenario_case("offset = [0.0, 0.0]                     # [rad]", "blend = -1.0"),
+        "reference.blend: must be >= 0",
+    ),
+    (
+        "sum without parts",
+        scenario_case(
+            'kind = "sinusoid"\namplitude = [50.0, 50.0]', 'kind = "sum"\nx = [50.0, 50.0]'
+        ),
+        "disturbance.parts: a sum needs a list",
+    ),
+    (
+        "effort fraction and value",
+        scenario_case(
+            "amplitude = [50.0, 50.0]", "amplitude = [50.0, 50.0]\namplitude_effort_fraction = 0.1"
+        ),
+        "disturbance.amplitude_effort_fraction: give amplitude_effort_fraction or amplitude",
+    ),
+    (
+        "start fraction outside [0, 1]",
+        scenario_case("q_range = [-1.0, 1.0]     # [rad]", "q_range_fraction = [-0.5, 0.5]"),
+        "initial.q_range_fraction: must lie in [0, 1]",
+    ),
     ("toml missing", {}, "no such scenario file"),
     ("unknown top key", scenario_case("seed = 0", "seeds = 0"), "seeds: unknown key"),
     ("unknown section key", scenario_case("nu = 1.0", "mu = 1.0"), "learning.mu: unknown key"),

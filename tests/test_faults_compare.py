@@ -132,3 +132,13 @@ def test_the_two_costs_have_two_names():
     assert "cost" not in row and "cost" not in summary
     assert row["cost_u_eff"] > 0 and summary["cost_u"] > 0 and summary["cost_u_eff"] is None
     assert row["cost_u_eff"] != summary["cost_u"]
+
+
+def test_on_track_the_paper_s_controller_tracks_best_of_the_four():
+    """Issue 10's compare bar on one arm (the README has every arm)."""
+    scenario = armrl.load_scenario(SCENARIOS / "track.toml", robot="ur5")
+    rows = {run.row["controller"]: run.row for run in compare(scenario)}
+    late = {kind: max(r["max_abs_error_last_half_rad"]) for kind, r in rows.items()}
+    assert min(late, key=late.get) == "adp_rise", late
+    costs = {kind: r["cost_u_eff"] for kind, r in rows.items()}
+    assert min(costs, key=costs.get) == "adp_rise", costs

@@ -95,3 +95,34 @@ def test_ground_truth_learns_the_exact_weights(robot):
     s = armrl.simulate(sc, progress=False).summary
     assert s["status"] == "ok" and s["branch"] == "stabilizing"
     assert s["max_weight_error"] <= 0.01
+
+
+@pytest.mark.parametrize("robot", ["ur5", "z1"])
+def test_ground_truth_tracks_within_a_milliradian(robot):
+    """Issue 10's bar on two arms, one with friction (the README has all thirteen)."""
+    s = armrl.simulate(
+        armrl.load_scenario(SCENARIOS / "ground_truth.toml", robot=robot), progress=False
+    ).summary
+    assert s["status"] == "ok" and s["branch"] == "stabilizing"
+    assert max(s["tracking"]["max_abs_error_after_5s_rad"]) <= 0.001
+    assert max(s["peak_torque_over_effort"]) <= 1.0 and s["clipped_steps"] == 0
+    assert s["max_weight_error"] <= 1e-6
+
+
+def test_the_tuned_paper_case_tracks_within_a_milliradian_inside_the_limits():
+    result = armrl.simulate(
+        armrl.load_scenario(SCENARIOS / "paper_case1_tuned.toml", seed=3), progress=False
+    )
+    s = result.summary
+    late = result.t >= 10.0
+    assert s["status"] == "ok" and s["max_weight_error"] <= 1e-6
+    assert np.abs(result.e[late]).max() <= 0.001  # the 100 Hz log, over t >= 10 s
+    assert max(s["peak_torque_Nm"]) <= 1000.0 and s["clipped_steps"] == 0
+
+
+def test_track_holds_its_bars_on_the_ur5():
+    s = armrl.simulate(armrl.load_scenario(SCENARIOS / "track.toml"), progress=False).summary
+    assert s["status"] == "ok" and s["tracking"]["settle_time_s"] <= 1.0
+    assert max(s["tracking"]["max_abs_error_after_5s_rad"]) <= 0.005
+    assert max(s["peak_torque_over_effort"]) <= 1.0 and s["clipped_steps"] == 0
+    assert s["max_weight_error"] <= 1e-6

@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+from conftest import SCENARIOS
 
 from armrl.disturbance import RandomDisturbance, SinusoidalDisturbance
 from armrl.reference import Sinusoid, Step
@@ -46,3 +47,49 @@ def test_sinusoidal_disturbance_bounds_and_batch():
     assert d.bounds() == (50.0, 50.0)
     times = np.array([0.1, 0.2, 0.35])
     np.testing.assert_allclose(d.at(times), np.array([d(t) for t in times]))
+
+
+def test_a_blended_reference_starts_at_the_robot_and_joins_the_nominal():
+    from armrl.reference import Blend, Sinusoid
+
+    nominal = Sinusoid(np.array([1.0, 2.0]), np.array([1.0, 2.0]), np.zeros(2), np.zeros(2))
+    blend = Blend(nominal, 2.0)
+    np.testing.assert_array_equal(blend(0.3)[0], nominal(0.3)[0])  # not anchored yet
+    q0, dq0 = np.array([0.5, -1.0]), np.array([0.3, 0.0])
+    blend.anchor(0.0, q0, dq0)
+    q, dq, _ = blend(0.0)
+    np.testing.assert_allclose(q, q0) and np.testing.assert_allclose(dq, dq0)
+    for t in (2.0, 3.5):
+        np.testing.assert_allclose(np.concatenate(blend(t)), np.concatenate(nominal(t)))
+    h = 1e-6
+    for t in (0.3, 1.0, 1.7):  # velocity and acceleration are the derivatives
+        fd_v = (blend(t + h)[0] - blend(t - h)[0]) / (2 * h)
+        fd_a = (blend(t + h)[1] - blend(t - h)[1]) / (2 * h)
+        np.testing.assert_allclose(fd_v, blend(t)[1], atol=1e-7)
+        np.testing.assert_allclose(fd_a, blend(t)[2], atol=1e-6)
+
+
+def test_a_sum_of_disturbances_adds_values_and_bounds():
+    from armrl.disturbance import RandomDisturbance, SinusoidalDisturbance, SumDisturbance
+
+    a = SinusoidalDisturbance(np.array([1.0, 2.0]), np.ones(2), np.zeros(2), np.zeros(2))
+    b = RandomDisturbance(np.array([-1.0, 0.0]), np.array([1.0, 3.0]), 0.5, 5.0, 3)
+    total = SumDisturbance((a, b))
+    times = np.linspace(0, 4, 41)
+    np.testing.assert_allclose(total.at(times), a.at(times) + b.at(times))
+    z1, z2 = total.joint_bounds()
+    np.testing.assert_allclose(z1, a.joint_bounds()[0] + b.joint_bounds()[0])
+    assert np.all(np.abs(total.at(np.linspace(0, 4, 4001))) <= z1 + 1e-12)
+    rate = np.abs(np.diff(total.at(np.linspace(0, 4, 40001)), axis=0)) / 1e-4
+    assert np.all(rate <= z2 + 1e-6)
+
+
+def test_fractions_of_the_effort_limit_follow_the_robot():
+    import armrl
+
+    sc = armrl.load_scenario(SCENARIOS / "track.toml", robot="panda")
+    effort = armrl.load_robot("panda", lock=sc.lock).effort
+    sine, levels = sc.disturbance.parts
+    np.testing.assert_allclose(sine.amplitude, 0.05 * effort)
+    np.testing.assert_allclose(levels.high, 0.05 * effort)
+    np.testing.assert_allclose(sc.uncertainty.coulomb_friction, 0.005 * effort)

@@ -210,3 +210,38 @@ def test_a_user_basis_prints_no_library_warning(tmp_path):
                           timeout=300)  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "ok" and "Warning" not in proc.stderr, proc.stderr
+
+
+def test_coulomb_friction_lets_a_joint_stick_and_slides_as_sign_friction():
+    from armrl.integrators import friction_step
+
+    M = np.array([[2.0, 0.01], [0.01, 1e-4]])  # noqa: N806  (SPD; a light second joint)
+    h, fc = 1e-3, np.array([0.5, 1.0])
+    # a push below the friction: the light joint stops instead of flipping sign every step
+    v = np.array([0.0, 0.5 * h * fc[1] / M[1, 1]])
+    assert friction_step(M, v, np.zeros(2), h * fc)[1] == 0.0
+    # sliding fast: the step is M (v+ - v) = -h f_c sign(v+), as sign(q̇) friction
+    v = np.array([3.0, -200.0])
+    w = friction_step(M, v, np.zeros(2), h * fc)
+    np.testing.assert_allclose(M @ (w - v), -h * fc * np.sign(w), atol=1e-12)
+    # damping alone: implicit, (M + h B) v+ = M v, stable for any step
+    b = np.array([0.0, 50.0])
+    w = friction_step(M, v, h * b, np.zeros(2))
+    np.testing.assert_allclose((M + h * np.diag(b)) @ w, M @ v, atol=1e-9)
+
+
+def test_the_z1_s_friction_no_longer_chatters_the_plant():
+    # 1 N m of Coulomb friction on a 7e-4 kg m² joint: integrated as sign(q̇) at 1 ms the
+    # velocity flipped by 1.4 rad/s every step; as a constraint the joint holds at rest
+    sc = armrl.load_scenario(SCENARIOS / "ground_truth.toml", robot="z1", duration=0.2)
+    sc = dataclasses.replace(sc, initial=dataclasses.replace(sc.initial, on_reference=False,
+                             q=sc.reference.offset, dq=np.zeros(sc.n)))  # fmt: skip
+    from armrl.disturbance import NoDisturbance
+    from armrl.plant import Plant
+
+    plant = Plant(sc, NoDisturbance(sc.n))
+    q, dq = sc.reference.offset.copy(), np.zeros(sc.n)
+    hold = plant.robot.gravity(q)  # hold the arm against gravity, leave friction to stick
+    for k in range(100):
+        q, dq = plant.advance(k * 1e-3, q, dq, hold + np.full(sc.n, 0.2), 1e-3)
+    assert np.abs(dq).max() == 0.0  # a 0.2 N m push is below every joint's friction

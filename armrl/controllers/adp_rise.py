@@ -16,7 +16,7 @@ from armrl.controllers.bellman import BellmanTerms
 from armrl.controllers.learning_kernel import bellman_errors, measured_row
 from armrl.controllers.probe import Probe
 from armrl.controllers.rise import Rise
-from armrl.reference import Reference
+from armrl.reference import Reference, anchor_at_start
 from armrl.robot import Robot
 
 
@@ -27,7 +27,8 @@ class StepRecord:
     Attributes:
         e, s: tracking error [rad] and sliding variable [rad/s], ``(n,)``.
         q_ref: reference ``(n,)``.
-        eps_hat: RISE estimate of ``f + d`` [N m], ``(n,)``.
+        eps_hat: the estimate of ``f + d`` [N m], ``(n,)``: RISE's ``ε̂``, plus the model's
+            ``f̂`` where there is feedforward.
         u_actor: actor's input ``û`` [N m], ``(n,)``.
         u: input of the nominal system, ``û`` plus the probe [N m], ``(n,)``.
         tau: torque ``ε̂ - u`` [N m], ``(n,)``.
@@ -68,6 +69,11 @@ class AdpRiseController:
         deploy_tolerance: where given, the actor's input is applied only while the weights
             solve the HJB at every extrapolation state (over the last full turn of batches) to
             within this Bellman error relative to the running cost; until then RISE acts alone.
+        feedforward: ``f̂(q_ref, q̇_ref, q̈_ref) -> (n,)`` [N m] added to the torque
+            (:class:`~armrl.controllers.feedforward.ModelFeedforward`), or None (the paper's
+            ``τ = ε̂ - u``).
+        gain_schedule: ``M -> Ks + I`` ``(n, n)`` for RISE at each step
+            (:meth:`armrl.gains.GainDesign.k`), or None for constant gains.
         setup: what built it (:class:`armrl.build.Setup`: drawn and starting weights, the warm
             start), reported in the summary; None for a controller built by hand.
         torque_limit: ``(n,)`` [N m]; where given, the torque is clipped to it and RISE's
@@ -98,10 +104,14 @@ class AdpRiseController:
         batch: int = 30,
         torque_limit: np.ndarray | None = None,
         deploy_tolerance: float | None = None,
+        feedforward=None,
+        gain_schedule=None,
         setup=None,
     ):
         check_basis(basis)
         self.setup = setup
+        self.feedforward = feedforward
+        self.gain_schedule = gain_schedule
         self.robot = robot
         self.reference = reference
         self.lambda1 = lambda1
@@ -181,16 +191,18 @@ class AdpRiseController:
 
     def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Torque ``τ`` ``(n,)`` [N m] for the measured ``q``, ``q̇`` at time ``t`` [s]."""
+        anchor_at_start(self.reference, t, q, dq)
         q_ref, dq_ref, ddq_ref = self.reference(t)
         e = q_ref - q
         lam_e = self.lambda1 @ e
         s = dq_ref - dq + lam_e
-        eps_hat = self.rise.estimate(s, self.period)
 
         robot = self.robot
         M = robot.mass_matrix(q)  # noqa: N806
         C = robot.coriolis_matrix(q, dq)  # noqa: N806
         M_inv = robot.mass_matrix_inverse(q)  # noqa: N806
+        k1 = None if self.gain_schedule is None else self.gain_schedule(M)
+        eps_hat = self.rise.estimate(s, self.period, k1)
         p = Point(e, s, q_ref, dq_ref, ddq_ref, q, dq, M, C)
         lc = self.learner
         phi_drift = self.basis.rate(p, s - lam_e, -M_inv @ (C @ s))
@@ -242,6 +254,8 @@ class AdpRiseController:
             elif self.deployed_at is None:
                 self.deployed_at = t
         u = u_actor + self.probe(t) if self.probe is not None else u_actor
+        if self.feedforward is not None:  # the estimate of f + d is then f̂ + ε̂
+            eps_hat = eps_hat + self.feedforward(q_ref, dq_ref, ddq_ref)
         tau = eps_hat - u
         if self.torque_limit is not None:
             clipped = np.clip(tau, -self.torque_limit, self.torque_limit)

@@ -69,14 +69,22 @@ class Rise:
         """
         self.rho = np.where(joints, self._rho_before, self.rho)
 
-    def estimate(self, s: np.ndarray, dt: float) -> np.ndarray:
-        """Return ``ε̂`` ``(n,)`` for the current ``s``, then advance ``ρ`` by ``dt`` [s]."""
+    def estimate(self, s: np.ndarray, dt: float, k1: np.ndarray | None = None) -> np.ndarray:
+        """Return ``ε̂`` ``(n,)`` for the current ``s``, then advance ``ρ`` by ``dt`` [s].
+
+        ``k1`` ``(n, n)``: ``Ks + I`` for this step where the gain is scheduled, a matrix (None:
+        the constant diagonal ``gains.ks + 1``).
+        """
         if self._s0 is None:
             self._s0 = s.copy()
             self.rho = np.zeros_like(s)
-        eps_hat = self._k1 * (s - self._s0) + self.rho
-        self._rho_before = self.rho
         if dt != self._dt:  # dt-scaled gains, reused while dt stays the same
             self._dt, self._a, self._b = dt, dt * self._k1_lambda2, dt * self.gains.gamma1
-        self.rho = self.rho + (self._a * s + self._b * np.sign(s))
+        self._rho_before = self.rho
+        if k1 is None:
+            eps_hat = self._k1 * (s - self._s0) + self.rho
+            self.rho = self.rho + (self._a * s + self._b * np.sign(s))
+        else:
+            eps_hat = k1 @ (s - self._s0) + self.rho
+            self.rho = self.rho + (dt * (k1 @ (self.gains.lambda2 * s)) + self._b * np.sign(s))
         return eps_hat

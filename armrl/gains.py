@@ -1,0 +1,346 @@
+"""RISE gains designed from the robot: ``λ1``, ``Ks``, ``Λ2``, ``Γ1`` per joint.
+
+What the controller knows decides them:
+
+- **The sampled loop.** Between samples the sliding variable obeys ``M ṡ = -B s - K s_k`` (``B``
+  the URDF's damping, ``K = Ks + I`` held over the period ``T``). Its one-step map,
+  ``Φ - Γ K`` with ``Φ = e^{-M⁻¹B T}`` and ``Γ = ∫₀ᵀ e^{-M⁻¹B σ} dσ M⁻¹``, must contract at every
+  configuration of the workspace (what the reference sweeps and where the robot starts). By
+  default the gain is scheduled with the configuration, ``K = c M(q) / T``: every direction of
+  joint space then gets the same sampled-loop bandwidth, which a diagonal ``K`` cannot give an
+  arm whose inertia varies by decades over its workspace or whose joints nearly align (the
+  Panda's joints 1 and 3: a light counter-rotating mode limits a diagonal gain, and the heavy
+  co-rotating one is then barely held). The design finds the ``c*`` at which the map first stops
+  contracting at any sampled configuration and uses ``c = c* / margin``: a gain margin of
+  ``margin``. With constant gains (``schedule = False``) ``K`` is diagonal, from each joint's
+  bound ``b_j coth(b_j T / 2 m_j)`` at its lightest configuration (``2 m_j / T`` without
+  damping), scaled the same way.
+- **The slow poles.** The sliding loop's fast pole ``ω_j`` (``c / T`` scheduled, plus what the
+  damping adds; at most ``1 / 2T``): ``λ2_j = ω_j / 10`` keeps the integral a decade below it and
+  ``λ1_j = min(ω_j / 2, lambda1_max)`` the error filter below it.
+- **The gain condition (27).** ``γ1_j = 1.5 max(ζ1_j + ζ2_j / λ2_j, ζ̇_j + ζ̈_j / λ2_j)``, where
+  ``ζ1``, ``ζ2`` bound what RISE must estimate, ``ε``, and its rate (the stated disturbance
+  bounds, plus the share of the model's ``f̂`` along the reference that the model may miss: all
+  of it without feedforward, ``model_error`` of it with, plus the URDF's Coulomb friction), and
+  ``ζ̇``, ``ζ̈`` bound the first and second derivatives of ``ε``. The paper leaves ζ1, ζ2 open;
+  read with the rates, (27) says the sign term outpaces the rate of what it estimates, which in
+  the sampled loop is what holds the error under a fast-changing disturbance.
+- **The effort limits.** The torque the reference needs (``f̂``, model error and disturbance
+  included) must fit each joint's effort limit; where it does not, no gains can help and the
+  design says so.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import scipy.linalg
+
+from armrl.errors import ArmrlError
+from armrl.robot import Robot, joint_ranges
+
+GAMMA1_MARGIN = 1.5  # γ1 over the right-hand side of (27)
+POLE_RATIO = 10.0  # fast sliding pole over λ2
+LAMBDA1_RATIO = 2.0  # fast sliding pole over λ1
+WORKSPACE_MARGIN = 0.2  # [rad] around what the reference sweeps
+
+
+@dataclass(frozen=True)
+class JointGains:
+    """The design of one joint (what the summary reports).
+
+    Attributes:
+        joint: the URDF joint name.
+        inertia_min, inertia_max: ``1/(M⁻¹)_jj`` and ``M_jj`` over the sampled configurations
+            [kg m²].
+        damping: the URDF's viscous friction [N m s/rad].
+        loop_limit: ``b coth(b T / 2 m_min)``, what the joint alone could take [N m s/rad].
+        k: ``Ks + 1`` [N m s/rad]: the diagonal of ``c M / T`` at the lightest configuration
+            where scheduled (it grows with the joint's inertia), else the constant gain.
+        fast_pole: the sliding loop's slowest fast pole over the workspace [1/s].
+        lambda1, lambda2: [1/s].
+        zeta1, zeta2: the bounds (27) is met for [N m], [N m/s].
+        rate, rate2: the bounds on the rate of ``ε`` and of that rate [N m/s], [N m/s²].
+        gamma1: ``Γ1`` [N m/s]; ``gamma1_required``: the larger of ``ζ1 + ζ2/λ2`` and
+            ``rate + rate2/λ2``.
+        torque_needed: what the reference needs at most, model error and disturbance included
+            [N m]; ``effort``: the URDF's limit (inf where none is stated).
+    """
+
+    joint: str
+    inertia_min: float
+    inertia_max: float
+    damping: float
+    loop_limit: float
+    k: float
+    fast_pole: float
+    lambda1: float
+    lambda2: float
+    zeta1: float
+    zeta2: float
+    rate: float
+    rate2: float
+    gamma1: float
+    gamma1_required: float
+    torque_needed: float
+    effort: float
+
+
+@dataclass(frozen=True)
+class GainDesign:
+    """Designed gains and why: ``joints`` per joint, ``gain_margin`` of the coupled sampled loop.
+
+    Attributes:
+        lambda1: ``(n, n)`` diagonal [1/s].
+        ks, lambda2, gamma1: ``(n,)``.
+        gain_margin: the factor by which ``K`` could grow before the sampled loop stops
+            contracting at some sampled configuration.
+        schedule: the factor ``c`` of scheduled gains ``Ks + I = c M(q) / T``, or None.
+        damping: the URDF damping the limits use ``(n,)``.
+        period: the controller period designed for [s].
+        joints: per-joint :class:`JointGains`.
+    """
+
+    lambda1: np.ndarray
+    ks: np.ndarray
+    lambda2: np.ndarray
+    gamma1: np.ndarray
+    gain_margin: float
+    period: float
+    joints: tuple[JointGains, ...]
+    schedule: float | None = None
+    damping: np.ndarray | None = None
+
+    def k(self, M: np.ndarray) -> np.ndarray:  # noqa: N803
+        """``Ks + I`` at a configuration with mass matrix ``M`` ``(n, n)`` [N m s/rad].
+
+        Scheduled: ``c M / T``, ``(n, n)``; else the constant diagonal ``(n,)``.
+        """
+        if self.schedule is None:
+            return self.ks + 1.0
+        return (self.schedule / self.period) * M
+
+    def to_dict(self) -> dict:
+        """JSON-ready description for the summary."""
+        return {
+            "gain_margin": self.gain_margin,
+            "period_s": self.period,
+            "scheduled": self.schedule is not None,
+            "joints": [asdict(j) for j in self.joints],
+        }
+
+
+def _step_map(M: np.ndarray, B: np.ndarray, T: float):  # noqa: N803
+    """``(Φ, Γ)`` of ``M ṡ = -B s - u`` with ``u`` held over ``T``: ``s⁺ = Φ s - Γ u``."""
+    n = M.shape[0]
+    M_inv = np.linalg.inv(M)  # noqa: N806
+    big = np.zeros((2 * n, 2 * n))
+    big[:n, :n] = -M_inv @ B
+    big[:n, n:] = M_inv
+    e = scipy.linalg.expm(big * T)
+    return e[:n, :n], e[:n, n:]
+
+
+def loop_radius(M: np.ndarray, B: np.ndarray, T: float, K: np.ndarray) -> float:  # noqa: N803
+    """Spectral radius of the sampled sliding loop's one-step map ``Φ - Γ K``; below 1 it contracts.
+
+    For mass matrix ``M``, damping ``B`` and gain ``K``, each ``(n, n)``, and period ``T`` [s].
+    """
+    phi, gam = _step_map(M, B, T)
+    return float(np.max(np.abs(np.linalg.eigvals(phi - gam @ K))))
+
+
+def loop_limits(inertia: np.ndarray, damping: np.ndarray, T: float) -> np.ndarray:  # noqa: N803
+    """``b coth(b T / 2 m)`` (``2 m / T`` where ``b = 0``): the gain a joint alone could take.
+
+    ``inertia`` ``(..., n)`` [kg m²], ``damping`` ``(n,)`` [N m s/rad], ``T`` [s].
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(damping > 0, damping / np.tanh(damping * T / (2.0 * inertia)),
+                        2.0 * inertia / T)  # fmt: skip
+
+
+def design_gains(
+    robot: Robot,
+    period: float,
+    reference,
+    *,
+    zeta1: np.ndarray,
+    zeta2: np.ndarray,
+    rates: tuple[np.ndarray, np.ndarray] | None = None,
+    feedforward: str = "none",
+    model_error: float = 0.2,
+    margin: float = 4.0,
+    lambda1: np.ndarray | None = None,
+    lambda1_max: float = 20.0,
+    start_range: tuple[np.ndarray, np.ndarray] | None = None,
+    schedule: bool = True,
+    horizon: float = 10.0,
+    samples: int = 64,
+    seed: int = 0,
+) -> GainDesign:
+    """Design RISE gains for ``robot`` sampled every ``period`` [s] (see the module's notes).
+
+    Args:
+        robot: the controller's model.
+        period: controller period [s].
+        reference: the nominal reference (``reference(t) -> (q, q̇, q̈)``).
+        zeta1: stated bound on the disturbance per joint ``(n,)`` [N m].
+        zeta2: stated bound on its rate per joint ``(n,)`` [N m/s].
+        rates: bounds on the disturbance's first and second derivatives per joint, ``(n,)``
+            each [N m/s], [N m/s²], for the rate form of (27); None: ``(zeta2, 0)``.
+        feedforward: ``"none"`` (RISE estimates all of ``f + d``) or ``"model"`` (the model's
+            ``f̂`` is fed forward; RISE estimates what it misses).
+        model_error: the share of ``f̂`` the model may miss with feedforward (0.2: 20 %).
+        margin: gain margin of the sampled loop.
+        lambda1: a stated ``λ1`` ``(n, n)`` to keep (e.g. the one a cost was defined with);
+            None designs a diagonal one.
+        lambda1_max: largest designed ``λ1`` [1/s].
+        start_range: ``(low, high)`` ``(n,)`` of the initial positions, added to the
+            workspace the inertia is sampled over.
+        schedule: ``Ks + I = c M(q) / T`` at the measured configuration
+            (:meth:`GainDesign.k`); False: constant diagonal gains, set by the lightest
+            configuration.
+        horizon: the reference is sampled over ``[0, horizon]`` [s] for ``f̂``.
+        samples: configurations drawn in the joint ranges.
+        seed: of that draw.
+
+    Raises:
+        ArmrlError: a joint's effort limit is below what the reference needs.
+    """
+    n = robot.nv
+    T = period  # noqa: N806
+    lo, hi = _workspace(robot, reference, horizon, joint_ranges(robot), start_range)
+    configs = np.random.default_rng(seed).uniform(lo, hi, size=(samples, n))
+    masses = [robot.mass_matrix(q) for q in configs]
+    inertia = np.array([1.0 / np.diag(np.linalg.inv(M)) for M in masses])  # (K, n)
+    m_min = inertia.min(axis=0)
+    m_max = np.max([np.diag(M) for M in masses], axis=0)
+    b = robot.damping
+    B = np.diag(b)  # noqa: N806
+    maps = [_step_map(M, B, T) for M in masses]
+    # scheduled: K = c M(q) / T, the same sampled-loop bandwidth in every direction of joint
+    # space; constant: what each joint alone could take at its lightest configuration
+    const = np.diag(loop_limits(m_min, b, T))
+    gains = [M / T for M in masses] if schedule else [const] * len(masses)
+
+    def contracts(c):
+        return all(
+            np.max(np.abs(np.linalg.eigvals(phi - gam @ (c * K)))) < 1.0
+            for (phi, gam), K in zip(maps, gains, strict=True)  # noqa: N806
+        )
+
+    lo_c, hi_c = 0.0, 1.0
+    while contracts(hi_c) and hi_c < 64:
+        lo_c, hi_c = hi_c, 2.0 * hi_c
+    for _ in range(30):  # bisection for the critical factor c*
+        mid = 0.5 * (lo_c + hi_c)
+        lo_c, hi_c = (mid, hi_c) if contracts(mid) else (lo_c, mid)
+    scale = lo_c / margin
+    limit = loop_limits(m_min, b, T)
+    # the sliding loop's slowest fast pole, at most what a loop sampled every T can resolve
+    if schedule:
+        k = scale * m_min / T  # the diagonal of c M / T at the lightest configuration
+        fast = scale / T + np.min(b / inertia, axis=0)
+    else:
+        k = scale * limit
+        fast = (k + b) / m_max
+    fast = np.minimum(fast, 1.0 / (2.0 * T))
+    lambda2 = fast / POLE_RATIO
+    lam1 = np.minimum(fast / LAMBDA1_RATIO, lambda1_max) if lambda1 is None else None
+
+    f_hat, df_hat, ddf_hat, coulomb = _model_torque(robot, reference, horizon)
+    share = 1.0 if feedforward == "none" else model_error
+    z1 = np.asarray(zeta1, float) + share * f_hat + robot.friction_coulomb
+    z2 = np.asarray(zeta2, float) + share * df_hat
+    d1, d2 = (np.asarray(zeta2, float), np.zeros(n)) if rates is None else map(np.asarray, rates)
+    rate = d1 + share * df_hat  # what the sign term must outpace: the rate of ε ...
+    rate2 = d2 + share * ddf_hat  # ... and its own rate
+    required = np.maximum(z1 + z2 / lambda2, rate + rate2 / lambda2)
+    gamma1 = np.maximum(GAMMA1_MARGIN * required, 1e-9)
+    needed = (1.0 + model_error) * (f_hat + coulomb) + np.asarray(zeta1, float)
+    effort = robot.effort
+    over = np.nonzero(needed > effort)[0]
+    if over.size:
+        j = int(over[0])
+        raise ArmrlError(
+            f"gains = \"auto\": joint '{robot.joint_names[j]}' needs about {needed[j]:.3g} N m "
+            f"(the reference, {model_error:.0%} model error and the stated disturbance) but its "
+            f"effort limit is {effort[j]:.3g} N m; lower the disturbance or the reference's "
+            "amplitude or frequency"
+        )
+    joints = tuple(
+        JointGains(
+            joint=robot.joint_names[j],
+            inertia_min=float(m_min[j]),
+            inertia_max=float(m_max[j]),
+            damping=float(b[j]),
+            loop_limit=float(limit[j]),
+            k=float(k[j]),
+            fast_pole=float(fast[j]),
+            lambda1=float(lam1[j]) if lam1 is not None else float(lambda1[j, j]),
+            lambda2=float(lambda2[j]),
+            zeta1=float(z1[j]),
+            zeta2=float(z2[j]),
+            rate=float(rate[j]),
+            rate2=float(rate2[j]),
+            gamma1=float(gamma1[j]),
+            gamma1_required=float(required[j]),
+            torque_needed=float(needed[j]),
+            effort=float(effort[j]),
+        )
+        for j in range(n)
+    )
+    return GainDesign(
+        lambda1=np.diag(lam1) if lam1 is not None else np.array(lambda1, float),
+        ks=k - 1.0,
+        lambda2=lambda2,
+        gamma1=gamma1,
+        gain_margin=float(margin),
+        period=T,
+        joints=joints,
+        schedule=scale if schedule else None,
+        damping=b.copy(),
+    )
+
+
+def _model_torque(robot: Robot, reference, horizon: float, count: int = 2001):
+    """``(max |f̂|, max |df̂/dt|, max |d²f̂/dt²|, Coulomb)`` per joint along the reference.
+
+    ``f̂ = M q̈_ref + C q̇_ref + G + b q̇_ref`` at zero error; the Coulomb part
+    ``f_c sign(q̇_ref)``, a jump, is returned apart and left out of the rate.
+    """
+    times = np.linspace(0.0, horizon, count)
+    f = np.empty((count, robot.nv))
+    for i, t in enumerate(times):
+        q, dq, ddq = reference(float(t))
+        f[i] = (
+            robot.mass_matrix(q) @ ddq
+            + robot.coriolis_matrix(q, dq) @ dq
+            + robot.gravity(q)
+            + robot.damping * dq
+        )
+    rate = np.gradient(f, times, axis=0)
+    rate2 = np.gradient(rate, times, axis=0)
+    return (
+        np.abs(f).max(axis=0),
+        np.abs(rate).max(axis=0),
+        np.abs(rate2).max(axis=0),
+        robot.friction_coulomb.copy(),
+    )
+
+
+def _workspace(robot: Robot, reference, horizon: float, ranges, start=None, count: int = 401):
+    """Per-joint ``(low, high)`` of the configurations the design samples.
+
+    What the reference sweeps over ``[0, horizon]`` and the start range, widened by
+    :data:`WORKSPACE_MARGIN` and kept inside the joint ranges.
+    """
+    q = np.array([reference(float(t))[0] for t in np.linspace(0.0, horizon, count)])
+    lo, hi = q.min(axis=0), q.max(axis=0)
+    if start is not None:
+        lo, hi = np.minimum(lo, start[0]), np.maximum(hi, start[1])
+    lo = np.maximum(lo - WORKSPACE_MARGIN, ranges[0])
+    hi = np.minimum(hi + WORKSPACE_MARGIN, ranges[1])
+    return lo, hi

@@ -1,0 +1,88 @@
+"""Run a scenario on many arms and seeds and print one Markdown row per arm.
+
+    python scenarios/arms.py scenarios/track.toml [--arms ur5,panda] [--seeds 0:5] [--out DIR]
+
+Each arm is one resumable `armrl sweep` (``DIR/<arm>/``); the columns are the tracking, torque
+and learning figures of its seeds' ``summary.json`` (worst over the seeds).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from armrl.robot import example_robot_data_share
+from armrl.sweep import parse_seeds, sweep
+
+#: The arms the README's tables cover: names, or URDFs under example-robot-data's robots/.
+ARMS = {
+    "paper_arm": "paper_arm",
+    "ur5": "ur5",
+    "ur10": "ur10",
+    "panda": "panda",
+    "ur3": "ur3",
+    "kinova": "kinova",
+    "so100": "so_arm_description/urdf/so100.urdf",
+    "so101": "so_arm_description/urdf/so101.urdf",
+    "double_pendulum": "double_pendulum",
+    "z1": "z1",
+    "xarm7": "xarm7",
+    "asr_twodof": "asr_twodof_description/urdf/TwoDofs.urdf",
+    "finger_edu": "finger_edu_description/robots/finger_edu.urdf",
+}
+
+
+def robot_of(arm: str) -> str:
+    """A robot name, or the URDF path of an arm of :data:`ARMS`."""
+    ref = ARMS[arm]
+    if not ref.endswith(".urdf"):
+        return ref
+    return str(example_robot_data_share() / "example-robot-data" / "robots" / ref)
+
+
+def row(arm: str, summaries: list[dict]) -> str:
+    """The arm's figures, worst over its seeds."""
+    n = len(summaries)
+    ok = sum(s["status"] == "ok" for s in summaries)
+    stab = sum(s["branch"] == "stabilizing" for s in summaries)
+    settle = [s["tracking"]["settle_time_s"] for s in summaries]
+    late = [max(s["tracking"]["max_abs_error_after_5s_rad"] or [np.nan]) for s in summaries]
+    peak = [max(s["peak_torque_over_effort"] or [np.nan]) for s in summaries]
+    clipped = sum(s["clipped_steps"] for s in summaries)
+    weights = [s["max_weight_error"] for s in summaries if s["max_weight_error"] is not None]
+    settled = "–" if None in settle else f"{max(settle):.2f}"
+    weight = f"{np.median(weights):.1e}, {max(weights):.1e}" if weights else "–"
+    return (
+        f"| {arm} | {len(summaries[0]['effort_Nm'])} | {ok}/{n} | {stab}/{n} | {settled} "
+        f"| {max(late):.2e} | {max(peak):.2f} | {clipped} | {weight} |"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scenario")
+    parser.add_argument("--arms", default=",".join(ARMS), help="comma-separated names of ARMS")
+    parser.add_argument("--seeds", default="0:5", help="A:B, seeds A to B-1")
+    parser.add_argument("--out", default="runs/arms", help="one sweep folder per arm in it")
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args()
+    seeds = parse_seeds(args.seeds)
+    out = Path(args.out) / Path(args.scenario).stem
+    print(
+        "| robot | DOF | ok | stabilizing | settled by [s] | max \\|e\\| after 5 s [rad] "
+        "| peak \\|τ\\| / effort | steps clipped | max weight error: median, max |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
+    for arm in args.arms.split(","):
+        folder = out / arm
+        sweep(args.scenario, seeds, folder, workers=args.workers,
+              overrides={"robot": robot_of(arm)}, progress=False)  # fmt: skip
+        summaries = [json.loads((folder / "seeds" / f"{s}.json").read_text()) for s in seeds]
+        print(row(arm, summaries), flush=True)
+
+
+if __name__ == "__main__":
+    main()
