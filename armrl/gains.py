@@ -270,30 +270,31 @@ def design_gains(
             f"effort limit is {effort[j]:.3g} N m; lower the disturbance or the reference's "
             "amplitude or frequency"
         )
+    lambda1 = np.diag(lam1) if lam1 is not None else np.array(lambda1, float)
+    columns = {  # per-joint figures of JointGains, (n,) each
+        "inertia_min": m_min,
+        "inertia_max": m_max,
+        "damping": b,
+        "loop_limit": limit,
+        "k": k,
+        "fast_pole": fast,
+        "lambda1": np.diag(lambda1),
+        "lambda2": lambda2,
+        "zeta1": z1,
+        "zeta2": z2,
+        "rate": rate,
+        "rate2": rate2,
+        "gamma1": gamma1,
+        "gamma1_required": required,
+        "torque_needed": needed,
+        "effort": effort,
+    }
     joints = tuple(
-        JointGains(
-            joint=robot.joint_names[j],
-            inertia_min=float(m_min[j]),
-            inertia_max=float(m_max[j]),
-            damping=float(b[j]),
-            loop_limit=float(limit[j]),
-            k=float(k[j]),
-            fast_pole=float(fast[j]),
-            lambda1=float(lam1[j]) if lam1 is not None else float(lambda1[j, j]),
-            lambda2=float(lambda2[j]),
-            zeta1=float(z1[j]),
-            zeta2=float(z2[j]),
-            rate=float(rate[j]),
-            rate2=float(rate2[j]),
-            gamma1=float(gamma1[j]),
-            gamma1_required=float(required[j]),
-            torque_needed=float(needed[j]),
-            effort=float(effort[j]),
-        )
-        for j in range(n)
+        JointGains(joint=name, **{key: float(v[j]) for key, v in columns.items()})
+        for j, name in enumerate(robot.joint_names)
     )
     return GainDesign(
-        lambda1=np.diag(lam1) if lam1 is not None else np.array(lambda1, float),
+        lambda1=lambda1,
         ks=k - 1.0,
         lambda2=lambda2,
         gamma1=gamma1,
