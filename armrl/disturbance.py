@@ -151,21 +151,20 @@ class SumDisturbance:
             for part in self.parts
         )
 
-    def joint_bounds(self) -> tuple[np.ndarray | None, np.ndarray | None]:
-        """The parts' bounds added per joint (None where a part states none)."""
-        bounds = [part.joint_bounds() if hasattr(part, "joint_bounds") else (None, None)
-                  for part in self.parts]  # fmt: skip
+    def _added(self, name: str) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The parts' ``name()`` bounds added per joint (None where a part states none)."""
+        bounds = [getattr(p, name)() if hasattr(p, name) else (None, None) for p in self.parts]
         if any(b[0] is None or b[1] is None for b in bounds):
             return None, None
         return sum(b[0] for b in bounds), sum(b[1] for b in bounds)
 
+    def joint_bounds(self) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The parts' bounds on ``|d_j|`` and ``|ḋ_j|`` added per joint."""
+        return self._added("joint_bounds")
+
     def joint_rate_bounds(self) -> tuple[np.ndarray | None, np.ndarray | None]:
-        """The parts' rate bounds added per joint (None where a part states none)."""
-        bounds = [part.joint_rate_bounds() if hasattr(part, "joint_rate_bounds") else (None, None)
-                  for part in self.parts]  # fmt: skip
-        if any(b[0] is None for b in bounds):
-            return None, None
-        return sum(b[0] for b in bounds), sum(b[1] for b in bounds)
+        """The parts' bounds on ``|ḋ_j|`` and ``|d̈_j|`` added per joint."""
+        return self._added("joint_rate_bounds")
 
     def bounds(self) -> tuple[float | None, float | None]:
         """``(ζ1, ζ2)`` over the joints (None where a part states none)."""

@@ -147,7 +147,10 @@ def loop_radius(M: np.ndarray, B: np.ndarray, T: float, K: np.ndarray) -> float:
 
     For mass matrix ``M``, damping ``B`` and gain ``K``, each ``(n, n)``, and period ``T`` [s].
     """
-    phi, gam = _step_map(M, B, T)
+    return _radius(*_step_map(M, B, T), K)
+
+
+def _radius(phi: np.ndarray, gam: np.ndarray, K: np.ndarray) -> float:  # noqa: N803
     return float(np.max(np.abs(np.linalg.eigvals(phi - gam @ K))))
 
 
@@ -227,7 +230,7 @@ def design_gains(
 
     def contracts(c):
         return all(
-            np.max(np.abs(np.linalg.eigvals(phi - gam @ (c * K)))) < 1.0
+            _radius(phi, gam, c * K) < 1.0
             for (phi, gam), K in zip(maps, gains, strict=True)  # noqa: N806
         )
 
