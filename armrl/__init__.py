@@ -8,6 +8,7 @@ from armrl.results import Result
 from armrl.robot import Robot, load_robot
 from armrl.scenario import Scenario, load_scenario, scenario_from_dict
 from armrl.simulate import simulate
+from armrl.summary import Summary
 
 __version__ = "0.1.0"
 
@@ -20,6 +21,7 @@ __all__ = [
     "RobotError",
     "Scenario",
     "ScenarioError",
+    "Summary",
     "__version__",
     "build_controller",
     "design_gains",

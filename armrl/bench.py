@@ -7,14 +7,13 @@ states of a closed-loop run; the real-time factor is simulated time over wall ti
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from armrl.build import build_controller
-from armrl.scenario import Scenario, load_scenario
+from armrl.scenario import Scenario, load_scenario, scenario_from_dict
 from armrl.simulate import simulate
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
@@ -69,8 +68,8 @@ def measure(label: str, scenario: Scenario, run_seconds: float, steps: int) -> B
     if run_seconds > 0:
         short = scenario.with_overrides(duration=run_seconds)
         result = simulate(short, progress=False)
-        status = result.summary["status"]
-        rtf = result.summary["duration_s"] / result.summary["wall_time_s"]
+        status = result.summary.status
+        rtf = result.summary.duration_s / result.summary.wall_time_s
     return BenchRow(
         label=label,
         robot=Path(scenario.robot).stem,
@@ -95,13 +94,14 @@ def default_cases() -> list[tuple[str, Scenario]]:
     cases = [("paper Case 1", case1)]
     for robot in ("ur5", "panda"):
         cases.append((f"ground truth, {robot}", load_scenario(truth, robot=robot)))
-    for points in (0, 10, 100, 300):
-        learning = dataclasses.replace(
-            case1.learning, extrapolation_points=points, extrapolation_batch=max(points, 1)
-        )
-        cases.append(
-            (f"paper Case 1, {points} states", dataclasses.replace(case1, learning=learning))
-        )
+    for points in (0, 10, 100, 300):  # a variant is its tables changed, then resolved
+        learning = {
+            **case1.table["learning"],
+            "extrapolation_points": points,
+            "extrapolation_batch": max(points, 1),
+        }
+        variant = scenario_from_dict({**case1.table, "learning": learning}, case1.source)
+        cases.append((f"paper Case 1, {points} states", variant))
     return cases
 
 

@@ -1,8 +1,8 @@
 """From a validated scenario to the objects of a run: reference, disturbance, basis, controller.
 
-Everything a seed drives is drawn here from independent streams of ``numpy.random`` seeded by
-``(seed, stream)``: the initial state, the initial weights, the extrapolation states, the states
-at which the learned branch is checked, the probe's phases and the random disturbance.
+Most of what a seed drives is drawn here, each from its own stream (:mod:`armrl.seeds`): the
+initial state, the initial weights, the extrapolation states and the states at which the learned
+branch is checked.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armrl.basis import InertiaBasis, PaperBasis, Point, QuadraticBasis, make_point
+from armrl.basis import Point, make_basis, make_point
 from armrl.controllers.actor_critic import ActorCritic, LearningGains
 from armrl.controllers.adp_rise import AdpRiseController
 from armrl.controllers.bellman import BellmanTerms, bellman_terms
@@ -19,79 +19,21 @@ from armrl.controllers.feedforward import ModelFeedforward
 from armrl.controllers.probe import Probe, ProbeConfig
 from armrl.controllers.rise import Rise, RiseGains
 from armrl.controllers.warm_start import admissible_weights
-from armrl.disturbance import (
-    CustomDisturbance,
-    Disturbance,
-    NoDisturbance,
-    RandomDisturbance,
-    SinusoidalDisturbance,
-    SumDisturbance,
-)
 from armrl.reference import (
     Blend,
     CustomReference,
     Reference,
-    Sinusoid,
-    Step,
+    make_reference,
     sample_reference_states,
 )
 from armrl.robot import Robot
-from armrl.scenario import DisturbanceSpec, ReferenceSpec, Scenario, controller_robot
-
-STREAM_INITIAL_STATE = 1
-STREAM_WEIGHTS = 2
-STREAM_EXTRAPOLATION = 3
-STREAM_CHECK = 4
-
-
-def rng(seed: int, stream: int) -> np.random.Generator:
-    """The generator of one stream of a run's seed."""
-    return np.random.default_rng([seed, stream])
-
-
-def make_reference(spec: ReferenceSpec) -> Reference:
-    """The reference object of a reference spec (a :class:`Blend` into it where ``blend > 0``)."""
-    if spec.kind == "sinusoid":
-        nominal = Sinusoid(spec.amplitude, spec.frequency, spec.phase, spec.offset)
-    elif spec.kind == "step":
-        nominal = Step(spec.value)
-    else:
-        nominal = CustomReference(spec.trajectory, spec.exosystem)
-    return Blend(nominal, spec.blend) if spec.blend > 0 else nominal
-
-
-def make_disturbance(spec: DisturbanceSpec, n: int, duration: float, seed: int) -> Disturbance:
-    """The disturbance object of a disturbance spec (random levels drawn from ``seed``)."""
-    if spec.kind == "sinusoid":
-        return SinusoidalDisturbance(spec.amplitude, spec.frequency, spec.phase, spec.offset)
-    if spec.kind == "random":
-        return RandomDisturbance(spec.low, spec.high, spec.hold, duration, seed)
-    if spec.kind == "custom":
-        return CustomDisturbance(spec.function)
-    if spec.kind == "sum":  # each random part draws from its own stream
-        return SumDisturbance(
-            tuple(
-                make_disturbance(part, n, duration, seed + 7919 * k)
-                for k, part in enumerate(spec.parts)
-            )
-        )
-    return NoDisturbance(n)
-
-
-def make_basis(basis, robot: Robot):
-    """A basis object from its name (``paper``, ``quadratic``, ``inertia``) or a basis object."""
-    if basis == "paper":
-        return PaperBasis()
-    if basis == "quadratic":
-        return QuadraticBasis(robot.nv)
-    if basis == "inertia":
-        return InertiaBasis.for_robot(robot)
-    return basis
+from armrl.scenario import Scenario, controller_robot
+from armrl.seeds import Stream, rng
 
 
 def initial_state(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
     """``(q(0), q̇(0))``, each ``(n,)``: the scenario's, or uniform draws in its ranges."""
-    gen = rng(scenario.seed, STREAM_INITIAL_STATE)
+    gen = rng(scenario.seed, Stream.INITIAL_STATE)
     init, n = scenario.initial, scenario.n
     if init.on_reference:
         q_ref, dq_ref, _ = make_reference(scenario.reference)(0.0)
@@ -172,14 +114,14 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
         scenario,
         robot,
         basis,
-        sample_points(scenario, robot, reference, count, rng(scenario.seed, STREAM_EXTRAPOLATION)),
+        sample_points(scenario, robot, reference, count, rng(scenario.seed, Stream.EXTRAPOLATION)),
     )
     scale = None
     if learning.normalize:  # to unit RMS over the sampled states
         rms = np.sqrt(np.mean(samples.values**2, axis=0))
         scale = 1.0 / np.where(rms > 0, rms, 1.0)
 
-    gen = rng(scenario.seed, STREAM_WEIGHTS)
+    gen = rng(scenario.seed, Stream.WEIGHTS)
     if learning.initial_weights is not None:
         wc0 = learning.initial_weights.copy()
         wa0 = learning.initial_weights.copy()
@@ -259,6 +201,6 @@ def check_terms(scenario: Scenario, controller: AdpRiseController) -> BellmanTer
         controller.robot,
         controller.reference,
         scenario.learning.check_points,
-        rng(scenario.seed, STREAM_CHECK),
+        rng(scenario.seed, Stream.CHECK),
     )
     return point_terms(scenario, controller.robot, controller.basis, points)

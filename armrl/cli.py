@@ -70,7 +70,8 @@ def _parser() -> argparse.ArgumentParser:
 def _run(args) -> int:
     from armrl.plots import save_figures, table1
     from armrl.results import save_result
-    from armrl.scenario import load_scenario
+    from armrl.scenario import SCENARIO_FILE, load_scenario
+    from armrl.scenario.files import scenario_toml
     from armrl.simulate import simulate
 
     overrides = {
@@ -79,6 +80,7 @@ def _run(args) -> int:
         if getattr(args, k) is not None
     }
     scenario = load_scenario(args.scenario, **overrides)
+    resolved = scenario_toml(scenario.table)  # re-running it reproduces this run
     out = Path(args.out) if args.out else Path("runs") / scenario.name
     check_out(out)
     live = None
@@ -96,6 +98,7 @@ def _run(args) -> int:
 
     def fill(folder: Path) -> None:
         save_result(result, folder)
+        (folder / SCENARIO_FILE).write_text(resolved, encoding="utf-8")
         if not args.no_figures:
             save_figures(result, folder / "figures")
         (folder / "table1.md").write_text(table1(result))
@@ -105,16 +108,16 @@ def _run(args) -> int:
     write_folder(out, fill)
     note = next((n for n in notes if n), None)
     s = result.summary
-    print(f"{s['scenario']} seed {s['seed']} ({s['mode']} mode): {s['status']}: {s['message']}")
-    tr = s["tracking"]
-    if s["max_weight_error"] is not None:
-        print(f"  max |W - W*| = {s['max_weight_error']:.3g}, branch {s['branch']}")
-    if tr["rms_error_rad"] is not None:
+    print(f"{s.scenario} seed {s.seed} ({s.mode} mode): {s.status}: {s.message}")
+    tr, learned = s.tracking, s.learning
+    if learned is not None and learned.max_weight_error is not None:
+        print(f"  max |W - W*| = {learned.max_weight_error:.3g}, branch {learned.branch}")
+    if tr.rms_error_rad is not None:
         print(
-            f"  settle {tr['settle_time_s']:.2f} s, RMS error {tr['rms_error_rad']:.4f} rad "
-            f"after settling, cost J = {s['cost_u']:.4g}"
+            f"  settle {tr.settle_time_s:.2f} s, RMS error {tr.rms_error_rad:.4f} rad "
+            f"after settling, cost J = {s.cost_u:.4g}"
         )
-    print(f"  wall {s['wall_time_s']:.1f} s; results in {out}/")
+    print(f"  wall {s.wall_time_s:.1f} s; results in {out}/")
     if note:
         print(note)
     return 0
@@ -138,8 +141,8 @@ def _compare(args) -> int:
     import matplotlib.pyplot as plt
 
     from armrl.compare import compare, error_figure, table
-    from armrl.results import json_bytes
     from armrl.scenario import load_scenario
+    from armrl.writing import json_bytes
 
     overrides = {
         k: getattr(args, k) for k in ("seed", "duration", "robot") if getattr(args, k) is not None
@@ -205,24 +208,23 @@ def _bench(args) -> int:
 
 
 def _play(args) -> int:
-    import json
-
     import numpy as np
 
+    from armrl.summary import Summary
     from armrl.viz.live import LiveViewer
 
     folder = Path(args.run_dir)
     try:
-        summary = json.loads((folder / "summary.json").read_text())
+        summary = Summary.load(folder / "summary.json")
         with np.load(folder / "result.npz", allow_pickle=False) as data:
             t, q, q_ref = data["t"], data["q"], data["q_ref"]
-    except (OSError, ValueError, KeyError) as exc:
+    except (OSError, ValueError, KeyError, TypeError) as exc:
         raise ArmrlError(
             f"{folder}: not a run folder of `armrl run` (summary.json and result.npz): {exc}"
         ) from exc
     if not args.speed > 0:
         raise ArmrlError(f"--speed: must be > 0, got {args.speed:g}")
-    viewer = LiveViewer(load_robot(summary["robot"], lock=summary.get("lock", [])))
+    viewer = LiveViewer(load_robot(summary.robot, lock=summary.lock or []))
     print(f"live viewer: {viewer.url} (Ctrl-C to stop)", flush=True)
     try:
         while True:

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armrl.build import build_controller, make_reference
-from armrl.reference import anchor_at_start
+from armrl.build import build_controller
+from armrl.reference import anchor_at_start, make_reference
 from armrl.scenario import Scenario, controller_robot
 from armrl.simulate import simulate
 from armrl.tracking import SETTLE_THRESHOLD, worst
@@ -99,17 +99,17 @@ def run_controller(scenario: Scenario, kind: str) -> BaselineRun:
     result = simulate(
         scenario, controller=make_controller(scenario, kind), progress=False, effective_cost=True
     )
-    s, tr = result.summary, result.summary["tracking"]
+    s, tr = result.summary, result.summary.tracking
     row = {
         "controller": kind,
-        "status": s["status"],
-        "cost_u_eff": s["cost_u_eff"],
-        "rms_error_rad": tr["rms_error_rad"],
-        "settle_time_s": tr["settle_time_s"],
-        "max_abs_error_last_half_rad": tr["max_abs_error_last_half_rad"],
-        "max_abs_error_after_5s_rad": tr["max_abs_error_after_5s_rad"],
-        "peak_torque_Nm": s["peak_torque_Nm"],
-        "faults": s["faults"],
+        "status": s.status,
+        "cost_u_eff": s.cost_u_eff,
+        "rms_error_rad": tr.rms_error_rad,
+        "settle_time_s": tr.settle_time_s,
+        "max_abs_error_last_half_rad": tr.max_abs_error_last_half_rad,
+        "max_abs_error_after_5s_rad": tr.max_abs_error_after_5s_rad,
+        "peak_torque_Nm": s.peak_torque_Nm,
+        "faults": s.to_dict()["faults"],
     }
     return BaselineRun(row, result.t, np.linalg.norm(result.e, axis=1))
 

@@ -1,17 +1,31 @@
 """External disturbances ``d(t)`` acting on the plant (the controller never sees them).
 
 Each disturbance gives ``d(t)`` ``(n,)`` [N m] and the bounds ``ζ1 ≥ |d|`` and ``ζ2 ≥ |ḋ|`` that the
-RISE gain condition (27) is checked against.
+RISE gain condition (27) is checked against (per joint, ``joint_bounds()``, where it can). A kind
+is one class registered in :data:`DISTURBANCES` (see :mod:`armrl.kinds`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from armrl.kinds import Registry, RunContext
+from armrl.seeds import PART_OFFSET, Stream, rng
 
+#: The disturbance kinds a scenario can name (``[disturbance] kind``).
+DISTURBANCES = Registry("disturbance")
+
+
+def _vectors(rd, where: str, table: dict, robot, keys, fractions=()) -> dict:
+    """Read the ``(n,)`` vectors ``keys`` of a table (``KEY_effort_fraction`` for ``fractions``)."""
+    rd.effort_fractions(where, table, fractions, robot)
+    return rd.keys(where, table, {k: lambda k, v: rd.vector(k, v, robot.nv) for k in keys})
+
+
+@DISTURBANCES.register
 @dataclass(frozen=True)
 class SinusoidalDisturbance:
     """``d = amplitude ⊙ sin(frequency ⊙ t + phase) + offset``, per joint.
@@ -23,6 +37,24 @@ class SinusoidalDisturbance:
     frequency: np.ndarray
     phase: np.ndarray
     offset: np.ndarray
+
+    kind = "sinusoid"
+
+    @classmethod
+    def read(cls, rd, where: str, table: dict, robot) -> dict:
+        """Amplitude (required), frequency (1), phase and offset (0), each ``(n,)``.
+
+        Amplitude and offset may be given as ``*_effort_fraction``.
+        """
+        keys = ("amplitude", "frequency", "phase", "offset")
+        got = _vectors(rd, where, table, robot, keys, ("amplitude", "offset"))
+        if "amplitude" not in got:
+            rd.fail(f"{where}.amplitude", "is required for a sinusoid")
+        n = robot.nv
+        got.setdefault("frequency", np.ones(n))
+        got.setdefault("phase", np.zeros(n))
+        got.setdefault("offset", np.zeros(n))
+        return got
 
     def __call__(self, t: float) -> np.ndarray:
         """``d(t)``, ``(n,)`` [N m]."""
@@ -51,6 +83,7 @@ class SinusoidalDisturbance:
         return float(np.max(z1)), float(np.max(z2))
 
 
+@DISTURBANCES.register
 class RandomDisturbance:
     """Uniform random levels in ``[low, high]`` redrawn every ``hold`` seconds, joined smoothly.
 
@@ -61,13 +94,34 @@ class RandomDisturbance:
     ``|ḋ| ≤ π (high - low) / (2 hold)``.
     """
 
+    kind = "random"
+
     def __init__(self, low: np.ndarray, high: np.ndarray, hold: float, duration: float, seed: int):
         self.low = np.asarray(low, float)
         self.high = np.asarray(high, float)
         self.hold = float(hold)
         count = int(np.ceil(max(duration, 0.0) / self.hold)) + 2
-        rng = np.random.default_rng([seed, 11])
-        self._levels = rng.uniform(self.low, self.high, size=(count, self.low.size))
+        gen = rng(seed, Stream.DISTURBANCE)
+        self._levels = gen.uniform(self.low, self.high, size=(count, self.low.size))
+
+    @classmethod
+    def read(cls, rd, where: str, table: dict, robot) -> dict:
+        """``low``, ``high`` (or their ``_effort_fraction``) and ``hold`` [s], all required."""
+        hold = table.pop("hold", None)
+        got = _vectors(rd, where, table, robot, ("low", "high"), ("low", "high"))
+        if hold is not None:
+            got["hold"] = rd.number(f"{where}.hold", hold, positive=True)
+        for key in ("low", "high", "hold"):
+            if key not in got:
+                rd.fail(f"{where}.{key}", "is required for a random disturbance")
+        if np.any(got["low"] > got["high"]):
+            rd.fail(f"{where}.low", f"must not exceed high; got {got['low'].tolist()}")
+        return got
+
+    @classmethod
+    def build(cls, params: dict, run: RunContext) -> RandomDisturbance:
+        """Levels for the whole run, drawn from the run's seed."""
+        return cls(**params, duration=run.duration, seed=run.seed)
 
     def __call__(self, t: float) -> np.ndarray:
         """``d(t)``, ``(n,)`` [N m]."""
@@ -96,6 +150,7 @@ class RandomDisturbance:
         return float(np.max(z1)), float(np.max(z2))
 
 
+@DISTURBANCES.register
 @dataclass(frozen=True)
 class CustomDisturbance:
     """A user's ``d(t)``; ``zeta1``/``zeta2`` are the bounds it promises (None: not known)."""
@@ -103,6 +158,16 @@ class CustomDisturbance:
     function: Callable[[float], np.ndarray]
     zeta1: float | None = None
     zeta2: float | None = None
+
+    kind = "custom"
+
+    @classmethod
+    def read(cls, rd, where: str, table: dict, robot) -> dict:
+        """``function`` (required), a callable ``t -> d`` from a scenario dict."""
+        got = rd.keys(where, table, {"function": rd.function})
+        if "function" not in got:
+            rd.fail(f"{where}.function", "is required for a custom disturbance")
+        return got
 
     def __call__(self, t: float) -> np.ndarray:
         """``d(t)``, ``(n,)`` [N m]."""
@@ -113,11 +178,25 @@ class CustomDisturbance:
         return self.zeta1, self.zeta2
 
 
+@DISTURBANCES.register
 @dataclass(frozen=True)
 class NoDisturbance:
     """``d = 0``."""
 
     n: int
+
+    kind = "none"
+
+    @classmethod
+    def read(cls, rd, where: str, table: dict, robot) -> dict:
+        """No keys."""
+        rd.keys(where, table, {})
+        return {}
+
+    @classmethod
+    def build(cls, params: dict, run: RunContext) -> NoDisturbance:
+        """Zeros on the run's joints."""
+        return cls(run.n)
 
     def __call__(self, t: float) -> np.ndarray:
         """Zeros ``(n,)``."""
@@ -134,11 +213,38 @@ class NoDisturbance:
     joint_rate_bounds = joint_bounds
 
 
+@DISTURBANCES.register
 @dataclass(frozen=True)
 class SumDisturbance:
     """The sum of several disturbances (e.g. a sinusoid and random levels); bounds add up."""
 
     parts: tuple
+
+    kind = "sum"
+
+    @classmethod
+    def read(cls, rd, where: str, table: dict, robot) -> dict:
+        """``parts``: a list of disturbance tables (``[[disturbance.parts]]``)."""
+        parts = table.pop("parts", None)
+        if not isinstance(parts, list) or not parts:
+            rd.fail(f"{where}.parts", "a sum needs a list of disturbance tables ([[...parts]])")
+        rd.leftovers(where, table, ("kind", "parts"))
+        return {
+            "parts": tuple(
+                read_disturbance(rd, f"{where}.parts[{k}]", part, robot)
+                for k, part in enumerate(parts)
+            )
+        }
+
+    @classmethod
+    def build(cls, params: dict, run: RunContext) -> SumDisturbance:
+        """Each part built for the run, a random part drawing from its own seed."""
+        return cls(
+            tuple(
+                make_disturbance(part, run.n, run.duration, run.seed + PART_OFFSET * k)
+                for k, part in enumerate(params["parts"])
+            )
+        )
 
     def __call__(self, t: float) -> np.ndarray:
         """``d(t)``, ``(n,)`` [N m]."""
@@ -175,3 +281,26 @@ class SumDisturbance:
 Disturbance = (
     SinusoidalDisturbance | RandomDisturbance | CustomDisturbance | NoDisturbance | SumDisturbance
 )
+
+
+@dataclass(frozen=True)
+class DisturbanceSpec:
+    """A disturbance as a scenario states it: its ``kind`` and checked ``params``.
+
+    Its class is built from the params; for a sum, ``params["parts"]`` holds the parts' specs.
+    """
+
+    kind: str = "none"
+    params: dict = field(default_factory=dict)
+
+
+def read_disturbance(rd, where: str, value, robot) -> DisturbanceSpec:
+    """The :class:`DisturbanceSpec` of a scenario table ``value`` (kind ``none`` by default)."""
+    table = rd.table(where, value)
+    kind = rd.choice(f"{where}.kind", table.pop("kind", "none"), DISTURBANCES.names())
+    return DisturbanceSpec(kind, DISTURBANCES[kind].read(rd, where, table, robot))
+
+
+def make_disturbance(spec: DisturbanceSpec, n: int, duration: float, seed: int) -> Disturbance:
+    """The disturbance of a spec for one run of ``duration`` [s] (random draws from ``seed``)."""
+    return DISTURBANCES.build(spec.kind, spec.params, RunContext(n, duration, seed))

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-STREAM_NOISE = 5
+from armrl.seeds import Stream, rng
 
 
 @dataclass(frozen=True)
@@ -56,7 +56,7 @@ class Faults:
         self.plant = plant
         self.period = period  # [s]
         n = plant.robot.nv
-        self._rng = np.random.default_rng([seed, STREAM_NOISE])
+        self._rng = rng(seed, Stream.SENSOR_NOISE)
         self._queue = deque([np.zeros(n)] * spec.actuator_delay_steps)
         self._limit = plant.robot.effort
         self._payload_due = spec.payload_mass > 0

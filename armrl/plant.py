@@ -34,7 +34,7 @@ class Plant:
     """The true robot, its unknown extra friction and the disturbance."""
 
     def __init__(self, scenario: Scenario, disturbance):
-        self.robot = scenario_robot(scenario)
+        self.robot = scenario_robot(scenario).copy()  # a payload fault changes it
         u = scenario.uncertainty
         zero = np.zeros(scenario.n)
         extra_v = u.viscous_friction if u.viscous_friction is not None else zero

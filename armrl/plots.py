@@ -40,9 +40,9 @@ def tracking(result: Result) -> Figure:
     ax.set_ylabel("error [rad]")
     ax.set_xlabel("time [s]")
     ax.legend(loc="upper right", fontsize=8)
-    settle = result.summary["tracking"]["settle_time_s"]
+    settle = result.summary.tracking.settle_time_s
     note = f"settled at {settle:.2f} s" if settle is not None else "not settled"
-    fig.suptitle(f"{result.summary['scenario']}: tracking ({note}; ±{SETTLE_THRESHOLD} rad dotted)")
+    fig.suptitle(f"{result.summary.scenario}: tracking ({note}; ±{SETTLE_THRESHOLD} rad dotted)")
     return fig
 
 
@@ -61,7 +61,7 @@ def _joint_panels(result: Result, solid, dashed, clip_to, title: str) -> Figure:
         _clip_to_steady(ax, result, clip_to[:, j])
         ax.legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle(f"{result.summary['scenario']}: {title} (transient clipped)")
+    fig.suptitle(f"{result.summary.scenario}: {title} (transient clipped)")
     return fig
 
 
@@ -78,8 +78,8 @@ def rise_estimate(result: Result) -> Figure:
 
 def _weights(result: Result, key: str, title: str) -> Figure:
     W = getattr(result, key)  # noqa: N806
-    names = result.summary["basis"]
-    exact = result.summary["exact_weights"]
+    names = result.summary.learning.basis
+    exact = result.summary.learning.exact_weights
     fig, ax = plt.subplots(figsize=(9, 4.5), layout="constrained")
     for i in range(W.shape[1]):
         label = names[i] if i < len(names) else f"W{i + 1}"
@@ -90,9 +90,9 @@ def _weights(result: Result, key: str, title: str) -> Figure:
     ax.set_ylabel("weight")
     if W.shape[1] <= 12:
         ax.legend(loc="upper right", fontsize=7, ncol=2)
-    err = result.summary["max_weight_error"]
+    err = result.summary.learning.max_weight_error
     tail = f"; max |W - W*| = {err:.1e} (exact dashed)" if err is not None else ""
-    ax.set_title(f"{result.summary['scenario']}: {title} ({result.summary['branch']}{tail})")
+    ax.set_title(f"{result.summary.scenario}: {title} ({result.summary.learning.branch}{tail})")
     return fig
 
 
@@ -109,13 +109,13 @@ def bellman_error(result: Result) -> Figure:
     ax.semilogy(result.t, np.abs(result.delta) + 1e-300, lw=0.8, color="C3")
     ax.set_xlabel("time [s]")
     ax.set_ylabel(r"$|\delta|$ at the measured state")
-    ax.set_title(f"{result.summary['scenario']}: Bellman error")
+    ax.set_title(f"{result.summary.scenario}: Bellman error")
     return fig
 
 
 def _clip_to_steady(ax, result: Result, y: np.ndarray) -> None:
     """Limit the y axis to the range after settling, so the transient does not hide the rest."""
-    settle = result.summary["tracking"]["settle_time_s"]
+    settle = result.summary.tracking.settle_time_s
     if settle is None or result.t.size == 0:
         return
     tail = y[result.t >= settle]
@@ -166,7 +166,7 @@ def dashboard(result: Result) -> Figure:
     _clip_to_steady(ax, result, result.tau)
     ax.set(title="torque", ylabel="[N m]")
     ax.legend(fontsize=7, loc="upper right")
-    exact = result.summary["exact_weights"]
+    exact = result.summary.learning.exact_weights
     for ax, W, name in ((axes[2, 0], result.Wc, "critic"), (axes[2, 1], result.Wa, "actor")):  # noqa: N806
         for i in range(W.shape[1]):
             ax.plot(t, W[:, i], color=f"C{i % 10}", lw=1)
@@ -174,11 +174,10 @@ def dashboard(result: Result) -> Figure:
                 ax.axhline(exact[i], color=f"C{i % 10}", ls="--", lw=0.7)
         ax.set(title=f"{name} weights (exact dashed)", xlabel="time [s]")
     s = result.summary
-    err = s["max_weight_error"]
+    lr = s.learning
+    err = lr.max_weight_error
     tail = f", max |W - W*| = {err:.1e}" if err is not None else ""
-    fig.suptitle(
-        f"{s['scenario']} seed {s['seed']} ({s['mode']} mode): {s['status']}, {s['branch']}{tail}"
-    )
+    fig.suptitle(f"{s.scenario} seed {s.seed} ({s.mode} mode): {s.status}, {lr.branch}{tail}")
     return fig
 
 
@@ -196,19 +195,20 @@ FIGURES = {
 def table1(result: Result) -> str:
     """Learned against exact weights, as the paper's Table 1, in Markdown."""
     s = result.summary
-    exact = s["exact_weights"]
+    lr = s.learning
+    exact = lr.exact_weights
     lines = [
-        f"# {s['scenario']}, seed {s['seed']}, {s['mode']} mode: learned and exact weights",
+        f"# {s.scenario}, seed {s.seed}, {s.mode} mode: learned and exact weights",
         "",
-        f"Branch: {s['branch']}. Max weight error: "
-        + (f"{s['max_weight_error']:.2e}." if s["max_weight_error"] is not None else "n/a."),
+        f"Branch: {lr.branch}. Max weight error: "
+        + (f"{lr.max_weight_error:.2e}." if lr.max_weight_error is not None else "n/a."),
         "",
         "| W | basis function | critic | actor | exact |",
         "|---|---|---|---|---|",
     ]
-    for i, (wc, wa) in enumerate(zip(s["critic_weights"], s["actor_weights"], strict=True)):
+    for i, (wc, wa) in enumerate(zip(lr.critic_weights, lr.actor_weights, strict=True)):
         ex = f"{exact[i]:.4f}" if exact is not None else "–"
-        lines.append(f"| W{i + 1} | {s['basis'][i]} | {wc:.4f} | {wa:.4f} | {ex} |")
+        lines.append(f"| W{i + 1} | {lr.basis[i]} | {wc:.4f} | {wa:.4f} | {ex} |")
     return "\n".join(lines) + "\n"
 
 

@@ -13,7 +13,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from armrl.kinds import Registry
+from armrl.robot import joint_ranges
 
+#: The reference kinds a scenario can name (``[reference] kind``).
+REFERENCES = Registry("reference")
+
+
+@REFERENCES.register
 @dataclass(frozen=True)
 class Sinusoid:
     """``q_ref = amplitude ⊙ sin(frequency ⊙ t + phase) + offset``, per joint.
@@ -32,6 +39,42 @@ class Sinusoid:
     phase: np.ndarray
     offset: np.ndarray
 
+    kind = "sinusoid"
+
+    @classmethod
+    def read(cls, rd, where: str, table: dict, robot) -> dict:
+        """Amplitude and frequency (required), phase and offset (0), each ``(n,)``.
+
+        ``amplitude_fraction`` and ``offset_fraction`` give them as fractions of each joint's
+        range (unbounded joints: ``[-π, π]``).
+        """
+        n = robot.nv
+        for key in ("amplitude_fraction", "offset_fraction"):
+            if key in table:
+                frac = rd.vector(f"{where}.{key}", table.pop(key), n, nonnegative=True)
+                if np.any(frac > 1):
+                    rd.fail(f"{where}.{key}", f"must be in [0, 1], got {frac.tolist()}")
+                plain = key.removesuffix("_fraction")
+                if plain in table:
+                    rd.fail(f"{where}.{key}", f"give {key} or {plain}, not both")
+                lo, hi = joint_ranges(robot)
+                table[plain] = (
+                    0.5 * frac * (hi - lo) if plain == "amplitude" else lo + frac * (hi - lo)
+                )
+        vec = lambda k, v: rd.vector(k, v, n)  # noqa: E731
+        got = rd.keys(
+            where, table, dict.fromkeys(("amplitude", "frequency", "phase", "offset"), vec)
+        )
+        if "amplitude" not in got or "frequency" not in got:
+            rd.fail(where, "a sinusoid needs amplitude and frequency")
+        got.setdefault("phase", np.zeros(n))
+        got.setdefault("offset", np.zeros(n))
+        return got
+
+    def centre(self) -> np.ndarray:
+        """The configuration the reference moves about, ``(n,)``: its offset."""
+        return self.offset
+
     def __post_init__(self):
         # Products reused at every call: a ω and -a ω².
         object.__setattr__(self, "_aw", self.amplitude * self.frequency)
@@ -48,6 +91,7 @@ class Sinusoid:
         return -(self.frequency**2) * (q_ref - self.offset)
 
 
+@REFERENCES.register
 @dataclass(frozen=True)
 class Step:
     """A constant reference ``q_ref = value`` from ``t = 0`` (the paper's ``η_d = c · 1(t)``).
@@ -60,6 +104,20 @@ class Step:
 
     value: np.ndarray
 
+    kind = "step"
+
+    @classmethod
+    def read(cls, rd, where: str, table: dict, robot) -> dict:
+        """``value`` (required)."""
+        got = rd.keys(where, table, {"value": lambda k, v: rd.vector(k, v, robot.nv)})
+        if "value" not in got:
+            rd.fail(f"{where}.value", "is required for a step")
+        return got
+
+    def centre(self) -> np.ndarray:
+        """The step's value, ``(n,)``."""
+        return self.value
+
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return ``(q_ref, q̇_ref, q̈_ref)`` at time ``t`` [s]."""
         zero = np.zeros_like(self.value)
@@ -70,6 +128,7 @@ class Step:
         return np.zeros_like(q_ref)
 
 
+@REFERENCES.register
 @dataclass(frozen=True)
 class CustomReference:
     """A user's reference: ``trajectory(t) -> (q_ref, q̇_ref, q̈_ref)`` and its exosystem.
@@ -82,6 +141,20 @@ class CustomReference:
 
     trajectory: Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
     exosystem: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = field(default=None)
+
+    kind = "custom"
+
+    @classmethod
+    def read(cls, rd, where: str, table: dict, robot) -> dict:
+        """``trajectory`` (required) and ``exosystem``: callables, from a scenario dict."""
+        got = rd.keys(where, table, {"trajectory": rd.function, "exosystem": rd.function})
+        if "trajectory" not in got:
+            rd.fail(f"{where}.trajectory", "is required for a custom reference")
+        return got
+
+    def centre(self) -> np.ndarray:
+        """``q_ref(0)``, ``(n,)``."""
+        return np.asarray(self.trajectory(0.0)[0], float)
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return ``(q_ref, q̇_ref, q̈_ref)`` at time ``t`` [s]."""
@@ -96,6 +169,39 @@ class CustomReference:
 
 
 Reference = Sinusoid | Step | CustomReference
+
+
+@dataclass(frozen=True)
+class ReferenceSpec:
+    """A reference as a scenario states it.
+
+    Attributes:
+        kind: a kind of :data:`REFERENCES`.
+        params: the checked arguments its class is built from.
+        blend: where > 0, the reference starts at the measured state and blends into this one
+            over ``blend`` [s] (:class:`Blend`).
+    """
+
+    kind: str
+    params: dict
+    blend: float = 0.0
+
+
+def read_reference(rd, where: str, value, robot) -> ReferenceSpec:
+    """The :class:`ReferenceSpec` of a scenario table (kind ``sinusoid`` by default)."""
+    table = rd.table(where, value)
+    blend = rd.number(f"{where}.blend", table.pop("blend", 0.0), nonnegative=True)
+    kind = rd.choice(f"{where}.kind", table.pop("kind", "sinusoid"), REFERENCES.names())
+    return ReferenceSpec(kind, REFERENCES[kind].read(rd, where, table, robot), blend)
+
+
+def make_reference(spec: ReferenceSpec, *, blend: bool = True) -> Reference:
+    """The reference of a spec, its kind built from its parameters.
+
+    Inside a :class:`Blend` where ``spec.blend > 0``, unless ``blend`` is False.
+    """
+    nominal = REFERENCES[spec.kind](**spec.params)
+    return Blend(nominal, spec.blend) if blend and spec.blend > 0 else nominal
 
 
 def sample_reference_states(

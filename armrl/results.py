@@ -1,20 +1,18 @@
-"""Run results: the logged time series and how a run is written to disk.
+"""Run results: the logged time series, the run's summary, and how they are written to disk.
 
-``summary.json`` keys are a contract (see the README); ``result.npz`` holds the time series at the
-log rate, each ``(T, ·)`` with ``T`` samples. Non-finite numbers (a diverged run) are written to
-``summary.json`` as ``null``.
+``summary.json`` keys are a contract (see the README and :mod:`armrl.summary`); ``result.npz``
+holds the time series at the log rate, each ``(T, ·)`` with ``T`` samples.
 """
 
 from __future__ import annotations
 
-import json
-import math
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from armrl.summary import Summary
+from armrl.writing import atomic_write, write_npz
 
 #: Time series in ``result.npz``, with their shapes (T samples, n joints, N weights). The
 #: learning series (``u``, ``u_actor``, ``eps_hat``, ``delta``: NaN; ``Wc``, ``Wa``,
@@ -118,14 +116,14 @@ class RunLog:
 
 @dataclass
 class Result:
-    """A finished (or diverged) run: ``summary`` (the ``summary.json`` dict) and time series.
+    """A finished (or diverged) run: its :class:`~armrl.summary.Summary` and time series.
 
     Each series of :data:`SERIES` is an attribute, e.g. ``result.e`` ``(T, n)``.
     ``step_time_us`` ``(K,)`` holds the wall time of each ``controller.step`` [µs] where the run
     was timed (``simulate(..., time_steps=True)``), else None; it is not written to disk.
     """
 
-    summary: dict
+    summary: Summary
     t: np.ndarray
     q: np.ndarray
     dq: np.ndarray
@@ -146,63 +144,23 @@ class Result:
     @property
     def success(self) -> bool:
         """True when the run finished without diverging."""
-        return self.summary["status"] == "ok"
+        return self.summary.status == "ok"
 
     ok = success
 
     @property
     def message(self) -> str:
         """What the run reached, or why it stopped."""
-        return self.summary["message"]
+        return self.summary.message
 
     def series(self) -> dict[str, np.ndarray]:
         """The time series by name."""
         return {key: getattr(self, key) for key in SERIES}
 
 
-def json_ready(value):
-    """``value`` with every non-finite float replaced by None (JSON has no NaN or infinity)."""
-    if isinstance(value, dict):
-        return {k: json_ready(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [json_ready(v) for v in value]
-    if isinstance(value, float | np.floating):
-        return float(value) if math.isfinite(value) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    return value
-
-
-def json_bytes(data, indent: int = 2) -> bytes:
-    """Strict JSON text of ``data`` (non-finite numbers as null)."""
-    return (
-        json.dumps(json_ready(data), indent=indent, allow_nan=False, default=str) + "\n"
-    ).encode()
-
-
-def current_umask() -> int:
-    """The process's file-creation mask (reading it means setting it, so it is set back)."""
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def atomic_write(path: Path, write) -> None:
-    """Write through a temporary file in the same folder, then rename it into place."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            write(fh)
-        os.chmod(tmp, 0o666 & ~current_umask())  # mkstemp's file is private; use the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def save_result(result: Result, out_dir: Path) -> None:
     """Write ``summary.json`` and ``result.npz`` into ``out_dir``, each atomically."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    atomic_write(out_dir / "result.npz", lambda fh: np.savez_compressed(fh, **result.series()))
-    text = json_bytes(result.summary)
+    atomic_write(out_dir / "result.npz", lambda fh: write_npz(fh, result.series()))
+    text = result.summary.to_json()
     atomic_write(out_dir / "summary.json", lambda fh: fh.write(text))

@@ -18,7 +18,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from armrl.errors import ArmrlError
-from armrl.results import current_umask
+from armrl.writing import current_umask
 
 #: Files by which a folder is recognised as armrl's: a run (``summary.json``), a comparison
 #: (``compare.json``) or a sweep (``sweep_summary.json`` or its ``seeds/`` folder).

@@ -16,22 +16,23 @@ from collections.abc import Callable
 
 import numpy as np
 
-from armrl.build import build_controller, initial_state, make_disturbance, make_reference
+from armrl.build import build_controller, initial_state
 from armrl.controllers.adp_rise import AdpRiseController
 from armrl.controllers.rise import gain_condition
+from armrl.disturbance import make_disturbance
 from armrl.errors import ArmrlError
 from armrl.faults import Faults
 from armrl.plant import Plant
+from armrl.reference import make_reference
 from armrl.results import Result, RunLog
 from armrl.scenario import Scenario
-from armrl.summary import summarize
-from armrl.tracking import check_expectations
+from armrl.summarize import summarize
 
 
 def rise_bounds(scenario: Scenario, disturbance) -> tuple[float | None, float | None]:
     """``(ζ1, ζ2)`` for the gain condition: the scenario's, or those of its disturbance."""
     ctrl = scenario.controller
-    z1, z2 = disturbance.bounds()
+    z1, z2 = disturbance.bounds() if hasattr(disturbance, "bounds") else (None, None)
     return (
         ctrl.zeta1 if ctrl.zeta1 is not None else z1,
         ctrl.zeta2 if ctrl.zeta2 is not None else z2,
@@ -136,7 +137,6 @@ def simulate(
         "effort": plant.robot.effort,
     }
     summary = summarize(scenario, controller, log, run, wall0)
-    summary["expectations"] = check_expectations(scenario.expect, summary)
     step_time = None if times is None else times[:done]
     return Result(summary=summary, **log.arrays(), step_time_us=step_time)
 

@@ -1,238 +1,233 @@
-"""The summary of a run (``summary.json``): what ran, what it reached, and how well it tracked.
+"""The summary of a run, typed: what ran, what it reached, how well it tracked and learned.
 
-Every controller gets the same run, tracking and cost keys; the learning keys (weights, branch,
-Bellman error, warm start) are filled for armrl's :class:`AdpRiseController` and None otherwise.
+:class:`Summary` and its parts are frozen dataclasses; :meth:`Summary.to_dict` gives the layout
+of ``summary.json`` (a contract: the README lists its keys) and :meth:`Summary.from_dict` reads
+it back. In the file the learning figures sit at the top level, ``null`` for a controller that
+does not learn; in Python they are ``summary.learning`` (None for such a controller).
 """
 
 from __future__ import annotations
 
-import hashlib
+import dataclasses
 import json
-import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
-import numpy as np
-
-from armrl.build import check_terms
-from armrl.controllers.actor_critic import assess_branch
-from armrl.controllers.adp_rise import AdpRiseController
-from armrl.results import RunLog, json_ready
-from armrl.robot import resolve_robot
-from armrl.tracking import tracking_metrics, worst
-
-LEARNING_KEYS = (
-    "critic_weights",
-    "actor_weights",
-    "exact_weights",
-    "max_weight_error",
-    "max_weight_error_to_mirrored_solution",
-    "branch",
-    "max_abs_bellman_error_at_check_states",
-    "policy_injects_energy_fraction",
-    "basis",
-    "initial_weights",
-    "extrapolation_points",
-    "actor_deployed_at_s",
-    "covariance_resets",
-)
+from armrl.writing import json_bytes
 
 
-def versions() -> dict:
-    """Versions of armrl and of the libraries that decide a run's numbers."""
-    import numba
-    import pinocchio
-
-    import armrl
-
-    return {
-        "armrl": armrl.__version__,
-        "pinocchio": pinocchio.__version__,
-        "numpy": np.__version__,
-        "numba": numba.__version__,
-    }
+def _fields(cls) -> tuple[str, ...]:
+    return tuple(f.name for f in dataclasses.fields(cls))
 
 
-def robot_digest(robot: str) -> str:
-    """SHA-256 of the URDF a robot name or path stands for (where it lies does not count)."""
-    return hashlib.sha256(resolve_robot(robot).urdf.read_bytes()).hexdigest()
+def _build(cls, data: dict | None):
+    """``cls`` from the keys of ``data`` that are its fields (None stays None)."""
+    if data is None:
+        return None
+    return cls(**{k: data[k] for k in _fields(cls) if k in data})
 
 
-def scenario_hash(scenario) -> str:
-    """SHA-256 of the resolved scenario.
+@dataclass(frozen=True)
+class Tracking:
+    """Tracking on the plant's true state (see :func:`armrl.tracking.tracking_metrics`).
 
-    Every value after defaults and overrides counts, the robot by the contents of its URDF; the
-    name of the scenario file, the folder it was run from and where the URDF lies do not.
+    Scalars [s] or [rad]; the windows are one maximum per joint ``(n,)`` [rad], None where the
+    run has no such window.
     """
-    resolved = {k: v for k, v in scenario.to_dict().items() if k != "source"}
-    resolved["robot"] = robot_digest(scenario.robot)
-    text = json.dumps(json_ready(resolved), sort_keys=True, default=str)
-    return hashlib.sha256(text.encode()).hexdigest()
+
+    settle_time_s: float | None = None
+    rms_error_rad: float | None = None
+    max_abs_error_rad: float | None = None
+    max_abs_error_after_probe_rad: list[float] | None = None
+    max_abs_error_last_half_rad: list[float] | None = None
+    max_abs_error_after_5s_rad: list[float] | None = None
 
 
-def _floats(a) -> list | None:
-    return None if a is None else [float(v) for v in np.asarray(a)]
+@dataclass(frozen=True)
+class WeightStart:
+    """The initial weights as drawn and as learning started from them, ``(N,)`` each."""
+
+    critic_drawn: list[float]
+    actor_drawn: list[float]
+    critic_start: list[float]
+    actor_start: list[float]
+    adjustment: dict | None = None
 
 
-def learning_summary(scenario, controller: AdpRiseController) -> dict:
-    """The learning keys of the summary, from a learning controller's final weights."""
-    learner = controller.learner
-    Wc, Wa = learner.Wc, learner.Wa  # noqa: N806
-    exact = scenario.learning.exact_weights
-    terms = check_terms(scenario, controller)
-    finite = bool(np.all(np.isfinite(Wc)) and np.all(np.isfinite(Wa)))
-    branch = assess_branch(terms, Wc, Wa) if finite else "unknown"
-    weight_error = other_error = bellman = injecting = None
-    if finite:
-        _, delta = terms.errors(Wc, Wa)
-        bellman = float(np.max(np.abs(delta)))
-        # d/dt ½ sᵀMs = sᵀû on the nominal system: > 0 where the actor's policy injects energy
-        u = terms.policy(Wa, np.linalg.inv(scenario.R))
-        injecting = float(np.mean(np.einsum("ki,ki->k", terms.x[:, scenario.n :], u) > 0.0))
-        if exact is not None:
-            s_dependent = np.abs(terms.D).sum(axis=(0, 2)) > 0  # weights that enter the policy
-            weight_error = float(max(np.abs(Wc - exact).max(), np.abs(Wa - exact).max()))
-            mirrored = np.where(s_dependent, -exact, exact)
-            other_error = float(max(np.abs(Wc - mirrored).max(), np.abs(Wa - mirrored).max()))
-    setup = controller.setup
-    return {
-        "critic_weights": _floats(Wc),
-        "actor_weights": _floats(Wa),
-        "exact_weights": _floats(exact),
-        "max_weight_error": weight_error,
-        "max_weight_error_to_mirrored_solution": other_error,
-        "branch": branch,
-        "max_abs_bellman_error_at_check_states": bellman,
-        "policy_injects_energy_fraction": injecting,
-        "basis": list(controller.basis.names),
-        "initial_weights": None
-        if setup is None
-        else {
-            "critic_drawn": _floats(setup.initial_critic_weights),
-            "actor_drawn": _floats(setup.initial_actor_weights),
-            "critic_start": _floats(setup.start_critic_weights),
-            "actor_start": _floats(setup.start_actor_weights),
-            "adjustment": setup.warm_start,
-        },
-        "extrapolation_points": None if setup is None else setup.extrapolation_points,
-        "actor_deployed_at_s": controller.deployed_at,
-        "covariance_resets": learner.resets,
-    }
+@dataclass(frozen=True)
+class Learning:
+    """What a learning controller reached: weights ``(N,)``, branch, Bellman error."""
+
+    critic_weights: list[float]
+    actor_weights: list[float]
+    exact_weights: list[float] | None
+    max_weight_error: float | None
+    max_weight_error_to_mirrored_solution: float | None
+    branch: str
+    max_abs_bellman_error_at_check_states: float | None
+    policy_injects_energy_fraction: float | None
+    basis: list[str]
+    initial_weights: WeightStart | None
+    extrapolation_points: int | None
+    actor_deployed_at_s: float | None
+    covariance_resets: int
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Learning | None:
+        """From the top-level keys of ``summary.json`` (None where the run did not learn)."""
+        if data.get("branch") is None:
+            return None
+        values = {k: data.get(k) for k in _fields(cls)}
+        values["initial_weights"] = _build(WeightStart, values["initial_weights"])
+        return cls(**values)
 
 
-def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> dict:
-    """Build the ``summary.json`` dict of a run.
+@dataclass(frozen=True)
+class GainCondition:
+    """RISE's sufficient condition (27), ``γ1j > ζ1 + ζ2 / λ2j``, per joint.
 
-    Args:
-        scenario: the scenario run.
-        controller: its controller.
-        log: the run's logs, finished.
-        run: what the loop knows: ``status``, ``message``, ``period`` [s], ``plant_dt`` [s],
-            ``rise_gain_condition``, ``faults`` (report or None), ``clipped_steps``.
-        wall0: ``time.perf_counter()`` at the start of the run.
+    ``holds`` is None (with a ``note``) where the disturbance states no bounds.
     """
-    period = run["period"]
-    learning = isinstance(controller, AdpRiseController)
-    learned = learning_summary(scenario, controller) if learning else dict.fromkeys(LEARNING_KEYS)
-    probe = scenario.probe
-    probe_on = probe.amplitude > 0 and bool(probe.frequencies) and learning
-    tracking = tracking_metrics(
-        log.t_fast,
-        log.e,
-        scenario.duration,
-        probe.until if probe_on and probe.until < scenario.duration else None,
-    )
-    status, message = run["status"], run["message"]
-    if status == "ok":
-        message = _outcome(learned, tracking) if learning else _track_text(tracking)
-    elif learning:
-        Wc, Wa = controller.learner.Wc, controller.learner.Wa  # noqa: N806
-        message = (
-            f"{message}; at the stop max |Wc| = {np.max(np.abs(Wc)):.3g}, "
-            f"max |Wa| = {np.max(np.abs(Wa)):.3g}"
-        )
-    tau = np.abs(log.tau)
-    effort = run["effort"]
-    design = scenario.controller.design
-    return {
-        "scenario": scenario.name,
-        "scenario_file": scenario.source,
-        "scenario_hash": scenario_hash(scenario),
-        "versions": versions(),
-        "robot": scenario.robot,
-        "lock": list(scenario.lock),
-        "seed": scenario.seed,
-        "mode": scenario.mode,
-        "controller": type(controller).__name__,
-        "duration_s": float(log.steps_done * period),
-        "requested_duration_s": scenario.duration,
-        "dt_s": scenario.simulation.dt,
-        "plant_dt_s": run["plant_dt"],
-        "controller_period_s": period,
-        "status": status,
-        "message": message,
-        **learned,
-        "rise_gain_condition": run["rise_gain_condition"],
-        "tracking": tracking,
-        "peak_torque_Nm": [float(v) for v in tau.max(axis=0)] if tau.size else None,
-        "effort_Nm": [float(v) for v in effort],
-        "peak_torque_over_effort": [float(v) for v in tau.max(axis=0) / effort]
-        if tau.size
-        else None,
-        "clipped_steps": run["clipped_steps"],
-        "gain_design": None if design is None else design.to_dict(),
-        "feedforward": scenario.controller.feedforward,
-        "reference_blend_s": scenario.reference.blend,
-        "cost_u": log.cost(scenario.Q, scenario.R, log.u),
-        "cost_u_eff": log.cost(scenario.Q, scenario.R, log.u_eff),
-        "faults": run["faults"],
-        "wall_time_s": time.perf_counter() - wall0,
-    }
+
+    holds: bool | None
+    zeta1: float | None = None  # [N m]
+    zeta2: float | None = None  # [N m/s]
+    gamma1: list[float] | None = None  # (n,) [N m]
+    required: list[float] | None = None  # (n,) [N m]
+    note: str | None = None
 
 
-def _track_text(tracking: dict) -> str:
-    settle = tracking["settle_time_s"]
-    if settle is None:
-        return "tracking never settled below 0.05 rad"
-    late = tracking["max_abs_error_last_half_rad"]
-    tail = f", max |e| over the last half {worst(late):.3g} rad" if late is not None else ""
-    return f"tracking settled at {settle:.2f} s{tail}"
+@dataclass(frozen=True)
+class FaultReport:
+    """The faults of the run, and how long the torque saturated [s]."""
+
+    sensor_noise_q: float
+    sensor_noise_dq: float
+    torque_saturation: bool
+    payload_mass: float
+    payload_time: float
+    actuator_delay_steps: int
+    saturation_time_s: float
 
 
-def _outcome(learned: dict, tracking: dict) -> str:
-    branch, weight_error = learned["branch"], learned["max_weight_error"]
-    other_error, bellman = (
-        learned["max_weight_error_to_mirrored_solution"],
-        learned["max_abs_bellman_error_at_check_states"],
-    )
-    track = _track_text(tracking)
-    if branch == "stabilizing":
-        tail = f"; max |W - W*| = {weight_error:.2e}" if weight_error is not None else ""
-        return f"weights on the stabilizing HJB solution{tail}; {track}"
-    if branch == "anti-stabilizing":
-        tail = (
-            f"; max |W - W'| = {other_error:.2e} to the mirrored solution W' (s-weights negated), "
-            f"max |W - W*| = {weight_error:.2e}"
-            if weight_error is not None
-            else ""
-        )
-        return (
-            "weights solve the HJB on its anti-stabilizing branch: the learned policy would "
-            f"destabilise the nominal system, yet {track}, because RISE cancels the actor's input"
-            + tail
-        )
-    distances = (
-        f"max |W - W*| = {weight_error:.3g}, max |W - W'| = {other_error:.3g} to the mirrored "
-        "solution; "
-        if weight_error is not None
-        else ""
-    )
-    injecting = learned["policy_injects_energy_fraction"]
-    energy = (
-        f"the actor's policy injects energy into the sliding dynamics at {100 * injecting:.0f}% "
-        "of them; "
-        if injecting is not None
-        else ""
-    )
-    return (
-        f"weights do not solve the HJB at the check states (max |delta| = {bellman:.3g}); "
-        f"{distances}{energy}{track}"
-    )
+@dataclass(frozen=True)
+class Check:
+    """One bound of ``[expect]``: the bound, the run's value, and whether it holds."""
+
+    bound: Any
+    value: Any
+    holds: bool
+
+
+@dataclass(frozen=True)
+class Expectations:
+    """The bounds of ``[expect]`` checked; ``holds`` when all of them do."""
+
+    holds: bool
+    checks: dict[str, Check]
+
+    def to_dict(self) -> dict:
+        """``{"holds": bool, key: {"bound", "value", "holds"}}``."""
+        return {"holds": self.holds, **{k: dataclasses.asdict(c) for k, c in self.checks.items()}}
+
+    @classmethod
+    def from_dict(cls, data: dict | None) -> Expectations | None:
+        """The inverse of :meth:`to_dict`."""
+        if data is None:
+            return None
+        checks = {k: Check(**v) for k, v in data.items() if k != "holds"}
+        return cls(holds=data["holds"], checks=checks)
+
+
+@dataclass(frozen=True)
+class Summary:
+    """One run's summary.
+
+    Units are in the names (``_s``, ``_Nm``, ``_rad``); per-joint lists are ``(n,)``.
+    """
+
+    scenario: str
+    scenario_file: str
+    scenario_hash: str
+    versions: dict
+    robot: str
+    lock: list[str]
+    seed: int
+    mode: str
+    controller: str
+    duration_s: float
+    requested_duration_s: float
+    dt_s: float
+    plant_dt_s: float
+    controller_period_s: float
+    status: str
+    message: str
+    learning: Learning | None
+    rise_gain_condition: GainCondition | None
+    tracking: Tracking
+    peak_torque_Nm: list[float] | None  # noqa: N815
+    effort_Nm: list[float]  # noqa: N815
+    peak_torque_over_effort: list[float] | None
+    clipped_steps: int
+    gain_design: dict | None
+    feedforward: str
+    reference_blend_s: float
+    cost_u: float | None
+    cost_u_eff: float | None
+    faults: FaultReport | None
+    expectations: Expectations | None
+    wall_time_s: float
+
+    @property
+    def success(self) -> bool:
+        """True when the run finished without diverging."""
+        return self.status == "ok"
+
+    def to_dict(self) -> dict:
+        """The ``summary.json`` layout: the learning keys at the top level, in order."""
+        out = {}
+        for name in _fields(Summary):
+            value = getattr(self, name)
+            if name == "learning":
+                learned = dataclasses.asdict(value) if value is not None else {}
+                out.update({k: learned.get(k) for k in LEARNING_KEYS})
+            elif isinstance(value, Expectations):
+                out[name] = value.to_dict()
+            elif dataclasses.is_dataclass(value):
+                out[name] = dataclasses.asdict(value)
+            else:
+                out[name] = value
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Summary:
+        """A summary from the ``summary.json`` layout."""
+        values = {k: data.get(k) for k in _fields(cls)}
+        values["learning"] = Learning.from_dict(data)
+        values["rise_gain_condition"] = _build(GainCondition, values["rise_gain_condition"])
+        values["tracking"] = _build(Tracking, values["tracking"] or {})
+        values["faults"] = _build(FaultReport, values["faults"])
+        values["expectations"] = Expectations.from_dict(values["expectations"])
+        return cls(**values)
+
+    def to_json(self) -> bytes:
+        """Strict JSON text (non-finite numbers as null)."""
+        return json_bytes(self.to_dict())
+
+    @classmethod
+    def load(cls, path: str | Path) -> Summary:
+        """Read a ``summary.json``."""
+        return cls.from_dict(json.loads(Path(path).read_text(encoding="utf-8")))
+
+
+#: The learning figures, at the top level of ``summary.json``.
+LEARNING_KEYS = _fields(Learning)
+
+
+def summary_keys() -> tuple[str, ...]:
+    """The top-level keys of ``summary.json``, in order."""
+    keys = []
+    for name in _fields(Summary):
+        keys.extend(LEARNING_KEYS if name == "learning" else (name,))
+    return tuple(keys)

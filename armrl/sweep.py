@@ -21,9 +21,10 @@ from pathlib import Path
 import numpy as np
 
 from armrl.errors import ArmrlError
-from armrl.results import atomic_write, json_bytes
-from armrl.summary import scenario_hash
+from armrl.summarize import scenario_hash
+from armrl.summary import Summary
 from armrl.tracking import worst
+from armrl.writing import atomic_write, json_bytes
 
 COLUMNS = (
     "seed",
@@ -51,7 +52,7 @@ def parse_seeds(text: str) -> range:
     return range(lo, hi)
 
 
-def run_seed(path: str, seed: int, overrides: dict) -> dict:
+def run_seed(path: str, seed: int, overrides: dict) -> Summary:
     """Simulate one seed of a scenario file; return its summary (runs in a worker)."""
     from armrl.scenario import load_scenario
     from armrl.simulate import simulate
@@ -60,11 +61,12 @@ def run_seed(path: str, seed: int, overrides: dict) -> dict:
     return simulate(scenario, progress=False).summary
 
 
-def _row(summary: dict) -> dict:
+def _row(summary: Summary) -> dict:
     """One seed's row; per-joint figures by their worst joint."""
-    tr = summary["tracking"]
-    row = {key: summary.get(key) for key in COLUMNS}
-    row.update({key: worst(tr.get(key)) for key in COLUMNS if key in tr})
+    flat = summary.to_dict()
+    row = {key: flat.get(key) for key in COLUMNS}
+    tracking = flat["tracking"]
+    row.update({key: worst(tracking[key]) for key in COLUMNS if key in tracking})
     return row
 
 
@@ -114,9 +116,9 @@ def _pending(scenario, seeds: range, folder: Path) -> list[int]:
     return todo
 
 
-def _save_seed(folder: Path, summary: dict) -> None:
-    text = json_bytes(summary, indent=1)
-    atomic_write(folder / f"{summary['seed']}.json", lambda fh: fh.write(text))
+def _save_seed(folder: Path, summary: Summary) -> None:
+    text = json_bytes(summary.to_dict(), indent=1)
+    atomic_write(folder / f"{summary.seed}.json", lambda fh: fh.write(text))
 
 
 def sweep(
@@ -159,7 +161,7 @@ def sweep(
                         bar.update(1)
     if bar is not None:
         bar.close()
-    rows = [_row(json.loads((folder / f"{s}.json").read_text())) for s in seeds]
+    rows = [_row(Summary.load(folder / f"{s}.json")) for s in seeds]
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=COLUMNS, lineterminator="\n")
     writer.writeheader()

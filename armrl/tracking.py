@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from armrl.summary import Check
+
 SETTLE_THRESHOLD = 0.05  # [rad] max |e| below which tracking counts as settled
 LATE_START = 5.0  # [s] start of the ``after_5s`` window
 
@@ -75,24 +77,27 @@ def worst(value) -> float | None:
     return float(max(value)) if isinstance(value, list) else float(value)
 
 
-def check_expectations(expect: dict, summary: dict) -> dict | None:
+def check_expectations(expect: dict, status: str, tracking) -> dict | None:
     """Compare a run with the bounds its scenario states (``[expect]``).
 
     A per-joint window holds when every joint's maximum is within its bound; a figure that does
     not exist for the run (a window it never reached) does not hold.
 
-    Returns ``{"holds": bool, key: {"bound", "value", "holds"}}``, or None without bounds.
+    Args:
+        expect: the scenario's bounds.
+        status: the run's status.
+        tracking: its :class:`armrl.summary.Tracking`.
+
+    Returns ``{"holds": bool, "checks": {key: Check}}``, or None without bounds.
     """
     if not expect:
         return None
-    out, holds = {}, True
+    checks = {}
     for key, bound in expect.items():
         if key == "status":
-            value, ok = summary["status"], summary["status"] == bound
+            value, ok = status, status == bound
         else:
-            value = summary["tracking"].get(key)
+            value = getattr(tracking, key)
             ok = value is not None and bool(np.all(np.asarray(value) <= np.asarray(bound)))
-        out[key] = {"bound": bound, "value": value, "holds": ok}
-        holds = holds and ok
-    out["holds"] = holds
-    return out
+        checks[key] = Check(bound=bound, value=value, holds=ok)
+    return {"holds": all(c.holds for c in checks.values()), "checks": checks}

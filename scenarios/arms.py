@@ -9,13 +9,13 @@ and learning figures of its seeds' ``summary.json`` (worst over the seeds).
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 
-from armrl.robot import example_robot_data_share
+from armrl.summary import Summary
 from armrl.sweep import parse_seeds, sweep
+from armrl.urdf import example_robot_data_share
 
 #: The arms the README's tables cover: names, or URDFs under example-robot-data's robots/.
 ARMS = {
@@ -43,20 +43,21 @@ def robot_of(arm: str) -> str:
     return str(example_robot_data_share() / "example-robot-data" / "robots" / ref)
 
 
-def row(arm: str, summaries: list[dict]) -> str:
+def row(arm: str, summaries: list[Summary]) -> str:
     """The arm's figures, worst over its seeds."""
     n = len(summaries)
-    ok = sum(s["status"] == "ok" for s in summaries)
-    stab = sum(s["branch"] == "stabilizing" for s in summaries)
-    settle = [s["tracking"]["settle_time_s"] for s in summaries]
-    late = [max(s["tracking"]["max_abs_error_after_5s_rad"] or [np.nan]) for s in summaries]
-    peak = [max(s["peak_torque_over_effort"] or [np.nan]) for s in summaries]
-    clipped = sum(s["clipped_steps"] for s in summaries)
-    weights = [s["max_weight_error"] for s in summaries if s["max_weight_error"] is not None]
+    ok = sum(s.status == "ok" for s in summaries)
+    learned = [s.learning for s in summaries if s.learning is not None]
+    stab = sum(lr.branch == "stabilizing" for lr in learned)
+    settle = [s.tracking.settle_time_s for s in summaries]
+    late = [max(s.tracking.max_abs_error_after_5s_rad or [np.nan]) for s in summaries]
+    peak = [max(s.peak_torque_over_effort or [np.nan]) for s in summaries]
+    clipped = sum(s.clipped_steps for s in summaries)
+    weights = [lr.max_weight_error for lr in learned if lr.max_weight_error is not None]
     settled = "–" if None in settle else f"{max(settle):.2f}"
     weight = f"{np.median(weights):.1e}, {max(weights):.1e}" if weights else "–"
     return (
-        f"| {arm} | {len(summaries[0]['effort_Nm'])} | {ok}/{n} | {stab}/{n} | {settled} "
+        f"| {arm} | {len(summaries[0].effort_Nm)} | {ok}/{n} | {stab}/{n} | {settled} "
         f"| {max(late):.2e} | {max(peak):.2f} | {clipped} | {weight} |"
     )
 
@@ -80,7 +81,7 @@ def main() -> None:
         folder = out / arm
         sweep(args.scenario, seeds, folder, workers=args.workers,
               overrides={"robot": robot_of(arm)}, progress=False)  # fmt: skip
-        summaries = [json.loads((folder / "seeds" / f"{s}.json").read_text()) for s in seeds]
+        summaries = [Summary.load(folder / "seeds" / f"{s}.json") for s in seeds]
         print(row(arm, summaries), flush=True)
 
 

@@ -1,44 +1,40 @@
 """Run the paper's three cases over several seeds, in both modes, and print a Markdown table.
 
-    python scenarios/paper_cases.py --seeds 0:5 [--mode default|paper|both] [--workers 2]
+    python scenarios/paper_cases.py --seeds 0:5 [--mode default|paper|both] [--out DIR]
 
-Each row is one run of 150 s (or --duration); the columns are summary.json fields.
+Each (case, mode) is one resumable `armrl sweep` (``DIR/case<k>_<mode>/``) of 150 s runs (or
+--duration); the columns are fields of the seeds' ``summary.json``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-import armrl
+from armrl.summary import Summary
+from armrl.sweep import parse_seeds, sweep
 
 HERE = Path(__file__).parent
 
 
-def one(job: tuple[int, int, str, float | None]) -> dict:
-    case, seed, mode, duration = job
-    overrides = {"seed": seed, "mode": mode}
-    if duration:
-        overrides["duration"] = duration
-    scenario = armrl.load_scenario(HERE / f"paper_case{case}.toml", **overrides)
-    s = armrl.simulate(scenario, progress=False).summary
-    tr = s["tracking"]
+def row(case: int, summary: Summary) -> dict:
+    """The table's figures of one seed."""
+    tr, learned = summary.tracking, summary.learning
     return {
         "case": case,
-        "seed": seed,
-        "mode": mode,
-        "status": s["status"],
-        "branch": s["branch"],
-        "max_weight_error": s["max_weight_error"],
-        "settle_time_s": tr["settle_time_s"],
-        "rms_error_rad": tr["rms_error_rad"],
-        "max_abs_error_after_5s_rad": tr["max_abs_error_after_5s_rad"],
-        "max_abs_error_after_probe_rad": tr["max_abs_error_after_probe_rad"],
-        "duration_s": s["duration_s"],
-        "wall_time_s": s["wall_time_s"],
-        "message": s["message"],
+        "seed": summary.seed,
+        "mode": summary.mode,
+        "status": summary.status,
+        "branch": learned.branch if learned else None,
+        "max_weight_error": learned.max_weight_error if learned else None,
+        "settle_time_s": tr.settle_time_s,
+        "rms_error_rad": tr.rms_error_rad,
+        "max_abs_error_after_5s_rad": tr.max_abs_error_after_5s_rad,
+        "max_abs_error_after_probe_rad": tr.max_abs_error_after_probe_rad,
+        "duration_s": summary.duration_s,
+        "wall_time_s": summary.wall_time_s,
+        "message": summary.message,
     }
 
 
@@ -55,14 +51,19 @@ def main() -> None:
     parser.add_argument("--cases", default="1,2,3")
     parser.add_argument("--duration", type=float, default=None, help="[s]; default: the file's")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--out", default="runs/paper_cases", help="one sweep folder per case")
     parser.add_argument("--json", help="also write the rows to this file")
     args = parser.parse_args()
-    lo, hi = (int(x) for x in args.seeds.split(":"))
+    seeds = parse_seeds(args.seeds)
     modes = ("default", "paper") if args.mode == "both" else (args.mode,)
-    cases = [int(c) for c in args.cases.split(",")]
-    jobs = [(c, s, m, args.duration) for m in modes for c in cases for s in range(lo, hi)]
-    with ProcessPoolExecutor(args.workers) as pool:
-        rows = list(pool.map(one, jobs))
+    rows = []
+    for mode in modes:
+        for case in (int(c) for c in args.cases.split(",")):
+            overrides = {"mode": mode, **({"duration": args.duration} if args.duration else {})}
+            folder = Path(args.out) / f"case{case}_{mode}"
+            sweep(HERE / f"paper_case{case}.toml", seeds, folder, workers=args.workers,
+                  overrides=overrides, progress=False)  # fmt: skip
+            rows += [row(case, Summary.load(folder / "seeds" / f"{s}.json")) for s in seeds]
     print(
         "| case | mode | seed | status | branch | max weight error | settle [s] "
         "| max e after 5 s, per joint [rad] | RMS e [rad] | max e after probe, per joint [rad] "

@@ -18,7 +18,7 @@ FAULTS = sorted((SCENARIOS / "faults").glob("*.toml"))
 def test_shipped_fault_scenarios_hold_what_their_files_state(path):
     scenario = armrl.load_scenario(path)
     assert scenario.expect, f"{path.name} states no bounds"
-    s = armrl.simulate(scenario, progress=False).summary
+    s = armrl.simulate(scenario, progress=False).summary.to_dict()
     assert s["status"] == "ok", s["message"]
     assert s["expectations"]["holds"], s["expectations"]
 
@@ -48,7 +48,7 @@ def test_five_kinds_of_fault_are_shipped():
 )
 def test_faults_not_shipped_behave_the_same(faults):
     base = armrl.load_scenario(SCENARIOS / "faults" / "sensor_noise.toml", seed=7, duration=15.0)
-    s = armrl.simulate(dataclasses.replace(base, faults=faults), progress=False).summary
+    s = armrl.simulate(dataclasses.replace(base, faults=faults), progress=False).summary.to_dict()
     assert s["status"] == "ok", s["message"]
     assert s["tracking"]["settle_time_s"] is not None and s["tracking"]["settle_time_s"] < 10.0
     assert (
@@ -61,7 +61,7 @@ def test_saturation_without_anti_windup_is_reported_as_it_goes():
     plain = dataclasses.replace(
         sc, controller=dataclasses.replace(sc.controller, anti_windup=False)
     )
-    s = armrl.simulate(plain, progress=False).summary
+    s = armrl.simulate(plain, progress=False).summary.to_dict()
     assert s["faults"]["saturation_time_s"] > 0
     assert s["expectations"]["holds"] is False  # RISE's integral winds up: a finding, kept visible
 
@@ -128,7 +128,7 @@ def test_compare_applies_the_scenario_s_faults_to_every_controller():
 def test_the_two_costs_have_two_names():
     scenario = armrl.load_scenario(SCENARIOS / "paper_case1.toml", duration=0.5)
     row = run_controller(scenario, "adp_rise").row
-    summary = armrl.simulate(scenario, progress=False).summary
+    summary = armrl.simulate(scenario, progress=False).summary.to_dict()
     assert "cost" not in row and "cost" not in summary
     assert row["cost_u_eff"] > 0 and summary["cost_u"] > 0 and summary["cost_u_eff"] is None
     assert row["cost_u_eff"] != summary["cost_u"]

@@ -5,8 +5,8 @@ import pytest
 from conftest import SCENARIOS
 
 import armrl
-from armrl.build import make_reference
 from armrl.gains import design_gains, loop_radius
+from armrl.reference import make_reference
 from armrl.robot import joint_ranges
 from armrl.scenario import controller_robot
 
@@ -27,8 +27,8 @@ def test_the_sampled_loop_has_the_stated_gain_margin(name, schedule):
     # at configurations the design did not sample (inside the reference's sweep) the loop holds
     # with K and with 3.9 K, and not with 8 K: the margin is the one stated, not far more
     configs = np.random.default_rng(7).uniform(
-        np.maximum(sc.reference.offset - sc.reference.amplitude, lo),
-        np.minimum(sc.reference.offset + sc.reference.amplitude, hi),
+        np.maximum(sc.reference.params["offset"] - sc.reference.params["amplitude"], lo),
+        np.minimum(sc.reference.params["offset"] + sc.reference.params["amplitude"], hi),
         size=(16, robot.nv),
     )
     B = np.diag(robot.damping)  # noqa: N806
@@ -71,7 +71,7 @@ def test_the_design_refuses_what_no_gains_can_do():
 
 def test_the_summary_reports_the_design_per_joint(tmp_path):
     sc = armrl.load_scenario(SCENARIOS / "paper_case1_tuned.toml", duration=0.5)
-    s = armrl.simulate(sc, progress=False).summary
+    s = armrl.simulate(sc, progress=False).summary.to_dict()
     joints = s["gain_design"]["joints"]
     assert [j["joint"] for j in joints] == ["joint1", "joint2"]
     assert s["gain_design"]["gain_margin"] == 4.0

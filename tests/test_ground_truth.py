@@ -6,7 +6,7 @@ from conftest import SCENARIOS
 
 import armrl
 from armrl.errors import ArmrlError
-from armrl.robot import example_robot_data_share
+from armrl.urdf import example_robot_data_share
 
 
 def test_exact_cost_reproduces_the_papers_q():
@@ -48,8 +48,8 @@ def test_ground_truth_scenario_follows_the_robot():
         armrl.load_robot("panda", lock=sc.lock).lower,
         armrl.load_robot("panda", lock=sc.lock).upper,
     )
-    np.testing.assert_allclose(sc.reference.offset, 0.5 * (lo + hi))
-    np.testing.assert_allclose(sc.reference.amplitude, 0.075 * (hi - lo))
+    np.testing.assert_allclose(sc.reference.params["offset"], 0.5 * (lo + hi))
+    np.testing.assert_allclose(sc.reference.params["amplitude"], 0.075 * (hi - lo))
     assert sc.learning.exact_weights is not None and sc.learning.extrapolation_points == 4 * 56
     assert sc.initial.on_reference
     assert np.all(sc.controller.ks > -1.0)
@@ -92,7 +92,7 @@ def _example(path):
 )
 def test_ground_truth_learns_the_exact_weights(robot):
     sc = armrl.load_scenario(SCENARIOS / "ground_truth.toml", robot=robot)
-    s = armrl.simulate(sc, progress=False).summary
+    s = armrl.simulate(sc, progress=False).summary.to_dict()
     assert s["status"] == "ok" and s["branch"] == "stabilizing"
     assert s["max_weight_error"] <= 0.01
 
@@ -102,7 +102,7 @@ def test_ground_truth_tracks_within_a_milliradian(robot):
     """Issue 10's bar on two arms, one with friction (the README has all thirteen)."""
     s = armrl.simulate(
         armrl.load_scenario(SCENARIOS / "ground_truth.toml", robot=robot), progress=False
-    ).summary
+    ).summary.to_dict()
     assert s["status"] == "ok" and s["branch"] == "stabilizing"
     assert max(s["tracking"]["max_abs_error_after_5s_rad"]) <= 0.001
     assert max(s["peak_torque_over_effort"]) <= 1.0 and s["clipped_steps"] == 0
@@ -113,7 +113,7 @@ def test_the_tuned_paper_case_tracks_within_a_milliradian_inside_the_limits():
     result = armrl.simulate(
         armrl.load_scenario(SCENARIOS / "paper_case1_tuned.toml", seed=3), progress=False
     )
-    s = result.summary
+    s = result.summary.to_dict()
     late = result.t >= 10.0
     assert s["status"] == "ok" and s["max_weight_error"] <= 1e-6
     assert np.abs(result.e[late]).max() <= 0.001  # the 100 Hz log, over t >= 10 s
@@ -121,7 +121,9 @@ def test_the_tuned_paper_case_tracks_within_a_milliradian_inside_the_limits():
 
 
 def test_track_holds_its_bars_on_the_ur5():
-    s = armrl.simulate(armrl.load_scenario(SCENARIOS / "track.toml"), progress=False).summary
+    s = armrl.simulate(
+        armrl.load_scenario(SCENARIOS / "track.toml"), progress=False
+    ).summary.to_dict()
     assert s["status"] == "ok" and s["tracking"]["settle_time_s"] <= 1.0
     assert max(s["tracking"]["max_abs_error_after_5s_rad"]) <= 0.005
     assert max(s["peak_torque_over_effort"]) <= 1.0 and s["clipped_steps"] == 0

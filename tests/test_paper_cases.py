@@ -9,7 +9,7 @@ AFTER_PROBE_BAR = {1: 0.026, 2: 0.013, 3: 0.018}  # [rad] over t >= 100 s, the p
 
 @pytest.fixture(params=[1, 2, 3], ids=lambda c: f"case{c}")
 def case_run(request, paper_runs):
-    return request.param, paper_runs(request.param).summary
+    return request.param, paper_runs(request.param).summary.to_dict()
 
 
 def test_learns_the_exact_weights_on_the_stabilizing_branch(case_run):

@@ -89,7 +89,7 @@ def test_fractions_of_the_effort_limit_follow_the_robot():
 
     sc = armrl.load_scenario(SCENARIOS / "track.toml", robot="panda")
     effort = armrl.load_robot("panda", lock=sc.lock).effort
-    sine, levels = sc.disturbance.parts
-    np.testing.assert_allclose(sine.amplitude, 0.05 * effort)
-    np.testing.assert_allclose(levels.high, 0.05 * effort)
+    sine, levels = sc.disturbance.params["parts"]
+    np.testing.assert_allclose(sine.params["amplitude"], 0.05 * effort)
+    np.testing.assert_allclose(levels.params["high"], 0.05 * effort)
     np.testing.assert_allclose(sc.uncertainty.coulomb_friction, 0.005 * effort)

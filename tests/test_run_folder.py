@@ -1,7 +1,10 @@
-"""Run folders hold one run's results; the robot is recorded so that the run replays anywhere."""
+"""Run folders hold one run's results; the robot is recorded so that the run replays anywhere, and
+the resolved scenario beside them re-runs it exactly."""
 
 import json
+import shutil
 
+import pytest
 from conftest import ROOT, SCENARIOS, run_cli
 
 import armrl
@@ -19,7 +22,12 @@ def test_a_second_run_replaces_the_folder_whole(tmp_path):
     assert (out / "figures").is_dir() and (out / "playback.html").exists()
     summary = _run(out, "--duration", "0.5", "--no-figures", "--no-html")
     assert summary["duration_s"] == 0.5
-    assert sorted(p.name for p in out.iterdir()) == ["result.npz", "summary.json", "table1.md"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "result.npz",
+        "scenario.toml",
+        "summary.json",
+        "table1.md",
+    ]
     assert not list(tmp_path.glob(".run.*"))  # no staging or old folder left behind
 
 
@@ -55,9 +63,33 @@ def test_the_hash_follows_the_robot_s_contents_not_its_place(tmp_path):
     (tmp_path / "heavier.urdf").write_text(
         urdf.replace('<mass value="1.25"/>', '<mass value="1.3"/>')
     )
-    from armrl.summary import scenario_hash
+    from armrl.summarize import scenario_hash
 
     base = SCENARIOS / "paper_case1.toml"
     here = scenario_hash(armrl.load_scenario(base))
     assert scenario_hash(armrl.load_scenario(base, robot=tmp_path / "copy.urdf")) == here
     assert scenario_hash(armrl.load_scenario(base, robot=tmp_path / "heavier.urdf")) != here
+
+
+@pytest.mark.parametrize(
+    ("scenario", "extra"),
+    [  # extends, a robot by name, designed gains, fractions of the effort; a relative URDF path
+        ("scenarios/ablations/track_constant_gains.toml", ("--robot", "ur5", "--seed", "3")),
+        ("scenarios/paper_case2.toml", ("--robot", "robots/paper_arm.urdf", "--mode", "paper")),
+    ],
+)
+def test_the_resolved_scenario_re_runs_the_run_byte_for_byte(tmp_path, scenario, extra):
+    first = tmp_path / "first"
+    proc = run_cli("run", scenario, "--out", first, "--duration", "0.4", "--no-html",
+                   "--no-figures", *extra, cwd=ROOT)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    moved = tmp_path / "moved"  # the folder alone, anywhere, from any working folder
+    shutil.copytree(first, moved)
+    proc = run_cli("run", moved / "scenario.toml", "--out", tmp_path / "again", "--no-html",
+                   "--no-figures", cwd=tmp_path)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    again = tmp_path / "again"
+    assert (again / "result.npz").read_bytes() == (first / "result.npz").read_bytes()
+    assert (again / "scenario.toml").read_text() == (first / "scenario.toml").read_text()
+    a, b = (json.loads((d / "summary.json").read_text()) for d in (first, again))
+    assert a["scenario_hash"] == b["scenario_hash"] and a["seed"] == b["seed"]

@@ -160,11 +160,11 @@ def test_scenario_from_dict_with_callables():
     sc = armrl.scenario_from_dict(data)
     assert sc.learning.gamma0.shape == (6, 6)
     result = armrl.simulate(sc, progress=False)
-    assert result.summary["status"] == "ok"
+    assert result.summary.to_dict()["status"] == "ok"
     # another seed is another run: other initial weights, another trajectory
     other = armrl.simulate(dataclasses.replace(sc, seed=3), progress=False)
-    drawn = result.summary["initial_weights"]["critic_drawn"]
-    assert other.summary["initial_weights"]["critic_drawn"] != drawn
+    drawn = result.summary.to_dict()["initial_weights"]["critic_drawn"]
+    assert other.summary.to_dict()["initial_weights"]["critic_drawn"] != drawn
     assert not np.array_equal(other.q, result.q)
 
 

@@ -44,7 +44,7 @@ def test_controller_works_with_a_wrong_model_and_unknown_friction():
     truth = armrl.load_robot("paper_arm")
     q = np.array([0.3, -0.4])
     assert not np.allclose(controller.robot.mass_matrix(q), truth.mass_matrix(q))
-    s = armrl.simulate(sc, controller=controller, progress=False).summary
+    s = armrl.simulate(sc, controller=controller, progress=False).summary.to_dict()
     assert s["status"] == "ok"
     assert s["tracking"]["settle_time_s"] is not None and s["tracking"]["settle_time_s"] < 6.0
 
@@ -53,7 +53,7 @@ def test_divergence_stops_the_run_and_keeps_what_was_computed():
     sc = _case1(duration=5.0)
     sc = dataclasses.replace(sc, simulation=dataclasses.replace(sc.simulation, max_speed=2.0))
     result = armrl.simulate(sc, progress=False)
-    s = result.summary
+    s = result.summary.to_dict()
     assert s["status"] == "diverged" and "exceeds simulation.max_speed = 2" in s["message"]
     assert 0 < s["duration_s"] < 5.0
     assert (
@@ -80,7 +80,7 @@ def test_controller_in_a_users_own_loop():
 
 def test_stiff_joint_damping_splits_the_plant_step():
     """The xArm7's URDF damps joints far faster than 1 ms: the plant integrates in smaller steps."""
-    from armrl.build import make_disturbance
+    from armrl.disturbance import make_disturbance
     from armrl.plant import STABLE_DECAY_STEP, Plant
 
     def plant(robot):
@@ -91,7 +91,7 @@ def test_stiff_joint_damping_splits_the_plant_step():
     rate = arm.damping_rate()  # [1/s]
     assert rate * sc.simulation.dt > 2.8  # RK4 at dt alone would be unstable
     assert arm.h < sc.simulation.dt and arm.h * rate <= STABLE_DECAY_STEP
-    q = sc.reference.offset.copy()
+    q = sc.reference.params["offset"].copy()
     q, dq = arm.advance(0.0, q, np.zeros(sc.n), np.zeros(sc.n), 0.1)  # 0.1 s falling, damped
     assert np.all(np.isfinite(dq)) and np.linalg.norm(dq) < 10.0
     sc, ur5 = plant("ur5")  # no damping in its URDF: the scenario's step as it is
@@ -124,8 +124,8 @@ def test_a_non_finite_gain_matrix_is_reported_not_raised():
     controller = armrl.build_controller(_case1(duration=0.2))
     controller.learner.gamma_inv[0, 0] = np.inf
     result = armrl.simulate(_case1(duration=0.2), controller=controller, progress=False)
-    assert result.summary["status"] == "diverged"
-    assert "Gamma" in result.summary["message"]
+    assert result.summary.to_dict()["status"] == "diverged"
+    assert "Gamma" in result.summary.to_dict()["message"]
 
 
 class Damper:
@@ -140,7 +140,7 @@ class Damper:
 
 def test_any_object_with_step_is_a_controller():
     result = armrl.simulate(_case1(duration=0.5), controller=Damper(2), progress=False)
-    s = result.summary
+    s = result.summary.to_dict()
     assert s["status"] == "ok" and s["controller"] == "Damper"
     assert s["critic_weights"] is None and s["branch"] is None and s["cost_u"] is None
     assert result.Wc.shape == (50, 0) and s["tracking"]["max_abs_error_rad"] > 0
@@ -175,7 +175,7 @@ def test_a_basis_without_names_is_refused_when_built():
             {**_case1_data(), "learning": {**_case1_data()["learning"], "basis": Nameless()}},
             source="x",
         )
-    assert sc.learning.basis == "paper"
+    assert sc.learning.basis.kind == "paper"
 
 
 def _case1_data():
@@ -203,7 +203,7 @@ def test_a_user_basis_prints_no_library_warning(tmp_path):
         "e[0]*s[0], e[1]*s[1]])\n"
         "data['learning']['basis'] = CustomBasis(psi, 2)\n"
         "r = armrl.simulate(armrl.scenario_from_dict(data), progress=False)\n"
-        "print(r.summary['status'])\n"
+        "print(r.summary.to_dict()['status'])\n"
     )
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}  # compile afresh
     proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env,
@@ -235,12 +235,12 @@ def test_the_z1_s_friction_no_longer_chatters_the_plant():
     # velocity flipped by 1.4 rad/s every step; as a constraint the joint holds at rest
     sc = armrl.load_scenario(SCENARIOS / "ground_truth.toml", robot="z1", duration=0.2)
     sc = dataclasses.replace(sc, initial=dataclasses.replace(sc.initial, on_reference=False,
-                             q=sc.reference.offset, dq=np.zeros(sc.n)))  # fmt: skip
+                             q=sc.reference.params["offset"], dq=np.zeros(sc.n)))  # fmt: skip
     from armrl.disturbance import NoDisturbance
     from armrl.plant import Plant
 
     plant = Plant(sc, NoDisturbance(sc.n))
-    q, dq = sc.reference.offset.copy(), np.zeros(sc.n)
+    q, dq = sc.reference.params["offset"].copy(), np.zeros(sc.n)
     hold = plant.robot.gravity(q)  # hold the arm against gravity, leave friction to stick
     for k in range(100):
         q, dq = plant.advance(k * 1e-3, q, dq, hold + np.full(sc.n, 0.2), 1e-3)

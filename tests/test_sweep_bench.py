@@ -106,8 +106,7 @@ def test_sweep_over_diverging_seeds_completes_and_counts_them(tmp_path):
 
 
 def test_bench_sizes_the_disturbance_to_what_it_runs(monkeypatch):
-    import armrl.build
-    from armrl.disturbance import RandomDisturbance
+    from armrl.disturbance import DISTURBANCES, RandomDisturbance
 
     sizes = []
 
@@ -116,7 +115,7 @@ def test_bench_sizes_the_disturbance_to_what_it_runs(monkeypatch):
             sizes.append(duration)
             super().__init__(low, high, hold, duration, seed)
 
-    monkeypatch.setattr(armrl.build, "RandomDisturbance", Recording)
+    monkeypatch.setitem(DISTURBANCES._classes, "random", Recording)
     row = measure("case 2", load_scenario(SCENARIOS / "paper_case2.toml"), 0.0, steps=100)
     assert row.step_p50_us > 0
     assert sizes and max(sizes) <= 1.0  # [s]: 400 controller periods of 1 ms, not 1e9 s

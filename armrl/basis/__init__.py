@@ -1,17 +1,51 @@
-"""Bases ``ψ(X)`` for the critic ``V̂ = Ŵcᵀ ψ`` and the actor ``û = -R⁻¹ Bᵀ ∇ψᵀ Ŵa``."""
+"""Bases ``ψ(X)`` for the critic ``V̂ = Ŵcᵀ ψ`` and the actor ``û = -R⁻¹ Bᵀ ∇ψᵀ Ŵa``.
 
-from armrl.basis.base import Basis, Point, make_point
+A scenario names a basis by its kind (``[learning] basis = "inertia"``); the kinds are the classes
+registered in :data:`BASES`, each with ``read(rd, where, table, robot) -> params`` (the checks that
+need the robot) and ``build(params, robot)`` (the basis for the controller's model). A basis
+object passed in a scenario dict is used as it is.
+"""
+
+from dataclasses import dataclass, field
+
+from armrl.basis.base import Basis, Point, check_basis, make_point
 from armrl.basis.custom import CustomBasis
 from armrl.basis.inertia import InertiaBasis
 from armrl.basis.paper import PaperBasis
 from armrl.basis.quadratic import QuadraticBasis
+from armrl.kinds import Registry
+
+#: The basis kinds a scenario can name (``[learning] basis``).
+BASES = Registry("basis")
+for _cls in (PaperBasis, QuadraticBasis, InertiaBasis):
+    BASES.register(_cls)
+
+
+@dataclass(frozen=True)
+class BasisSpec:
+    """A basis as a scenario names it: a kind of :data:`BASES` and its checked ``params``."""
+
+    kind: str
+    params: dict = field(default_factory=dict)
+
+
+def make_basis(basis, robot):
+    """The basis of a :class:`BasisSpec` for ``robot`` (a basis object is returned as it is)."""
+    if isinstance(basis, BasisSpec):
+        return BASES.build(basis.kind, basis.params, robot)
+    return basis
+
 
 __all__ = [
+    "BASES",
     "Basis",
+    "BasisSpec",
     "CustomBasis",
     "InertiaBasis",
     "PaperBasis",
     "Point",
     "QuadraticBasis",
+    "check_basis",
+    "make_basis",
     "make_point",
 ]

@@ -21,6 +21,19 @@ class InertiaBasis:
             function that is identically zero, whose weight nothing can identify.
     """
 
+    kind = "inertia"
+
+    @classmethod
+    def read(cls, rd, where: str, table: dict, robot) -> dict:
+        """No keys."""
+        rd.keys(where, table, {})
+        return {}
+
+    @classmethod
+    def build(cls, params: dict, robot) -> InertiaBasis:
+        """:meth:`for_robot`."""
+        return cls.for_robot(robot)
+
     def __init__(self, n: int, pairs: list[tuple[int, int]] | None = None):
         self.n = n
         self._ei, self._ej = np.triu_indices(n)

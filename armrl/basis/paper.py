@@ -13,8 +13,22 @@ class PaperBasis:
     With ``q2 = q_ref2 - e2`` the joint angle, so ``d(cos q2)/dt = -sin q2 · q̇2``.
     """
 
+    kind = "paper"
     size = 8
     names = ("e1^2", "e1 e2", "e2^2", "s1^2", "s1^2 cos q2", "s1 s2", "s1 s2 cos q2", "s2^2")
+
+    @classmethod
+    def read(cls, rd, where: str, table: dict, robot) -> dict:
+        """No keys; the robot must have two joints."""
+        rd.keys(where, table, {})
+        if robot.nv != 2:
+            rd.fail(where, f"'paper' is the 2-DOF basis (30); this robot has {robot.nv} joints")
+        return {}
+
+    @classmethod
+    def build(cls, params: dict, robot) -> PaperBasis:
+        """The basis (it does not depend on the robot)."""
+        return cls()
 
     def values(self, p: Point) -> np.ndarray:
         """``ψ(X)``, ``(8,)``."""

@@ -14,6 +14,19 @@ class QuadraticBasis:
     constant; elsewhere its best weights are an approximation.
     """
 
+    kind = "quadratic"
+
+    @classmethod
+    def read(cls, rd, where: str, table: dict, robot) -> dict:
+        """No keys."""
+        rd.keys(where, table, {})
+        return {}
+
+    @classmethod
+    def build(cls, params: dict, robot) -> QuadraticBasis:
+        """The basis on the robot's joints."""
+        return cls(robot.nv)
+
     def __init__(self, n: int):
         self.n = n
         self._a, self._b = np.triu_indices(2 * n)

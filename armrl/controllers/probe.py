@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from armrl.seeds import Stream, rng
+
 
 @dataclass(frozen=True)
 class ProbeConfig:
@@ -28,7 +30,7 @@ class Probe:
     def __init__(self, config: ProbeConfig, n: int, seed: int):
         self.config = config
         self._w = np.asarray(config.frequencies, float)
-        self._phase = np.random.default_rng([seed, 7]).uniform(0, 2 * np.pi, (n, self._w.size))
+        self._phase = rng(seed, Stream.PROBE).uniform(0, 2 * np.pi, (n, self._w.size))
         self._amplitudes = np.full(self._w.size, config.amplitude)
 
     def __call__(self, t: float) -> np.ndarray:

@@ -1,0 +1,117 @@
+"""Scenarios: what to simulate, read from TOML (or a dict) in two steps.
+
+1. **Parse** (:mod:`armrl.scenario.files`): the file's tables, ``extends`` merged, overrides
+   applied, the top level checked; no robot needed.
+2. **Resolve** (:mod:`armrl.scenario.resolve`): every section checked and resolved against the
+   robot, which is loaded once, here, and kept in ``scenario.model``.
+
+A bad value raises :class:`~armrl.errors.ScenarioError` naming the file, the key and the value.
+The references, disturbances and bases a scenario names by ``kind`` are the classes of the
+registries :data:`armrl.reference.REFERENCES`, :data:`armrl.disturbance.DISTURBANCES` and
+:data:`armrl.basis.BASES`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from armrl.disturbance import DisturbanceSpec
+from armrl.errors import ArmrlError
+from armrl.faults import FaultSpec
+from armrl.reference import ReferenceSpec
+from armrl.robot import Robot, load_robot
+from armrl.scenario.control import scaled
+from armrl.scenario.files import MODES, parse_dict, parse_file, scenario_toml
+from armrl.scenario.reader import Reader
+from armrl.scenario.resolve import Scenario, resolve
+from armrl.scenario.specs import (
+    ControllerSpec,
+    InitialSpec,
+    LearningSpec,
+    ProbeSpec,
+    SimulationSpec,
+    UncertaintySpec,
+)
+
+#: Name of the resolved scenario file written beside a run's ``summary.json``.
+SCENARIO_FILE = "scenario.toml"
+
+
+def _resolved(table: dict, source: str) -> Scenario:
+    try:
+        robot = load_robot(table["robot"], lock=table["lock"])
+    except ArmrlError as exc:
+        Reader(source).fail("robot", str(exc))
+    return resolve(table, source, robot)
+
+
+def load_scenario(path: str | Path, **overrides) -> Scenario:
+    """Read, check and resolve a scenario TOML file.
+
+    Args:
+        path: the file.
+        **overrides: top-level values to replace (``seed``, ``duration``, ``mode``, ``name``,
+            and ``robot``: a name or a URDF path, relative to the working folder).
+
+    Raises:
+        ScenarioError: missing or malformed file, unknown key, or an invalid value.
+    """
+    return _resolved(parse_file(path, overrides), str(path))
+
+
+def scenario_from_dict(
+    data: dict, source: str = "<dict>", base_dir: Path | None = None
+) -> Scenario:
+    """Check and resolve a scenario given as nested dicts (the TOML layout).
+
+    Args:
+        data: the scenario's tables and keys (values may be arrays, callables, basis objects).
+        source: what to call it in messages.
+        base_dir: folder that a relative ``robot`` path is resolved against.
+
+    Raises:
+        ScenarioError: any missing, unknown or invalid key.
+    """
+    return _resolved(parse_dict(data, source, base_dir), source)
+
+
+def write_scenario(scenario: Scenario, path: Path) -> None:
+    """Write the scenario's tables as TOML; :func:`load_scenario` of it resolves the same run.
+
+    Raises:
+        ScenarioError: a value a file cannot hold (a callable or an object given in Python).
+    """
+    Path(path).write_text(scenario_toml(scenario.table), encoding="utf-8")
+
+
+def scenario_robot(scenario: Scenario) -> Robot:
+    """The scenario's robot, its locked joints locked (loaded once, with the scenario)."""
+    if scenario.model is None:
+        return load_robot(scenario.robot, lock=scenario.lock)
+    return scenario.model
+
+
+def controller_robot(scenario: Scenario) -> Robot:
+    """The controller's model: the scenario's robot with its mass and inertia scales applied."""
+    return scaled(scenario_robot(scenario), scenario.uncertainty)
+
+
+__all__ = [
+    "MODES",
+    "SCENARIO_FILE",
+    "ControllerSpec",
+    "DisturbanceSpec",
+    "FaultSpec",
+    "InitialSpec",
+    "LearningSpec",
+    "ProbeSpec",
+    "ReferenceSpec",
+    "Scenario",
+    "SimulationSpec",
+    "UncertaintySpec",
+    "controller_robot",
+    "load_scenario",
+    "scenario_from_dict",
+    "scenario_robot",
+    "write_scenario",
+]

@@ -1,0 +1,173 @@
+"""The first step of reading a scenario: the file's tables, complete and checked at the top level.
+
+:func:`parse_file` reads the TOML, resolves ``extends`` (paths relative to the file that names
+them), makes a robot path absolute, applies the overrides and checks the top level (known sections
+and keys, the required ones, the scalar settings); no robot is needed. The result is plain data:
+:func:`write_scenario` writes it back as TOML, beside a run's results, and reading that file gives
+the same scenario, so a run can be re-run from its folder alone.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from armrl.errors import ScenarioError
+from armrl.scenario.reader import Reader
+
+MODES = ("default", "paper")
+SECTIONS = (
+    "simulation",
+    "initial",
+    "reference",
+    "disturbance",
+    "cost",
+    "controller",
+    "learning",
+    "probe",
+    "uncertainty",
+    "faults",
+    "expect",
+)
+TOP_LEVEL = ("name", "robot", "lock", "duration", "seed", "mode", *SECTIONS)
+REQUIRED = ("robot", "duration", "reference", "cost", "controller", "learning")
+#: The top-level values a caller may replace (the CLI's flags).
+OVERRIDABLE = ("seed", "duration", "mode", "name", "robot")
+
+
+def looks_like_path(robot: str) -> bool:
+    """Whether a ``robot`` value is a URDF path rather than a robot's name."""
+    return "/" in robot or robot.endswith(".urdf")
+
+
+def _absolute_robot(data: dict, folder: Path) -> dict:
+    robot = data.get("robot")
+    if isinstance(robot, str) and looks_like_path(robot):
+        data["robot"] = str((folder / robot).resolve())  # an absolute path stays as it is
+    return data
+
+
+def _merge(base: dict, child: dict) -> dict:
+    out = dict(base)
+    for key, value in child.items():
+        out[key] = (
+            _merge(out[key], value)
+            if isinstance(value, dict) and isinstance(out.get(key), dict)
+            else value
+        )
+    return out
+
+
+def _read_toml(path: Path, source: str, key: str = "") -> dict:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError(source, key, f"no such scenario file {path}" if key else
+                            "no such scenario file") from None  # fmt: skip
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(source, key, f"{path} cannot be read ({exc})" if key else
+                            f"cannot be read ({exc})") from exc  # fmt: skip
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        where = f"{path} is " if key else ""
+        raise ScenarioError(source, key, f"{where}not valid TOML ({exc})") from exc
+
+
+def _extend(data: dict, path: Path, seen: tuple) -> dict:
+    """``extends = "other.toml"``: the other file's tables, with this file's keys on top."""
+    data = _absolute_robot(data, path.parent)
+    if "extends" not in data:
+        return data
+    base_path = data.pop("extends")
+    if not isinstance(base_path, str):
+        raise ScenarioError(str(path), "extends", f"must be a file name, got {base_path!r}")
+    full = (path.parent / base_path).resolve()
+    if full in seen:
+        raise ScenarioError(str(path), "extends", f"{base_path} extends itself, in a loop")
+    base = _read_toml(full, str(path), "extends")
+    return _merge(_extend(base, full, (*seen, full)), data)
+
+
+def parse_file(path: str | Path, overrides: dict | None = None) -> dict:
+    """The scenario file's tables, ``extends`` merged in and ``overrides`` applied, checked.
+
+    A ``robot`` override that is a path is taken relative to the working folder.
+
+    Raises:
+        ScenarioError: a missing or malformed file, an unknown or missing top-level key, a bad
+            scalar value.
+    """
+    path = Path(path)
+    source = str(path)
+    data = _extend(_read_toml(path, source).copy(), path, seen=(path.resolve(),))
+    data.setdefault("name", path.stem)
+    return parse_dict(data, source, overrides=overrides)
+
+
+def parse_dict(
+    data: dict, source: str = "<dict>", base_dir: Path | None = None, overrides: dict | None = None
+) -> dict:
+    """Check a scenario's top level and return its tables (a new dict) with ``overrides`` on top.
+
+    A relative robot path is resolved against ``base_dir`` (the working folder by default).
+    """
+    rd = Reader(source)
+    data = dict(rd.table("scenario", data))
+    _absolute_robot(data, Path(base_dir or "."))
+    for key, value in (overrides or {}).items():
+        if key not in OVERRIDABLE:
+            rd.fail(key, f"only {', '.join(OVERRIDABLE)} can be replaced")
+        if key == "robot":
+            value = str(value)
+            value = str(Path(value).resolve()) if looks_like_path(value) else value
+        data[key] = value
+    rd.leftovers("", {k: v for k, v in data.items() if k not in TOP_LEVEL}, TOP_LEVEL)
+    for key in REQUIRED:
+        if key not in data:
+            rd.fail(key, "is required")
+    rd.string("robot", data["robot"])
+    lock = data.setdefault("lock", [])
+    if not isinstance(lock, list) or not all(isinstance(p, str) for p in lock):
+        rd.fail("lock", f"must be a list of joint-name patterns, got {lock!r}")
+    rd.string("name", data.setdefault("name", Path(source).stem))
+    rd.number("duration", data["duration"], positive=True)
+    rd.integer("seed", data.setdefault("seed", 0), low=0, high=2**32 - 1)
+    rd.choice("mode", data.setdefault("mode", "default"), MODES)
+    for section in SECTIONS:
+        if section in data:
+            rd.table(section, data[section])
+    return data
+
+
+def _plain(value, key: str):
+    """``value`` as TOML data (arrays as lists); refuse what TOML cannot hold."""
+    if isinstance(value, dict):
+        return {k: _plain(v, f"{key}.{k}" if key else k) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v, key) for v in value]
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist(), key)
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ScenarioError("", key, f"{value} cannot be written to a scenario file")
+    if not isinstance(value, str | int | float | bool):
+        raise ScenarioError(
+            "", key, f"a {type(value).__name__} cannot be written to a scenario file"
+        )
+    return value
+
+
+def scenario_toml(table: dict) -> str:
+    """The TOML text of a scenario's tables (as :func:`parse_file` returns them).
+
+    Raises:
+        ScenarioError: a value a file cannot hold (a callable or a basis object given in Python).
+    """
+    import tomli_w
+
+    return tomli_w.dumps(_plain(table, ""))

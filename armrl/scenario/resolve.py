@@ -1,0 +1,171 @@
+"""The second step of reading a scenario: its tables resolved against the robot.
+
+:func:`resolve` turns the tables of :func:`armrl.scenario.files.parse_file` into a
+:class:`Scenario`: every value checked and sized for the robot, fractions of joint ranges and of
+effort limits turned into numbers, per-inertia gains and ``R_bandwidth`` into matrices, ``P`` into
+``Q``, ``gains = "auto"`` into designed gains. The objects a seed drives (initial state, weights,
+random disturbance, extrapolation states) are built later, from the scenario and its ``seed``
+(:mod:`armrl.seeds`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from armrl.basis import BasisSpec
+from armrl.disturbance import DisturbanceSpec, read_disturbance
+from armrl.faults import FaultSpec
+from armrl.reference import ReferenceSpec, read_reference
+from armrl.robot import Robot
+from armrl.scenario.control import read_controller, read_cost, read_learning, scaled, start_range
+from armrl.scenario.files import parse_dict
+from armrl.scenario.reader import Reader
+from armrl.scenario.sections import (
+    read_expect,
+    read_faults,
+    read_initial,
+    read_probe,
+    read_simulation,
+    read_uncertainty,
+)
+from armrl.scenario.specs import (
+    ControllerSpec,
+    InitialSpec,
+    LearningSpec,
+    ProbeSpec,
+    SimulationSpec,
+    UncertaintySpec,
+)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A resolved scenario. ``n`` is the robot's number of joints.
+
+    Attributes:
+        name, source: the scenario's name, and the file (or ``"<dict>"``) it came from.
+        robot: the robot's name, or the absolute path of its URDF.
+        lock: the patterns of the joints locked.
+        table: the scenario's tables as parsed (``extends`` merged, overrides applied): what
+            :func:`armrl.scenario.write_scenario` writes and resolving again reproduces.
+        model: the robot, loaded once (the plant works on a copy of it).
+    """
+
+    name: str
+    source: str
+    robot: str
+    duration: float  # [s]
+    seed: int
+    mode: str
+    simulation: SimulationSpec
+    initial: InitialSpec
+    reference: ReferenceSpec
+    disturbance: DisturbanceSpec
+    Q: np.ndarray  # (2n, 2n)
+    R: np.ndarray  # (n, n)
+    controller: ControllerSpec
+    learning: LearningSpec
+    probe: ProbeSpec
+    uncertainty: UncertaintySpec
+    n: int = 0
+    lock: tuple[str, ...] = ()
+    faults: FaultSpec = field(default_factory=FaultSpec)
+    expect: dict = field(default_factory=dict)
+    table: dict = field(default_factory=dict, repr=False, compare=False)
+    model: Robot | None = field(default=None, repr=False, compare=False)
+
+    def with_overrides(self, **overrides) -> Scenario:
+        """A copy with top-level values replaced (``seed``, ``duration``, ``mode``, ``name``).
+
+        A new duration is resolved again from :attr:`table` (the gain design depends on it), as
+        ``load_scenario(path, duration=...)`` would; the others change nothing else. To change a
+        section, change the table and resolve it (``scenario_from_dict({**sc.table, ...})``):
+        the table is what is resolved again and written beside the results.
+        """
+        if "robot" in overrides:
+            Reader(self.source).fail("robot", "load the scenario again to change its robot")
+        table = parse_dict({**self.table, **overrides}, self.source)
+        if table["duration"] != self.duration:
+            return resolve(table, self.source, self.model)
+        replace = {k: table[k] for k in ("seed", "mode", "name")}
+        return dataclasses.replace(self, **replace, table=table)
+
+    def to_dict(self) -> dict:
+        """The resolved values as plain data (arrays as lists, objects by name)."""
+        skip = ("table", "model")
+        return _plain({f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+                       if f.name not in skip})  # fmt: skip
+
+
+def _plain(value):
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        value = {f.name: getattr(value, f.name) for f in dataclasses.fields(value)}
+    if hasattr(value, "to_dict") and not isinstance(value, dict):
+        value = value.to_dict()
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if callable(value) or not isinstance(value, str | int | float | bool | type(None)):
+        return getattr(value, "__name__", type(value).__name__)
+    return value
+
+
+def resolve(table: dict, source: str, robot: Robot) -> Scenario:
+    """Resolve a scenario's parsed ``table`` against ``robot`` (loaded with its locked joints).
+
+    Raises:
+        ScenarioError: any missing, unknown or invalid key of a section.
+    """
+    rd = Reader(source)
+    got = table  # each reader works on a copy of its section
+    simulation = read_simulation(rd, got.get("simulation", {}))
+    initial = read_initial(rd, got.get("initial", {}), robot)
+    reference = read_reference(rd, "reference", got["reference"], robot)
+    disturbance = read_disturbance(rd, "disturbance", got.get("disturbance", {}), robot)
+    uncertainty = read_uncertainty(rd, got.get("uncertainty", {}), robot)
+    duration = float(got["duration"])
+    auto = {  # what gains = "auto" designs from: the controller's model, not the plant
+        "model": scaled(robot, uncertainty),
+        "disturbance": disturbance,
+        "period": 1.0 / simulation.controller_rate,
+        "horizon": duration,
+        "start_range": start_range(initial),
+    }
+    ctrl = read_controller(rd, got["controller"], robot, reference, auto)
+    Q, R, exact = read_cost(rd, got["cost"], robot, ctrl, reference)  # noqa: N806
+    learning = read_learning(rd, got["learning"], robot, reference)
+    named = isinstance(learning.basis, BasisSpec) and learning.basis.kind == "inertia"
+    if learning.exact_weights is None and exact is not None and named:
+        learning = dataclasses.replace(learning, exact_weights=exact)
+    return Scenario(
+        name=got["name"],
+        source=source,
+        robot=got["robot"],
+        lock=tuple(got["lock"]),
+        duration=duration,
+        seed=got["seed"],
+        mode=got["mode"],
+        simulation=simulation,
+        initial=initial,
+        reference=reference,
+        disturbance=disturbance,
+        Q=Q,
+        R=R,
+        controller=ctrl,
+        learning=learning,
+        probe=read_probe(rd, got.get("probe", {})),
+        uncertainty=uncertainty,
+        n=robot.nv,
+        faults=read_faults(rd, got.get("faults", {})),
+        expect=read_expect(rd, got.get("expect", {}), robot.nv),
+        table=table,
+        model=robot,
+    )

@@ -1,0 +1,148 @@
+"""Readers of the scenario's plain sections, resolved against the robot.
+
+Simulation, initial state, uncertainty, probe, faults and expectations.
+"""
+
+from __future__ import annotations
+
+from armrl.faults import FaultSpec
+from armrl.robot import Robot, joint_ranges
+from armrl.scenario.reader import Reader
+from armrl.scenario.specs import InitialSpec, ProbeSpec, SimulationSpec, UncertaintySpec
+from armrl.tracking import SCALARS, WINDOWS
+
+
+def read_simulation(rd: Reader, value) -> SimulationSpec:
+    """The ``[simulation]`` table; the periods must divide each other."""
+    got = rd.keys(
+        "simulation",
+        value,
+        {
+            "dt": lambda k, v: rd.number(k, v, positive=True),
+            "controller_rate": lambda k, v: rd.number(k, v, positive=True),
+            "integrator": lambda k, v: rd.choice(k, v, ("rk4", "euler")),
+            "log_rate": lambda k, v: rd.number(k, v, positive=True),
+            "max_speed": lambda k, v: rd.number(k, v, positive=True),
+        },
+    )
+    spec = SimulationSpec(**got)
+    steps = 1.0 / (spec.controller_rate * spec.dt)
+    if abs(steps - round(steps)) > 1e-9 * steps or round(steps) < 1:
+        rd.fail(
+            "simulation.controller_rate",
+            f"its period 1/{spec.controller_rate:g} s must be a whole multiple of "
+            f"dt = {spec.dt:g} s",
+        )
+    per_log = spec.controller_rate / spec.log_rate
+    if abs(per_log - round(per_log)) > 1e-9 * per_log or round(per_log) < 1:
+        rd.fail(
+            "simulation.log_rate",
+            f"must divide controller_rate = {spec.controller_rate:g} Hz, got {spec.log_rate:g} Hz",
+        )
+    return spec
+
+
+def _random_or_vector(rd: Reader, n: int):
+    def read(key, value):
+        if isinstance(value, str) and value == "random":
+            return None
+        return rd.vector(key, value, n)
+
+    return read
+
+
+def read_initial(rd: Reader, value, robot: Robot) -> InitialSpec:
+    """The ``[initial]`` table: vectors, ``"random"`` in ranges, or ``q = "reference"``."""
+    n = robot.nv
+    table = rd.table("initial", value)
+    if "q_range_fraction" in table:  # of each joint's range: (low (n,), high (n,))
+        if "q_range" in table:
+            rd.fail("initial.q_range_fraction", "give q_range_fraction or q_range, not both")
+        f0, f1 = rd.interval("initial.q_range_fraction", table.pop("q_range_fraction"))
+        if f0 < 0 or f1 > 1:
+            rd.fail("initial.q_range_fraction", f"must lie in [0, 1], got {[f0, f1]}")
+        lo, hi = joint_ranges(robot)
+        table["q_range"] = (lo + f0 * (hi - lo), lo + f1 * (hi - lo))
+    if isinstance(table.get("q"), str) and table["q"] == "reference":
+        table.pop("q")
+        if "dq" in table:
+            rd.fail("initial.dq", 'is set by q = "reference"; remove it')
+        return InitialSpec(on_reference=True, **rd.keys("initial", table, {}))
+    value = table
+    got = rd.keys(
+        "initial",
+        value,
+        {
+            "q": _random_or_vector(rd, n),
+            "dq": _random_or_vector(rd, n),
+            "q_range": lambda k, v: v if isinstance(v, tuple) else rd.interval(k, v),
+            "dq_range": rd.interval,
+        },
+    )
+    return InitialSpec(**got)
+
+
+def read_faults(rd: Reader, value) -> FaultSpec:
+    """The ``[faults]`` table."""
+    nonneg = lambda k, v: rd.number(k, v, nonnegative=True)  # noqa: E731
+    got = rd.keys(
+        "faults",
+        value,
+        {
+            "sensor_noise_q": nonneg,
+            "sensor_noise_dq": nonneg,
+            "torque_saturation": rd.boolean,
+            "payload_mass": nonneg,
+            "payload_time": nonneg,
+            "actuator_delay_steps": lambda k, v: rd.integer(k, v, low=0, high=1000),
+        },
+    )
+    return FaultSpec(**got)
+
+
+def read_expect(rd: Reader, value, n: int) -> dict:
+    """Bounds on the run's figures: a number, or for a per-joint window one bound per joint."""
+
+    def per_joint(key, v):
+        if isinstance(v, list):
+            return rd.vector(key, v, n, nonnegative=True).tolist()
+        return rd.number(key, v, nonnegative=True)
+
+    spec = {key: (lambda k, v: rd.number(k, v, nonnegative=True)) for key in SCALARS}
+    spec.update({key: per_joint for key in WINDOWS})
+    spec["status"] = lambda k, v: rd.choice(k, v, ("ok", "diverged"))
+    return rd.keys("expect", value, spec)
+
+
+def read_probe(rd: Reader, value) -> ProbeSpec:
+    """The ``[probe]`` table."""
+    got = rd.keys(
+        "probe",
+        value,
+        {
+            "amplitude": lambda k, v: rd.number(k, v, nonnegative=True),
+            "frequencies": lambda k, v: tuple(
+                rd.array(k, v, (len(v) if isinstance(v, list) else 1,)).tolist()
+            ),
+            "until": lambda k, v: rd.number(k, v, nonnegative=True),
+        },
+    )
+    return ProbeSpec(**got)
+
+
+def read_uncertainty(rd: Reader, value, robot: Robot) -> UncertaintySpec:
+    """The ``[uncertainty]`` table (frictions also as ``*_effort_fraction``)."""
+    n = robot.nv
+    table = rd.table("uncertainty", value)
+    rd.effort_fractions("uncertainty", table, ("viscous_friction", "coulomb_friction"), robot)
+    got = rd.keys(
+        "uncertainty",
+        table,
+        {
+            "mass_scale": lambda k, v: rd.number(k, v, positive=True),
+            "inertia_scale": lambda k, v: rd.number(k, v, positive=True),
+            "viscous_friction": lambda k, v: rd.vector(k, v, n, nonnegative=True),
+            "coulomb_friction": lambda k, v: rd.vector(k, v, n, nonnegative=True),
+        },
+    )
+    return UncertaintySpec(**got)

@@ -1,0 +1,164 @@
+"""The parts of a resolved scenario: one frozen dataclass per section of the file.
+
+Every value here is checked and resolved against the robot (fractions of joint ranges, per-inertia
+gains, ``P → Q``, ``gains = "auto"``). The reference and disturbance specs live with their kinds
+(:class:`armrl.reference.ReferenceSpec`, :class:`armrl.disturbance.DisturbanceSpec`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class SimulationSpec:
+    """Time steps.
+
+    Attributes:
+        dt: plant integration step [s].
+        controller_rate: controller sampling rate [Hz]; its period is a multiple of ``dt``.
+        integrator: ``"rk4"`` or ``"euler"`` (semi-implicit) for the plant.
+        log_rate: rate of the logged time series [Hz]; its period is a multiple of the
+            controller's.
+        max_speed: a joint-velocity norm above this [rad/s or m/s] counts as divergence.
+    """
+
+    dt: float = 0.001
+    controller_rate: float = 1000.0
+    integrator: str = "rk4"
+    log_rate: float = 100.0
+    max_speed: float = 1e3
+
+
+@dataclass(frozen=True)
+class InitialSpec:
+    """Initial joint state: explicit ``(n,)`` vectors, or ``None`` for uniform random draws.
+
+    Attributes:
+        q, dq: ``(n,)`` or None.
+        on_reference: start on the reference (``q = "reference"``): ``q(0) = q_ref(0)``,
+            ``q̇(0) = q̇_ref(0)``.
+        q_range: ``(low, high)`` of random ``q(0)`` [rad or m], numbers or ``(n,)`` each (a
+            scenario's ``q_range_fraction`` gives them as fractions of each joint's range).
+        dq_range: ``(low, high)`` of random ``q̇(0)`` [rad/s or m/s].
+    """
+
+    q: np.ndarray | None = None
+    dq: np.ndarray | None = None
+    q_range: tuple[float, float] = (-1.0, 1.0)
+    dq_range: tuple[float, float] = (-1.0, 1.0)
+    on_reference: bool = False
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """Sliding variable and RISE gains.
+
+    Attributes:
+        lambda1: ``λ1`` ``(n, n)``, symmetric positive definite [1/s].
+        lambda2: ``Λ2`` diagonal ``(n,)`` [1/s].
+        ks: ``Ks`` diagonal ``(n,)``. A scenario may give ``rise_bandwidth`` ``ω`` [rad/s]
+            instead: then ``(Ks + I)_j = ω m_j`` with ``m_j = 1 / (M⁻¹)_jj`` at the reference's
+            centre, which keeps the sliding dynamics near ``ω`` on light and heavy joints alike
+            (and may give ``-1 < ks_j < 0`` on light joints).
+        gamma1: ``Γ1`` diagonal ``(n,)`` [N m]; or ``gamma1_per_inertia`` ``g``: ``Γ1_j = g m_j``.
+        zeta1, zeta2: bounds for the gain condition (27) [N m], [N m/s]; None derives them from
+            the disturbance.
+        anti_windup: clip the torque at the model's effort limits and hold RISE's integral on
+            the joints that saturate.
+        feedforward: ``"none"`` (the paper's ``τ = ε̂ - u``) or ``"model"`` (``τ = f̂ + ε̂ - u``
+            with the model's ``f̂`` at the reference).
+        design: the :class:`armrl.gains.GainDesign` where ``gains = "auto"``, else None.
+    """
+
+    lambda1: np.ndarray
+    lambda2: np.ndarray
+    ks: np.ndarray
+    gamma1: np.ndarray
+    zeta1: float | None = None
+    zeta2: float | None = None
+    anti_windup: bool = False
+    feedforward: str = "none"
+    design: Any = None
+
+
+@dataclass(frozen=True)
+class LearningSpec:
+    """Basis and actor–critic options.
+
+    Attributes:
+        basis: a :class:`armrl.basis.BasisSpec` (a kind of :data:`armrl.basis.BASES`), or a
+            basis object.
+        kc, nu, ka1, ka2: gains of the laws (21)–(24).
+        gamma0: ``Γ(0)`` ``(N, N)``, symmetric positive definite.
+        phi1: covariance resetting threshold on ``λmin(Γ)``.
+        initial_weights: ``(N,)``, or None for uniform draws in ``initial_weight_range``.
+        initial_weight_range: ``(low, high)``.
+        exact_weights: the known optimal weights ``(N,)``, or None.
+        extrapolation_points: number of fixed extrapolation states (default mode); ``"auto"``
+            in a file: ``max(30, 4 N)``.
+        extrapolation_batch: how many of them each step uses, in turn.
+        extrapolation_range: half-widths ``(e [rad], s [rad/s])`` of the sampled errors.
+        extrapolation_weight: total weight of the extrapolation states in the critic law.
+        warm_start_gain: ``k0`` of the admissible initial policy ``u0 = -k0 s`` (default mode)
+            [N m s/rad], a number or one per joint ``(n,)``; a scenario may give
+            ``warm_start_bandwidth`` ``ω0`` [1/s] instead, for ``k0_j = ω0 m_j``.
+        check_points: number of states the learned branch is checked at.
+        projection_margin: ``μ``: project the actor's weights so that its policy removes at least
+            ``μ sᵀ R⁻¹ s`` of energy at the states used (default mode); 0: no projection.
+        deploy_tolerance: apply the actor's input only once the weights solve the HJB at the
+            extrapolation states to within this relative Bellman error (default mode).
+        normalize: run the laws for the basis scaled to unit RMS over the sampled states
+            (``Γ(0)`` and ``φ1`` then refer to the scaled basis; initial weights do not).
+        reset_keep: ``κ`` in ``[0, 1)``: a covariance reset sets ``Γ⁻¹ ← κ Γ⁻¹ + Γ(0)⁻¹``;
+            0 is the paper's ``Γ ← Γ(0)``.
+    """
+
+    basis: Any
+    kc: float
+    nu: float
+    ka1: float
+    ka2: float
+    gamma0: np.ndarray
+    phi1: float
+    initial_weights: np.ndarray | None = None
+    initial_weight_range: tuple[float, float] = (-1.0, 1.0)
+    exact_weights: np.ndarray | None = None
+    extrapolation_points: int = 30
+    extrapolation_batch: int = 30
+    extrapolation_range: tuple[float, float] = (0.5, 1.0)
+    extrapolation_weight: float = 1.0
+    warm_start_gain: float | np.ndarray = 1.0
+    check_points: int = 200
+    normalize: bool = False
+    deploy_tolerance: float | None = None
+    projection_margin: float = 0.0
+    reset_keep: float = 0.0
+
+
+@dataclass(frozen=True)
+class ProbeSpec:
+    """Exploration: ``amplitude`` [N m] per sinusoid, ``frequencies`` [rad/s], ``until`` [s]."""
+
+    amplitude: float = 0.0
+    frequencies: tuple[float, ...] = ()
+    until: float = 0.0
+
+
+@dataclass(frozen=True)
+class UncertaintySpec:
+    """How the controller's model and the plant differ.
+
+    Attributes:
+        mass_scale, inertia_scale: factors on the controller's link masses and inertias.
+        viscous_friction: plant damping the controller does not know, ``(n,)`` [N m s/rad].
+        coulomb_friction: plant Coulomb friction the controller does not know, ``(n,)`` [N m].
+    """
+
+    mass_scale: float = 1.0
+    inertia_scale: float = 1.0
+    viscous_friction: np.ndarray | None = None
+    coulomb_friction: np.ndarray | None = None
