@@ -10,12 +10,14 @@ import argparse
 import sys
 from pathlib import Path
 
+from armrl.engines import ENGINES
 from armrl.errors import ArmrlError
 from armrl.robot import load_robot
 from armrl.run_folder import check_out, write_folder
 from armrl.scenario import scenario_robot
 
 EXIT_BAD_INPUT = 2
+ENGINE_NAMES = tuple(ENGINES)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -35,6 +37,7 @@ def _parser() -> argparse.ArgumentParser:
         "--mode", choices=("paper", "default"), help="learning laws (overrides the file)"
     )
     run.add_argument("--robot", help="robot name or URDF path (overrides the file)")
+    run.add_argument("--engine", choices=ENGINE_NAMES, help="the plant's physics engine")
     run.add_argument("--no-figures", action="store_true", help="do not draw the PNG figures")
     run.add_argument("--no-html", action="store_true", help="do not write playback.html")
     run.add_argument(
@@ -46,6 +49,7 @@ def _parser() -> argparse.ArgumentParser:
     cmp.add_argument("--seed", type=int, help="seed (overrides the file)")
     cmp.add_argument("--duration", type=float, help="simulated time [s] (overrides the file)")
     cmp.add_argument("--robot", help="robot name or URDF path (overrides the file)")
+    cmp.add_argument("--engine", choices=ENGINE_NAMES, help="the plant's physics engine")
     sw = sub.add_parser("sweep", help="one run per seed, in parallel; resumable")
     sw.add_argument("scenario", help="scenario TOML file")
     sw.add_argument("--seeds", required=True, help="A:B, seeds A to B-1")
@@ -55,6 +59,7 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--duration", type=float, help="simulated time [s] (overrides the file)")
     sw.add_argument("--mode", choices=("paper", "default"), help="learning laws")
     sw.add_argument("--robot", help="robot name or URDF path (overrides the file)")
+    sw.add_argument("--engine", choices=ENGINE_NAMES, help="the plant's physics engine")
     bench = sub.add_parser("bench", help="time the controller step and the simulation")
     bench.add_argument("--steps", type=int, default=3000, help="controller steps timed per case")
     bench.add_argument(
@@ -76,7 +81,7 @@ def _run(args) -> int:
 
     overrides = {
         k: getattr(args, k)
-        for k in ("seed", "duration", "mode", "robot")
+        for k in ("seed", "duration", "mode", "robot", "engine")
         if getattr(args, k) is not None
     }
     scenario = load_scenario(args.scenario, **overrides)
@@ -145,7 +150,9 @@ def _compare(args) -> int:
     from armrl.writing import json_bytes
 
     overrides = {
-        k: getattr(args, k) for k in ("seed", "duration", "robot") if getattr(args, k) is not None
+        k: getattr(args, k)
+        for k in ("seed", "duration", "robot", "engine")
+        if getattr(args, k) is not None
     }
     scenario = load_scenario(args.scenario, **overrides)
     out = Path(args.out)
@@ -172,7 +179,9 @@ def _sweep(args) -> int:
     if args.workers < 1:
         raise ArmrlError(f"--workers: must be >= 1, got {args.workers}")
     overrides = {
-        k: getattr(args, k) for k in ("duration", "mode", "robot") if getattr(args, k) is not None
+        k: getattr(args, k)
+        for k in ("duration", "mode", "robot", "engine")
+        if getattr(args, k) is not None
     }
     out = Path(args.out)
     check_out(out)

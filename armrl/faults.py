@@ -11,7 +11,6 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from armrl.seeds import Stream, rng
 
@@ -74,7 +73,7 @@ class Faults:
     def actuate(self, t: float, tau: np.ndarray) -> np.ndarray:
         """The torque the actuators apply at ``t`` [s] when the controller asks for ``tau``."""
         if self._payload_due and t >= self.spec.payload_time:
-            add_payload(self.plant.robot.model, self.spec.payload_mass)
+            self.plant.add_payload(self.spec.payload_mass)
             self._payload_due = False
         if self.spec.actuator_delay_steps:
             self._queue.append(tau)
@@ -95,11 +94,3 @@ class Faults:
             **{k: getattr(self.spec, k) for k in FaultSpec.__dataclass_fields__},
             "saturation_time_s": (self.saturated_steps + controller_clipped_steps) * self.period,
         }
-
-
-def add_payload(model: pin.Model, mass: float) -> None:
-    """Add a point-like ``mass`` [kg] to the last body of ``model``, at its joint's origin."""
-    body = model.njoints - 1
-    model.inertias[body] = model.inertias[body] + pin.Inertia(
-        mass, np.zeros(3), 1e-6 * mass * np.eye(3)
-    )

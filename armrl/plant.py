@@ -23,7 +23,6 @@ import scipy.linalg
 
 from armrl.integrators import friction_step, rk4_combine, rk4_stage
 from armrl.robot import joint_ranges
-from armrl.scenario import Scenario, scenario_robot
 
 # RK4 and semi-implicit Euler are stable for a decay rate a with h a below 2.78 and 2; the
 # plant's step keeps h a below this.
@@ -31,10 +30,17 @@ STABLE_DECAY_STEP = 1.5
 
 
 class Plant:
-    """The true robot, its unknown extra friction and the disturbance."""
+    """The true robot, its unknown extra friction and the disturbance, in Pinocchio.
 
-    def __init__(self, scenario: Scenario, disturbance):
-        self.robot = scenario_robot(scenario).copy()  # a payload fault changes it
+    The plant protocol of the simulator's loop: ``advance(t, q, q̇, τ, period) -> (q, q̇)``
+    (the torque held), ``f_plus_d(...)`` (the truth the run is scored with), ``add_payload``
+    (a fault), ``robot`` (the true model), ``h`` [s] (its integration step), ``engine``.
+    """
+
+    engine = "pinocchio"
+
+    def __init__(self, scenario, disturbance):
+        self.robot = scenario.model.copy()  # the true model, which a payload fault changes
         u = scenario.uncertainty
         zero = np.zeros(scenario.n)
         extra_v = u.viscous_friction if u.viscous_friction is not None else zero
@@ -49,6 +55,19 @@ class Plant:
         sim = scenario.simulation
         self.h = sim.dt / self.splits(sim.dt)  # [s] the integration step
         self._integrate = self.step_rk4 if sim.integrator == "rk4" else self.step_euler
+
+    @staticmethod
+    def version() -> str:
+        """Pinocchio's version."""
+        return pin.__version__
+
+    def add_payload(self, mass: float) -> None:
+        """Add a point-like ``mass`` [kg] to the last body, at its joint's origin."""
+        model = self.robot.model
+        body = model.njoints - 1
+        model.inertias[body] = model.inertias[body] + pin.Inertia(
+            mass, np.zeros(3), 1e-6 * mass * np.eye(3)
+        )
 
     def _disturbance_at(self, t: float, h: float) -> np.ndarray:
         """``d`` at ``t``, ``t + h/2``, ``t + h``, ``(3, n)``, from a grid filled in chunks."""

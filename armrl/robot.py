@@ -23,8 +23,10 @@ class Robot:
     All vectors are in joint order (``names``), of length ``n = nq = nv``.
     """
 
-    def __init__(self, model: pin.Model, joints: list[JointInfo], source: RobotSource, xml: str):
+    def __init__(self, model: pin.Model, joints: list[JointInfo], source: RobotSource, xml: str,
+                 locked: dict[str, float] | None = None):  # fmt: skip
         self.model = model
+        self.locked = dict(locked or {})  # the URDF's joints held fixed: name → value [rad or m]
         self.data = model.createData()
         self.joints = tuple(joints)
         self.source = source
@@ -112,7 +114,7 @@ class Robot:
 
     def copy(self) -> Robot:
         """A copy with its own Pinocchio model and data (the plant's, which a fault may change)."""
-        return Robot(self.model.copy(), list(self.joints), self.source, self.xml)
+        return Robot(self.model.copy(), list(self.joints), self.source, self.xml, self.locked)
 
     def scaled(self, mass_scale: float = 1.0, inertia_scale: float = 1.0) -> Robot:
         """A copy whose link masses and rotational inertias are scaled (a model error)."""
@@ -124,7 +126,7 @@ class Robot:
                 inertia.lever.copy(),
                 inertia.inertia * inertia_scale,
             )
-        return Robot(model, list(self.joints), self.source, self.xml)
+        return Robot(model, list(self.joints), self.source, self.xml, self.locked)
 
 
 def joint_ranges(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
@@ -165,7 +167,7 @@ def load_robot(path_or_name: str | Path, lock: tuple[str, ...] | list[str] = ())
         )
     order = [model.names[i] for i in range(1, model.njoints)]
     by_name = {j.name: j for j in joints}
-    robot = Robot(model, [by_name[name] for name in order], source, xml)
+    robot = Robot(model, [by_name[name] for name in order], source, xml, locked)
     _check_mass_matrix(robot)
     return robot
 

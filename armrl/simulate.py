@@ -20,9 +20,9 @@ from armrl.build import build_controller, initial_state
 from armrl.controllers.adp_rise import AdpRiseController
 from armrl.controllers.rise import gain_condition
 from armrl.disturbance import make_disturbance
+from armrl.engines import make_plant
 from armrl.errors import ArmrlError
 from armrl.faults import Faults
-from armrl.plant import Plant
 from armrl.reference import make_reference
 from armrl.results import Result, RunLog
 from armrl.scenario import Scenario
@@ -97,7 +97,7 @@ def simulate(
     n = scenario.n
     steps = int(np.floor(scenario.duration / period + 1e-9))
     disturbance = make_disturbance(scenario.disturbance, n, steps * period, scenario.seed)
-    plant = Plant(scenario, disturbance)
+    plant = make_plant(scenario, disturbance)
     learner = controller.learner if isinstance(controller, AdpRiseController) else None
     N = 0 if learner is None else controller.basis.size  # noqa: N806
     log = RunLog(steps, round(sim.controller_rate / sim.log_rate), n, N, period, effective_cost)
@@ -135,6 +135,8 @@ def simulate(
         "faults": faults.report(clipped) if faults is not None else None,
         "clipped_steps": clipped,
         "effort": plant.robot.effort,
+        "engine": plant.engine,
+        "engine_version": plant.version(),
     }
     summary = summarize(scenario, controller, log, run, wall0)
     step_time = None if times is None else times[:done]

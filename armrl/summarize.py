@@ -120,7 +120,7 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         log: the run's logs, finished.
         run: what the loop knows: ``status``, ``message``, ``period`` [s], ``plant_dt`` [s],
             ``rise_gain_condition`` (a dict or None), ``faults`` (report dict or None),
-            ``clipped_steps``, ``effort`` ``(n,)`` [N m].
+            ``clipped_steps``, ``effort`` ``(n,)`` [N m], ``engine`` and ``engine_version``.
         wall0: ``time.perf_counter()`` at the start of the run.
     """
     period = run["period"]
@@ -158,12 +158,13 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         scenario=scenario.name,
         scenario_file=scenario.source,
         scenario_hash=scenario_hash(scenario),
-        versions=versions(),
+        versions={**versions(), run["engine"]: run["engine_version"]},
         robot=scenario.robot,
         lock=list(scenario.lock),
         seed=scenario.seed,
         mode=scenario.mode,
         controller=type(controller).__name__,
+        engine=run["engine"],
         duration_s=float(log.steps_done * period),
         requested_duration_s=scenario.duration,
         dt_s=scenario.simulation.dt,

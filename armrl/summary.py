@@ -156,6 +156,7 @@ class Summary:
     seed: int
     mode: str
     controller: str
+    engine: str
     duration_s: float
     requested_duration_s: float
     dt_s: float

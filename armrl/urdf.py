@@ -151,7 +151,15 @@ def parse_urdf(
                 raise RobotError(f"{where}: joint '{name}' names {tag} link '{link}', not defined")
         if kind == "fixed":
             continue
-        if any(fnmatch.fnmatchcase(name, pattern) for pattern in lock):
+        locking = any(fnmatch.fnmatchcase(name, pattern) for pattern in lock)
+        mimic = joint.find("mimic")
+        if mimic is not None and not locking:
+            raise RobotError(
+                f"{where}: joint '{name}' mimics joint '{mimic.get('joint')}'; armrl does not "
+                f'model coupled joints: lock it (scenario key lock = ["{name}"], or '
+                f'load_robot(..., lock=["{name}"])), with the joint it mimics if that moves'
+            )
+        if locking:
             if name in links:  # a joint named as a link: Pinocchio's reduced model cannot tell
                 # their frames apart (stack-of-tasks/pinocchio#2313); the locked one is renamed
                 name = f"{name} (locked joint)"

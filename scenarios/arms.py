@@ -1,8 +1,9 @@
 """Run a scenario on many arms and seeds and print one Markdown row per arm.
 
     python scenarios/arms.py scenarios/track.toml [--arms ur5,panda] [--seeds 0:5] [--out DIR]
+                             [--engine pinocchio|mujoco]
 
-Each arm is one resumable `armrl sweep` (``DIR/<arm>/``); the columns are the tracking, torque
+Each arm is one resumable `armrl sweep` (``DIR/<scenario>/<engine>/<arm>/``); the columns are the tracking, torque
 and learning figures of its seeds' ``summary.json`` (worst over the seeds).
 """
 
@@ -69,9 +70,10 @@ def main() -> None:
     parser.add_argument("--seeds", default="0:5", help="A:B, seeds A to B-1")
     parser.add_argument("--out", default="runs/arms", help="one sweep folder per arm in it")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--engine", default="pinocchio", help="the plant's: pinocchio, mujoco")
     args = parser.parse_args()
     seeds = parse_seeds(args.seeds)
-    out = Path(args.out) / Path(args.scenario).stem
+    out = Path(args.out) / Path(args.scenario).stem / args.engine
     print(
         "| robot | DOF | ok | stabilizing | settled by [s] | max \\|e\\| after 5 s [rad] "
         "| peak \\|τ\\| / effort | steps clipped | max weight error: median, max |"
@@ -80,7 +82,8 @@ def main() -> None:
     for arm in args.arms.split(","):
         folder = out / arm
         sweep(args.scenario, seeds, folder, workers=args.workers,
-              overrides={"robot": robot_of(arm)}, progress=False)  # fmt: skip
+              overrides={"robot": robot_of(arm), "engine": args.engine},
+              progress=False)  # fmt: skip
         summaries = [Summary.load(folder / "seeds" / f"{s}.json") for s in seeds]
         print(row(arm, summaries), flush=True)
 

@@ -1,6 +1,7 @@
 """Run the paper's three cases over several seeds, in both modes, and print a Markdown table.
 
     python scenarios/paper_cases.py --seeds 0:5 [--mode default|paper|both] [--out DIR]
+                                    [--engine pinocchio|mujoco]
 
 Each (case, mode) is one resumable `armrl sweep` (``DIR/case<k>_<mode>/``) of 150 s runs (or
 --duration); the columns are fields of the seeds' ``summary.json``.
@@ -53,14 +54,17 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", default="runs/paper_cases", help="one sweep folder per case")
     parser.add_argument("--json", help="also write the rows to this file")
+    parser.add_argument("--engine", default="pinocchio", help="the plant's: pinocchio, mujoco")
     args = parser.parse_args()
     seeds = parse_seeds(args.seeds)
     modes = ("default", "paper") if args.mode == "both" else (args.mode,)
     rows = []
     for mode in modes:
         for case in (int(c) for c in args.cases.split(",")):
-            overrides = {"mode": mode, **({"duration": args.duration} if args.duration else {})}
-            folder = Path(args.out) / f"case{case}_{mode}"
+            overrides = {"mode": mode, "engine": args.engine}
+            if args.duration:
+                overrides["duration"] = args.duration
+            folder = Path(args.out) / args.engine / f"case{case}_{mode}"
             sweep(HERE / f"paper_case{case}.toml", seeds, folder, workers=args.workers,
                   overrides=overrides, progress=False)  # fmt: skip
             rows += [row(case, Summary.load(folder / "seeds" / f"{s}.json")) for s in seeds]

@@ -34,8 +34,8 @@ SECTIONS = (
 )
 TOP_LEVEL = ("name", "robot", "lock", "duration", "seed", "mode", *SECTIONS)
 REQUIRED = ("robot", "duration", "reference", "cost", "controller", "learning")
-#: The top-level values a caller may replace (the CLI's flags).
-OVERRIDABLE = ("seed", "duration", "mode", "name", "robot")
+#: The values a caller may replace (the CLI's flags); ``engine`` is ``simulation.engine``.
+OVERRIDABLE = ("seed", "duration", "mode", "name", "robot", "engine")
 
 
 def looks_like_path(robot: str) -> bool:
@@ -124,6 +124,10 @@ def parse_dict(
         if key == "robot":
             value = str(value)
             value = str(Path(value).resolve()) if looks_like_path(value) else value
+        if key == "engine":
+            data["simulation"] = {**rd.table("simulation", data.get("simulation", {})),
+                                  "engine": value}  # fmt: skip
+            continue
         data[key] = value
     rd.leftovers("", {k: v for k, v in data.items() if k not in TOP_LEVEL}, TOP_LEVEL)
     for key in REQUIRED:

@@ -5,6 +5,8 @@ Simulation, initial state, uncertainty, probe, faults and expectations.
 
 from __future__ import annotations
 
+from armrl.engines import ENGINES, check_engine
+from armrl.errors import ArmrlError
 from armrl.faults import FaultSpec
 from armrl.robot import Robot, joint_ranges
 from armrl.scenario.reader import Reader
@@ -23,9 +25,17 @@ def read_simulation(rd: Reader, value) -> SimulationSpec:
             "integrator": lambda k, v: rd.choice(k, v, ("rk4", "euler")),
             "log_rate": lambda k, v: rd.number(k, v, positive=True),
             "max_speed": lambda k, v: rd.number(k, v, positive=True),
+            "engine": lambda k, v: rd.choice(k, v, tuple(ENGINES)),
+            "joint_limits": rd.boolean,
         },
     )
     spec = SimulationSpec(**got)
+    if spec.joint_limits and spec.engine != "mujoco":
+        rd.fail("simulation.joint_limits", 'needs engine = "mujoco" (the Pinocchio plant has none)')
+    try:
+        check_engine(spec.engine)
+    except ArmrlError as exc:
+        rd.fail("simulation.engine", str(exc).removeprefix("engine mujoco: "))
     steps = 1.0 / (spec.controller_rate * spec.dt)
     if abs(steps - round(steps)) > 1e-9 * steps or round(steps) < 1:
         rd.fail(

@@ -24,6 +24,10 @@ class SimulationSpec:
         log_rate: rate of the logged time series [Hz]; its period is a multiple of the
             controller's.
         max_speed: a joint-velocity norm above this [rad/s or m/s] counts as divergence.
+        engine: the plant's physics engine, ``"pinocchio"`` or ``"mujoco"``
+            (:mod:`armrl.engines`).
+        joint_limits: MuJoCo's plant enforces the URDF's joint limits (off by default, as in
+            the Pinocchio plant, which has none).
     """
 
     dt: float = 0.001
@@ -31,6 +35,8 @@ class SimulationSpec:
     integrator: str = "rk4"
     log_rate: float = 100.0
     max_speed: float = 1e3
+    engine: str = "pinocchio"
+    joint_limits: bool = False
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,192 @@
+"""A second plant: the same URDF simulated by MuJoCo, to check the controller against.
+
+MuJoCo compiles the robot's own URDF (its visual and collision geometry left out: contacts are
+off), with the bodies of fixed joints kept as bodies (``fusestatic`` off), the inertias of the
+URDF (not from geometry), the locked joints removed at their values, and the joint limits off
+unless ``simulation.joint_limits`` asks for them. The plant's damping and Coulomb friction (the
+URDF's plus ``[uncertainty]``'s) become MuJoCo's joint damping and friction loss; MuJoCo takes the
+friction loss as a soft constraint (made as stiff as it allows, :data:`FRICTION_SOLIMP`), the
+Pinocchio plant as a hard one (:func:`armrl.integrators.friction_step`).
+Each step is MuJoCo's RK4 (or its semi-implicit Euler, for ``integrator = "euler"``) at the
+plant's step; the controller's torque is held over the period
+through the generalized applied force, minus the disturbance evaluated at each RK4 stage's time
+(MuJoCo's control callback). The truth that scores the run (``f + d``) is computed with
+Pinocchio on the same model.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pinocchio as pin
+
+from armrl.errors import ArmrlError
+from armrl.plant import Plant
+
+#: The friction loss's constraint, made as stiff as MuJoCo allows so that it approximates the dry
+#: friction of the Pinocchio plant: a time constant of two plant steps, critically damped
+#: (``solref``), and an impedance of 0.99–0.999 (``solimp``). With MuJoCo's defaults (0.02 s,
+#: 0.9–0.95) the friction is soft enough to let a light joint creep.
+FRICTION_TIME_CONSTANT_STEPS = 2.0
+FRICTION_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
+
+
+def import_mujoco():
+    """The ``mujoco`` module, or one line saying how to install it."""
+    try:
+        import mujoco
+    except ImportError:
+        raise ArmrlError(
+            "engine mujoco: MuJoCo is not installed; install it with "
+            "`pip install -e '.[mujoco]'` (or `pip install mujoco`)"
+        ) from None
+    return mujoco
+
+
+def _mujoco_urdf(xml: str, limits: bool) -> str:
+    """The URDF as MuJoCo's plant reads it.
+
+    Without visual and collision elements (no mesh files needed), without the ``<mimic>`` tags
+    (armrl refuses a mimic joint that is not locked, and a locked one is removed), with the joint
+    limits only where they are enforced, and with each inertia tensor that is only positive
+    semi-definite (a thin rod's) made definite by 1e-9 of its trace, as MuJoCo requires.
+    """
+    root = ET.fromstring(xml)
+    for link in root.findall("link"):
+        for tag in ("visual", "collision"):
+            for element in link.findall(tag):
+                link.remove(element)
+        tensor = link.find("inertial/inertia")
+        if tensor is not None:
+            keys = ("ixx", "iyy", "izz")
+            trace = sum(float(tensor.get(k, 0.0)) for k in keys)
+            if trace > 0:
+                values = {k: float(tensor.get(k, 0.0)) for k in ("ixy", "ixz", "iyz")}
+                values.update({k: float(tensor.get(k, 0.0)) for k in keys})
+                full = np.array([[values["ixx"], values["ixy"], values["ixz"]],
+                                 [values["ixy"], values["iyy"], values["iyz"]],
+                                 [values["ixz"], values["iyz"], values["izz"]]])  # fmt: skip
+                if np.linalg.eigvalsh(full)[0] <= 1e-9 * trace:
+                    for k in keys:
+                        tensor.set(k, repr(values[k] + 1e-9 * trace))
+    for joint in root.findall("joint"):
+        for mimic in joint.findall("mimic"):
+            joint.remove(mimic)
+        limit = joint.find("limit")
+        if limit is not None and not limits:
+            limit.attrib.pop("lower", None)
+            limit.attrib.pop("upper", None)
+    return ET.tostring(root, encoding="unicode")
+
+
+def _lock(mujoco, spec, name: str, value: float) -> None:
+    """Remove the joint ``name`` of ``spec``, its body held where the joint is at ``value``."""
+    joint = spec.joint(name)
+    body = joint.parent
+    axis = np.asarray(joint.axis, float) / np.linalg.norm(joint.axis)
+    if joint.type == mujoco.mjtJoint.mjJNT_SLIDE:
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, np.asarray(body.quat, float))
+        body.pos = np.asarray(body.pos, float) + rot.reshape(3, 3) @ (value * axis)
+    elif value != 0.0:
+        turn, quat = np.zeros(4), np.zeros(4)
+        mujoco.mju_axisAngle2Quat(turn, axis, value)
+        mujoco.mju_mulQuat(quat, np.asarray(body.quat, float), turn)
+        body.quat = quat
+    spec.delete(joint)
+
+
+class MujocoPlant(Plant):
+    """The true robot in MuJoCo, with the same friction, disturbance and faults."""
+
+    engine = "mujoco"
+
+    def __init__(self, scenario, disturbance):
+        super().__init__(scenario, disturbance)  # the Pinocchio copy scores f + d
+        mujoco = self._mujoco = import_mujoco()
+        limits = scenario.simulation.joint_limits
+        spec = mujoco.MjSpec.from_string(_mujoco_urdf(self.robot.xml, limits))
+        spec.compiler.fusestatic = False
+        spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+        for name, value in self.robot.locked.items():
+            _lock(mujoco, spec, name, value)
+        spec.option.timestep = self.h
+        spec.option.integrator = (
+            mujoco.mjtIntegrator.mjINT_RK4
+            if scenario.simulation.integrator == "rk4"
+            else mujoco.mjtIntegrator.mjINT_EULER
+        )
+        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+        for k, name in enumerate(self.robot.joint_names):
+            joint = spec.joint(name)
+            joint.damping = [float(self.viscous[k]), 0.0, 0.0]  # linear (no polynomial terms)
+            joint.frictionloss = float(self.coulomb[k])
+            joint.solref_friction = [FRICTION_TIME_CONSTANT_STEPS * self.h, 1.0]
+            joint.solimp_friction = list(FRICTION_SOLIMP)
+            joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE if limits and np.isfinite(
+                self.robot.upper[k]) else mujoco.mjtLimited.mjLIMITED_FALSE  # fmt: skip
+        try:
+            self._spec, self._m = spec, spec.compile()
+        except ValueError as exc:
+            raise ArmrlError(f"engine mujoco: MuJoCo cannot compile {self.robot.source.urdf} "
+                             f"({str(exc).strip().splitlines()[0]})") from exc  # fmt: skip
+        self._d = mujoco.MjData(self._m)
+        self._index(scenario.n)
+
+    def _index(self, n: int) -> None:
+        """Where each of the robot's joints sits in MuJoCo's ``qpos`` and ``qvel``."""
+        m, mujoco = self._m, self._mujoco
+        if m.nv != n:
+            raise ArmrlError(f"engine mujoco: MuJoCo has {m.nv} joints where Pinocchio has {n}")
+        ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+               for name in self.robot.joint_names]  # fmt: skip
+        self._qpos = np.array([m.jnt_qposadr[i] for i in ids])
+        self._dof = np.array([m.jnt_dofadr[i] for i in ids])
+
+    def advance(self, t: float, q, dq, tau, duration: float):
+        """``(q, q̇)`` after ``duration`` [s] from ``t`` [s] with ``tau`` held (zero-order hold)."""
+        mujoco, m, d = self._mujoco, self._m, self._d
+        d.qpos[self._qpos], d.qvel[self._dof], d.time = q, dq, t
+        held = np.zeros(m.nv)
+        held[self._dof] = tau
+        disturbance = self.disturbance
+        dof = self._dof
+
+        def applied(_m, data):  # at every RK4 stage, at that stage's time
+            data.qfrc_applied[:] = held
+            data.qfrc_applied[dof] -= disturbance(data.time)
+
+        mujoco.set_mjcb_control(applied)
+        try:
+            for _ in range(round(duration / self.h)):
+                mujoco.mj_step(m, d)
+        finally:
+            mujoco.set_mjcb_control(None)
+        return d.qpos[self._qpos].copy(), d.qvel[self._dof].copy()
+
+    def add_payload(self, mass: float) -> None:
+        """Add ``mass`` [kg] at the last joint's origin, in MuJoCo and in the scoring model."""
+        super().add_payload(mass)
+        mujoco, m = self._mujoco, self._m
+        body = self._spec.body(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY,
+                                                 m.jnt_bodyid[self._joint_id(-1)]))  # fmt: skip
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, np.asarray(body.iquat, float))
+        rot = rot.reshape(3, 3)
+        inertia = pin.Inertia(body.mass, np.asarray(body.ipos, float),
+                              rot @ np.diag(body.inertia) @ rot.T)  # fmt: skip
+        total = inertia + pin.Inertia(mass, np.zeros(3), 1e-6 * mass * np.eye(3))
+        i = total.inertia
+        body.mass, body.ipos = total.mass, total.lever.copy()
+        body.fullinertia = [i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]]
+        self._m, self._d = self._spec.recompile(self._m, self._d)
+
+    def _joint_id(self, k: int) -> int:
+        mujoco = self._mujoco
+        return mujoco.mj_name2id(self._m, mujoco.mjtObj.mjOBJ_JOINT, self.robot.joint_names[k])
+
+    @staticmethod
+    def version() -> str:
+        """MuJoCo's version."""
+        return import_mujoco().__version__
