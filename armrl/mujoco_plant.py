@@ -129,7 +129,7 @@ class MujocoPlant(Plant):
         try:
             self._spec, self._m = spec, spec.compile()
         except ValueError as exc:
-            raise ArmrlError(f"engine mujoco: MuJoCo cannot compile {self.robot.source.urdf} "
+            raise ArmrlError(f"engine mujoco: MuJoCo cannot compile {self.robot.source.label} "
                              f"({str(exc).strip().splitlines()[0]})") from exc  # fmt: skip
         self._d = mujoco.MjData(self._m)
         self._index(scenario.n)
@@ -169,15 +169,15 @@ class MujocoPlant(Plant):
         """Add ``mass`` [kg] at the last joint's origin, in MuJoCo and in the scoring model."""
         super().add_payload(mass)
         mujoco, m = self._mujoco, self._m
-        body = self._spec.body(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY,
-                                                 m.jnt_bodyid[self._joint_id(-1)]))  # fmt: skip
+        b = m.jnt_bodyid[self._joint_id(-1)]
         rot = np.zeros(9)
-        mujoco.mju_quat2Mat(rot, np.asarray(body.iquat, float))
+        mujoco.mju_quat2Mat(rot, m.body_iquat[b])
         rot = rot.reshape(3, 3)
-        inertia = pin.Inertia(body.mass, np.asarray(body.ipos, float),
-                              rot @ np.diag(body.inertia) @ rot.T)  # fmt: skip
+        inertia = pin.Inertia(m.body_mass[b], m.body_ipos[b].copy(),
+                              rot @ np.diag(m.body_inertia[b]) @ rot.T)  # fmt: skip
         total = inertia + pin.Inertia(mass, np.zeros(3), 1e-6 * mass * np.eye(3))
         i = total.inertia
+        body = self._spec.body(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b))
         body.mass, body.ipos = total.mass, total.lever.copy()
         body.fullinertia = [i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]]
         self._m, self._d = self._spec.recompile(self._m, self._d)

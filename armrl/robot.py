@@ -14,7 +14,8 @@ import numpy as np
 import pinocchio as pin
 
 from armrl.errors import RobotError
-from armrl.urdf import JointInfo, RobotSource, parse_urdf, resolve_robot
+from armrl.robot_source import RobotSource, resolve_robot
+from armrl.urdf import JointInfo, parse_urdf
 
 
 class Robot:
@@ -137,18 +138,25 @@ def joint_ranges(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
-def load_robot(path_or_name: str | Path, lock: tuple[str, ...] | list[str] = ()) -> Robot:
-    """Load a robot from a URDF path or an example-robot-data name (``panda``, ``ur5``, ...).
+def load_robot(
+    path_or_name: str | Path, lock: tuple[str, ...] | list[str] = (), package_dirs=()
+) -> Robot:
+    """Load a robot from a name, a URDF or xacro file, or URDF text.
 
     Args:
-        path_or_name: a URDF file, or a name of :data:`armrl.urdf.EXAMPLE_ROBOTS` or ``paper_arm``.
+        path_or_name: ``paper_arm`` or an example-robot-data name (``panda``, ``ur5``, ...,
+            :data:`armrl.robot_source.EXAMPLE_ROBOTS`), a URDF file, a xacro file followed by
+            its arguments (``"arm.urdf.xacro prefix:=left_"``), or the URDF itself (text that
+            starts with ``<``).
         lock: ``fnmatch`` patterns of joints to lock (fixed at 0, or at the limit nearest it),
             e.g. ``["*finger*"]`` for a gripper that should not move.
+        package_dirs: folders holding the packages that ``package://`` URIs name (besides the
+            robot's own folders, ``ROS_PACKAGE_PATH`` and ``AMENT_PREFIX_PATH``).
 
     Raises:
         RobotError: missing or malformed URDF, or a joint armrl does not support.
     """
-    source = resolve_robot(path_or_name)
+    source = resolve_robot(path_or_name, package_dirs)
     xml, joints, locked = parse_urdf(source, tuple(lock))
     try:
         model = pin.buildModelFromXML(xml)
@@ -160,10 +168,10 @@ def load_robot(path_or_name: str | Path, lock: tuple[str, ...] | list[str] = ())
             model = pin.buildReducedModel(model, ids, q_lock)
     except (RuntimeError, ValueError) as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise RobotError(f"URDF {source.urdf}: Pinocchio cannot build it ({first})") from exc
+        raise RobotError(f"URDF {source.label}: Pinocchio cannot build it ({first})") from exc
     if model.nq != model.nv or model.nv != len(joints):
         raise RobotError(
-            f"URDF {source.urdf}: expected one coordinate per joint, got nq={model.nq}"
+            f"URDF {source.label}: expected one coordinate per joint, got nq={model.nq}"
         )
     order = [model.names[i] for i in range(1, model.njoints)]
     by_name = {j.name: j for j in joints}
@@ -187,7 +195,7 @@ def _check_mass_matrix(robot: Robot, samples: int = 8) -> None:
         if lam[0] <= 1e-12 * max(1.0, lam[-1]):
             joint = robot.joint_names[int(np.argmax(np.abs(vec[:, 0])))]
             raise RobotError(
-                f"URDF {robot.source.urdf}: joint '{joint}' moves no mass (M(q) is singular at "
+                f"URDF {robot.source.label}: joint '{joint}' moves no mass (M(q) is singular at "
                 f"q = {np.round(q, 3).tolist()}); give the links it moves a positive mass or "
                 "inertia, or lock it (scenario key lock, or load_robot(..., lock=[...]))"
             )

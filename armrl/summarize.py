@@ -27,7 +27,6 @@ from armrl.summary import (
     WeightStart,
 )
 from armrl.tracking import check_expectations, tracking_metrics, worst
-from armrl.urdf import resolve_robot
 from armrl.writing import json_ready
 
 
@@ -44,11 +43,6 @@ def versions() -> dict:
     }
 
 
-def robot_digest(robot: str) -> str:
-    """SHA-256 of the URDF a robot name or path stands for (where it lies does not count)."""
-    return hashlib.sha256(resolve_robot(robot).urdf.read_bytes()).hexdigest()
-
-
 def scenario_hash(scenario) -> str:
     """SHA-256 of the resolved scenario.
 
@@ -56,7 +50,7 @@ def scenario_hash(scenario) -> str:
     name of the scenario file, the folder it was run from and where the URDF lies do not.
     """
     resolved = {k: v for k, v in scenario.to_dict().items() if k != "source"}
-    resolved["robot"] = robot_digest(scenario.robot)
+    resolved["robot"] = hashlib.sha256(scenario.model.source.text.encode("utf-8")).hexdigest()
     text = json.dumps(json_ready(resolved), sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
 

@@ -10,73 +10,15 @@ Pinocchio would use ``(cos, sin)``), and finds the value each locked joint is he
 from __future__ import annotations
 
 import fnmatch
-import sys
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from armrl.errors import RobotError
+from armrl.robot_source import RobotSource
 
 SUPPORTED_JOINTS = ("revolute", "continuous", "prismatic", "fixed")
-
-#: Robots shipped by example-robot-data, by name: (folder under ``robots/``, URDF inside it).
-EXAMPLE_ROBOTS = {
-    "panda": ("panda_description", "urdf/panda.urdf"),
-    "ur3": ("ur_description", "urdf/ur3_robot.urdf"),
-    "ur5": ("ur_description", "urdf/ur5_robot.urdf"),
-    "ur10": ("ur_description", "urdf/ur10_robot.urdf"),
-    "kinova": ("kinova_description", "robots/kinova.urdf"),
-    "double_pendulum": ("double_pendulum_description", "urdf/double_pendulum.urdf"),
-    "z1": ("z1_description", "urdf/z1.urdf"),
-    "xarm7": ("xarm_description", "urdf/xarm7.urdf"),
-}
-
-#: The paper's 2-DOF arm, shipped with armrl.
-PAPER_ARM = Path(__file__).parent / "data" / "paper_arm.urdf"
-
-
-def example_robot_data_share() -> Path | None:
-    """Return the ``share`` folder that holds ``example-robot-data/robots``, or None."""
-    for entry in sys.path:
-        share = Path(entry) / "cmeel.prefix" / "share"
-        if (share / "example-robot-data" / "robots").is_dir():
-            return share
-    return None
-
-
-@dataclass(frozen=True)
-class RobotSource:
-    """Where a robot came from: its URDF and the folders its ``package://`` meshes resolve in."""
-
-    urdf: Path
-    package_dirs: tuple[Path, ...]
-
-
-def resolve_robot(path_or_name: str | Path) -> RobotSource:
-    """Find the URDF for a path or an example-robot-data name.
-
-    Raises:
-        RobotError: the file does not exist, or the name is not known.
-    """
-    text = str(path_or_name)
-    if text == "paper_arm":
-        return RobotSource(PAPER_ARM, (PAPER_ARM.parent,))
-    if text in EXAMPLE_ROBOTS:
-        share = example_robot_data_share()
-        if share is None:
-            raise RobotError(
-                f"robot '{text}': example-robot-data is not installed; "
-                "run `pip install example-robot-data`"
-            )
-        folder, rel = EXAMPLE_ROBOTS[text]
-        return RobotSource(share / "example-robot-data" / "robots" / folder / rel, (share,))
-    path = Path(text)
-    if not path.is_file():
-        names = ", ".join(["paper_arm", *EXAMPLE_ROBOTS])
-        raise RobotError(f"robot '{text}': no such URDF file, and not a known robot name ({names})")
-    return RobotSource(path, (path.parent,))
 
 
 @dataclass(frozen=True)
@@ -116,11 +58,8 @@ def parse_urdf(
     (``fnmatch``) are returned as ``{name: value}`` (:func:`lock_value`), for Pinocchio's
     reduced model, and not in the joint list.
     """
-    where = f"URDF {source.urdf}"
-    try:
-        raw = source.urdf.read_bytes()
-    except OSError as exc:
-        raise RobotError(f"{where}: cannot be read ({exc.strerror})") from exc
+    where = f"URDF {source.label}"
+    raw = source.text.encode("utf-8")
     if b"<!ENTITY" in raw:
         raise RobotError(f"{where}: XML entities are not allowed in a URDF; expand them by hand")
     try:

@@ -3,8 +3,8 @@
     python scenarios/arms.py scenarios/track.toml [--arms ur5,panda] [--seeds 0:5] [--out DIR]
                              [--engine pinocchio|mujoco]
 
-Each arm is one resumable `armrl sweep` (``DIR/<scenario>/<engine>/<arm>/``); the columns are the tracking, torque
-and learning figures of its seeds' ``summary.json`` (worst over the seeds).
+Each arm is one resumable `armrl sweep` (``DIR/<scenario>/<engine>/<arm>/``); the columns are
+the tracking, torque and learning figures of its seeds' ``summary.json`` (worst over the seeds).
 """
 
 from __future__ import annotations
@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
+from armrl.robot_source import example_robot_data_share
 from armrl.summary import Summary
 from armrl.sweep import parse_seeds, sweep
-from armrl.urdf import example_robot_data_share
 
 #: The arms the README's tables cover: names, or URDFs under example-robot-data's robots/.
 ARMS = {

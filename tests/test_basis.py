@@ -58,7 +58,7 @@ def test_quadratic_basis(name, rng):
 
 @pytest.mark.parametrize("name", ["paper_arm", "ur5", "panda"])
 def test_inertia_basis(name, rng):
-    robot = armrl.load_robot(name)
+    robot = armrl.load_robot(name, lock=["*finger*"])
     basis = InertiaBasis(robot.nv)
     assert basis.size == robot.nv * (robot.nv + 1)
     _check(basis, robot, rng, trials=3)

@@ -77,7 +77,7 @@ def test_mirrored_weights_also_solve_the_hjb_but_do_not_stabilise(rng):
 @pytest.mark.parametrize("name", ["ur5", "panda"])
 def test_ground_truth_of_any_robot(name, rng):
     """V* = eᵀPe + ½sᵀMs solves the HJB for Q built from P, λ1, R (DESIGN §2)."""
-    robot = armrl.load_robot(name)
+    robot = armrl.load_robot(name, lock=["*finger*"])
     n = robot.nv
     lam = np.diag(rng.uniform(2, 5, n))
     P = np.eye(n) + 0.1 * np.ones((n, n))

@@ -37,23 +37,24 @@ def _imported_modules() -> set[str]:
     return found - set(sys.stdlib_module_names) - {"armrl", "__future__"}
 
 
-def _distribution(module: str) -> str:
+def _distributions(module: str) -> set[str]:
+    """The distributions that install ``module`` (MuJoCo's comes from several)."""
     if module in MODULE_DISTRIBUTION:
-        return MODULE_DISTRIBUTION[module]
+        return {MODULE_DISTRIBUTION[module]}
     names = importlib.metadata.packages_distributions().get(module)
     assert names, f"module {module} comes from no installed distribution"
-    return names[0].lower().replace("_", "-")
+    return {name.lower().replace("_", "-") for name in names}
 
 
 def test_every_import_is_declared():
     core, extras = _declared()
-    undeclared = {m for m in _imported_modules() if _distribution(m) not in core | extras}
+    undeclared = {m for m in _imported_modules() if not _distributions(m) & (core | extras)}
     assert not undeclared, f"imported but not declared in pyproject.toml: {sorted(undeclared)}"
 
 
 def test_every_declared_dependency_is_used():
     core, _ = _declared()
-    used = {_distribution(m) for m in _imported_modules()}
+    used = set().union(*(_distributions(m) for m in _imported_modules()))
     unused = core - used - set(DATA_ONLY)
     assert not unused, f"declared in pyproject.toml but never imported: {sorted(unused)}"
     robot_module = (ROOT / "armrl" / "robot.py").read_text()

@@ -6,7 +6,7 @@ from conftest import SCENARIOS
 
 import armrl
 from armrl.errors import ArmrlError
-from armrl.urdf import example_robot_data_share
+from armrl.robot_source import example_robot_data_share
 
 
 def test_exact_cost_reproduces_the_papers_q():
@@ -32,12 +32,12 @@ def test_structural_zeros_of_the_mass_matrix_leave_the_basis():
 
 
 def test_locked_joints_are_fixed():
-    full = armrl.load_robot("panda")
+    full = armrl.load_robot("panda", lock=["*finger_joint2"])  # the mimic joint; joint1 moves
     arm = armrl.load_robot("panda", lock=["*finger*"])
-    assert (full.nv, arm.nv) == (9, 7)
+    assert (full.nv, arm.nv) == (8, 7)
     q = np.array([0.1, -0.5, 0.2, -2.0, 0.3, 1.5, 0.4])
     np.testing.assert_allclose(
-        arm.mass_matrix(q), full.mass_matrix(np.r_[q, 0, 0])[:7, :7], atol=1e-12
+        arm.mass_matrix(q), full.mass_matrix(np.r_[q, 0])[:7, :7], atol=1e-12
     )
 
 

@@ -24,7 +24,7 @@ def test_paper_arm_by_name_is_the_same_file():
 
 @pytest.mark.parametrize("name", ["panda", "ur5", "ur10", "kinova", "double_pendulum"])
 def test_example_robots_load_with_one_coordinate_per_joint(name, rng):
-    robot = armrl.load_robot(name)
+    robot = armrl.load_robot(name, lock=["*finger_joint2"])  # panda's mimic joint
     assert robot.nq == robot.nv == len(robot.joint_names) >= 2
     q = np.clip(rng.uniform(-1, 1, robot.nq), robot.lower, robot.upper)
     dq = rng.uniform(-1, 1, robot.nv)

@@ -39,7 +39,9 @@ SCENARIO_FILE = "scenario.toml"
 
 def _resolved(table: dict, source: str) -> Scenario:
     try:
-        robot = load_robot(table["robot"], lock=table["lock"])
+        robot = load_robot(
+            table["robot"], lock=table["lock"], package_dirs=table.get("package_dirs", [])
+        )
     except ArmrlError as exc:
         Reader(source).fail("robot", str(exc))
     return resolve(table, source, robot)

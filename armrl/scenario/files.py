@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from armrl.errors import ScenarioError
+from armrl.robot_source import is_urdf_text
 from armrl.scenario.reader import Reader
 
 MODES = ("default", "paper")
@@ -32,21 +33,34 @@ SECTIONS = (
     "faults",
     "expect",
 )
-TOP_LEVEL = ("name", "robot", "lock", "duration", "seed", "mode", *SECTIONS)
+TOP_LEVEL = ("name", "robot", "lock", "package_dirs", "duration", "seed", "mode", *SECTIONS)
 REQUIRED = ("robot", "duration", "reference", "cost", "controller", "learning")
 #: The values a caller may replace (the CLI's flags); ``engine`` is ``simulation.engine``.
 OVERRIDABLE = ("seed", "duration", "mode", "name", "robot", "engine")
 
 
-def looks_like_path(robot: str) -> bool:
-    """Whether a ``robot`` value is a URDF path rather than a robot's name."""
-    return "/" in robot or robot.endswith(".urdf")
+def absolute_robot(robot: str, folder: Path) -> str:
+    """A ``robot`` value with its file made absolute (relative to ``folder``).
+
+    A name and URDF text stay as they are; a xacro file keeps its ``name:=value`` arguments.
+    """
+    if is_urdf_text(robot) or not robot.strip():
+        return robot
+    if (folder / robot).is_file():  # a path, even one with spaces in it
+        return str((folder / robot).resolve())
+    head, _, args = robot.strip().partition(" ")
+    if "/" not in head and not head.endswith((".urdf", ".xacro")):
+        return robot  # a robot's name
+    path = str((folder / head).resolve())  # an absolute path stays as it is
+    return f"{path} {args.strip()}" if args.strip() else path
 
 
 def _absolute_robot(data: dict, folder: Path) -> dict:
-    robot = data.get("robot")
-    if isinstance(robot, str) and looks_like_path(robot):
-        data["robot"] = str((folder / robot).resolve())  # an absolute path stays as it is
+    if isinstance(data.get("robot"), str):
+        data["robot"] = absolute_robot(data["robot"], folder)
+    dirs = data.get("package_dirs")
+    if isinstance(dirs, list) and all(isinstance(d, str) for d in dirs):
+        data["package_dirs"] = [str((folder / d).resolve()) for d in dirs]
     return data
 
 
@@ -122,8 +136,7 @@ def parse_dict(
         if key not in OVERRIDABLE:
             rd.fail(key, f"only {', '.join(OVERRIDABLE)} can be replaced")
         if key == "robot":
-            value = str(value)
-            value = str(Path(value).resolve()) if looks_like_path(value) else value
+            value = absolute_robot(str(value), Path("."))
         if key == "engine":
             data["simulation"] = {**rd.table("simulation", data.get("simulation", {})),
                                   "engine": value}  # fmt: skip
@@ -137,6 +150,9 @@ def parse_dict(
     lock = data.setdefault("lock", [])
     if not isinstance(lock, list) or not all(isinstance(p, str) for p in lock):
         rd.fail("lock", f"must be a list of joint-name patterns, got {lock!r}")
+    dirs = data.get("package_dirs", [])
+    if not isinstance(dirs, list) or not all(isinstance(d, str) for d in dirs):
+        rd.fail("package_dirs", f"must be a list of folders, got {dirs!r}")
     rd.string("name", data.setdefault("name", Path(source).stem))
     rd.number("duration", data["duration"], positive=True)
     rd.integer("seed", data.setdefault("seed", 0), low=0, high=2**32 - 1)

@@ -70,7 +70,7 @@ def visual_model(robot: Robot) -> pin.GeometryModel:
     except (RuntimeError, ValueError, OSError) as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise PlaybackUnavailable(
-            f"the visual geometry of {robot.source.urdf} cannot be loaded ({first})"
+            f"the visual geometry of {robot.source.label} cannot be loaded ({first})"
         ) from exc
     return geometry
 
@@ -87,7 +87,8 @@ def _check_meshes(robot: Robot) -> None:
             candidates = [root / name.removeprefix("package://") for root in roots]
         else:
             rel = Path(name.removeprefix("file://"))
-            candidates = [rel if rel.is_absolute() else robot.source.urdf.parent / rel]
+            base = robot.source.urdf.parent if robot.source.urdf is not None else Path.cwd()
+            candidates = [rel if rel.is_absolute() else base / rel]
         inside = [
             c.resolve()
             for c in candidates
@@ -95,11 +96,11 @@ def _check_meshes(robot: Robot) -> None:
         ]
         if not inside:
             raise PlaybackUnavailable(
-                f"mesh {name} of {robot.source.urdf} lies outside the robot's package folders "
+                f"mesh {name} of {robot.source.label} lies outside the robot's package folders "
                 f"({', '.join(map(str, roots))}); armrl reads no file outside them"
             )
         if not any(c.is_file() for c in inside):
-            raise PlaybackUnavailable(f"mesh {name} of {robot.source.urdf} not found")
+            raise PlaybackUnavailable(f"mesh {name} of {robot.source.label} not found")
 
 
 def end_effector_frame(robot: Robot) -> int:
