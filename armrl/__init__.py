@@ -1,5 +1,6 @@
 """armrl: sliding-variable RISE with an online actor–critic, for any robot described by a URDF."""
 
+from armrl.basis import PolynomialBasis
 from armrl.build import build_controller
 from armrl.errors import ArmrlError, RobotError, ScenarioError
 from armrl.gains import GainDesign, design_gains
@@ -16,6 +17,7 @@ __all__ = [
     "ArmrlError",
     "ExactCost",
     "GainDesign",
+    "PolynomialBasis",
     "Result",
     "Robot",
     "RobotError",

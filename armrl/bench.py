@@ -83,17 +83,17 @@ def measure(label: str, scenario: Scenario, run_seconds: float, steps: int) -> B
     )
 
 
-def default_cases() -> list[tuple[str, Scenario]]:
+def default_cases(engine: str = "pinocchio") -> list[tuple[str, Scenario]]:
     """The cases of ``armrl bench``.
 
     The paper arm's Case 1; the ground-truth scenario on a 6- and a 7-DOF arm (UR5, Panda); the
     paper arm with more and fewer extrapolation states.
     """
-    case1 = load_scenario(SCENARIOS / "paper_case1.toml")
+    case1 = load_scenario(SCENARIOS / "paper_case1.toml", engine=engine)
     truth = SCENARIOS / "ground_truth.toml"
     cases = [("paper Case 1", case1)]
     for robot in ("ur5", "panda"):
-        cases.append((f"ground truth, {robot}", load_scenario(truth, robot=robot)))
+        cases.append((f"ground truth, {robot}", load_scenario(truth, robot=robot, engine=engine)))
     for points in (0, 10, 100, 300):  # a variant is its tables changed, then resolved
         learning = {
             **case1.table["learning"],
@@ -105,9 +105,11 @@ def default_cases() -> list[tuple[str, Scenario]]:
     return cases
 
 
-def run_bench(run_seconds: float = 10.0, steps: int = 3000) -> list[BenchRow]:
+def run_bench(
+    run_seconds: float = 10.0, steps: int = 3000, engine: str = "pinocchio"
+) -> list[BenchRow]:
     """Measure every case of :func:`default_cases` (after a warm-up that is not reported)."""
-    cases = default_cases()
+    cases = default_cases(engine)
     step_times(cases[0][1], steps=500)  # first calls: compiled code loaded, caches warm
     return [measure(label, sc, run_seconds, steps) for label, sc in cases]
 

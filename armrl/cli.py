@@ -62,6 +62,7 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--engine", choices=ENGINE_NAMES, help="the plant's physics engine")
     bench = sub.add_parser("bench", help="time the controller step and the simulation")
     bench.add_argument("--steps", type=int, default=3000, help="controller steps timed per case")
+    bench.add_argument("--engine", choices=ENGINE_NAMES, default="pinocchio", help="the plant's")
     bench.add_argument(
         "--run-seconds", type=float, default=10.0, help="simulated time of each full run [s]"
     )
@@ -212,7 +213,7 @@ def _bench(args) -> int:
 
     if args.steps < 1 or args.run_seconds < 0:
         raise ArmrlError("--steps must be >= 1 and --run-seconds >= 0")
-    print(format_table(run_bench(args.run_seconds, args.steps)))
+    print(format_table(run_bench(args.run_seconds, args.steps, args.engine)))
     return 0
 
 

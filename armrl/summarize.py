@@ -67,10 +67,16 @@ def learning_summary(scenario, controller: AdpRiseController) -> Learning:
     terms = check_terms(scenario, controller)
     finite = bool(np.all(np.isfinite(Wc)) and np.all(np.isfinite(Wa)))
     branch = assess_branch(terms, Wc, Wa) if finite else "unknown"
-    weight_error = other_error = bellman = injecting = None
+    weight_error = other_error = bellman = injecting = best = approximation = None
     if finite:
         _, delta = terms.errors(Wc, Wa)
         bellman = float(np.max(np.abs(delta)))
+        # the smallest Bellman error any weights of this basis reach at the check states
+        fitted = terms.best_fit(0.5 * (Wc + Wa) if exact is None else exact)
+        _, delta_best = terms.errors(fitted, fitted)
+        best = float(np.max(np.abs(delta_best)))
+        running = terms.r + 0.5 * np.einsum("kNM,N,M->k", terms.G, fitted, fitted)
+        approximation = bool(np.max(np.abs(delta_best) / np.maximum(running, 1e-12)) > 1e-6)
         # d/dt ½ sᵀMs = sᵀû on the nominal system: > 0 where the actor's policy injects energy
         u = terms.policy(Wa, np.linalg.inv(scenario.R))
         injecting = float(np.mean(np.einsum("ki,ki->k", terms.x[:, scenario.n :], u) > 0.0))
@@ -88,6 +94,8 @@ def learning_summary(scenario, controller: AdpRiseController) -> Learning:
         max_weight_error_to_mirrored_solution=other_error,
         branch=branch,
         max_abs_bellman_error_at_check_states=bellman,
+        least_squares_bellman_error_at_check_states=best,
+        approximation=approximation,
         policy_injects_energy_fraction=injecting,
         basis=list(controller.basis.names),
         initial_weights=None
@@ -198,9 +206,17 @@ def _outcome(learned: Learning, tracking: Tracking) -> str:
     other_error = learned.max_weight_error_to_mirrored_solution
     bellman = learned.max_abs_bellman_error_at_check_states
     track = _track_text(tracking)
+    if learned.approximation:  # said with every outcome: the figures are an approximation's
+        best = learned.least_squares_bellman_error_at_check_states
+        track = (
+            f"{track}; an approximation: the basis cannot hold the value function (the best "
+            f"weights in it leave max |delta| = {best:.3g} at the check states, the learned "
+            f"ones {bellman:.3g})"
+        )
     if branch == "stabilizing":
         tail = f"; max |W - W*| = {weight_error:.2e}" if weight_error is not None else ""
-        return f"weights on the stabilizing HJB solution{tail}; {track}"
+        what = "an approximate" if learned.approximation else "the"
+        return f"weights on {what} stabilizing HJB solution{tail}; {track}"
     if branch == "anti-stabilizing":
         tail = (
             f"; max |W - W'| = {other_error:.2e} to the mirrored solution W' (s-weights negated), "

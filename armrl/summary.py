@@ -57,7 +57,13 @@ class WeightStart:
 
 @dataclass(frozen=True)
 class Learning:
-    """What a learning controller reached: weights ``(N,)``, branch, Bellman error."""
+    """What a learning controller reached: weights ``(N,)``, branch, Bellman error.
+
+    ``least_squares_bellman_error_at_check_states`` is the smallest max ``|δ|`` found for any
+    weights of the basis at the check states (:meth:`BellmanTerms.best_fit`); ``approximation``
+    says that even those weights leave ``|δ|`` above 1e-6 of the running cost somewhere: the
+    exact value function is not in the basis.
+    """
 
     critic_weights: list[float]
     actor_weights: list[float]
@@ -66,6 +72,8 @@ class Learning:
     max_weight_error_to_mirrored_solution: float | None
     branch: str
     max_abs_bellman_error_at_check_states: float | None
+    least_squares_bellman_error_at_check_states: float | None
+    approximation: bool | None
     policy_injects_energy_fraction: float | None
     basis: list[str]
     initial_weights: WeightStart | None

@@ -44,6 +44,50 @@ def auto_case(controller, *edits):
 
 
 JOINT2 = '<joint name="joint2" type="revolute">'
+PAPER_BASIS = 'basis = "paper"                         # eq. (30)'
+
+
+def basis_case(value: str):
+    """The base scenario with ``basis = <value>`` (TOML)."""
+    return scenario_case(PAPER_BASIS, f"basis = {value}")
+
+
+#: A term that, evaluated, would create a file: parsed, it is refused.
+CODE_TERM = "__import__('pathlib').Path('PWNED').touch()"
+
+BASIS_CASES = [
+    ("basis unknown symbol", basis_case('{ terms = ["e1*x3"] }'), "unknown symbol 'x3'"),
+    ("basis joint out of range", basis_case('{ terms = ["e3^2"] }'), "unknown symbol 'e3'"),
+    ("basis syntax error", basis_case('{ terms = ["e1*(s2"] }'), "syntax error"),
+    ("basis function", basis_case('{ terms = ["e1*log(s1)"] }'), "function 'log' is not one of"),
+    ("basis code", basis_case(f'{{ terms = ["{CODE_TERM}"] }}'), "is not allowed"),
+    ("basis lambda", basis_case('{ terms = ["(lambda: e1)()"] }'), "is not allowed"),
+    ("basis attribute", basis_case('{ terms = ["e1.real"] }'), "is not allowed"),
+    ("basis zero term", basis_case('{ terms = ["e1^2", "s1 - s1"] }'), "identically zero"),
+    (
+        "basis dependent terms",
+        basis_case('{ terms = ["e1^2", "s1*s2", "2*e1^2"] }'),
+        "term '2*e1^2': is a linear combination",
+    ),
+    ("basis not vanishing", basis_case('{ terms = ["cos(q2)"] }'), "does not vanish at e = s = 0"),
+    ("basis big exponent", basis_case('{ terms = ["e1^100"] }'), "exponent must be a whole"),
+    ("basis terms not a list", basis_case('{ terms = "e1^2" }'), "must be a list of expressions"),
+    ("basis term not a string", basis_case("{ terms = [1] }"), "must be a string"),
+    ("basis empty", basis_case("{}"), "give terms"),
+    ("basis unknown key", basis_case('{ terms = ["e1^2"], order = 2 }'), "basis.order: unknown"),
+    (
+        "basis monomials variable",
+        basis_case('{ monomials = { of = ["x"], degrees = [2] } }'),
+        "unknown variable 'x'",
+    ),
+    (
+        "basis monomials degree",
+        basis_case('{ monomials = { of = ["e"], degrees = [0] } }'),
+        "'degrees' must be a list",
+    ),
+    ("basis kind", basis_case('"neural"'), "learning.basis: must be one of"),
+]
+
 CASES = [
     # URDF
     ("urdf not xml", {"arm.urdf": "robot: arm"}, "not well-formed XML"),
@@ -255,6 +299,7 @@ CASES = [
         "initial.q_range: must be [low, high]",
     ),
     ("extends loop", {"s.toml": 'extends = "s.toml"\n' + BASE}, "extends itself"),
+    *BASIS_CASES,
     (
         "P and Q",
         scenario_case("R = [[0.25, 0.0], [0.0, 0.25]]", "R = [[0.25, 0.0], [0.0, 0.25]]\nP = 1.0"),
@@ -400,3 +445,12 @@ def _leaves(value):
             yield from _leaves(v)
     else:
         yield value
+
+
+def test_a_term_that_would_run_code_is_parsed_not_run(tmp_path):
+    (tmp_path / "arm.urdf").write_text(URDF)
+    (tmp_path / "s.toml").write_text(basis_case(f'{{ terms = ["e1^2", "{CODE_TERM}"] }}')["s.toml"])
+    out = tmp_path / "out"
+    _check_one_line(_armrl(["run", "s.toml", "--out", str(out)], tmp_path), "not allowed", out)
+    assert not (tmp_path / "PWNED").exists()
+    assert len(BASIS_CASES) >= 10

@@ -1,6 +1,8 @@
 """Bases ``ψ(X)`` for the critic ``V̂ = Ŵcᵀ ψ`` and the actor ``û = -R⁻¹ Bᵀ ∇ψᵀ Ŵa``.
 
-A scenario names a basis by its kind (``[learning] basis = "inertia"``); the kinds are the classes
+A scenario names a basis by its kind (``[learning] basis = "inertia"``), or writes one
+(``basis = {terms = ["e1^2", "s1*s2*M12"]}``, or ``{monomials = {of = ["e", "s"], degrees = [2]}}``:
+:class:`PolynomialBasis`); the kinds are the classes
 registered in :data:`BASES`, each with ``read(rd, where, table, robot) -> params`` (the checks that
 need the robot) and ``build(params, robot)`` (the basis for the controller's model). A basis
 object passed in a scenario dict is used as it is.
@@ -12,12 +14,13 @@ from armrl.basis.base import Basis, Point, check_basis, make_point
 from armrl.basis.custom import CustomBasis
 from armrl.basis.inertia import InertiaBasis
 from armrl.basis.paper import PaperBasis
+from armrl.basis.polynomial import PolynomialBasis, monomials
 from armrl.basis.quadratic import QuadraticBasis
 from armrl.kinds import Registry
 
 #: The basis kinds a scenario can name (``[learning] basis``).
 BASES = Registry("basis")
-for _cls in (PaperBasis, QuadraticBasis, InertiaBasis):
+for _cls in (PaperBasis, QuadraticBasis, InertiaBasis, PolynomialBasis):
     BASES.register(_cls)
 
 
@@ -44,8 +47,10 @@ __all__ = [
     "InertiaBasis",
     "PaperBasis",
     "Point",
+    "PolynomialBasis",
     "QuadraticBasis",
     "check_basis",
     "make_basis",
     "make_point",
+    "monomials",
 ]

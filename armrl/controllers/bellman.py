@@ -48,6 +48,24 @@ class BellmanTerms:
         """``û = -R⁻¹ Dᵀ Ŵa`` at each state, ``(K, n)``."""
         return -np.einsum("ij,kNj,N->ki", R_inv, self.D, Wa)
 
+    def best_fit(self, start: np.ndarray) -> np.ndarray:
+        """The weights ``W = Wc = Wa`` that minimise ``Σ δ²`` over these states, ``(N,)``.
+
+        ``δ(W) = Φ W - ½ Wᵀ G W + r`` is quadratic in ``W``; a trust-region least-squares search
+        (SciPy) from ``start`` finds the nearest minimum. Where the exact value function lies in
+        the basis, it is that function's weights and ``δ = 0``.
+        """
+        from scipy.optimize import least_squares
+
+        def residual(w):
+            return self.phi @ w - 0.5 * np.einsum("kNM,N,M->k", self.G, w, w) + self.r
+
+        def jacobian(w):
+            return self.phi - np.einsum("kNM,M->kN", self.G, w)
+
+        fit = least_squares(residual, start, jac=jacobian, xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        return fit.x
+
     def errors(self, Wc: np.ndarray, Wa: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # noqa: N803
         """Return ``(σ (K, N), δ (K,))`` for critic weights ``Wc`` and actor weights ``Wa``."""
         GWa = self.G @ Wa  # noqa: N806

@@ -163,6 +163,11 @@ def read_basis(rd: Reader, value, robot: Robot):
     where = "learning.basis"
     if isinstance(value, str | dict):
         table = {"kind": value} if isinstance(value, str) else dict(value)
+        if "kind" not in table and ("terms" in table or "monomials" in table):
+            table["kind"] = "polynomial"  # a basis written in the file
+        if "kind" not in table:
+            rd.fail(where, "give terms = [...] and/or monomials = {of = [...], degrees = [...]}, "
+                    f"or a kind ({', '.join(BASES.names())})")  # fmt: skip
         kind = rd.choice(f"{where}.kind" if isinstance(value, dict) else where,
                          table.pop("kind", None), BASES.names())  # fmt: skip
         return BasisSpec(kind, BASES[kind].read(rd, where, table, robot))
@@ -197,7 +202,7 @@ def read_learning(rd: Reader, value, robot: Robot, reference) -> LearningSpec:
                 None if isinstance(v, str) and v == "random" else weights(k, v)
             ),
             "initial_weight_range": rd.interval,
-            "exact_weights": weights,
+            "exact_weights": lambda k, v: None if v == "none" else weights(k, v),
             "extrapolation_points": lambda k, v: (
                 max(30, 4 * size)
                 if isinstance(v, str) and v == "auto"

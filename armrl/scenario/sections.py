@@ -73,21 +73,19 @@ def read_initial(rd: Reader, value, robot: Robot) -> InitialSpec:
             rd.fail("initial.q_range_fraction", f"must lie in [0, 1], got {[f0, f1]}")
         lo, hi = joint_ranges(robot)
         table["q_range"] = (lo + f0 * (hi - lo), lo + f1 * (hi - lo))
+    ranges = {  # checked, and unused where the start is not drawn (a base file may give them)
+        "q_range": lambda k, v: v if isinstance(v, tuple) else rd.interval(k, v),
+        "dq_range": rd.interval,
+    }
     if isinstance(table.get("q"), str) and table["q"] == "reference":
         table.pop("q")
-        if "dq" in table:
-            rd.fail("initial.dq", 'is set by q = "reference"; remove it')
-        return InitialSpec(on_reference=True, **rd.keys("initial", table, {}))
-    value = table
+        if table.pop("dq", "reference") != "reference":
+            rd.fail("initial.dq", 'is set by q = "reference"; remove it (or say "reference")')
+        return InitialSpec(on_reference=True, **rd.keys("initial", table, ranges))
     got = rd.keys(
         "initial",
-        value,
-        {
-            "q": _random_or_vector(rd, n),
-            "dq": _random_or_vector(rd, n),
-            "q_range": lambda k, v: v if isinstance(v, tuple) else rd.interval(k, v),
-            "dq_range": rd.interval,
-        },
+        table,
+        {"q": _random_or_vector(rd, n), "dq": _random_or_vector(rd, n), **ranges},
     )
     return InitialSpec(**got)
 
