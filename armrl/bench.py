@@ -86,12 +86,14 @@ def measure(label: str, scenario: Scenario, run_seconds: float, steps: int) -> B
 def default_cases(engine: str = "pinocchio") -> list[tuple[str, Scenario]]:
     """The cases of ``armrl bench``.
 
-    The paper arm's Case 1; the ground-truth scenario on a 6- and a 7-DOF arm (UR5, Panda); the
+    The paper arm's Case 1, with its basis by name and written as terms; the ground-truth
+    scenario on a 6- and a 7-DOF arm (UR5, Panda); the
     paper arm with more and fewer extrapolation states.
     """
     case1 = load_scenario(SCENARIOS / "paper_case1.toml", engine=engine)
     truth = SCENARIOS / "ground_truth.toml"
-    cases = [("paper Case 1", case1)]
+    terms = load_scenario(SCENARIOS / "paper_case1_terms.toml", engine=engine)
+    cases = [("paper Case 1", case1), ("paper Case 1, (30) as terms", terms)]
     for robot in ("ur5", "panda"):
         cases.append((f"ground truth, {robot}", load_scenario(truth, robot=robot, engine=engine)))
     for points in (0, 10, 100, 300):  # a variant is its tables changed, then resolved
