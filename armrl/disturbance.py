@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from armrl.kinds import Registry, RunContext
+from armrl.kinds import NoParameters, Registry, RunContext
 from armrl.seeds import PART_OFFSET, Stream, rng
 
 #: The disturbance kinds a scenario can name (``[disturbance] kind``).
@@ -180,18 +180,12 @@ class CustomDisturbance:
 
 @DISTURBANCES.register
 @dataclass(frozen=True)
-class NoDisturbance:
+class NoDisturbance(NoParameters):
     """``d = 0``."""
 
     n: int
 
     kind = "none"
-
-    @classmethod
-    def read(cls, rd, where: str, table: dict, robot) -> dict:
-        """No keys."""
-        rd.keys(where, table, {})
-        return {}
 
     @classmethod
     def build(cls, params: dict, run: RunContext) -> NoDisturbance:

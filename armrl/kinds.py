@@ -34,6 +34,16 @@ class RunContext:
     seed: int
 
 
+class NoParameters:
+    """Base of a kind whose table has no keys of its own (``read`` refuses any)."""
+
+    @classmethod
+    def read(cls, rd, where: str, table: dict, robot) -> dict:
+        """No keys."""
+        rd.keys(where, table, {})
+        return {}
+
+
 class Registry:
     """The classes of one family (``what``, e.g. ``"disturbance"``), by their ``kind``."""
 

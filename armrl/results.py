@@ -6,7 +6,7 @@ holds the time series at the log rate, each ``(T, ·)`` with ``T`` samples.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -114,7 +114,7 @@ class RunLog:
         return dict(self._data)
 
 
-@dataclass
+@dataclass(frozen=True)
 class Result:
     """A finished (or diverged) run: its :class:`~armrl.summary.Summary` and time series.
 
@@ -124,22 +124,18 @@ class Result:
     """
 
     summary: Summary
-    t: np.ndarray
-    q: np.ndarray
-    dq: np.ndarray
-    q_ref: np.ndarray
-    e: np.ndarray
-    s: np.ndarray
-    tau: np.ndarray
-    u: np.ndarray
-    u_actor: np.ndarray
-    eps_hat: np.ndarray
-    f_plus_d: np.ndarray
-    Wc: np.ndarray  # noqa: N815
-    Wa: np.ndarray  # noqa: N815
-    gamma_eig: np.ndarray
-    delta: np.ndarray
+    arrays: dict[str, np.ndarray] = field(repr=False)
     step_time_us: np.ndarray | None = None
+
+    def __post_init__(self):
+        missing = set(SERIES) - set(self.arrays)
+        if missing:
+            raise ValueError(f"a result needs every series of SERIES; missing {sorted(missing)}")
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        if name in SERIES:
+            return self.arrays[name]
+        raise AttributeError(name)
 
     @property
     def success(self) -> bool:
@@ -154,8 +150,8 @@ class Result:
         return self.summary.message
 
     def series(self) -> dict[str, np.ndarray]:
-        """The time series by name."""
-        return {key: getattr(self, key) for key in SERIES}
+        """The time series by name, in the order of :data:`SERIES`."""
+        return {key: self.arrays[key] for key in SERIES}
 
 
 def save_result(result: Result, out_dir: Path) -> None:

@@ -140,7 +140,7 @@ def simulate(
     }
     summary = summarize(scenario, controller, log, run, wall0)
     step_time = None if times is None else times[:done]
-    return Result(summary=summary, **log.arrays(), step_time_us=step_time)
+    return Result(summary=summary, arrays=log.arrays(), step_time_us=step_time)
 
 
 def _loop(

@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from armrl.basis.base import Point
+from armrl.kinds import NoParameters
 
 
-class InertiaBasis:
+class InertiaBasis(NoParameters):
     """``ψ = [e_i e_j (i ≤ j), s_i s_j M_ij(q) ((i, j) in pairs)]``.
 
     With all pairs ``N = n (n + 1)``. Exact weights for ``V* = eᵀ P e + ½ sᵀ M s`` are ``P_ii``
@@ -22,12 +23,6 @@ class InertiaBasis:
     """
 
     kind = "inertia"
-
-    @classmethod
-    def read(cls, rd, where: str, table: dict, robot) -> dict:
-        """No keys."""
-        rd.keys(where, table, {})
-        return {}
 
     @classmethod
     def build(cls, params: dict, robot) -> InertiaBasis:

@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from armrl.basis.base import Point
+from armrl.kinds import NoParameters
 
 
-class QuadraticBasis:
+class QuadraticBasis(NoParameters):
     """``ψ = [x_a x_b for a ≤ b]`` with ``x = [e, s]``: ``N = 2n (2n + 1) / 2`` functions.
 
     It does not depend on the configuration, so it can represent ``½ sᵀ M s`` only where ``M`` is
@@ -15,12 +16,6 @@ class QuadraticBasis:
     """
 
     kind = "quadratic"
-
-    @classmethod
-    def read(cls, rd, where: str, table: dict, robot) -> dict:
-        """No keys."""
-        rd.keys(where, table, {})
-        return {}
 
     @classmethod
     def build(cls, params: dict, robot) -> QuadraticBasis:
