@@ -1,6 +1,7 @@
-"""Run track.toml on each arm with both engines and print how far apart the trajectories are.
+"""Run a scenario on each arm with both engines and print how far apart the trajectories are.
 
-    python scenarios/engines.py [--arms ur5,panda] [--seconds 30] [--seed 0]
+    python scenarios/engines.py [--scenario scenarios/track.toml] [--arms ur5,panda]
+                                [--seconds 30] [--seed 0]
 
 One Markdown row per arm: whether its URDF (or the scenario) gives the joints friction, the
 largest |q_mujoco - q_pinocchio| over the run [rad], and each engine's max |e| after 5 s (worst
@@ -21,18 +22,20 @@ from armrl.scenario.files import parse_file
 TRACK = Path(__file__).parent / "track.toml"
 
 
-def row(arm: str, seconds: float, seed: int) -> str:
+def row(scenario: Path, arm: str, seconds: float, seed: int) -> str:
     """One arm's row."""
-    table = parse_file(TRACK, {"robot": robot_of(arm), "duration": seconds, "seed": seed})
+    table = parse_file(scenario, {"robot": robot_of(arm), "duration": seconds, "seed": seed})
     runs = []
     for engine in ("pinocchio", "mujoco"):
         simulation = {**table.get("simulation", {}), "engine": engine}
-        runs.append(armrl.simulate(armrl.scenario_from_dict({**table, "simulation": simulation}),
-                                   progress=False))  # fmt: skip
-    robot = runs[0].summary.robot
-    urdf = armrl.load_robot(robot, lock=table["lock"])
-    friction = "URDF and scenario" if urdf.damping.any() or urdf.friction_coulomb.any() else (
-        "scenario only")  # fmt: skip
+        sc = armrl.scenario_from_dict({**table, "simulation": simulation})
+        runs.append(armrl.simulate(sc, progress=False))
+    urdf = sc.model.damping.any() or sc.model.friction_coulomb.any()
+    extra = any(
+        f is not None and np.any(f)
+        for f in (sc.uncertainty.viscous_friction, sc.uncertainty.coulomb_friction)
+    )
+    friction = " and ".join(w for w, on in (("URDF", urdf), ("scenario", extra)) if on) or "none"
     apart = np.abs(runs[0].q - runs[1].q).max()
     late = [max(r.summary.tracking.max_abs_error_after_5s_rad or [np.nan]) for r in runs]
     return f"| {arm} | {friction} | {apart:.1e} | {late[0]:.2e} | {late[1]:.2e} |"
@@ -40,6 +43,7 @@ def row(arm: str, seconds: float, seed: int) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", type=Path, default=TRACK)
     parser.add_argument("--arms", default=",".join(ARMS), help="comma-separated names of ARMS")
     parser.add_argument("--seconds", type=float, default=30.0)
     parser.add_argument("--seed", type=int, default=0)
@@ -50,7 +54,7 @@ def main() -> None:
     )
     print("|---|---|---|---|---|")
     for arm in args.arms.split(","):
-        print(row(arm, args.seconds, args.seed), flush=True)
+        print(row(args.scenario, arm, args.seconds, args.seed), flush=True)
 
 
 if __name__ == "__main__":
