@@ -12,6 +12,7 @@ time derivative along the motion, ``∂ψ/∂e ė + ∂ψ/∂s ṡ + ∂ψ/∂q 
 from __future__ import annotations
 
 import ast
+import functools
 import itertools
 import re
 
@@ -265,7 +266,8 @@ class PolynomialBasis:
             rd.fail(f"{where}.terms", f"must be a list of expressions, got {listed!r}")
         terms += listed
         try:
-            basis = cls(terms, robot.nv)
+            strings = all(isinstance(t, str) for t in terms)  # else the basis says which is not
+            basis = compiled(tuple(terms), robot.nv) if strings else cls(terms, robot.nv)
             check_on_robot(basis, robot)
         except TermError as exc:
             rd.fail(where, str(exc))
@@ -274,7 +276,13 @@ class PolynomialBasis:
     @classmethod
     def build(cls, params: dict, robot) -> PolynomialBasis:
         """The basis for the controller's model."""
-        return cls(params["terms"], robot.nv)
+        return compiled(tuple(params["terms"]), robot.nv)
+
+
+@functools.lru_cache(maxsize=32)
+def compiled(terms: tuple, n: int) -> PolynomialBasis:
+    """The basis of ``terms``, compiled once per process (a basis holds no state of a run)."""
+    return PolynomialBasis(list(terms), n)
 
 
 def check_on_robot(basis, robot, samples: int = 0, seed: int = 0) -> None:
