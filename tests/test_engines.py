@@ -95,3 +95,10 @@ def test_joint_limits_need_mujoco_and_hold_there():
     free = armrl.simulate(armrl.scenario_from_dict(table), progress=False)
     assert free.q[:, 1].max() > 3.0
     assert limited.q[:, 1].max() < 2.7 and abs(limited.q[-1, 1] - 2.5) < 0.1  # soft, at 2.5 rad
+
+
+def test_an_engine_override_is_resolved_like_the_file_s():
+    sc = armrl.load_scenario(SCENARIOS / "paper_case1.toml")
+    moved = sc.with_overrides(engine="mujoco", seed=3)
+    assert (moved.simulation.engine, moved.seed, sc.simulation.engine) == ("mujoco", 3, "pinocchio")
+    assert moved.table["simulation"]["engine"] == "mujoco"

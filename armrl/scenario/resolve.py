@@ -78,17 +78,18 @@ class Scenario:
     model: Robot | None = field(default=None, repr=False, compare=False)
 
     def with_overrides(self, **overrides) -> Scenario:
-        """A copy with top-level values replaced (``seed``, ``duration``, ``mode``, ``name``).
+        """A copy with values replaced (``seed``, ``duration``, ``mode``, ``name``, ``engine``).
 
-        A new duration is resolved again from :attr:`table` (the gain design depends on it), as
-        ``load_scenario(path, duration=...)`` would; the others change nothing else. To change a
-        section, change the table and resolve it (``scenario_from_dict({**sc.table, ...})``):
-        the table is what is resolved again and written beside the results.
+        A new duration or engine is resolved again from :attr:`table` (the gain design depends
+        on the duration), as ``load_scenario(path, duration=...)`` would; the others change
+        nothing else. To change a section, change the table and resolve it
+        (``scenario_from_dict({**sc.table, ...})``): the table is what is resolved again and
+        written beside the results.
         """
         if "robot" in overrides:
             Reader(self.source).fail("robot", "load the scenario again to change its robot")
-        table = parse_dict({**self.table, **overrides}, self.source)
-        if table["duration"] != self.duration:
+        table = parse_dict(self.table, self.source, overrides=overrides)
+        if table["duration"] != self.duration or "engine" in overrides:
             return resolve(table, self.source, self.model)
         replace = {k: table[k] for k in ("seed", "mode", "name")}
         return dataclasses.replace(self, **replace, table=table)
