@@ -96,7 +96,7 @@ def parse_urdf(
             raise RobotError(
                 f"{where}: joint '{name}' mimics joint '{mimic.get('joint')}'; armrl does not "
                 f'model coupled joints: lock it (scenario key lock = ["{name}"], or '
-                f'load_robot(..., lock=["{name}"])), with the joint it mimics if that moves'
+                f'load_robot(..., lock=["{name}"]))'
             )
         if locking:
             if name in links:  # a joint named as a link: Pinocchio's reduced model cannot tell
