@@ -76,8 +76,7 @@ def _parser() -> argparse.ArgumentParser:
 def _run(args) -> int:
     from armrl.plots import save_figures, table1
     from armrl.results import save_result
-    from armrl.scenario import SCENARIO_FILE, load_scenario
-    from armrl.scenario.files import scenario_toml
+    from armrl.scenario import SCENARIO_FILE, load_scenario, write_scenario
     from armrl.simulate import simulate
 
     overrides = {
@@ -86,7 +85,6 @@ def _run(args) -> int:
         if getattr(args, k) is not None
     }
     scenario = load_scenario(args.scenario, **overrides)
-    resolved = scenario_toml(scenario.table)  # re-running it reproduces this run
     out = Path(args.out) if args.out else Path("runs") / scenario.name
     check_out(out)
     live = None
@@ -104,7 +102,7 @@ def _run(args) -> int:
 
     def fill(folder: Path) -> None:
         save_result(result, folder)
-        (folder / SCENARIO_FILE).write_text(resolved, encoding="utf-8")
+        write_scenario(scenario, folder / SCENARIO_FILE)  # re-running it reproduces this run
         if not args.no_figures:
             save_figures(result, folder / "figures")
         (folder / "table1.md").write_text(table1(result))

@@ -135,14 +135,14 @@ class MujocoPlant(Plant):
         self._index(scenario.n)
 
     def _index(self, n: int) -> None:
-        """Where each of the robot's joints sits in MuJoCo's ``qpos`` and ``qvel``."""
+        """Each of the robot's joints in MuJoCo: its id, and where it sits in ``qpos``, ``qvel``."""
         m, mujoco = self._m, self._mujoco
         if m.nv != n:
             raise ArmrlError(f"engine mujoco: MuJoCo has {m.nv} joints where Pinocchio has {n}")
-        ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
-               for name in self.robot.joint_names]  # fmt: skip
-        self._qpos = np.array([m.jnt_qposadr[i] for i in ids])
-        self._dof = np.array([m.jnt_dofadr[i] for i in ids])
+        self._joints = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+                        for name in self.robot.joint_names]  # fmt: skip
+        self._qpos = np.array([m.jnt_qposadr[i] for i in self._joints])
+        self._dof = np.array([m.jnt_dofadr[i] for i in self._joints])
 
     def advance(self, t: float, q, dq, tau, duration: float):
         """``(q, q̇)`` after ``duration`` [s] from ``t`` [s] with ``tau`` held (zero-order hold)."""
@@ -169,7 +169,7 @@ class MujocoPlant(Plant):
         """Add ``mass`` [kg] at the last joint's origin, in MuJoCo and in the scoring model."""
         super().add_payload(mass)
         mujoco, m = self._mujoco, self._m
-        b = m.jnt_bodyid[self._joint_id(-1)]
+        b = m.jnt_bodyid[self._joints[-1]]  # the last joint's body, as in the Pinocchio plant
         rot = np.zeros(9)
         mujoco.mju_quat2Mat(rot, m.body_iquat[b])
         rot = rot.reshape(3, 3)
@@ -181,10 +181,6 @@ class MujocoPlant(Plant):
         body.mass, body.ipos = total.mass, total.lever.copy()
         body.fullinertia = [i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]]
         self._m, self._d = self._spec.recompile(self._m, self._d)
-
-    def _joint_id(self, k: int) -> int:
-        mujoco = self._mujoco
-        return mujoco.mj_name2id(self._m, mujoco.mjtObj.mjOBJ_JOINT, self.robot.joint_names[k])
 
     @staticmethod
     def version() -> str:

@@ -87,9 +87,7 @@ def write_scenario(scenario: Scenario, path: Path) -> None:
 
 
 def scenario_robot(scenario: Scenario) -> Robot:
-    """The scenario's robot, its locked joints locked (loaded once, with the scenario)."""
-    if scenario.model is None:
-        return load_robot(scenario.robot, lock=scenario.lock)
+    """The scenario's robot, its locked joints locked (loaded once, when it was resolved)."""
     return scenario.model
 
 
