@@ -75,7 +75,7 @@ def learning_summary(scenario, controller: AdpRiseController) -> Learning:
         fitted = terms.best_fit(0.5 * (Wc + Wa) if exact is None else exact)
         _, delta_best = terms.errors(fitted, fitted)
         best = float(np.max(np.abs(delta_best)))
-        running = terms.r + 0.5 * np.einsum("kNM,N,M->k", terms.G, fitted, fitted)
+        running = terms.running(fitted)
         approximation = bool(np.max(np.abs(delta_best) / np.maximum(running, 1e-12)) > 1e-6)
         # d/dt ½ sᵀMs = sᵀû on the nominal system: > 0 where the actor's policy injects energy
         u = terms.policy(Wa, np.linalg.inv(scenario.R))

@@ -174,7 +174,7 @@ def assess_branch(terms: BellmanTerms, Wc: np.ndarray, Wa: np.ndarray, tol: floa
         tol: largest ``|δ| / (r + ½ ûᵀ R û)`` that counts as solving the HJB.
     """
     _, delta = terms.errors(Wc, Wa)
-    running = terms.r + 0.5 * np.einsum("kNM,N,M->k", terms.G, Wa, Wa)
+    running = terms.running(Wa)
     if not np.all(np.isfinite(delta)) or np.max(np.abs(delta) / np.maximum(running, 1e-12)) > tol:
         return "unknown"
     values = terms.values @ Wc

@@ -58,13 +58,17 @@ class BellmanTerms:
         from scipy.optimize import least_squares
 
         def residual(w):
-            return self.phi @ w - 0.5 * np.einsum("kNM,N,M->k", self.G, w, w) + self.r
+            return self.errors(w, w)[1]
 
         def jacobian(w):
             return self.phi - np.einsum("kNM,M->kN", self.G, w)
 
         fit = least_squares(residual, start, jac=jacobian, xtol=1e-15, ftol=1e-15, gtol=1e-15)
         return fit.x
+
+    def running(self, Wa: np.ndarray) -> np.ndarray:  # noqa: N803
+        """The running cost ``r + ½ ûᵀ R û`` of the actor's policy at each state, ``(K,)``."""
+        return self.r + 0.5 * np.einsum("kNM,N,M->k", self.G, Wa, Wa)
 
     def errors(self, Wc: np.ndarray, Wa: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # noqa: N803
         """Return ``(σ (K, N), δ (K,))`` for critic weights ``Wc`` and actor weights ``Wa``."""
