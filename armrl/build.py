@@ -179,7 +179,7 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
         torque_limit=robot.effort if ctrl.anti_windup else None,
         deploy_tolerance=learning.deploy_tolerance if scenario.mode == "default" else None,
         feedforward=ModelFeedforward(robot) if ctrl.feedforward == "model" else None,
-        gain_schedule=ctrl.design.k
+        gain_schedule=ctrl.design.schedule / ctrl.design.period
         if ctrl.design is not None and ctrl.design.schedule is not None
         else None,
         setup=Setup(

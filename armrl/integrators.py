@@ -1,7 +1,8 @@
 """Compiled arithmetic of the plant's Runge–Kutta step (the accelerations come from Pinocchio).
 
 Between the four calls of the forward dynamics a classical RK4 step does a dozen small vector
-operations; done one by one in NumPy their call overhead would cost more than the dynamics.
+operations; done one by one in NumPy their call overhead would cost more than the dynamics. They
+work in place in one array with named rows, one compiled call per stage.
 """
 
 from __future__ import annotations
@@ -9,24 +10,52 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-
-@numba.njit(cache=True)
-def rk4_stage(q, dq, kq, kdq, c):  # noqa: D103
-    """``(q + c kq, q̇ + c kq̇)``: the point at which the next stage is evaluated."""
-    return q + c * kq, dq + c * kdq
+# Rows of the plant's RK4 work array ``(RK4_ROWS, n)``.
+Q0, V0, QS, VS, V2, V3, V4, A1, A2, A3, TAU0, TAU_MID, TAU1, TAU_NET, VISCOUS = range(15)
+RK4_ROWS = 15
 
 
 @numba.njit(cache=True)
-def rk4_combine(q, dq, dq2, dq3, dq4, a1, a2, a3, a4, h):
-    """The RK4 update of ``(q, q̇)`` over ``h`` [s] from its four stages."""
-    w = h / 6.0
-    n = q.size
-    q_new = np.empty(n)
-    dq_new = np.empty(n)
-    for i in range(n):
-        q_new[i] = q[i] + w * (dq[i] + 2.0 * (dq2[i] + dq3[i]) + dq4[i])
-        dq_new[i] = dq[i] + w * (a1[i] + 2.0 * (a2[i] + a3[i]) + a4[i])
-    return q_new, dq_new
+def rk4_start(work, q, dq, tau, grid, j):
+    """Begin a classical RK4 step from ``(q, q̇)`` with ``tau`` held.
+
+    ``grid[j : j + 3]`` is the disturbance at ``t``, ``t + h/2`` and ``t + h``; the first
+    stage's point and net torque ``τ - d - b q̇`` (``b``: ``work[VISCOUS]``) are left in
+    ``work[QS]``, ``work[VS]``, ``work[TAU_NET]``.
+    """
+    work[Q0] = q
+    work[V0] = dq
+    work[QS] = q
+    work[VS] = dq
+    work[TAU0] = tau - grid[j]
+    work[TAU_MID] = tau - grid[j + 1]
+    work[TAU1] = tau - grid[j + 2]
+    work[TAU_NET] = work[TAU0] - work[VISCOUS] * dq
+
+
+@numba.njit(cache=True)
+def rk4_next(work, a, stage, h):
+    """Take the acceleration ``a`` of ``stage`` (0–3); set up the next stage, or finish.
+
+    After stage 3 the new ``(q, q̇)`` are in ``work[Q0]``, ``work[V0]``.
+    """
+    q, dq = work[Q0], work[V0]
+    if stage == 3:
+        w = h / 6.0
+        v2, v3, v4 = work[V2], work[V3], work[V4]
+        a1, a2, a3 = work[A1], work[A2], work[A3]
+        for i in range(q.size):
+            q[i] = q[i] + w * (dq[i] + 2.0 * (v2[i] + v3[i]) + v4[i])
+            dq[i] = dq[i] + w * (a1[i] + 2.0 * (a2[i] + a3[i]) + a[i])
+        return
+    work[A1 + stage] = a
+    c = h if stage == 2 else 0.5 * h
+    kq = dq if stage == 0 else work[V2 + stage - 1]  # the velocity of the stage just taken
+    work[QS] = q + c * kq
+    work[VS] = dq + c * a
+    work[V2 + stage] = work[VS]
+    tau = work[TAU1] if stage == 2 else work[TAU_MID]
+    work[TAU_NET] = tau - work[VISCOUS] * work[VS]
 
 
 @numba.njit(cache=True)

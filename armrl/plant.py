@@ -21,7 +21,8 @@ import numpy as np
 import pinocchio as pin
 import scipy.linalg
 
-from armrl.integrators import friction_step, rk4_combine, rk4_stage
+from armrl import integrators as rk
+from armrl.integrators import friction_step
 from armrl.robot import joint_ranges
 
 # RK4 and semi-implicit Euler are stable for a decay rate a with h a below 2.78 and 2; the
@@ -54,6 +55,11 @@ class Plant:
         self._grid, self._grid_start, self._grid_h = np.zeros((0, scenario.n)), 0, 0.0
         sim = scenario.simulation
         self.h = sim.dt / self.splits(sim.dt)  # [s] the integration step
+        self._work = np.zeros((rk.RK4_ROWS, scenario.n))  # RK4 in place (armrl.integrators)
+        if self._has_viscous and not self._has_coulomb:  # else friction acts after each step
+            self._work[rk.VISCOUS] = self.viscous
+        self._stage_q, self._stage_v = self._work[rk.QS], self._work[rk.VS]
+        self._stage_tau = self._work[rk.TAU_NET]
         self._integrate = self.step_rk4 if sim.integrator == "rk4" else self.step_euler
 
     @staticmethod
@@ -69,13 +75,16 @@ class Plant:
             mass, np.zeros(3), 1e-6 * mass * np.eye(3)
         )
 
-    def _disturbance_at(self, t: float, h: float) -> np.ndarray:
-        """``d`` at ``t``, ``t + h/2``, ``t + h``, ``(3, n)``, from a grid filled in chunks."""
+    def _grid_row(self, t: float, h: float) -> int:
+        """The row of ``d(t)`` in the disturbance grid (``d`` at ``t + k h/2``, filled in chunks).
+
+        Rows ``j``, ``j + 1``, ``j + 2`` are ``d`` at ``t``, ``t + h/2``, ``t + h``.
+        """
         j = round(2.0 * t / h) - self._grid_start
         if self._grid_h != h or not 0 <= j < self._grid.shape[0] - 2:
             self._fill_grid(t, h)
             j = 0
-        return self._grid[j : j + 3]
+        return j
 
     def _fill_grid(self, t: float, h: float, count: int = 4096) -> None:
         start = round(2.0 * t / h)
@@ -152,15 +161,13 @@ class Plant:
 
     def step_rk4(self, t: float, q, dq, tau, h: float):
         """One classical Runge–Kutta step of ``h`` [s] with ``tau`` held."""
-        tau0, tau_mid, tau1 = tau - self._disturbance_at(t, h)
-        a1 = self.acceleration(q, dq, tau0)
-        q2, dq2 = rk4_stage(q, dq, dq, a1, 0.5 * h)
-        a2 = self.acceleration(q2, dq2, tau_mid)
-        q3, dq3 = rk4_stage(q, dq, dq2, a2, 0.5 * h)
-        a3 = self.acceleration(q3, dq3, tau_mid)
-        q4, dq4 = rk4_stage(q, dq, dq3, a3, h)
-        a4 = self.acceleration(q4, dq4, tau1)
-        return rk4_combine(q, dq, dq2, dq3, dq4, a1, a2, a3, a4, h)
+        work, model, data = self._work, self._model, self._data
+        j = self._grid_row(t, h)  # (refills the grid when t leaves it)
+        rk.rk4_start(work, q, dq, tau, self._grid, j)
+        for stage in range(4):
+            a = pin.aba(model, data, self._stage_q, self._stage_v, self._stage_tau)
+            rk.rk4_next(work, a, stage, h)
+        return work[rk.Q0].copy(), work[rk.V0].copy()
 
     def step_euler(self, t: float, q, dq, tau, h: float):
         """One semi-implicit Euler step of ``h`` [s] with ``tau`` held."""

@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from armrl.kinds import Registry
@@ -86,9 +87,24 @@ class Sinusoid:
         s = np.sin(arg)
         return self.amplitude * s + self.offset, self._aw * np.cos(arg), self._aw2 * s
 
+    def into(self, t: float, out: np.ndarray) -> None:
+        """Write ``(q_ref, q̇_ref, q̈_ref)`` at ``t`` [s] into the rows of ``out`` ``(3, n)``."""
+        _sinusoid_into(t, self.amplitude, self.frequency, self.phase, self.offset, out)
+
     def accel(self, q_ref: np.ndarray, dq_ref: np.ndarray) -> np.ndarray:
         """Exosystem acceleration ``q̈_ref`` at a reference state; broadcasts over ``(K, n)``."""
         return -(self.frequency**2) * (q_ref - self.offset)
+
+
+@numba.njit(cache=True)
+def _sinusoid_into(t, amplitude, frequency, phase, offset, out):
+    """:meth:`Sinusoid.into`, compiled (the same products as :meth:`Sinusoid.__call__`)."""
+    for j in range(amplitude.size):
+        arg = frequency[j] * t + phase[j]
+        sn = np.sin(arg)
+        out[0, j] = amplitude[j] * sn + offset[j]
+        out[1, j] = (amplitude[j] * frequency[j]) * np.cos(arg)
+        out[2, j] = (-amplitude[j] * frequency[j] ** 2) * sn
 
 
 @REFERENCES.register
@@ -122,6 +138,11 @@ class Step:
         """Return ``(q_ref, q̇_ref, q̈_ref)`` at time ``t`` [s]."""
         zero = np.zeros_like(self.value)
         return self.value.copy(), zero, zero.copy()
+
+    def into(self, t: float, out: np.ndarray) -> None:
+        """Write ``(q_ref, q̇_ref, q̈_ref)`` at ``t`` [s] into the rows of ``out`` ``(3, n)``."""
+        out[0] = self.value
+        out[1:] = 0.0
 
     def accel(self, q_ref: np.ndarray, dq_ref: np.ndarray) -> np.ndarray:
         """Exosystem acceleration: zero."""
@@ -160,6 +181,10 @@ class CustomReference:
         """Return ``(q_ref, q̇_ref, q̈_ref)`` at time ``t`` [s]."""
         q, dq, ddq = self.trajectory(t)
         return np.asarray(q, float), np.asarray(dq, float), np.asarray(ddq, float)
+
+    def into(self, t: float, out: np.ndarray) -> None:
+        """Write ``(q_ref, q̇_ref, q̈_ref)`` at ``t`` [s] into the rows of ``out`` ``(3, n)``."""
+        out[0], out[1], out[2] = self(t)
 
     def accel(self, q_ref: np.ndarray, dq_ref: np.ndarray) -> np.ndarray:
         """Exosystem acceleration; requires ``exosystem``."""
@@ -273,9 +298,45 @@ class Blend:
             ddq + a * (h0dd / (T * T)) + v * (h1dd / T),
         )
 
+    def into(self, t: float, out: np.ndarray) -> None:
+        """Write ``(q_ref, q̇_ref, q̈_ref)`` at ``t`` [s] into the rows of ``out`` ``(3, n)``."""
+        reference_into(self.nominal, t, out)
+        if self.t0 is not None and t - self.t0 < self.duration:
+            _blend_into(t, self.t0, self.duration, self.dq0, self.dv0, out)
+
     def accel(self, q_ref: np.ndarray, dq_ref: np.ndarray) -> np.ndarray:
         """The nominal exosystem's acceleration (for the states the learning samples)."""
         return self.nominal.accel(q_ref, dq_ref)
+
+
+@numba.njit(cache=True)
+def _blend_into(t, t0, T, a, v, out):  # noqa: N803
+    """Add :class:`Blend`'s terms at ``t`` [s] to the nominal reference in ``out`` ``(3, n)``."""
+    u = max(t - t0, 0.0) / T
+    u2, u3 = u * u, u * u * u
+    h0 = 1.0 - 10.0 * u3 + 15.0 * u3 * u - 6.0 * u3 * u2
+    h0d = -30.0 * u2 + 60.0 * u3 - 30.0 * u2 * u2
+    h0dd = -60.0 * u + 180.0 * u2 - 120.0 * u3
+    h1 = u - 6.0 * u3 + 8.0 * u3 * u - 3.0 * u3 * u2
+    h1d = 1.0 - 18.0 * u2 + 32.0 * u3 - 15.0 * u2 * u2
+    h1dd = -36.0 * u + 96.0 * u2 - 60.0 * u3
+    for j in range(a.size):
+        out[0, j] = out[0, j] + a[j] * h0 + v[j] * (T * h1)
+        out[1, j] = out[1, j] + a[j] * (h0d / T) + v[j] * h1d
+        out[2, j] = out[2, j] + a[j] * (h0dd / (T * T)) + v[j] * (h1dd / T)
+
+
+def reference_into(reference, t: float, out: np.ndarray) -> None:
+    """Write ``(q_ref, q̇_ref, q̈_ref)`` at ``t`` [s] into ``out`` ``(3, n)``, for any reference.
+
+    A reference with an ``into`` method (every kind here) fills it without allocating; any
+    other callable ``reference(t) -> (q_ref, q̇_ref, q̈_ref)`` is called.
+    """
+    into = getattr(reference, "into", None)
+    if into is not None:
+        into(t, out)
+    else:
+        out[0], out[1], out[2] = reference(t)
 
 
 def anchor_at_start(reference, t: float, q: np.ndarray, dq: np.ndarray) -> None:

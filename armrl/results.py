@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numba
 import numpy as np
 
 from armrl.summary import Summary
@@ -65,13 +66,15 @@ class RunLog:
         self._row = 0
         self.steps_done = 0
 
-    def fast(self, k: int, e, s, tau, u=None, u_eff=None) -> None:
-        """Per controller step: true error and sliding variable, torque, inputs (where known)."""
-        self.e[k], self.s[k], self.tau[k] = e, s, tau
-        if u is not None:
-            self.u[k] = u
-        if u_eff is not None:
-            self.u_eff[k] = u_eff
+    def fast(self, k: int, q, dq, ref, lambda1, tau, u=None) -> float:
+        """Per controller step: score the true state against the reference; return ``|τ|²``.
+
+        Logs ``e = q_ref - q``, ``s = ė + λ1 e`` (``ref`` ``(3, n)``: the reference, its rate and
+        acceleration), the torque and, where known, the nominal input ``u``.
+        """
+        has_u = u is not None
+        return _fast(k, q, dq, ref, lambda1, tau, u if has_u else tau, has_u, self.e, self.s,
+                     self.tau, self.u)  # fmt: skip
 
     def record(self, t, q, dq, q_ref, k: int, f_plus_d, rec=None, learner=None) -> None:
         """Per log sample, at controller step ``k``; ``rec``, ``learner``: those of a learner."""
@@ -112,6 +115,25 @@ class RunLog:
     def arrays(self) -> dict[str, np.ndarray]:
         """The logged series by name."""
         return dict(self._data)
+
+
+@numba.njit(cache=True)
+def _fast(k, q, dq, ref, lam, tau, u, has_u, e_log, s_log, tau_log, u_log):  # noqa: D103
+    n = q.size
+    e, s = e_log[k], s_log[k]
+    for i in range(n):
+        e[i] = ref[0, i] - q[i]
+    power = 0.0
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += lam[i, j] * e[j]
+        s[i] = ref[1, i] - dq[i] + acc
+        tau_log[k, i] = tau[i]
+        power += tau[i] * tau[i]
+        if has_u:
+            u_log[k, i] = u[i]
+    return power
 
 
 @dataclass(frozen=True)

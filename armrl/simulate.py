@@ -23,7 +23,7 @@ from armrl.disturbance import make_disturbance
 from armrl.engines import make_plant
 from armrl.errors import ArmrlError
 from armrl.faults import Faults
-from armrl.reference import make_reference
+from armrl.reference import make_reference, reference_into
 from armrl.results import Result, RunLog
 from armrl.scenario import Scenario
 from armrl.summarize import summarize
@@ -158,6 +158,7 @@ def _loop(
     effective = log.u_eff is not None
     clock = time.perf_counter_ns
     q, dq = initial_state(scenario)
+    ref = np.zeros((3, scenario.n))  # (q_ref, q̇_ref, q̈_ref) at the current step
     for k in range(steps):
         t = k * period
         q_meas, dq_meas = (q, dq) if faults is None else faults.measure(q, dq)
@@ -173,18 +174,18 @@ def _loop(
         if faults is not None:
             tau = faults.actuate(t, tau)
         rec = controller.last if learning else None
-        q_ref, dq_ref, ddq_ref = reference(t)
-        e = q_ref - q
-        s = dq_ref - dq + lam @ e
+        reference_into(reference, t, ref)
+        power = log.fast(k, q, dq, ref, lam, tau, None if rec is None else rec.u)
         fd = None
         if effective or k % log.log_every == 0:
-            fd = plant.f_plus_d(t, q, dq, q_ref, dq_ref, ddq_ref, lam)
-        log.fast(k, e, s, tau, None if rec is None else rec.u, fd - tau if effective else None)
+            fd = plant.f_plus_d(t, q, dq, *ref, lam)
+        if effective:
+            log.u_eff[k] = fd - tau
         if k % log.log_every == 0:
-            log.record(t, q, dq, q_ref, k, fd, rec, learner)
+            log.record(t, q, dq, ref[0], k, fd, rec, learner)
             if on_sample is not None:
-                on_sample(t, q, q_ref)
-        health = float(tau @ tau) + (rec.delta if rec is not None else 0.0)
+                on_sample(t, q, ref[0].copy())
+        health = power + (rec.delta if rec is not None else 0.0)
         if not math.isfinite(health):
             return k + 1, "diverged", _diverged(t, "", controller, learning)
         q, dq = plant.advance(t, q, dq, tau, period)

@@ -9,14 +9,14 @@ from armrl.controllers import ActorCritic, LearningGains
 
 def _problem(rng, K=7, N=5, n=2):
     phi = rng.normal(size=(K, N))
-    D = rng.normal(size=(K, N, n))
-    G = np.einsum("kNi,kMi->kNM", D, D)
+    F = rng.normal(size=(K, N, n))  # the factors of G_k = F_k F_kᵀ
     r = rng.uniform(0.1, 1.0, K)
-    return phi, G, r
+    return phi, F, r
 
 
-def _reference_step(ac, dt, phi, G, r, w, w_actor):
+def _reference_step(ac, dt, phi, F, r, w, w_actor):
     """The laws of actor_critic.py written out with dense NumPy."""
+    G = np.einsum("kNi,kMi->kNM", F, F)
     g = ac.gains
     Wc, Wa = ac.Wc.copy(), ac.Wa.copy()
     gamma = np.linalg.inv(ac.gamma_inv)
@@ -37,7 +37,7 @@ def _reference_step(ac, dt, phi, G, r, w, w_actor):
 
 @pytest.mark.parametrize("ka1", [0.0, 0.01, 5.0])
 def test_kernel_matches_the_laws(rng, ka1):
-    phi, G, r = _problem(rng)
+    phi, F, r = _problem(rng)
     N = phi.shape[1]
     gains = LearningGains(
         kc=50.0, nu=1.0, ka1=ka1, ka2=1.0, gamma0=np.diag(rng.uniform(1, 10, N)), phi1=1e-6
@@ -47,8 +47,8 @@ def test_kernel_matches_the_laws(rng, ka1):
     w_actor = w.copy()
     w_actor[0] = 0.0
     for _ in range(3):
-        Wc, Wa, gamma_inv, delta0 = _reference_step(ac, 1e-3, phi, G, r, w, w_actor)
-        got = ac.update(1e-3, phi, G, r, w, w_actor)
+        Wc, Wa, gamma_inv, delta0 = _reference_step(ac, 1e-3, phi, F, r, w, w_actor)
+        got = ac.update(1e-3, phi, F, r, w, w_actor)
         np.testing.assert_allclose(ac.Wc, Wc, rtol=1e-10, atol=1e-12)
         np.testing.assert_allclose(ac.Wa, Wa, rtol=1e-7, atol=1e-9)
         np.testing.assert_allclose(ac.gamma_inv, gamma_inv, rtol=1e-12)
@@ -57,7 +57,8 @@ def test_kernel_matches_the_laws(rng, ka1):
 
 def test_critic_converges_to_the_value_of_a_fixed_policy(rng):
     """With the actor frozen (ka1 = ka2 = 0), Ŵc converges to the weights that make δ = 0."""
-    phi, G, _ = _problem(rng, K=20, N=4)
+    phi, F, _ = _problem(rng, K=20, N=4)
+    G = np.einsum("kNi,kMi->kNM", F, F)
     Wa = rng.uniform(-1, 1, 4)
     sigma = phi - G @ Wa
     target = rng.uniform(-2, 2, 4)  # the value of the policy Wa: δ_k(target) = 0 at every state
@@ -66,7 +67,7 @@ def test_critic_converges_to_the_value_of_a_fixed_policy(rng):
     ac = ActorCritic(gains, np.zeros(4), Wa)
     errors = []
     for _ in range(3000):
-        ac.update(1e-3, phi, G, r, np.full(20, 1 / 20))
+        ac.update(1e-3, phi, F, r, np.full(20, 1 / 20))
         errors.append(np.abs(ac.Wc - target).max())
     assert errors[-1] < 1e-8
     assert errors[-1] < errors[100] < errors[0]
@@ -74,12 +75,12 @@ def test_critic_converges_to_the_value_of_a_fixed_policy(rng):
 
 
 def test_covariance_is_reset_when_its_smallest_eigenvalue_reaches_phi1(rng):
-    phi, G, r = _problem(rng, K=10, N=3)
+    phi, F, r = _problem(rng, K=10, N=3)
     gains = LearningGains(kc=800.0, nu=1.0, ka1=0.0, ka2=1.0, gamma0=np.eye(3), phi1=0.5)
     ac = ActorCritic(gains, np.zeros(3), np.zeros(3))
     smallest = []
     for _ in range(200):
-        ac.update(1e-3, phi, G, r, np.ones(10))
+        ac.update(1e-3, phi, F, r, np.ones(10))
         smallest.append(ac.gamma_eigenvalues()[0])
     assert ac.resets > 0
     assert min(smallest) > 0.5 - 1e-12  # after every step λmin(Γ) > φ1
@@ -88,7 +89,7 @@ def test_covariance_is_reset_when_its_smallest_eigenvalue_reaches_phi1(rng):
 @pytest.mark.parametrize("keep", [0.0, 0.01, 0.5])
 def test_a_reset_keeps_the_stated_fraction_of_the_information(rng, keep):
     """At a reset ``Γ⁻¹ ← κ (Γ⁻¹ + S) + Γ(0)⁻¹``; κ = 0 is the paper's ``Γ ← Γ(0)``."""
-    phi, G, r = _problem(rng, K=10, N=3)
+    phi, F, r = _problem(rng, K=10, N=3)
     gamma0 = np.diag([1.0, 2.0, 4.0])
     gains = LearningGains(
         kc=800.0, nu=1.0, ka1=0.0, ka2=1.0, gamma0=gamma0, phi1=0.1, reset_keep=keep
@@ -96,8 +97,8 @@ def test_a_reset_keeps_the_stated_fraction_of_the_information(rng, keep):
     ac = ActorCritic(gains, np.zeros(3), np.zeros(3))
     w = np.ones(10)
     for _ in range(1000):
-        grown = _reference_step(ac, 1e-3, phi, G, r, w, w)[2]  # Γ⁻¹ + S of this step
-        ac.update(1e-3, phi, G, r, w)
+        grown = _reference_step(ac, 1e-3, phi, F, r, w, w)[2]  # Γ⁻¹ + S of this step
+        ac.update(1e-3, phi, F, r, w)
         if ac.resets:
             break
     assert ac.resets == 1

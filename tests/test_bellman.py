@@ -43,7 +43,9 @@ def test_weights_31_solve_the_hjb_at_random_states(rng):
     assert np.abs(delta).max() < 1e-9
     # the same through the compiled kernel the controller uses
     rows = np.arange(terms.r.size)
-    _, delta_k, _ = bellman_errors(terms.phi, terms.G, terms.r, EXACT_31, EXACT_31, rows)
+    _, delta_k, _ = bellman_errors(
+        terms.phi, terms.F.transpose(0, 2, 1).copy(), terms.r, EXACT_31, EXACT_31, rows
+    )
     np.testing.assert_allclose(delta_k, delta, atol=1e-12)
 
 

@@ -119,3 +119,9 @@ def check_basis(basis) -> None:
         count = -1
     if count != size:
         raise ArmrlError(f"basis: names must label each of the {size} functions, got {names!r}")
+
+
+#: How the compiled controller step evaluates a basis (``basis.compiled``): a basis without that
+#: attribute is evaluated in Python (``EXTERNAL``); the paper's basis (30) and the bases of
+#: products of pairs of ``x = [e, s]`` (:mod:`armrl.basis.pairs`) run inside the step.
+EXTERNAL, PAPER, PAIRS = 0, 1, 2

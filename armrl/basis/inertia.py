@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from armrl.basis.base import Point
+from armrl.basis.base import PAIRS, Point
 from armrl.kinds import NoParameters
 
 
@@ -39,6 +39,9 @@ class InertiaBasis(NoParameters):
             self._sj = np.array([j for _, j in pairs], dtype=int)
         self._me, self._ms = self._ei.size, self._si.size
         self.size = self._me + self._ms
+        pairs = [np.concatenate([self._ei, n + self._si]), np.concatenate([self._ej, n + self._sj])]
+        # pair_terms with the s-s pairs weighted by M_ij, in the controller's step
+        self.compiled = (PAIRS, np.array(pairs, dtype=np.int64), True)
         self.names = tuple(
             f"e{i + 1} e{j + 1}" for i, j in zip(self._ei, self._ej, strict=True)
         ) + tuple(

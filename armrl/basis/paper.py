@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
-from armrl.basis.base import Point
+from armrl.basis.base import PAPER, Point
 
 
 class PaperBasis:
@@ -15,6 +16,7 @@ class PaperBasis:
 
     kind = "paper"
     size = 8
+    compiled = (PAPER, np.zeros((2, 0), dtype=np.int64), False)  # paper_terms, in the step
     names = ("e1^2", "e1 e2", "e2^2", "s1^2", "s1^2 cos q2", "s1 s2", "s1 s2 cos q2", "s2^2")
 
     @classmethod
@@ -77,3 +79,27 @@ class PaperBasis:
                 2 * s2 * ds2,
             ]
         )
+
+
+@numba.njit(cache=True)
+def paper_terms(e, s, q, dq, de, ds, g, rate):  # noqa: D417
+    """:meth:`PaperBasis.grad_s` into ``g`` ``(8, 2)`` and :meth:`PaperBasis.rate` into ``rate``."""
+    e1, e2, s1, s2 = e[0], e[1], s[0], s[1]
+    de1, de2, ds1, ds2 = de[0], de[1], ds[0], ds[1]
+    c = np.cos(q[1])
+    dc = -np.sin(q[1]) * dq[1]
+    g[:, :] = 0.0
+    g[3, 0] = 2 * s1
+    g[4, 0] = 2 * s1 * c
+    g[5, 0], g[5, 1] = s2, s1
+    g[6, 0], g[6, 1] = s2 * c, s1 * c
+    g[7, 1] = 2 * s2
+    cross = ds1 * s2 + s1 * ds2
+    rate[0] = 2 * e1 * de1
+    rate[1] = de1 * e2 + e1 * de2
+    rate[2] = 2 * e2 * de2
+    rate[3] = 2 * s1 * ds1
+    rate[4] = 2 * s1 * ds1 * c + s1 * s1 * dc
+    rate[5] = cross
+    rate[6] = cross * c + s1 * s2 * dc
+    rate[7] = 2 * s2 * ds2

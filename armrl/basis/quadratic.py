@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from armrl.basis.base import Point
+from armrl.basis.base import PAIRS, Point
 from armrl.kinds import NoParameters
 
 
@@ -26,6 +26,8 @@ class QuadraticBasis(NoParameters):
         self.n = n
         self._a, self._b = np.triu_indices(2 * n)
         self.size = self._a.size
+        # pair_terms, in the controller's step
+        self.compiled = (PAIRS, np.array([self._a, self._b], dtype=np.int64), False)
         labels = [f"e{i + 1}" for i in range(n)] + [f"s{i + 1}" for i in range(n)]
         self.names = tuple(
             f"{labels[a]}^2" if a == b else f"{labels[a]} {labels[b]}"

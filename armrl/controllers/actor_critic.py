@@ -60,6 +60,10 @@ class ActorCritic:
     """Critic and actor weights, the gain matrix ``Γ``, and their update.
 
     ``Γ`` is kept as ``Γ⁻¹`` and its Cholesky factor: the laws need ``σᵀ Γ σ`` and ``Γ v`` only.
+    The state is in arrays the compiled controller step shares: ``weights`` ``(3, N)``
+    (``Ŵc``, ``Ŵa``, the scale ``d``; :attr:`Wc` and :attr:`Wa` are views of it), ``gammas``
+    ``(3, N, N)`` (``Γ⁻¹``, its factor, ``Γ(0)⁻¹``), ``law`` (the gains of
+    :func:`~armrl.controllers.learning_kernel.learn_step`) and ``stats`` (resets, last error).
     """
 
     def __init__(
@@ -75,18 +79,52 @@ class ActorCritic:
         that of its weights ``W / d``: ``d = 1 / rms(ψ)`` puts every function on one scale.
         """
         self.gains = gains
-        self.Wc = np.array(Wc0, float)
-        self.Wa = np.array(Wa0, float)
-        self.scale = np.ones(self.Wc.size) if scale is None else np.asarray(scale, float)
-        self._gamma0_inv = np.linalg.inv(gains.gamma0)
-        self.resets = 0
-        self.worst_relative_error = np.inf  # of the last step's extrapolation states
+        N = np.asarray(Wc0).size  # noqa: N806
+        d = np.ones(N) if scale is None else np.asarray(scale, float)
+        self.weights = np.array([np.asarray(Wc0, float), np.asarray(Wa0, float), d])
+        self.gammas = np.zeros((3, N, N))
+        self.gammas[2] = np.linalg.inv(gains.gamma0)
+        g = gains
+        self.law = np.array(
+            [g.kc, g.nu, g.ka1, g.ka2, 1.0 / g.phi1, g.projection_margin, g.reset_keep]
+        )
+        self.stats = np.array([0.0, np.inf])  # covariance resets; the last step's worst error
         self.reset_covariance()
+
+    @property
+    def resets(self) -> int:
+        """How many times ``Γ`` was reset."""
+        return int(self.stats[0])
+
+    @property
+    def worst_relative_error(self) -> float:
+        """The largest ``|δ| / (r + ½ ûᵀ R û)`` among the last step's extrapolation states."""
+        return float(self.stats[1])
+
+    @property
+    def Wc(self) -> np.ndarray:  # noqa: N802
+        """Critic weights ``(N,)`` (a view: they change as the learner steps)."""
+        return self.weights[0]
+
+    @property
+    def Wa(self) -> np.ndarray:  # noqa: N802
+        """Actor weights ``(N,)`` (a view)."""
+        return self.weights[1]
+
+    @property
+    def scale(self) -> np.ndarray:
+        """``d`` ``(N,)``: the laws learn ``W / d``."""
+        return self.weights[2]
+
+    @property
+    def gamma_inv(self) -> np.ndarray:
+        """``Γ⁻¹`` ``(N, N)`` (a view)."""
+        return self.gammas[0]
 
     def reset_covariance(self) -> None:
         """``Γ ← Γ(0)``."""
-        self.gamma_inv = self._gamma0_inv.copy()
-        self._chol = np.ascontiguousarray(np.linalg.cholesky(self.gamma_inv))
+        self.gammas[0] = self.gammas[2]
+        self.gammas[1] = np.linalg.cholesky(self.gammas[0])
 
     @property
     def gamma(self) -> np.ndarray:
@@ -97,7 +135,7 @@ class ActorCritic:
         self,
         dt: float,
         phi: np.ndarray,
-        G: np.ndarray,  # noqa: N803
+        F: np.ndarray,  # noqa: N803
         r: np.ndarray,
         weights: np.ndarray,
         actor_weights: np.ndarray | None = None,
@@ -110,7 +148,7 @@ class ActorCritic:
         Args:
             dt: step [s].
             phi: ``Φ`` ``(K, N)`` (:class:`~armrl.controllers.bellman.BellmanTerms`).
-            G: ``G`` ``(K, N, N)``.
+            F: ``F`` ``(K, N, n)``, the factors of ``G_k = F_k F_kᵀ``.
             r: ``r`` ``(K,)``.
             weights: ``w_k`` of the critic law, ``(K,)``.
             actor_weights: ``w_k`` of the actor's gradient term ``(K,)``; None uses ``weights``.
@@ -123,32 +161,22 @@ class ActorCritic:
         Returns:
             The Bellman error at the first state of ``rows``, before the step.
         """
-        g = self.gains
-        delta0, reset, self.worst_relative_error = learn_step(
-            phi,
-            G,
-            r,
-            weights,
-            weights if actor_weights is None else actor_weights,
-            self.Wc,
-            self.Wa,
-            self.gamma_inv,
-            self._chol,
-            self._gamma0_inv,
-            dt,
-            g.kc,
-            g.nu,
-            g.ka1,
-            g.ka2,
-            1.0 / g.phi1,
-            self.scale,
+        delta0, reset, worst = learn_step(
+            np.ascontiguousarray(phi, float),
+            np.ascontiguousarray(np.transpose(F, (0, 2, 1)), float),
+            np.asarray(r, float),
+            np.asarray(weights, float),
+            np.asarray(weights if actor_weights is None else actor_weights, float),
             np.arange(len(r)) if rows is None else rows,
             np.zeros_like(phi) if pa is None else pa,
             np.zeros(len(r)) if pb is None else pb,
-            g.projection_margin,
-            g.reset_keep,
+            self.weights,
+            self.gammas,
+            self.law,
+            dt,
         )
-        self.resets += int(reset)
+        self.stats[0] += float(reset)
+        self.stats[1] = worst
         return float(delta0)
 
     def gamma_eigenvalues(self) -> np.ndarray:

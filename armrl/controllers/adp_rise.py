@@ -6,23 +6,24 @@ joint state and its own reference, never the plant's true model or disturbance.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
+import pinocchio as pin
 
-from armrl.basis.base import Basis, Point, check_basis
+from armrl.basis.base import EXTERNAL, Basis, Point, check_basis
+from armrl.controllers import step_kernel as sk
 from armrl.controllers.actor_critic import ActorCritic
 from armrl.controllers.bellman import BellmanTerms
-from armrl.controllers.learning_kernel import bellman_errors, measured_row
 from armrl.controllers.probe import Probe
 from armrl.controllers.rise import Rise
-from armrl.reference import Reference, anchor_at_start
+from armrl.reference import Reference, anchor_at_start, reference_into
 from armrl.robot import Robot
 
 
-@dataclass(slots=True)
 class StepRecord:
     """What the last call of :meth:`AdpRiseController.step` computed (for logging).
+
+    The arrays are views of the controller's buffers: they hold the last step's values until the
+    next step (copy them to keep them).
 
     Attributes:
         e, s: tracking error [rad] and sliding variable [rad/s], ``(n,)``.
@@ -35,14 +36,18 @@ class StepRecord:
         delta: Bellman error at the measured state.
     """
 
-    e: np.ndarray
-    s: np.ndarray
-    q_ref: np.ndarray
-    eps_hat: np.ndarray
-    u_actor: np.ndarray
-    u: np.ndarray
-    tau: np.ndarray
-    delta: float
+    __slots__ = ("e", "s", "q_ref", "eps_hat", "u_actor", "u", "tau", "_scalars")
+
+    def __init__(self, joint: np.ndarray, scalars: np.ndarray):
+        self.e, self.s, self.q_ref = joint[sk.E], joint[sk.S], joint[sk.Q_REF]
+        self.eps_hat, self.u_actor = joint[sk.EPS_HAT], joint[sk.U_ACTOR]
+        self.u, self.tau = joint[sk.U], joint[sk.TAU]
+        self._scalars = scalars
+
+    @property
+    def delta(self) -> float:
+        """Bellman error at the measured state."""
+        return float(self._scalars[sk.DELTA])
 
 
 class AdpRiseController:
@@ -72,8 +77,8 @@ class AdpRiseController:
         feedforward: ``f̂(q_ref, q̇_ref, q̈_ref) -> (n,)`` [N m] added to the torque
             (:class:`~armrl.controllers.feedforward.ModelFeedforward`), or None (the paper's
             ``τ = ε̂ - u``).
-        gain_schedule: ``M -> Ks + I`` ``(n, n)`` for RISE at each step
-            (:meth:`armrl.gains.GainDesign.k`), or None for constant gains.
+        gain_schedule: ``c`` [1/s] of RISE's scheduled gain ``Ks + I = c M(q)`` at each step
+            (:class:`armrl.gains.GainDesign`: ``schedule / period``), or None for constant gains.
         setup: what built it (:class:`armrl.build.Setup`: drawn and starting weights, the warm
             start), reported in the summary; None for a controller built by hand.
         torque_limit: ``(n,)`` [N m]; where given, the torque is clipped to it and RISE's
@@ -128,45 +133,82 @@ class AdpRiseController:
         self.actor = actor
         self.trust_region = trust_region
         self.torque_limit = torque_limit
-        self.clipped_steps = 0  # steps whose torque the limit clipped
-        self._half = np.array(trust_region if trust_region is not None else (np.inf, np.inf))
-        self.last: StepRecord | None = None
-        N = basis.size  # noqa: N806
+        self.deploy_tolerance = deploy_tolerance
+        self._model, self._data = robot.model, robot.model.createData()
+        n, N = robot.nv, basis.size  # noqa: N806
         k = 0 if extrapolation is None else extrapolation.r.size
         b = max(1, min(batch, k))
         windows = max(1, k // np.gcd(k, b)) if k else 1
         # Row 0 is the measured state; window m adds rows 1 + (m b + j) mod k, j < b.
         self._windows = np.array(
-            [[0] + [1 + (m * b + j) % k for j in range(b if k else 0)] for m in range(windows)]
+            [[0] + [1 + (m * b + j) % k for j in range(b if k else 0)] for m in range(windows)],
+            dtype=np.int64,
         )
-        self._step = 0
-        self.deploy_tolerance = deploy_tolerance
-        self._turn = np.full(self._windows.shape[0], np.inf)  # worst error of each batch
-        # [s] when the actor's input was first applied (None: not yet, or never)
-        self.deployed_at: float | None = 0.0 if deploy_tolerance is None and actor else None
+        self._turn = np.full(windows, np.inf)  # worst error of each window when last used
+
+        # The buffers of the compiled step (armrl.controllers.step_kernel names their rows).
+        self._joint = np.zeros((sk.JOINT_ROWS, n))
+        self._joint[sk.LIMIT] = np.inf if torque_limit is None else torque_limit
+        self._mats = np.zeros((2, n, n))
+        self._mats[sk.LAMBDA1] = lambda1
+        self._mats[sk.R_FACTOR] = np.linalg.cholesky(self.R_inv)
+        self._Q = np.ascontiguousarray(Q, float)
+        freqs = np.zeros(0) if probe is None else probe.frequencies
+        phases = np.zeros((n, 0)) if probe is None else probe.phases
+        self._probe = np.vstack([freqs[None, :], phases])
+        code, pairs, weighted = getattr(basis, "compiled", (EXTERNAL, None, False))
+        self._pairs = np.zeros((2, 0), np.int64) if pairs is None else pairs
+        self._external = code == EXTERNAL
+        half = trust_region if trust_region is not None else (np.inf, np.inf)
+        sc = np.zeros(sk.SCALARS)
+        sc[sk.PERIOD], sc[sk.HALF_E], sc[sk.HALF_S] = period, half[0], half[1]
+        sc[sk.DEPLOY_TOLERANCE] = np.inf if deploy_tolerance is None else deploy_tolerance
+        sc[sk.ACTOR], sc[sk.LEARN] = float(actor), float(learn)
+        sc[sk.SCHEDULE] = 0.0 if gain_schedule is None else gain_schedule
+        sc[sk.USE_FEEDFORWARD] = feedforward is not None
+        sc[sk.USE_LIMIT] = torque_limit is not None
+        on = probe is not None and probe.config.amplitude != 0.0
+        sc[sk.PROBE_AMPLITUDE] = probe.config.amplitude if on else 0.0
+        sc[sk.PROBE_UNTIL] = probe.config.until if on else -np.inf
+        sc[sk.BASIS], sc[sk.WEIGHTED] = code, weighted
+        # [s] when the actor's input was first applied (NaN: not yet, or never)
+        sc[sk.DEPLOYED_AT] = 0.0 if deploy_tolerance is None and actor else np.nan
+        self._scalars = sc
+        self._g = np.zeros((N, n))
+        self._rate = np.zeros(N)
         # Row 0 holds the measured state, rows 1.. the fixed extrapolation states.
         self._phi = np.zeros((k + 1, N))
-        self._G = np.zeros((k + 1, N, N))
+        self._Ft = np.zeros((k + 1, n, N))  # the factors of G, transposed
         self._pa = np.zeros((k + 1, N))
-        self._pb = np.zeros(k + 1)
-        self._r = np.zeros(k + 1)
-        self._w = np.ones(k + 1)
-        self._w_actor = None
+        self._per_state = np.zeros((4, k + 1))
+        self._per_state[sk.W_CRITIC] = 1.0
+        self._per_state[sk.W_ACTOR] = 1.0
         if extrapolation is not None:
-            self._pa[1:], self._pb[1:] = extrapolation.pa, extrapolation.pb
-            self._phi[1:], self._G[1:], self._r[1:] = (
-                extrapolation.phi,
-                extrapolation.G,
-                extrapolation.r,
-            )
-            self._w[1:] = learner.gains.extrapolation_weight / b
-            self._w_actor = self._w.copy()
-            self._w_actor[0] = 0.0
+            self._phi[1:], self._pa[1:] = extrapolation.phi, extrapolation.pa
+            self._Ft[1:] = extrapolation.F.transpose(0, 2, 1)
+            self._per_state[sk.R_COST, 1:] = extrapolation.r
+            self._per_state[sk.PB, 1:] = extrapolation.pb
+            self._per_state[sk.W_CRITIC, 1:] = learner.gains.extrapolation_weight / b
+            self._per_state[sk.W_ACTOR] = self._per_state[sk.W_CRITIC]
+            self._per_state[sk.W_ACTOR, 0] = 0.0
+        self.last: StepRecord | None = None
+        self._record = StepRecord(self._joint, self._scalars)
 
     @property
     def batch_size(self) -> int:
         """How many extrapolation states each step uses (0 without extrapolation)."""
         return self._windows.shape[1] - 1
+
+    @property
+    def clipped_steps(self) -> int:
+        """Steps whose torque the limit clipped."""
+        return int(self._scalars[sk.CLIPPED])
+
+    @property
+    def deployed_at(self) -> float | None:
+        """[s] when the actor's input was first applied; None: not yet, or never."""
+        t = float(self._scalars[sk.DEPLOYED_AT])
+        return None if np.isnan(t) else t
 
     def nonfinite(self) -> str | None:
         """What in the controller is not finite (weights, ``Γ``, RISE, torque), or None.
@@ -191,78 +233,33 @@ class AdpRiseController:
 
     def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Torque ``τ`` ``(n,)`` [N m] for the measured ``q``, ``q̇`` at time ``t`` [s]."""
-        anchor_at_start(self.reference, t, q, dq)
-        q_ref, dq_ref, ddq_ref = self.reference(t)
+        joint = self._joint
+        reference = self.reference
+        if not getattr(reference, "anchored", True):
+            anchor_at_start(reference, t, q, dq)
+        reference_into(reference, t, joint)  # rows Q_REF, DQ_REF, DDQ_REF
+        M = pin.crba(self._model, self._data, q)  # noqa: N806
+        C = pin.computeCoriolisMatrix(self._model, self._data, q, dq)  # noqa: N806
+        if self.feedforward is not None:
+            joint[sk.FEEDFORWARD] = self.feedforward(*joint[: sk.FEEDFORWARD])
+        if self._external:
+            self._basis_in_python(q, dq, M, C)
+        lc = self.learner
+        sk.control_step(
+            t, q, dq, M, C, joint, self._mats, self._Q, self._probe, self._scalars,
+            self.rise.coeffs, self.rise.state, self._g, self._rate, self._pairs, self._phi,
+            self._Ft, self._pa, self._per_state, self._windows, self._turn, lc.weights,
+            lc.gammas, lc.law, lc.stats,
+        )  # fmt: skip
+        self.last = self._record
+        return joint[sk.TAU].copy()
+
+    def _basis_in_python(self, q, dq, M, C) -> None:  # noqa: N803
+        """``∂ψ/∂s`` and ``dψ/dt`` at the measured state of a basis the step cannot compile."""
+        q_ref, dq_ref, ddq_ref = self._joint[: sk.FEEDFORWARD]
         e = q_ref - q
         lam_e = self.lambda1 @ e
         s = dq_ref - dq + lam_e
-
-        robot = self.robot
-        M = robot.mass_matrix(q)  # noqa: N806
-        C = robot.coriolis_matrix(q, dq)  # noqa: N806
-        M_inv = robot.mass_matrix_inverse(q)  # noqa: N806
-        k1 = None if self.gain_schedule is None else self.gain_schedule(M)
-        eps_hat = self.rise.estimate(s, self.period, k1)
-        p = Point(e, s, q_ref, dq_ref, ddq_ref, q, dq, M, C)
-        lc = self.learner
-        phi_drift = self.basis.rate(p, s - lam_e, -M_inv @ (C @ s))
-        u_actor = measured_row(
-            self.basis.grad_s(p),
-            phi_drift,
-            M_inv,
-            self.R_inv,
-            e,
-            s,
-            self.Q,
-            lc.Wa,
-            self._phi,
-            self._G,
-            self._r,
-            self._w,
-            1.0,
-            self._half,
-            self._pa,
-            self._pb,
-        )
-        if not self.actor:
-            u_actor[:] = 0.0
-        window = self._step % self._windows.shape[0]
-        rows = self._windows[window]
-        self._step += 1
-        if self.learn:
-            delta0 = lc.update(
-                self.period,
-                self._phi,
-                self._G,
-                self._r,
-                self._w,
-                self._w_actor,
-                rows,
-                self._pa,
-                self._pb,
-            )
-            self._turn[window] = lc.worst_relative_error
-        else:  # frozen weights: the same errors, without the step
-            _, delta, rest = bellman_errors(self._phi, self._G, self._r, lc.Wc, lc.Wa, rows)
-            delta0 = float(delta[0])
-            self._turn[window] = np.max(
-                np.abs(delta[1:]) / np.maximum(rest[1:], 1e-300), initial=0.0
-            )
-        if self.deploy_tolerance is not None and self.actor:
-            if self._turn.max() > self.deploy_tolerance:
-                u_actor[:] = 0.0
-            elif self.deployed_at is None:
-                self.deployed_at = t
-        u = u_actor + self.probe(t) if self.probe is not None else u_actor
-        if self.feedforward is not None:  # the estimate of f + d is then f̂ + ε̂
-            eps_hat = eps_hat + self.feedforward(q_ref, dq_ref, ddq_ref)
-        tau = eps_hat - u
-        if self.torque_limit is not None:
-            clipped = np.clip(tau, -self.torque_limit, self.torque_limit)
-            saturated = clipped != tau
-            if saturated.any():
-                self.rise.hold(saturated)
-                self.clipped_steps += 1
-                tau = clipped
-        self.last = StepRecord(e, s, q_ref, eps_hat, u_actor, u, tau, delta0)
-        return tau
+        p = Point(e, s, q_ref.copy(), dq_ref.copy(), ddq_ref.copy(), q, dq, M, C)
+        self._g[:] = self.basis.grad_s(p)
+        self._rate[:] = self.basis.rate(p, s - lam_e, -np.linalg.solve(M, C @ s))

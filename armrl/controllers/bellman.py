@@ -8,7 +8,9 @@ At a state ``X`` with the controller's model, the nominal system (11) is ``Ẋ =
     û = -R⁻¹ Dᵀ Ŵa,   σ = Φ + D û = Φ - G Ŵa,   δ = Ŵcᵀ σ + r + ½ Ŵaᵀ G Ŵa.
 
 ``Φ``, ``G``, ``r`` depend on the state only, so for a fixed set of extrapolation states they are
-computed once (:class:`BellmanTerms`), and every step costs a few tensor contractions.
+computed once (:class:`BellmanTerms`), and every step costs a few tensor contractions. ``G`` has
+rank ``n``: it is kept as its factor ``F = D Rf`` ``(N, n)``, ``G = F Fᵀ`` with ``R⁻¹ = Rf Rfᵀ``,
+which for a basis of ``N ≫ n`` functions is ``n / N`` of the memory and of the work.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ class BellmanTerms:
     Attributes:
         phi: ``Φ = ∇ψ A``, ``(K, N)``.
         D: ``∂ψ/∂s M⁻¹``, ``(K, N, n)``.
-        G: ``D R⁻¹ Dᵀ``, ``(K, N, N)``.
+        F: ``D Rf``, ``(K, N, n)``: ``G = D R⁻¹ Dᵀ = F Fᵀ``.
         r: ``½ xᵀ Q x``, ``(K,)``.
         x: ``[e, s]`` of each state, ``(K, 2n)``.
         values: ``ψ`` at each state, ``(K, N)``.
@@ -37,12 +39,17 @@ class BellmanTerms:
 
     phi: np.ndarray
     D: np.ndarray
-    G: np.ndarray
+    F: np.ndarray
     r: np.ndarray
     x: np.ndarray
     values: np.ndarray
     pa: np.ndarray | None = None
     pb: np.ndarray | None = None
+
+    @property
+    def G(self) -> np.ndarray:  # noqa: N802
+        """``G = F Fᵀ`` ``(K, N, N)``, dense (for inspection; the laws use ``F``)."""
+        return np.einsum("kNi,kMi->kNM", self.F, self.F)
 
     def policy(self, Wa: np.ndarray, R_inv: np.ndarray) -> np.ndarray:  # noqa: N803
         """``û = -R⁻¹ Dᵀ Ŵa`` at each state, ``(K, n)``."""
@@ -61,21 +68,26 @@ class BellmanTerms:
             return self.errors(w, w)[1]
 
         def jacobian(w):
-            return self.phi - np.einsum("kNM,M->kN", self.G, w)
+            return self.phi - self._g_times(w)
 
         fit = least_squares(residual, start, jac=jacobian, xtol=1e-15, ftol=1e-15, gtol=1e-15)
         return fit.x
 
     def running(self, Wa: np.ndarray) -> np.ndarray:  # noqa: N803
         """The running cost ``r + ½ ûᵀ R û`` of the actor's policy at each state, ``(K,)``."""
-        return self.r + 0.5 * np.einsum("kNM,N,M->k", self.G, Wa, Wa)
+        FWa = np.einsum("kNi,N->ki", self.F, Wa)  # noqa: N806
+        return self.r + 0.5 * np.einsum("ki,ki->k", FWa, FWa)
 
     def errors(self, Wc: np.ndarray, Wa: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # noqa: N803
         """Return ``(σ (K, N), δ (K,))`` for critic weights ``Wc`` and actor weights ``Wa``."""
-        GWa = self.G @ Wa  # noqa: N806
-        sigma = self.phi - GWa
-        delta = sigma @ Wc + self.r + 0.5 * (GWa @ Wa)
+        FWa = np.einsum("kNi,N->ki", self.F, Wa)  # noqa: N806
+        sigma = self.phi - np.einsum("kNi,ki->kN", self.F, FWa)
+        delta = sigma @ Wc + self.r + 0.5 * np.einsum("ki,ki->k", FWa, FWa)
         return sigma, delta
+
+    def _g_times(self, W: np.ndarray) -> np.ndarray:  # noqa: N803
+        """``G_k W`` at each state, ``(K, N)``."""
+        return np.einsum("kNi,ki->kN", self.F, np.einsum("kNi,N->ki", self.F, W))
 
 
 def bellman_terms(
@@ -98,14 +110,14 @@ def bellman_terms(
         x.append(xi)
         values.append(basis.values(p))
     D = np.array(D)  # noqa: N806
-    G = np.einsum("kNi,ij,kMj->kNM", D, R_inv, D)  # noqa: N806
+    F = D @ np.linalg.cholesky(R_inv)  # noqa: N806
     s = np.array([p.s for p in points])
     pa = np.einsum("kNi,ij,kj->kN", D, R_inv, s)
     pb = np.einsum("ki,ij,kj->k", s, R_inv, s)
     return BellmanTerms(
         phi=np.array(phi),
         D=D,
-        G=G,
+        F=F,
         r=np.array(r),
         x=np.array(x),
         values=np.array(values),

@@ -21,9 +21,12 @@ class ModelFeedforward:
     def __init__(self, robot: Robot):
         self.robot = robot
         self._data = robot.model.createData()
+        self._friction = bool(np.any(robot.damping) or np.any(robot.friction_coulomb))
 
     def __call__(self, q_ref: np.ndarray, dq_ref: np.ndarray, ddq_ref: np.ndarray) -> np.ndarray:
         """The torque the reference needs by the model, ``(n,)`` [N m]."""
         rb = self.robot
         tau = pin.rnea(rb.model, self._data, q_ref, dq_ref, ddq_ref)
+        if not self._friction:
+            return tau
         return tau + rb.damping * dq_ref + rb.friction_coulomb * np.sign(dq_ref)

@@ -1,15 +1,23 @@
 """The compiled inner loop of the actor–critic update (one call per controller step).
 
-At ``K`` states with Bellman terms ``Φ`` ``(K, N)``, ``G`` ``(K, N, N)``, ``r`` ``(K,)`` it forms
-``σ_k = Φ_k - G_k Ŵa`` and ``δ_k = Ŵcᵀ σ_k + r_k + ½ Ŵaᵀ G_k Ŵa``, then takes the step described
-in :mod:`armrl.controllers.actor_critic`. Compiled with Numba (cached on disk after the first run):
-a 1 kHz loop leaves no room for the Python overhead of a few dozen small NumPy calls.
+At ``K`` states with Bellman terms ``Φ`` ``(K, N)``, ``F`` ``(K, N, n)`` (``G_k = F_k F_kᵀ``, a
+matrix of rank ``n`` kept as its factor: ``n / N`` of the memory and of the work) and ``r``
+``(K,)`` it forms ``σ_k = Φ_k - F_k (F_kᵀ Ŵa)`` and ``δ_k = Ŵcᵀ σ_k + r_k + ½ |F_kᵀ Ŵa|²``, then
+takes the step described in :mod:`armrl.controllers.actor_critic`. Compiled with Numba (cached
+on disk after the first run): a 1 kHz loop leaves no room for the Python overhead of a few dozen
+small NumPy calls. The loops are ordered so that the innermost one runs along contiguous memory
+without a reduction, which the compiler vectorises; the factorisation of ``Γ⁻¹`` is LAPACK's.
 """
 
 from __future__ import annotations
 
 import numba
 import numpy as np
+
+#: Floating-point freedoms of the compiled loops: sums may be reordered (so that they
+#: vectorise) and multiply-adds fused; NaN and infinity keep their meaning (a diverging run is
+#: detected by them).
+FAST = {"reassoc", "contract", "nsz", "arcp"}
 
 
 @numba.njit(cache=True)
@@ -49,182 +57,207 @@ def _matvec(A, v):  # noqa: N803
 
 
 @numba.njit(cache=True)
-def _matmul(A, B):  # noqa: N803
-    """``A B`` for any memory layout of ``A`` and ``B``."""
-    out = np.zeros((A.shape[0], B.shape[1]))
-    for i in range(A.shape[0]):
-        for k in range(A.shape[1]):
-            a = A[i, k]
-            for j in range(B.shape[1]):
-                out[i, j] += a * B[k, j]
-    return out
-
-
-@numba.njit(cache=True)
-def _cholesky(A, L):  # noqa: N803
-    """Lower Cholesky factor of ``A`` into ``L``; False if ``A`` is not positive definite."""
-    n = A.shape[0]
-    for j in range(n):
-        acc = A[j, j]
-        for k in range(j):
-            acc -= L[j, k] * L[j, k]
-        if acc <= 0.0:
+def _factor(gamma_inv, chol):  # noqa: N803
+    """Lower Cholesky factor of ``gamma_inv`` into ``chol``; False if not positive definite."""
+    for i in range(gamma_inv.shape[0]):
+        if not gamma_inv[i, i] > 0.0:
             return False
-        L[j, j] = np.sqrt(acc)
-        for i in range(j + 1, n):
-            acc = A[i, j]
-            for k in range(j):
-                acc -= L[i, k] * L[j, k]
-            L[i, j] = acc / L[j, j]
-        for i in range(j):
-            L[i, j] = 0.0
+    try:
+        chol[:, :] = np.linalg.cholesky(gamma_inv)
+    except Exception:  # noqa: BLE001  (numba raises a plain error for "not positive definite")
+        return False
     return True
 
 
-@numba.njit(cache=True)
-def bellman_errors(phi, G, r, Wc, Wa, rows):  # noqa: N803
+@numba.njit(cache=True, fastmath=FAST)
+def _actor_times(Ft, rows, coef, d, v):  # noqa: N803
+    """``A v`` for ``A = Σ_k coef_k (d ⊙ F_k)(d ⊙ F_k)ᵀ``, from the factors, ``(N,)``."""
+    N, n = v.size, Ft.shape[1]  # noqa: N806
+    out = np.zeros(N)
+    for k in range(rows.size):
+        if coef[k] == 0.0:
+            continue
+        for a in range(n):
+            f = Ft[rows[k], a]
+            acc = 0.0
+            for i in range(N):
+                acc += d[i] * f[i] * v[i]
+            acc *= coef[k]
+            for i in range(N):
+                out[i] += acc * d[i] * f[i]
+    return out
+
+
+@numba.njit(cache=True, fastmath=FAST)
+def bellman_errors(phi, Ft, r, Wc, Wa, rows):  # noqa: N803
     """``(σ (K, N), δ (K,), r + ½ Ŵaᵀ G Ŵa (K,))`` at the current weights.
 
-    For the ``K`` states ``rows`` of the arrays.
+    For the ``K`` states ``rows`` of the arrays; ``Ft`` ``(·, n, N)`` holds the factors
+    transposed: ``G_k = Ft_kᵀ Ft_k``.
     """
-    K, N = rows.size, phi.shape[1]  # noqa: N806
+    K, N, n = rows.size, phi.shape[1], Ft.shape[1]  # noqa: N806
     sigma = np.empty((K, N))
     delta = np.empty(K)
     rest = np.empty(K)
     for kk in range(K):
         k = rows[kk]
+        sig = sigma[kk]
+        sig[:] = phi[k]
         quad = 0.0
+        for a in range(n):
+            f = Ft[k, a]
+            fw = 0.0  # (Ft_k Ŵa)_a
+            for i in range(N):
+                fw += f[i] * Wa[i]
+            quad += fw * fw
+            for i in range(N):
+                sig[i] -= f[i] * fw
         lin = 0.0
         for i in range(N):
-            gw = 0.0
-            for j in range(N):
-                gw += G[k, i, j] * Wa[j]
-            sigma[kk, i] = phi[k, i] - gw
-            quad += gw * Wa[i]
-            lin += sigma[kk, i] * Wc[i]
+            lin += sig[i] * Wc[i]
         rest[kk] = r[k] + 0.5 * quad
         delta[kk] = lin + rest[kk]
     return sigma, delta, rest
 
 
-@numba.njit(cache=True)
-def learn_step(
-    phi,
-    G,
-    r,
-    w,
-    w_actor,
-    Wc,
-    Wa,
-    gamma_inv,
-    chol,
-    gamma0_inv,  # noqa: N803
-    dt,
-    kc,
-    nu,
-    ka1,
-    ka2,
-    reset_bound,
-    d,
-    rows,
-    pa,
-    pb,
-    margin,
-    keep,
-):
-    """One step of the critic and actor laws; updates ``Wc``, ``Wa``, ``gamma_inv`` and ``chol``.
+@numba.njit(cache=True, fastmath=FAST)
+def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, weights, gammas, gains, dt):  # noqa: N803
+    """One step of the critic and actor laws; updates the weights and ``Γ⁻¹`` in place.
+
+    Args:
+        phi: ``Φ`` of the states, ``(·, N)``.
+        Ft: the factors of their ``G``, transposed, ``(·, n, N)``: ``G_k = Ft_kᵀ Ft_k``.
+        r: their running costs ``(·,)``.
+        w: weight of each state in the critic law ``(·,)``.
+        w_actor: weight of each state in the actor's gradient term ``(·,)``.
+        rows: the states ``(K,)`` that take part in this step; the first one's error is returned.
+        pa: ``D R⁻¹ s`` of the states ``(·, N)`` (projection).
+        pb: ``sᵀ R⁻¹ s`` of the states ``(·,)`` (projection).
+        weights: ``(3, N)``: rows ``Ŵc``, ``Ŵa`` and the scale ``d``.
+        gammas: ``(3, N, N)``: ``Γ⁻¹``, its lower Cholesky factor, and ``Γ(0)⁻¹``.
+        gains: ``(kc, ν, ka1, ka2, 1/φ1, margin, keep)``.
+        dt: the step [s].
 
     The laws run in the coordinates ``w = W / d`` of the basis ``d ⊙ ψ`` (``d = 1``: the
-    basis as given); ``Γ`` is that of ``w``. ``chol`` is the lower Cholesky factor of
-    ``gamma_inv`` (``Γ⁻¹``). Only the states ``rows`` ``(K,)`` of the arrays take part.
-    With ``margin > 0`` the actor's weights are then projected onto the half-spaces
-    ``pa_k · Ŵa ≥ margin · pb_k`` of those states: there ``sᵀ û = -pa_k · Ŵa``, so the policy
-    removes at least ``margin`` times the energy ``sᵀ R⁻¹ s`` that ``u* = -R⁻¹ s`` would.
-    A covariance reset sets ``Γ⁻¹ ← keep Γ⁻¹ + Γ(0)⁻¹`` (``keep = 0``: the paper's ``Γ ← Γ(0)``).
+    basis as given); ``Γ`` is that of ``w``. With ``margin > 0`` the actor's weights are then
+    projected onto the half-spaces ``pa_k · Ŵa ≥ margin · pb_k`` of those states: there
+    ``sᵀ û = -pa_k · Ŵa``, so the policy removes at least ``margin`` times the energy
+    ``sᵀ R⁻¹ s`` that ``u* = -R⁻¹ s`` would. A covariance reset sets
+    ``Γ⁻¹ ← keep Γ⁻¹ + Γ(0)⁻¹`` (``keep = 0``: the paper's ``Γ ← Γ(0)``).
     Returns ``(δ, reset, worst)``: the Bellman error at the state ``rows[0]`` before the step,
     whether ``Γ`` was reset, and the largest Bellman error relative to the running cost among the
     other rows. Where ``Γ⁻¹`` is no longer finite (a diverging run) it is set to NaN and ``δ`` is
     NaN: nothing here raises, the caller sees the NaN and stops the run.
     """
-    K, N = rows.size, phi.shape[1]  # noqa: N806
-    sigma, delta, rest = bellman_errors(phi, G, r, Wc, Wa, rows)
+    kc, nu, ka1, ka2, reset_bound, margin, keep = (
+        gains[0], gains[1], gains[2], gains[3], gains[4], gains[5], gains[6]
+    )  # fmt: skip
+    Wc, Wa, d = weights[0], weights[1], weights[2]  # noqa: N806
+    gamma_inv, chol, gamma0_inv = gammas[0], gammas[1], gammas[2]
+    K, N, n = rows.size, phi.shape[1], Ft.shape[1]  # noqa: N806
+    sigma, delta, rest = bellman_errors(phi, Ft, r, Wc, Wa, rows)
     for k in range(K):  # σ·W = (d ⊙ σ)·w
         for i in range(N):
             sigma[k, i] *= d[i]
     wc = Wc / d
     wa = Wa / d
-    S = np.zeros((N, N))  # noqa: N806
-    b = np.zeros(N)
-    z = np.empty(N)
-    for k in range(K):
-        if w[rows[k]] == 0.0:
-            continue
-        zz = 0.0  # |L⁻¹ σ_k|² = σ_kᵀ Γ σ_k
-        for i in range(N):
-            acc = sigma[k, i]
-            for j in range(i):
-                acc -= chol[i, j] * z[j]
-            z[i] = acc / chol[i, i]
-            zz += z[i] * z[i]
-        c = dt * kc * w[rows[k]] / (1.0 + nu * zz)
-        for i in range(N):
-            ci = c * sigma[k, i]
-            b[i] += ci * rest[k]
-            for j in range(i + 1):
-                S[i, j] += ci * sigma[k, j]
+    # Z = L⁻¹ Σᵀ (N, K), so that |Z[:, k]|² = σ_kᵀ Γ σ_k; the inner loop runs along the K states.
+    Z = np.empty((N, K))  # noqa: N806
     for i in range(N):
+        for k in range(K):
+            Z[i, k] = sigma[k, i]
+        for j in range(i):
+            lij = chol[i, j]
+            for k in range(K):
+                Z[i, k] -= lij * Z[j, k]
+        inv = 1.0 / chol[i, i]
+        for k in range(K):
+            Z[i, k] *= inv
+    zz = np.zeros(K)
+    for i in range(N):
+        for k in range(K):
+            zz[k] += Z[i, k] * Z[i, k]
+    # Y_k = √c_k σ_k with c_k = dt kc w_k / (1 + ν σ_kᵀ Γ σ_k): S = Yᵀ Y, b = Yᵀ (√c ⊙ rest)
+    Y = np.zeros((K, N))  # noqa: N806
+    y = np.zeros(K)
+    for k in range(K):
+        c = dt * kc * w[rows[k]] / (1.0 + nu * zz[k])
+        root = np.sqrt(c)
+        y[k] = root * rest[k]
+        for i in range(N):
+            Y[k, i] = root * sigma[k, i]
+    S = np.dot(Y.T, Y)  # noqa: N806
+    for i in range(N):  # exactly symmetric, whatever order BLAS summed in
         for j in range(i):
             S[j, i] = S[i, j]
+    b = np.dot(Y.T, y)
     frob = 0.0
     for i in range(N):
         for j in range(N):
             gamma_inv[i, j] += S[i, j]
             frob += gamma_inv[i, j] * gamma_inv[i, j]
-    # ‖Γ⁻¹‖_F bounds λmax(Γ⁻¹) from above; λmax itself is computed only near the bound.
     if not np.isfinite(frob):  # diverged: return NaN for the caller to notice; raise nothing
         gamma_inv[:, :] = np.nan
         return np.nan, False, np.inf
-    reset = (
-        frob >= reset_bound * reset_bound and np.linalg.eigvalsh(gamma_inv)[N - 1] >= reset_bound
-    )
+    # Reset where λmax(Γ⁻¹) reaches the bound. ‖Γ⁻¹‖_F bounds λmax from above; only near the
+    # bound is it decided, by whether bound·I - Γ⁻¹ has a Cholesky factor (a third of the cost
+    # of the eigenvalues).
+    reset = False
+    if frob >= reset_bound * reset_bound:
+        margin_matrix = -gamma_inv.copy()
+        for i in range(N):
+            margin_matrix[i, i] += reset_bound
+        reset = not _factor(margin_matrix, np.empty((N, N)))
     if reset:
         gamma_inv[:, :] = keep * gamma_inv + gamma0_inv
-    if not _cholesky(gamma_inv, chol):
+    if not _factor(gamma_inv, chol):
         reset = True
         gamma_inv[:, :] = gamma0_inv
-        _cholesky(gamma_inv, chol)
-    v = b.copy()
-    for i in range(N):
-        for j in range(N):
-            v[i] += S[i, j] * wc[j]
+        _factor(gamma_inv, chol)
+    v = b + np.dot(S, wc)
     step = _backward_t(chol, _forward(chol, v))
     for i in range(N):
         wc[i] -= step[i]
     # Actor: d(Ŵa - Ŵc)/dt = -(ka2 I + ka1 Σ_k c_k G_k)(Ŵa - Ŵc), with the symmetric matrix
     # frozen over the step and integrated exactly (growth where c_k δ_k < 0 is kept, not damped).
     diff = (wa - wc) * np.exp(-ka2 * dt)
-    if ka1 > 0.0:
-        A = np.zeros((N, N))  # noqa: N806  (dt ka1 Σ_k c_k G_k)
+    if ka1 > 0.0:  # A = dt ka1 Σ_k c_k (d ⊙ G_k ⊙ d), with c_k = w_k δ_k / √(1 + |σ_k|²)
+        coef = np.zeros(K)
+        bound = 0.0  # ‖A‖_F ≤ Σ_k |coef_k| ‖d ⊙ F_k‖²_F
         for k in range(K):
             if w_actor[rows[k]] == 0.0:
                 continue
             ss = 0.0
             for i in range(N):
                 ss += sigma[k, i] * sigma[k, i]
-            scale = ka1 * dt * w_actor[rows[k]] * delta[k] / np.sqrt(1.0 + ss)
-            g = G[rows[k]]
-            for i in range(N):
-                for j in range(N):
-                    A[i, j] += scale * d[i] * g[i, j] * d[j]
-        size = np.sum(A * A)
-        if not np.isfinite(size):  # diverged: the weights become NaN and the caller stops
+            coef[k] = ka1 * dt * w_actor[rows[k]] * delta[k] / np.sqrt(1.0 + ss)
+            fro = 0.0
+            for a in range(n):
+                for i in range(N):
+                    fro += (d[i] * Ft[rows[k], a, i]) ** 2
+            bound += abs(coef[k]) * fro
+        if not np.isfinite(bound):  # diverged: the weights become NaN and the caller stops
             diff[:] = np.nan
-        elif size < 1e-4:  # exp(-A) by its series, to O(|A|³) < 2e-7
-            y = _matvec(A, diff)
-            diff = diff - y + 0.5 * _matvec(A, y)
+        elif bound * bound < 1e-4:  # exp(-A) by its series, to O(|A|³) < 2e-7
+            y2 = _actor_times(Ft, rows, coef, d, diff)
+            diff = diff - y2 + 0.5 * _actor_times(Ft, rows, coef, d, y2)
         else:
-            lam, V = np.linalg.eigh(A)  # noqa: N806
-            diff = _matvec(V, np.exp(-lam) * _matvec(V.T, diff))
+            A = np.zeros((N, N))  # noqa: N806
+            dF = np.empty(N)  # noqa: N806
+            for k in range(K):
+                for a in range(n):
+                    for i in range(N):
+                        dF[i] = d[i] * Ft[rows[k], a, i]
+                    for i in range(N):
+                        c = coef[k] * dF[i]
+                        for j in range(N):
+                            A[i, j] += c * dF[j]
+            if np.sum(A * A) < 1e-4:  # the bound was loose: still the series
+                y2 = _matvec(A, diff)
+                diff = diff - y2 + 0.5 * _matvec(A, y2)
+            else:
+                lam, V = np.linalg.eigh(A)  # noqa: N806
+                diff = _matvec(V, np.exp(-lam) * _matvec(V.T, diff))
     wa = wc + diff
     if margin > 0.0:
         for _ in range(3):  # Kaczmarz sweeps over the violated half-spaces
@@ -247,47 +280,3 @@ def learn_step(
     for k in range(1, K):
         worst = max(worst, abs(delta[k]) / max(rest[k], 1e-300))
     return delta[0], reset, worst
-
-
-@numba.njit(cache=True)
-def measured_row(g, phi_drift, M_inv, R_inv, e, s, Q, Wa, phi, G, r, w, w_inside, half, pa, pb):  # noqa: N803
-    """Write the Bellman terms of the measured state into row 0; return the actor's input.
-
-    With ``g = ∂ψ/∂s`` ``(N, n)``: ``D = g M⁻¹``, ``G_0 = D R⁻¹ Dᵀ``, ``Φ_0 = phi_drift``,
-    ``r_0 = ½ xᵀ Q x`` with ``x = [e, s]``, and ``û = -R⁻¹ Dᵀ Ŵa`` ``(n,)``. The state's weight
-    ``w[0]`` is ``w_inside`` while ``|e_i| ≤ half[0]`` and ``|s_i| ≤ half[1]``, else 0. The
-    projection terms of the row are ``pa_0 = D R⁻¹ s`` and ``pb_0 = sᵀ R⁻¹ s``.
-    """
-    N, n = g.shape  # noqa: N806
-    inside = True
-    for a in range(n):
-        if abs(e[a]) > half[0] or abs(s[a]) > half[1]:
-            inside = False
-    w[0] = w_inside if inside else 0.0
-    x = np.concatenate((e, s))
-    D = _matmul(g, M_inv)  # noqa: N806
-    DR = _matmul(D, R_inv)  # noqa: N806
-    for i in range(N):
-        phi[0, i] = phi_drift[i]
-        for j in range(N):
-            acc = 0.0
-            for a in range(n):
-                acc += DR[i, a] * D[j, a]
-            G[0, i, j] = acc
-    m = x.size
-    acc = 0.0
-    for i in range(m):
-        for j in range(m):
-            acc += x[i] * Q[i, j] * x[j]
-    r[0] = 0.5 * acc
-    for i in range(N):
-        acc = 0.0
-        for a in range(n):
-            acc += DR[i, a] * s[a]
-        pa[0, i] = acc
-    pb[0] = np.dot(s, _matvec(R_inv, s))
-    u = np.zeros(n)
-    for a in range(n):
-        for i in range(N):
-            u[a] -= DR[i, a] * Wa[i]
-    return u

@@ -29,12 +29,12 @@ class Probe:
 
     def __init__(self, config: ProbeConfig, n: int, seed: int):
         self.config = config
-        self._w = np.asarray(config.frequencies, float)
-        self._phase = rng(seed, Stream.PROBE).uniform(0, 2 * np.pi, (n, self._w.size))
-        self._amplitudes = np.full(self._w.size, config.amplitude)
+        self.frequencies = np.asarray(config.frequencies, float)  # (m,) [rad/s]
+        self.phases = rng(seed, Stream.PROBE).uniform(0, 2 * np.pi, (n, self.frequencies.size))
+        self._amplitudes = np.full(self.frequencies.size, config.amplitude)
 
     def __call__(self, t: float) -> np.ndarray:
         """The probe at time ``t`` [s], ``(n,)`` [N m]."""
-        if t >= self.config.until or self._w.size == 0 or self.config.amplitude == 0.0:
-            return np.zeros(self._phase.shape[0])
-        return np.sin(self._w * t + self._phase) @ self._amplitudes
+        if t >= self.config.until or self.frequencies.size == 0 or self.config.amplitude == 0.0:
+            return np.zeros(self.phases.shape[0])
+        return np.sin(self.frequencies * t + self.phases) @ self._amplitudes

@@ -48,26 +48,35 @@ def gain_condition(gains: RiseGains, zeta1: float, zeta2: float) -> dict:
 
 
 class Rise:
-    """The RISE estimator, integrated at the controller's rate (explicit Euler on ``ρ``)."""
+    """The RISE estimator, integrated at the controller's rate (explicit Euler on ``ρ``).
+
+    Its state lives in two arrays the compiled controller step shares: ``coeffs`` ``(3, n)``
+    (``Ks + 1``, ``Λ2``, ``Γ1``) and ``state`` ``(3, n)`` (``s(0)``, NaN until the first
+    measurement; ``ρ``; ``ρ`` before the last step).
+    """
 
     def __init__(self, gains: RiseGains):
         self.gains = gains
-        self._k1 = gains.ks + 1.0
-        self._k1_lambda2 = self._k1 * gains.lambda2
-        self._dt = self._a = self._b = None
+        self.coeffs = np.array([gains.ks + 1.0, gains.lambda2, gains.gamma1], dtype=float)
+        self.state = np.zeros((3, self.coeffs.shape[1]))
         self.reset()
 
     def reset(self) -> None:
         """Forget ``s(0)`` and ``ρ``: the next call starts the estimator afresh."""
-        self._s0: np.ndarray | None = None
-        self.rho: np.ndarray | None = None
+        self.state[0] = np.nan
+        self.state[1:] = 0.0
+
+    @property
+    def rho(self) -> np.ndarray | None:
+        """The integral ``ρ`` ``(n,)`` [N m], None before the first measurement."""
+        return None if np.isnan(self.state[0, 0]) else self.state[1]
 
     def hold(self, joints: np.ndarray) -> None:
         """Undo the last step of ``ρ`` on ``joints`` (a mask).
 
         Conditional integration: the integral does not wind up while those joints saturate.
         """
-        self.rho = np.where(joints, self._rho_before, self.rho)
+        self.state[1] = np.where(joints, self.state[2], self.state[1])
 
     def estimate(self, s: np.ndarray, dt: float, k1: np.ndarray | None = None) -> np.ndarray:
         """Return ``ε̂`` ``(n,)`` for the current ``s``, then advance ``ρ`` by ``dt`` [s].
@@ -75,16 +84,16 @@ class Rise:
         ``k1`` ``(n, n)``: ``Ks + I`` for this step where the gain is scheduled, a matrix (None:
         the constant diagonal ``gains.ks + 1``).
         """
-        if self._s0 is None:
-            self._s0 = s.copy()
-            self.rho = np.zeros_like(s)
-        if dt != self._dt:  # dt-scaled gains, reused while dt stays the same
-            self._dt, self._a, self._b = dt, dt * self._k1_lambda2, dt * self.gains.gamma1
-        self._rho_before = self.rho
+        s0, rho = self.state[0], self.state[1]
+        if np.isnan(s0[0]):
+            s0[:] = s
+            rho[:] = 0.0
+        self.state[2] = rho
+        k1d, lam2, gamma1 = self.coeffs
         if k1 is None:
-            eps_hat = self._k1 * (s - self._s0) + self.rho
-            self.rho = self.rho + (self._a * s + self._b * np.sign(s))
+            eps_hat = k1d * (s - s0) + rho
+            rho += dt * (k1d * lam2) * s + dt * gamma1 * np.sign(s)
         else:
-            eps_hat = k1 @ (s - self._s0) + self.rho
-            self.rho = self.rho + (dt * (k1 @ (self.gains.lambda2 * s)) + self._b * np.sign(s))
+            eps_hat = k1 @ (s - s0) + rho
+            rho += dt * (k1 @ (lam2 * s)) + dt * gamma1 * np.sign(s)
         return eps_hat

@@ -1,0 +1,224 @@
+"""The controller's step as one compiled call: sliding variable, RISE, basis, actor, learning.
+
+:class:`~armrl.controllers.adp_rise.AdpRiseController` keeps its state in a few arrays with
+named rows (the indices below) and hands them to :func:`control_step` with the measured state,
+the reference and Pinocchio's ``M``, ``C``. Everything else a step does happens here, in one
+crossing from Python: at 1 kHz the overhead of a few dozen small NumPy calls would cost more than
+the arithmetic.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from armrl.basis.base import PAIRS, PAPER
+from armrl.basis.pairs import pair_terms
+from armrl.basis.paper import paper_terms
+from armrl.controllers.learning_kernel import bellman_errors, learn_step
+
+# Rows of the per-joint array ``joint`` ``(JOINT_ROWS, n)``: inputs first, then what a step
+# computed (read by ``controller.last``).
+Q_REF, DQ_REF, DDQ_REF, FEEDFORWARD, LIMIT = 0, 1, 2, 3, 4
+E, S, EPS_HAT, U_ACTOR, U, TAU = 5, 6, 7, 8, 9, 10
+JOINT_ROWS = 11
+# Rows of ``mats`` ``(2, n, n)``: λ1 and a factor ``Rf`` of ``R⁻¹ = Rf Rfᵀ``.
+LAMBDA1, R_FACTOR = 0, 1
+# Entries of ``scalars``: settings, then what the steps so far did.
+PERIOD, HALF_E, HALF_S, DEPLOY_TOLERANCE, ACTOR, LEARN, SCHEDULE, USE_FEEDFORWARD = range(8)
+USE_LIMIT, PROBE_AMPLITUDE, PROBE_UNTIL, BASIS, WEIGHTED = range(8, 13)
+DELTA, CLIPPED, DEPLOYED_AT, STEPS = range(13, 17)
+SCALARS = 17
+# Rows of the per-state array ``per_state`` ``(4, K)``.
+R_COST, W_CRITIC, W_ACTOR, PB = 0, 1, 2, 3
+# Rows of RISE's arrays: ``coeffs`` ``(3, n)`` and ``state`` ``(3, n)``.
+K1_DIAG, LAMBDA2, GAMMA1 = 0, 1, 2
+S0, RHO, RHO_BEFORE = 0, 1, 2
+
+
+@numba.njit(cache=True)
+def _rise(s, coeffs, state, scalars, M, eps_hat):  # noqa: N803
+    """RISE (paper eqs. (25)–(26)): ``ε̂`` into ``eps_hat``, then ``ρ`` advanced by one period."""
+    n = s.size
+    dt = scalars[PERIOD]
+    s0, rho, before = state[S0], state[RHO], state[RHO_BEFORE]
+    if np.isnan(s0[0]):  # the first measurement: s(0)
+        s0[:] = s
+        rho[:] = 0.0
+    before[:] = rho
+    k1d, lam2, gamma1 = coeffs[K1_DIAG], coeffs[LAMBDA2], coeffs[GAMMA1]
+    c = scalars[SCHEDULE]
+    if c == 0.0:
+        for j in range(n):
+            eps_hat[j] = k1d[j] * (s[j] - s0[j]) + rho[j]
+            rho[j] = rho[j] + (dt * (k1d[j] * lam2[j]) * s[j] + dt * gamma1[j] * np.sign(s[j]))
+    else:
+        for j in range(n):  # Ks + I = c M
+            acc = 0.0
+            push = 0.0
+            for i in range(n):
+                k1 = c * M[j, i]
+                acc += k1 * (s[i] - s0[i])
+                push += k1 * (lam2[i] * s[i])
+            eps_hat[j] = acc + rho[j]
+            rho[j] = rho[j] + (dt * push + dt * gamma1[j] * np.sign(s[j]))
+
+
+@numba.njit(cache=True)
+def _measured_row(g, rate, M_inv, mats, Q, e, s, Wa, phi, Ft, pa, per_state, inside):  # noqa: N803
+    """Write the Bellman terms of the measured state into row 0; return the actor's input.
+
+    With ``g = ∂ψ/∂s`` ``(N, n)``: ``D = g M⁻¹``, ``F_0 = D Rf`` (``G_0 = F_0 F_0ᵀ``; stored
+    transposed in ``Ft[0]``), ``Φ_0 = rate``, ``r_0 = ½ xᵀ Q x`` with ``x = [e, s]`` and
+    ``û = -R⁻¹ Dᵀ Ŵa = -Rf F_0ᵀ Ŵa``. The state's weight is 1 while it lies inside the trust
+    region (``inside``), else 0. The projection terms are ``pa_0 = D R⁻¹ s``, ``pb_0 = sᵀ R⁻¹ s``.
+    """
+    N, n = g.shape  # noqa: N806
+    rf = mats[R_FACTOR]
+    D = np.dot(g, M_inv)  # noqa: N806
+    f0 = Ft[0]
+    phi[0, :] = rate
+    for a in range(n):
+        for i in range(N):
+            acc = 0.0
+            for b in range(n):
+                acc += D[i, b] * rf[b, a]
+            f0[a, i] = acc
+    m = 2 * n
+    acc = 0.0
+    for i in range(m):
+        xi = e[i] if i < n else s[i - n]
+        for j in range(m):
+            xj = e[j] if j < n else s[j - n]
+            acc += xi * Q[i, j] * xj
+    per_state[R_COST, 0] = 0.5 * acc
+    per_state[W_CRITIC, 0] = 1.0 if inside else 0.0
+    rs = np.zeros(n)  # Rfᵀ s
+    for a in range(n):
+        for b in range(n):
+            rs[a] += rf[b, a] * s[b]
+    per_state[PB, 0] = np.dot(rs, rs)
+    fw = np.zeros(n)  # F_0ᵀ Ŵa
+    pa[0, :] = 0.0
+    for a in range(n):
+        for i in range(N):
+            fw[a] += f0[a, i] * Wa[i]
+            pa[0, i] += f0[a, i] * rs[a]
+    u = np.zeros(n)
+    for b in range(n):
+        for a in range(n):
+            u[b] -= rf[b, a] * fw[a]
+    return u
+
+
+@numba.njit(cache=True)
+def control_step(  # noqa: D417  (arguments described in groups)
+    t, q, dq, M, C, joint, mats, Q, probe, scalars, coeffs, state,  # noqa: N803
+    g, rate, pairs, phi, Ft, pa, per_state, windows, turn, weights, gammas, gains, stats,  # noqa: N803
+):  # fmt: skip
+    """One controller step at time ``t`` [s]; the torque is left in ``joint[TAU]``.
+
+    Args:
+        t: time [s].
+        q, dq: measured joint state ``(n,)``.
+        M, C: the controller model's mass and Coriolis matrices at ``(q, q̇)``, ``(n, n)``.
+        joint: per-joint rows (``Q_REF`` … ``TAU``), ``(JOINT_ROWS, n)``; the reference rows and,
+            where used, ``FEEDFORWARD`` are filled by the caller.
+        mats: ``(2, n, n)``: ``λ1``, ``Rf``.
+        Q: cost weight ``(2n, 2n)``.
+        probe: ``(1 + n, m)``: the probe's frequencies [rad/s], then each joint's phases [rad].
+        scalars: settings and counters (``PERIOD`` … ``STEPS``).
+        coeffs, state: RISE's gains and state, ``(3, n)`` each.
+        g, rate: ``∂ψ/∂s`` ``(N, n)`` and ``dψ/dt`` ``(N,)`` at the measured state: computed
+            here for a compiled basis (``scalars[BASIS]``), given by the caller otherwise.
+        pairs: ``(2, N)`` indices into ``x = [e, s]`` of a pair basis.
+        phi, Ft, pa, per_state: the Bellman terms (``Ft`` the factors of ``G`` transposed,
+            ``(K, n, N)``) of row 0 (the measured state, written here) and of the
+            extrapolation states (rows 1..).
+        windows: ``(W, B)`` the rows each step uses, in turn.
+        turn: ``(W,)`` the worst relative Bellman error of each window when last used.
+        weights, gammas, gains, stats: the learner's (:class:`ActorCritic`; resets and the
+            last worst error are counted in ``stats``).
+    """
+    n = q.size
+    q_ref, dq_ref = joint[Q_REF], joint[DQ_REF]
+    e, s, eps_hat = joint[E], joint[S], joint[EPS_HAT]
+    u_actor, u, tau = joint[U_ACTOR], joint[U], joint[TAU]
+    lam = mats[LAMBDA1]
+    lam_e = np.zeros(n)
+    for i in range(n):
+        e[i] = q_ref[i] - q[i]
+    for i in range(n):
+        for j in range(n):
+            lam_e[i] += lam[i, j] * e[j]
+        s[i] = dq_ref[i] - dq[i] + lam_e[i]
+    M_inv = np.linalg.inv(M)  # noqa: N806
+    _rise(s, coeffs, state, scalars, M, eps_hat)
+
+    de = s - lam_e  # ė along the nominal system, and ṡ without input: -M⁻¹ C s
+    ds = -np.dot(M_inv, np.dot(C, s))
+    kind = scalars[BASIS]
+    if kind == PAPER:
+        paper_terms(e, s, q, dq, de, ds, g, rate)
+    elif kind == PAIRS:
+        pair_terms(e, s, de, ds, M, C, pairs, scalars[WEIGHTED] != 0.0, g, rate)
+    # EXTERNAL: g and rate were filled by the caller
+    inside = True
+    for i in range(n):
+        if abs(e[i]) > scalars[HALF_E] or abs(s[i]) > scalars[HALF_S]:
+            inside = False
+    Wc, Wa = weights[0], weights[1]  # noqa: N806
+    u_actor[:] = _measured_row(g, rate, M_inv, mats, Q, e, s, Wa, phi, Ft, pa, per_state, inside)
+    if per_state.shape[1] == 1:  # no extrapolation: the actor's term uses the measured state
+        per_state[W_ACTOR, 0] = per_state[W_CRITIC, 0]
+    if scalars[ACTOR] == 0.0:
+        u_actor[:] = 0.0
+
+    window = int(scalars[STEPS]) % windows.shape[0]
+    rows = windows[window]
+    scalars[STEPS] += 1.0
+    r, pb = per_state[R_COST], per_state[PB]
+    if scalars[LEARN] != 0.0:
+        delta0, reset, worst = learn_step(
+            phi, Ft, r, per_state[W_CRITIC], per_state[W_ACTOR], rows, pa, pb, weights, gammas,
+            gains, scalars[PERIOD],
+        )  # fmt: skip
+        stats[0] += 1.0 if reset else 0.0
+    else:  # frozen weights: the same errors, without the step
+        _, delta, rest = bellman_errors(phi, Ft, r, Wc, Wa, rows)
+        delta0 = delta[0]
+        worst = 0.0
+        for k in range(1, rows.size):
+            worst = max(worst, abs(delta[k]) / max(rest[k], 1e-300))
+    scalars[DELTA] = delta0
+    stats[1] = worst
+    turn[window] = worst
+    if scalars[DEPLOY_TOLERANCE] < np.inf and scalars[ACTOR] != 0.0:
+        if np.max(turn) > scalars[DEPLOY_TOLERANCE]:
+            u_actor[:] = 0.0
+        elif np.isnan(scalars[DEPLOYED_AT]):
+            scalars[DEPLOYED_AT] = t
+
+    u[:] = u_actor
+    amplitude = scalars[PROBE_AMPLITUDE]
+    if t < scalars[PROBE_UNTIL] and probe.shape[1] > 0 and amplitude != 0.0:
+        for j in range(n):
+            acc = 0.0
+            for k in range(probe.shape[1]):
+                acc += np.sin(probe[0, k] * t + probe[1 + j, k]) * amplitude
+            u[j] += acc
+    if scalars[USE_FEEDFORWARD] != 0.0:  # the estimate of f + d is then f̂ + ε̂
+        for j in range(n):
+            eps_hat[j] += joint[FEEDFORWARD, j]
+    for j in range(n):
+        tau[j] = eps_hat[j] - u[j]
+    if scalars[USE_LIMIT] != 0.0:
+        limit = joint[LIMIT]
+        saturated = False
+        for j in range(n):
+            if tau[j] > limit[j] or tau[j] < -limit[j]:
+                tau[j] = min(max(tau[j], -limit[j]), limit[j])
+                state[RHO, j] = state[RHO_BEFORE, j]  # the integral holds (anti-windup)
+                saturated = True
+        if saturated:
+            scalars[CLIPPED] += 1.0
