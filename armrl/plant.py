@@ -115,7 +115,10 @@ class Plant:
     def advance(self, t: float, q, dq, tau, duration: float):
         """``(q, q̇)`` after ``duration`` [s] from ``t`` [s] with ``tau`` held (zero-order hold)."""
         h = self.h
-        for j in range(round(duration / h)):
+        steps = round(duration / h)
+        if steps == 1 and not self._has_coulomb:
+            return self._integrate(t, q, dq, tau, h)
+        for j in range(steps):
             q, dq = self._integrate(t + j * h, q, dq, tau, h)
             if self._has_coulomb:
                 q, dq = self._friction(q, dq, h)

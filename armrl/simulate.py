@@ -166,7 +166,8 @@ def _loop(
         tau = controller.step(t, q_meas, dq_meas)
         if times is not None:
             times[k] = (clock() - start) * 1e-3
-        tau = np.asarray(tau, dtype=float)
+        if type(tau) is not np.ndarray or tau.dtype != float:
+            tau = np.asarray(tau, dtype=float)
         if tau.shape != q.shape:
             raise ArmrlError(
                 f"controller: step(t, q, dq) returned shape {tau.shape}, expected {q.shape}"
@@ -174,7 +175,10 @@ def _loop(
         if faults is not None:
             tau = faults.actuate(t, tau)
         rec = controller.last if learning else None
-        reference_into(reference, t, ref)
+        if learning:  # the reference the controller just evaluated at t
+            ref = controller.reference_state
+        else:
+            reference_into(reference, t, ref)
         power = log.fast(k, q, dq, ref, lam, tau, None if rec is None else rec.u)
         fd = None
         if effective or k % log.log_every == 0:

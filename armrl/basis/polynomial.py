@@ -15,16 +15,18 @@ import ast
 import functools
 import itertools
 import re
+from typing import TYPE_CHECKING
 
 import numpy as np
-import sympy as sp
 
 from armrl.basis.base import Point
 from armrl.errors import ArmrlError
 
+if TYPE_CHECKING:  # SymPy is imported where a basis is written out, not with armrl
+    import sympy as sp
+
 #: The functions a term may call.
-FUNCTIONS = {"sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "exp": sp.exp, "sqrt": sp.sqrt,
-             "tanh": sp.tanh}  # fmt: skip
+FUNCTIONS = ("sin", "cos", "tan", "exp", "sqrt", "tanh")  # SymPy's, by name
 FAMILIES = ("e", "s", "q", "qr", "dqr")
 MAX_TERM_LENGTH = 400  # characters
 MAX_EXPONENT = 12
@@ -32,6 +34,8 @@ MAX_EXPONENT = 12
 
 def _symbols(n: int) -> dict[str, sp.Symbol]:
     """The symbols of a state of ``n`` joints, by name (``M21`` is ``M12``)."""
+    import sympy as sp
+
     out = {f"{f}{i}": sp.Symbol(f"{f}{i}", real=True) for f in FAMILIES for i in range(1, n + 1)}
     for i, j in itertools.combinations_with_replacement(range(1, n + 1), 2):
         out[f"M{i}{j}"] = out[f"M{j}{i}"] = sp.Symbol(f"M{i}{j}", real=True)
@@ -62,6 +66,8 @@ def parse_term(text, symbols: dict[str, sp.Symbol]) -> sp.Expr:
 
 
 def _build(node, text: str, symbols):
+    import sympy as sp
+
     ops = {ast.Add: sp.Add, ast.Mult: sp.Mul}
     if isinstance(node, ast.BinOp) and type(node.op) in (ast.Add, ast.Mult, ast.Sub, ast.Div,
                                                          ast.Pow):  # fmt: skip
@@ -95,7 +101,7 @@ def _build(node, text: str, symbols):
         if node.func.id not in FUNCTIONS:
             raise TermError(f"term {text!r}: function '{node.func.id}' is not one of "
                             f"{', '.join(FUNCTIONS)}")  # fmt: skip
-        return FUNCTIONS[node.func.id](_build(node.args[0], text, symbols))
+        return getattr(sp, node.func.id)(_build(node.args[0], text, symbols))
     what = type(node).__name__
     raise TermError(f"term {text!r}: '{ast.unparse(node)}' ({what}) is not allowed; a term uses "
                     "numbers, symbols, + - * / ^ and " + ", ".join(FUNCTIONS))  # fmt: skip
@@ -171,6 +177,8 @@ class PolynomialBasis:
     kind = "polynomial"
 
     def __init__(self, terms, n: int):
+        import sympy as sp
+
         symbols = _symbols(n)
         self.n = n
         if isinstance(terms, str) or not isinstance(terms, list | tuple) or not terms:
@@ -190,6 +198,8 @@ class PolynomialBasis:
 
     def _compile(self, symbols) -> None:
         """Compile values, ``∂ψ/∂s`` and the rate; each takes the state's arrays as they are."""
+        import sympy as sp
+
         n = self.n
         fam = {f: [symbols[f"{f}{i}"] for i in range(1, n + 1)] for f in FAMILIES}
         # M's rows; below the diagonal, symbols no term uses (a term's M21 is M12)

@@ -193,6 +193,18 @@ class AdpRiseController:
             self._per_state[sk.W_ACTOR, 0] = 0.0
         self.last: StepRecord | None = None
         self._record = StepRecord(self._joint, self._scalars)
+        lc = self.learner
+        # every array control_step takes after (t, q, dq, M, C), in its order
+        self._buffers = (
+            self._joint, self._mats, self._Q, self._probe, self._scalars, rise.coeffs,
+            rise.state, self._g, self._rate, self._pairs, self._phi, self._Ft, self._pa,
+            self._per_state, self._windows, self._turn, lc.weights, lc.gammas, lc.law, lc.stats,
+        )  # fmt: skip
+
+    @property
+    def reference_state(self) -> np.ndarray:
+        """``(q_ref, q̇_ref, q̈_ref)`` of the last step, ``(3, n)`` (a view)."""
+        return self._joint[: sk.FEEDFORWARD]
 
     @property
     def batch_size(self) -> int:
@@ -244,13 +256,7 @@ class AdpRiseController:
             joint[sk.FEEDFORWARD] = self.feedforward(*joint[: sk.FEEDFORWARD])
         if self._external:
             self._basis_in_python(q, dq, M, C)
-        lc = self.learner
-        sk.control_step(
-            t, q, dq, M, C, joint, self._mats, self._Q, self._probe, self._scalars,
-            self.rise.coeffs, self.rise.state, self._g, self._rate, self._pairs, self._phi,
-            self._Ft, self._pa, self._per_state, self._windows, self._turn, lc.weights,
-            lc.gammas, lc.law, lc.stats,
-        )  # fmt: skip
+        sk.control_step(t, q, dq, M, C, *self._buffers)
         self.last = self._record
         return joint[sk.TAU].copy()
 
