@@ -7,6 +7,7 @@ one line on standard error naming what is wrong, and exit code 2; nothing is wri
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 
@@ -74,8 +75,6 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _run(args) -> int:
-    from armrl.plots import save_figures, table1
-    from armrl.results import save_result
     from armrl.scenario import SCENARIO_FILE, load_scenario, write_scenario
     from armrl.simulate import simulate
 
@@ -87,29 +86,35 @@ def _run(args) -> int:
     scenario = load_scenario(args.scenario, **overrides)
     out = Path(args.out) if args.out else Path("runs") / scenario.name
     check_out(out)
-    live = None
-    if args.live:
-        from armrl.viz.live import LiveViewer
-
-        live = LiveViewer(scenario_robot(scenario))
-        print(f"live viewer: {live.url}", flush=True)
-    try:
-        result = simulate(scenario, on_sample=live.show if live else None)
-    finally:
-        if live is not None:
-            live.close()
     notes = []
+    with contextlib.ExitStack() as stack:
+        workers = None
+        if not args.no_figures:  # they load matplotlib while the run simulates
+            from armrl.figure_workers import FigureWorkers
 
-    def fill(folder: Path) -> None:
-        save_result(result, folder)
-        write_scenario(scenario, folder / SCENARIO_FILE)  # re-running it reproduces this run
-        if not args.no_figures:
-            save_figures(result, folder / "figures")
-        (folder / "table1.md").write_text(table1(result))
-        if not args.no_html:
-            notes.append(_write_playback(result, scenario, folder / "playback.html"))
+            workers = stack.enter_context(FigureWorkers())
+        live = None
+        if args.live:
+            from armrl.viz.live import LiveViewer
 
-    write_folder(out, fill)
+            live = stack.enter_context(contextlib.closing(LiveViewer(scenario_robot(scenario))))
+            print(f"live viewer: {live.url}", flush=True)
+        result = simulate(scenario, on_sample=live.show if live else None)
+
+        def fill(folder: Path) -> None:
+            from armrl.results import save_result, table1
+
+            if workers is not None:
+                workers.draw(result, folder / "figures")
+            save_result(result, folder)
+            write_scenario(scenario, folder / SCENARIO_FILE)  # re-running it reproduces this run
+            (folder / "table1.md").write_text(table1(result))
+            if not args.no_html:
+                notes.append(_write_playback(result, scenario, folder / "playback.html"))
+            if workers is not None:
+                workers.wait()
+
+        write_folder(out, fill)
     note = next((n for n in notes if n), None)
     s = result.summary
     print(f"{s.scenario} seed {s.seed} ({s.mode} mode): {s.status}: {s.message}")

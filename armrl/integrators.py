@@ -10,19 +10,22 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-# Rows of the plant's RK4 work array ``(RK4_ROWS, n)``.
-Q0, V0, QS, VS, V2, V3, V4, A1, A2, A3, TAU0, TAU_MID, TAU1, TAU_NET, VISCOUS = range(15)
-RK4_ROWS = 15
+# Rows of the plant's RK4 work array ``(RK4_ROWS, n)``; the last two hold a scalar in column 0.
+Q0, V0, QS, VS, V2, V3, V4, A1, A2, A3 = range(10)
+TAU0, TAU_MID, TAU1, TAU_NET, VISCOUS, STEP, STAGE = range(10, 17)
+RK4_ROWS = 17
 
 
 @numba.njit(cache=True)
 def rk4_start(work, q, dq, tau, grid, j):
-    """Begin a classical RK4 step from ``(q, q̇)`` with ``tau`` held.
+    """Begin a classical RK4 step from ``(q, q̇)`` with ``tau`` held; False if ``grid`` is short.
 
     ``grid[j : j + 3]`` is the disturbance at ``t``, ``t + h/2`` and ``t + h``; the first
     stage's point and net torque ``τ - d - b q̇`` (``b``: ``work[VISCOUS]``) are left in
-    ``work[QS]``, ``work[VS]``, ``work[TAU_NET]``.
+    ``work[QS]``, ``work[VS]``, ``work[TAU_NET]``. The step ``h`` [s] is ``work[STEP, 0]``.
     """
+    if j < 0 or j + 2 >= grid.shape[0]:
+        return False
     work[Q0] = q
     work[V0] = dq
     work[QS] = q
@@ -31,14 +34,19 @@ def rk4_start(work, q, dq, tau, grid, j):
     work[TAU_MID] = tau - grid[j + 1]
     work[TAU1] = tau - grid[j + 2]
     work[TAU_NET] = work[TAU0] - work[VISCOUS] * dq
+    work[STAGE, 0] = 0.0
+    return True
 
 
 @numba.njit(cache=True)
-def rk4_next(work, a, stage, h):
-    """Take the acceleration ``a`` of ``stage`` (0–3); set up the next stage, or finish.
+def rk4_next(work, a):
+    """Take the acceleration ``a`` of the current stage (0–3); set up the next one, or finish.
 
     After stage 3 the new ``(q, q̇)`` are in ``work[Q0]``, ``work[V0]``.
     """
+    h = work[STEP, 0]
+    stage = int(work[STAGE, 0])
+    work[STAGE, 0] = stage + 1
     q, dq = work[Q0], work[V0]
     if stage == 3:
         w = h / 6.0
@@ -56,6 +64,28 @@ def rk4_next(work, a, stage, h):
     work[V2 + stage] = work[VS]
     tau = work[TAU1] if stage == 2 else work[TAU_MID]
     work[TAU_NET] = tau - work[VISCOUS] * work[VS]
+
+
+@numba.njit(cache=True)
+def sliding_terms(M, C, g, viscous, coulomb, q, dq, q_ref, dq_ref, ddq_ref, lam):  # noqa: N803
+    """``f`` of the sliding dynamics (6), ``(n,)`` [N m].
+
+    ``M (q̈_ref + λ1 ė) + C (q̇_ref + λ1 e) + G + F(q̇)``, from the plant's ``M``, ``C``, ``G``.
+    """
+    n = q.size
+    e = q_ref - q
+    de = dq_ref - dq
+    f = g + viscous * dq + coulomb * np.sign(dq)
+    a = ddq_ref.copy()  # q̈_ref + λ1 ė
+    w = dq_ref.copy()  # q̇_ref + λ1 e
+    for i in range(n):
+        for j in range(n):
+            a[i] += lam[i, j] * de[j]
+            w[i] += lam[i, j] * e[j]
+    for i in range(n):
+        for j in range(n):
+            f[i] += M[i, j] * a[j] + C[i, j] * w[j]
+    return f
 
 
 @numba.njit(cache=True)

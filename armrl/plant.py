@@ -58,8 +58,9 @@ class Plant:
         self._work = np.zeros((rk.RK4_ROWS, scenario.n))  # RK4 in place (armrl.integrators)
         if self._has_viscous and not self._has_coulomb:  # else friction acts after each step
             self._work[rk.VISCOUS] = self.viscous
-        self._stage_q, self._stage_v = self._work[rk.QS], self._work[rk.VS]
-        self._stage_tau = self._work[rk.TAU_NET]
+        self._work[rk.STEP, 0] = self.h
+        self._stage = self._work[rk.QS], self._work[rk.VS], self._work[rk.TAU_NET]
+        self._q0, self._v0 = self._work[rk.Q0], self._work[rk.V0]
         self._integrate = self.step_rk4 if sim.integrator == "rk4" else self.step_euler
 
     @staticmethod
@@ -80,11 +81,7 @@ class Plant:
 
         Rows ``j``, ``j + 1``, ``j + 2`` are ``d`` at ``t``, ``t + h/2``, ``t + h``.
         """
-        j = round(2.0 * t / h) - self._grid_start
-        if self._grid_h != h or not 0 <= j < self._grid.shape[0] - 2:
-            self._fill_grid(t, h)
-            j = 0
-        return j
+        return round(2.0 * t / h) - self._grid_start if self._grid_h == h else -1
 
     def _fill_grid(self, t: float, h: float, count: int = 4096) -> None:
         start = round(2.0 * t / h)
@@ -152,25 +149,27 @@ class Plant:
 
     def f_plus_d(self, t, q, dq, q_ref, dq_ref, ddq_ref, lambda1) -> np.ndarray:
         """The true ``f + d`` of the sliding dynamics (6), ``(n,)`` [N m]."""
-        e, de = q_ref - q, dq_ref - dq
-        rb = self.robot
-        f = (
-            rb.mass_matrix(q) @ (ddq_ref + lambda1 @ de)
-            + rb.coriolis_matrix(q, dq) @ (dq_ref + lambda1 @ e)
-            + rb.gravity(q)
-            + self.friction(dq)
-        )
-        return f + self.disturbance(t)
+        model, data = self._model, self._data
+        M = pin.crba(model, data, q)  # noqa: N806
+        C = pin.computeCoriolisMatrix(model, data, q, dq)  # noqa: N806
+        g = pin.computeGeneralizedGravity(model, data, q)
+        j = self._grid_row(t, self.h)  # d(t) from the grid the integrator reads, where it has it
+        d = self._grid[j] if 0 <= j < self._grid.shape[0] else self.disturbance(t)
+        return rk.sliding_terms(M, C, g, self.viscous, self.coulomb, q, dq, q_ref, dq_ref,
+                                ddq_ref, lambda1) + d  # fmt: skip
 
     def step_rk4(self, t: float, q, dq, tau, h: float):
         """One classical Runge–Kutta step of ``h`` [s] with ``tau`` held."""
         work, model, data = self._work, self._model, self._data
-        j = self._grid_row(t, h)  # (refills the grid when t leaves it)
-        rk.rk4_start(work, q, dq, tau, self._grid, j)
-        for stage in range(4):
-            a = pin.aba(model, data, self._stage_q, self._stage_v, self._stage_tau)
-            rk.rk4_next(work, a, stage, h)
-        return work[rk.Q0].copy(), work[rk.V0].copy()
+        if h != work[rk.STEP, 0]:
+            work[rk.STEP, 0] = h
+        if not rk.rk4_start(work, q, dq, tau, self._grid, self._grid_row(t, h)):
+            self._fill_grid(t, h)  # t left the grid: the next chunk
+            rk.rk4_start(work, q, dq, tau, self._grid, 0)
+        stage_q, stage_v, stage_tau = self._stage
+        for _ in range(4):
+            rk.rk4_next(work, pin.aba(model, data, stage_q, stage_v, stage_tau))
+        return self._q0.copy(), self._v0.copy()
 
     def step_euler(self, t: float, q, dq, tau, h: float):
         """One semi-implicit Euler step of ``h`` [s] with ``tau`` held."""

@@ -192,34 +192,16 @@ FIGURES = {
 }
 
 
-def table1(result: Result) -> str:
-    """Learned against exact weights, as the paper's Table 1, in Markdown."""
-    s = result.summary
-    lr = s.learning
-    exact = lr.exact_weights
-    lines = [
-        f"# {s.scenario}, seed {s.seed}, {s.mode} mode: learned and exact weights",
-        "",
-        f"Branch: {lr.branch}. Max weight error: "
-        + (f"{lr.max_weight_error:.2e}." if lr.max_weight_error is not None else "n/a."),
-        "",
-        "| W | basis function | critic | actor | exact |",
-        "|---|---|---|---|---|",
-    ]
-    for i, (wc, wa) in enumerate(zip(lr.critic_weights, lr.actor_weights, strict=True)):
-        ex = f"{exact[i]:.4f}" if exact is not None else "–"
-        lines.append(f"| W{i + 1} | {lr.basis[i]} | {wc:.4f} | {wa:.4f} | {ex} |")
-    return "\n".join(lines) + "\n"
+def save_figure(name: str, result: Result, folder: Path) -> Path:
+    """Draw the figure ``name`` of :data:`FIGURES` into ``folder/name.png``; return the path."""
+    fig = FIGURES[name](result)
+    path = folder / f"{name}.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def save_figures(result: Result, folder: Path) -> list[Path]:
     """Draw every figure of :data:`FIGURES` into ``folder`` as PNG; return the paths."""
     folder.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for name, draw in FIGURES.items():
-        fig = draw(result)
-        path = folder / f"{name}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        paths.append(path)
-    return paths
+    return [save_figure(name, result, folder) for name in FIGURES]

@@ -89,7 +89,7 @@ class Sinusoid:
 
     def into(self, t: float, out: np.ndarray) -> None:
         """Write ``(q_ref, q̇_ref, q̈_ref)`` at ``t`` [s] into the rows of ``out`` ``(3, n)``."""
-        _sinusoid_into(t, self.amplitude, self.frequency, self.phase, self.offset, out)
+        sinusoid_into(t, self.amplitude, self.frequency, self.phase, self.offset, out)
 
     def accel(self, q_ref: np.ndarray, dq_ref: np.ndarray) -> np.ndarray:
         """Exosystem acceleration ``q̈_ref`` at a reference state; broadcasts over ``(K, n)``."""
@@ -97,7 +97,7 @@ class Sinusoid:
 
 
 @numba.njit(cache=True)
-def _sinusoid_into(t, amplitude, frequency, phase, offset, out):
+def sinusoid_into(t, amplitude, frequency, phase, offset, out):
     """:meth:`Sinusoid.into`, compiled (the same products as :meth:`Sinusoid.__call__`)."""
     for j in range(amplitude.size):
         arg = frequency[j] * t + phase[j]
@@ -302,7 +302,7 @@ class Blend:
         """Write ``(q_ref, q̇_ref, q̈_ref)`` at ``t`` [s] into the rows of ``out`` ``(3, n)``."""
         reference_into(self.nominal, t, out)
         if self.t0 is not None and t - self.t0 < self.duration:
-            _blend_into(t, self.t0, self.duration, self.dq0, self.dv0, out)
+            blend_into(t, self.t0, self.duration, self.dq0, self.dv0, out)
 
     def accel(self, q_ref: np.ndarray, dq_ref: np.ndarray) -> np.ndarray:
         """The nominal exosystem's acceleration (for the states the learning samples)."""
@@ -310,7 +310,7 @@ class Blend:
 
 
 @numba.njit(cache=True)
-def _blend_into(t, t0, T, a, v, out):  # noqa: N803
+def blend_into(t, t0, T, a, v, out):  # noqa: N803
     """Add :class:`Blend`'s terms at ``t`` [s] to the nominal reference in ``out`` ``(3, n)``."""
     u = max(t - t0, 0.0) / T
     u2, u3 = u * u, u * u * u

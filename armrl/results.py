@@ -182,3 +182,23 @@ def save_result(result: Result, out_dir: Path) -> None:
     atomic_write(out_dir / "result.npz", lambda fh: write_npz(fh, result.series()))
     text = result.summary.to_json()
     atomic_write(out_dir / "summary.json", lambda fh: fh.write(text))
+
+
+def table1(result: Result) -> str:
+    """Learned against exact weights, as the paper's Table 1, in Markdown."""
+    s = result.summary
+    lr = s.learning
+    exact = lr.exact_weights
+    lines = [
+        f"# {s.scenario}, seed {s.seed}, {s.mode} mode: learned and exact weights",
+        "",
+        f"Branch: {lr.branch}. Max weight error: "
+        + (f"{lr.max_weight_error:.2e}." if lr.max_weight_error is not None else "n/a."),
+        "",
+        "| W | basis function | critic | actor | exact |",
+        "|---|---|---|---|---|",
+    ]
+    for i, (wc, wa) in enumerate(zip(lr.critic_weights, lr.actor_weights, strict=True)):
+        ex = f"{exact[i]:.4f}" if exact is not None else "–"
+        lines.append(f"| W{i + 1} | {lr.basis[i]} | {wc:.4f} | {wa:.4f} | {ex} |")
+    return "\n".join(lines) + "\n"

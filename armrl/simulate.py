@@ -193,7 +193,7 @@ def _loop(
         if not math.isfinite(health):
             return k + 1, "diverged", _diverged(t, "", controller, learning)
         q, dq = plant.advance(t, q, dq, tau, period)
-        if not dq @ dq <= max_speed_sq:  # NaN fails this test too
+        if not dq.dot(dq) <= max_speed_sq:  # NaN fails this test too
             if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
                 reason = "the plant's state is not finite"
             else:

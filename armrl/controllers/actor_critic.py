@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from armrl.controllers.bellman import BellmanTerms
@@ -181,9 +182,15 @@ class ActorCritic:
 
     def gamma_eigenvalues(self) -> np.ndarray:
         """Eigenvalues of ``Γ``, ascending, ``(N,)`` (NaN once ``Γ`` is not finite)."""
-        if not np.all(np.isfinite(self.gamma_inv)):
-            return np.full(self.Wc.size, np.nan)
-        return np.sort(1.0 / np.linalg.eigvalsh(self.gamma_inv))
+        return gamma_eigenvalues(self.gamma_inv)
+
+
+@numba.njit(cache=True)
+def gamma_eigenvalues(gamma_inv: np.ndarray) -> np.ndarray:
+    """Eigenvalues of ``Γ`` from ``Γ⁻¹`` ``(N, N)``, ascending (NaN where it is not finite)."""
+    if not np.all(np.isfinite(gamma_inv)):
+        return np.full(gamma_inv.shape[0], np.nan)
+    return np.sort(1.0 / np.linalg.eigvalsh(gamma_inv))
 
 
 def assess_branch(terms: BellmanTerms, Wc: np.ndarray, Wa: np.ndarray, tol: float = 1e-2) -> str:  # noqa: N803

@@ -15,7 +15,7 @@ from armrl.controllers.actor_critic import ActorCritic
 from armrl.controllers.bellman import BellmanTerms
 from armrl.controllers.probe import Probe
 from armrl.controllers.rise import Rise
-from armrl.reference import Reference, anchor_at_start, reference_into
+from armrl.reference import Blend, Reference, Sinusoid, anchor_at_start, reference_into
 from armrl.robot import Robot
 
 
@@ -174,6 +174,14 @@ class AdpRiseController:
         # [s] when the actor's input was first applied (NaN: not yet, or never)
         sc[sk.DEPLOYED_AT] = 0.0 if deploy_tolerance is None and actor else np.nan
         self._scalars = sc
+        self._blend = isinstance(reference, Blend)
+        nominal = reference.nominal if self._blend else reference
+        self._compiled_reference = isinstance(nominal, Sinusoid)
+        if self._compiled_reference:  # evaluated inside the compiled step
+            sc[sk.SINUSOID] = 1.0
+            sc[sk.BLEND_START] = np.nan
+            rows = (nominal.amplitude, nominal.frequency, nominal.phase, nominal.offset)
+            self._joint[sk.AMPLITUDE : sk.OFFSET + 1] = rows
         self._g = np.zeros((N, n))
         self._rate = np.zeros(N)
         # Row 0 holds the measured state, rows 1.. the fixed extrapolation states.
@@ -246,10 +254,10 @@ class AdpRiseController:
     def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Torque ``τ`` ``(n,)`` [N m] for the measured ``q``, ``q̇`` at time ``t`` [s]."""
         joint = self._joint
-        reference = self.reference
-        if not getattr(reference, "anchored", True):
-            anchor_at_start(reference, t, q, dq)
-        reference_into(reference, t, joint)  # rows Q_REF, DQ_REF, DDQ_REF
+        if self._blend and not self.reference.anchored:
+            self._anchor(t, q, dq)
+        if not self._compiled_reference:
+            reference_into(self.reference, t, joint)  # rows Q_REF, DQ_REF, DDQ_REF
         M = pin.crba(self._model, self._data, q)  # noqa: N806
         C = pin.computeCoriolisMatrix(self._model, self._data, q, dq)  # noqa: N806
         if self.feedforward is not None:
@@ -259,6 +267,15 @@ class AdpRiseController:
         sk.control_step(t, q, dq, M, C, *self._buffers)
         self.last = self._record
         return joint[sk.TAU].copy()
+
+    def _anchor(self, t: float, q: np.ndarray, dq: np.ndarray) -> None:
+        """Start a blended reference at the first measurement (its terms go to the step)."""
+        reference = self.reference
+        anchor_at_start(reference, t, q, dq)
+        if self._compiled_reference:
+            self._joint[sk.BLEND_Q], self._joint[sk.BLEND_V] = reference.dq0, reference.dv0
+            self._scalars[sk.BLEND_START] = reference.t0
+            self._scalars[sk.BLEND_DURATION] = reference.duration
 
     def _basis_in_python(self, q, dq, M, C) -> None:  # noqa: N803
         """``∂ψ/∂s`` and ``dψ/dt`` at the measured state of a basis the step cannot compile."""

@@ -121,6 +121,40 @@ def bellman_errors(phi, Ft, r, Wc, Wa, rows):  # noqa: N803
 
 
 @numba.njit(cache=True, fastmath=FAST)
+def _row_terms(phi, Ft, r, Wc, Wa, d, rows):  # noqa: N803
+    """:func:`bellman_errors` with ``σ`` scaled by ``d``, and ``‖d ⊙ F_k‖²_F`` ``(K,)``.
+
+    The four in one pass over each state's terms.
+    """
+    K, N, n = rows.size, phi.shape[1], Ft.shape[1]  # noqa: N806
+    sigma = np.empty((K, N))
+    delta = np.empty(K)
+    rest = np.empty(K)
+    fro = np.zeros(K)
+    for kk in range(K):
+        k = rows[kk]
+        sig = sigma[kk]
+        sig[:] = phi[k]
+        quad = 0.0
+        for a in range(n):
+            f = Ft[k, a]
+            fw = 0.0
+            for i in range(N):
+                fw += f[i] * Wa[i]
+                fro[kk] += (d[i] * f[i]) ** 2
+            quad += fw * fw
+            for i in range(N):
+                sig[i] -= f[i] * fw
+        lin = 0.0
+        for i in range(N):
+            lin += sig[i] * Wc[i]
+            sig[i] *= d[i]
+        rest[kk] = r[k] + 0.5 * quad
+        delta[kk] = lin + rest[kk]
+    return sigma, delta, rest, fro
+
+
+@numba.njit(cache=True, fastmath=FAST)
 def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, weights, gammas, gains, dt):  # noqa: N803
     """One step of the critic and actor laws; updates the weights and ``Γ⁻¹`` in place.
 
@@ -155,10 +189,7 @@ def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, weights, gammas, gains, dt)
     Wc, Wa, d = weights[0], weights[1], weights[2]  # noqa: N806
     gamma_inv, chol, gamma0_inv = gammas[0], gammas[1], gammas[2]
     K, N, n = rows.size, phi.shape[1], Ft.shape[1]  # noqa: N806
-    sigma, delta, rest = bellman_errors(phi, Ft, r, Wc, Wa, rows)
-    for k in range(K):  # σ·W = (d ⊙ σ)·w
-        for i in range(N):
-            sigma[k, i] *= d[i]
+    sigma, delta, rest, fro = _row_terms(phi, Ft, r, Wc, Wa, d, rows)
     wc = Wc / d
     wa = Wa / d
     # Z = L⁻¹ Σᵀ (N, K), so that |Z[:, k]|² = σ_kᵀ Γ σ_k; the inner loop runs along the K states.
@@ -190,7 +221,10 @@ def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, weights, gammas, gains, dt)
     for i in range(N):  # exactly symmetric, whatever order BLAS summed in
         for j in range(i):
             S[j, i] = S[i, j]
-    b = np.dot(Y.T, y)
+    b = np.zeros(N)
+    for k in range(K):
+        for i in range(N):
+            b[i] += Y[k, i] * y[k]
     frob = 0.0
     for i in range(N):
         for j in range(N):
@@ -214,7 +248,10 @@ def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, weights, gammas, gains, dt)
         reset = True
         gamma_inv[:, :] = gamma0_inv
         _factor(gamma_inv, chol)
-    v = b + np.dot(S, wc)
+    v = b.copy()
+    for i in range(N):
+        for j in range(N):
+            v[i] += S[i, j] * wc[j]
     step = _backward_t(chol, _forward(chol, v))
     for i in range(N):
         wc[i] -= step[i]
@@ -231,13 +268,12 @@ def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, weights, gammas, gains, dt)
             for i in range(N):
                 ss += sigma[k, i] * sigma[k, i]
             coef[k] = ka1 * dt * w_actor[rows[k]] * delta[k] / np.sqrt(1.0 + ss)
-            fro = 0.0
-            for a in range(n):
-                for i in range(N):
-                    fro += (d[i] * Ft[rows[k], a, i]) ** 2
-            bound += abs(coef[k]) * fro
+            bound += abs(coef[k]) * fro[k]
         if not np.isfinite(bound):  # diverged: the weights become NaN and the caller stops
             diff[:] = np.nan
+        elif bound < 1e-8:  # exp(-A) = I - A to within |A|² / 2 < 5e-17: below rounding
+            if bound > 0.0:
+                diff = diff - _actor_times(Ft, rows, coef, d, diff)
         elif bound * bound < 1e-4:  # exp(-A) by its series, to O(|A|³) < 2e-7
             y2 = _actor_times(Ft, rows, coef, d, diff)
             diff = diff - y2 + 0.5 * _actor_times(Ft, rows, coef, d, y2)

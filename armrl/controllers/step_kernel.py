@@ -16,24 +16,59 @@ from armrl.basis.base import PAIRS, PAPER
 from armrl.basis.pairs import pair_terms
 from armrl.basis.paper import paper_terms
 from armrl.controllers.learning_kernel import bellman_errors, learn_step
+from armrl.reference import blend_into, sinusoid_into
 
 # Rows of the per-joint array ``joint`` ``(JOINT_ROWS, n)``: inputs first, then what a step
 # computed (read by ``controller.last``).
 Q_REF, DQ_REF, DDQ_REF, FEEDFORWARD, LIMIT = 0, 1, 2, 3, 4
 E, S, EPS_HAT, U_ACTOR, U, TAU = 5, 6, 7, 8, 9, 10
-JOINT_ROWS = 11
+AMPLITUDE, FREQUENCY, PHASE, OFFSET, BLEND_Q, BLEND_V = 11, 12, 13, 14, 15, 16  # a sinusoid's
+JOINT_ROWS = 17
 # Rows of ``mats`` ``(2, n, n)``: λ1 and a factor ``Rf`` of ``R⁻¹ = Rf Rfᵀ``.
 LAMBDA1, R_FACTOR = 0, 1
 # Entries of ``scalars``: settings, then what the steps so far did.
 PERIOD, HALF_E, HALF_S, DEPLOY_TOLERANCE, ACTOR, LEARN, SCHEDULE, USE_FEEDFORWARD = range(8)
 USE_LIMIT, PROBE_AMPLITUDE, PROBE_UNTIL, BASIS, WEIGHTED = range(8, 13)
-DELTA, CLIPPED, DEPLOYED_AT, STEPS = range(13, 17)
-SCALARS = 17
+SINUSOID, BLEND_START, BLEND_DURATION = range(13, 16)
+DELTA, CLIPPED, DEPLOYED_AT, STEPS = range(16, 20)
+SCALARS = 20
 # Rows of the per-state array ``per_state`` ``(4, K)``.
 R_COST, W_CRITIC, W_ACTOR, PB = 0, 1, 2, 3
 # Rows of RISE's arrays: ``coeffs`` ``(3, n)`` and ``state`` ``(3, n)``.
 K1_DIAG, LAMBDA2, GAMMA1 = 0, 1, 2
 S0, RHO, RHO_BEFORE = 0, 1, 2
+
+
+@numba.njit(cache=True)
+def _inverse(M):  # noqa: N803
+    """``M⁻¹`` of the mass matrix ``(n, n)`` by Gauss–Jordan elimination with partial pivoting.
+
+    Written out: for the few joints of an arm LAPACK's call costs more than the arithmetic.
+    """
+    n = M.shape[0]
+    a = M.copy()
+    inv = np.eye(n)
+    for c in range(n):
+        p = c
+        for i in range(c + 1, n):
+            if abs(a[i, c]) > abs(a[p, c]):
+                p = i
+        if p != c:
+            for j in range(n):
+                a[c, j], a[p, j] = a[p, j], a[c, j]
+                inv[c, j], inv[p, j] = inv[p, j], inv[c, j]
+        pivot = 1.0 / a[c, c]
+        for j in range(n):
+            a[c, j] *= pivot
+            inv[c, j] *= pivot
+        for i in range(n):
+            if i != c:
+                f = a[i, c]
+                if f != 0.0:
+                    for j in range(n):
+                        a[i, j] -= f * a[c, j]
+                        inv[i, j] -= f * inv[c, j]
+    return inv
 
 
 @numba.njit(cache=True)
@@ -75,7 +110,12 @@ def _measured_row(g, rate, M_inv, mats, Q, e, s, Wa, phi, Ft, pa, per_state, ins
     """
     N, n = g.shape  # noqa: N806
     rf = mats[R_FACTOR]
-    D = np.dot(g, M_inv)  # noqa: N806
+    D = np.zeros((N, n))  # noqa: N806
+    for i in range(N):
+        for b in range(n):
+            gib = g[i, b]
+            for a in range(n):
+                D[i, a] += gib * M_inv[b, a]
     f0 = Ft[0]
     phi[0, :] = rate
     for a in range(n):
@@ -122,8 +162,10 @@ def control_step(  # noqa: D417  (arguments described in groups)
         t: time [s].
         q, dq: measured joint state ``(n,)``.
         M, C: the controller model's mass and Coriolis matrices at ``(q, q̇)``, ``(n, n)``.
-        joint: per-joint rows (``Q_REF`` … ``TAU``), ``(JOINT_ROWS, n)``; the reference rows and,
-            where used, ``FEEDFORWARD`` are filled by the caller.
+        joint: per-joint rows (``Q_REF`` … ``BLEND_V``), ``(JOINT_ROWS, n)``; the reference
+            rows are computed here for a sinusoid (``scalars[SINUSOID]``, its parameters in
+            the rows ``AMPLITUDE`` …, a blend in ``BLEND_Q``, ``BLEND_V``) and filled by the
+            caller otherwise, as is ``FEEDFORWARD`` where used.
         mats: ``(2, n, n)``: ``λ1``, ``Rf``.
         Q: cost weight ``(2n, 2n)``.
         probe: ``(1 + n, m)``: the probe's frequencies [rad/s], then each joint's phases [rad].
@@ -141,6 +183,12 @@ def control_step(  # noqa: D417  (arguments described in groups)
             last worst error are counted in ``stats``).
     """
     n = q.size
+    if scalars[SINUSOID] != 0.0:  # the reference is computed here (else: by the caller)
+        ref = joint[Q_REF : DDQ_REF + 1]
+        sinusoid_into(t, joint[AMPLITUDE], joint[FREQUENCY], joint[PHASE], joint[OFFSET], ref)
+        t0, span = scalars[BLEND_START], scalars[BLEND_DURATION]
+        if not np.isnan(t0) and t - t0 < span:
+            blend_into(t, t0, span, joint[BLEND_Q], joint[BLEND_V], ref)
     q_ref, dq_ref = joint[Q_REF], joint[DQ_REF]
     e, s, eps_hat = joint[E], joint[S], joint[EPS_HAT]
     u_actor, u, tau = joint[U_ACTOR], joint[U], joint[TAU]
@@ -152,11 +200,18 @@ def control_step(  # noqa: D417  (arguments described in groups)
         for j in range(n):
             lam_e[i] += lam[i, j] * e[j]
         s[i] = dq_ref[i] - dq[i] + lam_e[i]
-    M_inv = np.linalg.inv(M)  # noqa: N806
+    M_inv = _inverse(M)  # noqa: N806
     _rise(s, coeffs, state, scalars, M, eps_hat)
 
     de = s - lam_e  # ė along the nominal system, and ṡ without input: -M⁻¹ C s
-    ds = -np.dot(M_inv, np.dot(C, s))
+    cs = np.zeros(n)
+    for i in range(n):
+        for j in range(n):
+            cs[i] += C[i, j] * s[j]
+    ds = np.zeros(n)
+    for i in range(n):
+        for j in range(n):
+            ds[i] -= M_inv[i, j] * cs[j]
     kind = scalars[BASIS]
     if kind == PAPER:
         paper_terms(e, s, q, dq, de, ds, g, rate)
