@@ -1,8 +1,10 @@
 """Benchmarks: the controller's step time (learning included) and the simulation's speed.
 
-``armrl bench`` prints one table. Step times are measured on ``controller.step`` alone, fed the
-states of a closed-loop run; the real-time factor is simulated time over wall time for a whole
-``armrl.simulate`` (plant, controller, logging).
+``armrl bench`` prints one table and a comparison. Step times are measured on ``controller.step``
+alone, fed the states of a closed-loop run; the real-time factor is simulated time over wall time
+for a whole ``armrl.simulate`` (plant, controller, logging). The comparison runs
+``benchmarks/numpy_baseline.py`` (the paper's Case 1 as a plain NumPy loop) for the same simulated
+time as the paper's Case 1, and gives the ratio of their speeds.
 """
 
 from __future__ import annotations
@@ -16,7 +18,9 @@ from armrl.build import build_controller
 from armrl.scenario import Scenario, load_scenario, scenario_from_dict
 from armrl.simulate import simulate
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ROOT / "scenarios"
+BASELINE = ROOT / "benchmarks" / "numpy_baseline.py"
 
 
 @dataclass(frozen=True)
@@ -59,7 +63,11 @@ def step_times(scenario: Scenario, steps: int = 3000, warmup: int = 300) -> np.n
 
 
 def measure(label: str, scenario: Scenario, run_seconds: float, steps: int) -> BenchRow:
-    """One row: step times, then a full run of ``run_seconds`` simulated (0: none)."""
+    """One row: step times, then a full run of ``run_seconds`` simulated (0: none).
+
+    The real-time factor is that of the loop (plant, controller, logging), without building the
+    controller and summarizing the run.
+    """
     times = step_times(scenario, steps)
     controller = build_controller(scenario)
     ext = controller.setup.extrapolation_points
@@ -69,7 +77,7 @@ def measure(label: str, scenario: Scenario, run_seconds: float, steps: int) -> B
         short = scenario.with_overrides(duration=run_seconds)
         result = simulate(short, progress=False)
         status = result.summary.status
-        rtf = result.summary.duration_s / result.summary.wall_time_s
+        rtf = result.summary.duration_s / result.loop_time_s
     return BenchRow(
         label=label,
         robot=Path(scenario.robot).stem,
@@ -83,19 +91,34 @@ def measure(label: str, scenario: Scenario, run_seconds: float, steps: int) -> B
     )
 
 
-def default_cases(engine: str = "pinocchio") -> list[tuple[str, Scenario]]:
-    """The cases of ``armrl bench``.
+def baxter(engine: str = "pinocchio") -> Scenario:
+    """The ground-truth scenario on Baxter (15 joints, ``N = 177``), gains stated.
+
+    Designed gains are refused on Baxter (its shoulders hold about their effort limit against
+    gravity); the step costs the same with stated ones.
+    """
+    base = load_scenario(SCENARIOS / "ground_truth.toml", engine=engine)
+    controller = {"lambda1": 10.0, "lambda2": 10.0, "rise_bandwidth": 20.0,
+                  "gamma1_per_inertia": 1.0, "feedforward": "model"}  # fmt: skip
+    return scenario_from_dict({**base.table, "robot": "baxter", "controller": controller},
+                              base.source)  # fmt: skip
+
+
+def default_cases(engine: str = "pinocchio") -> list[tuple[str, Scenario, bool]]:
+    """The cases of ``armrl bench``: ``(label, scenario, with a full run)``.
 
     The paper arm's Case 1, with its basis by name and written as terms; the ground-truth
-    scenario on a 6- and a 7-DOF arm (UR5, Panda); the
-    paper arm with more and fewer extrapolation states.
+    scenario on a 6-, 7- and 15-DOF arm (UR5, Panda, Baxter; Baxter's step only); the paper arm
+    with more and fewer extrapolation states.
     """
     case1 = load_scenario(SCENARIOS / "paper_case1.toml", engine=engine)
     truth = SCENARIOS / "ground_truth.toml"
     terms = load_scenario(SCENARIOS / "paper_case1_terms.toml", engine=engine)
-    cases = [("paper Case 1", case1), ("paper Case 1, (30) as terms", terms)]
+    cases = [("paper Case 1", case1, True), ("paper Case 1, (30) as terms", terms, True)]
     for robot in ("ur5", "panda"):
-        cases.append((f"ground truth, {robot}", load_scenario(truth, robot=robot, engine=engine)))
+        sc = load_scenario(truth, robot=robot, engine=engine)
+        cases.append((f"ground truth, {robot}", sc, True))
+    cases.append(("ground truth, baxter", baxter(engine), False))
     for points in (0, 10, 100, 300):  # a variant is its tables changed, then resolved
         learning = {
             **case1.table["learning"],
@@ -103,7 +126,7 @@ def default_cases(engine: str = "pinocchio") -> list[tuple[str, Scenario]]:
             "extrapolation_batch": max(points, 1),
         }
         variant = scenario_from_dict({**case1.table, "learning": learning}, case1.source)
-        cases.append((f"paper Case 1, {points} states", variant))
+        cases.append((f"paper Case 1, {points} states", variant, True))
     return cases
 
 
@@ -113,7 +136,49 @@ def run_bench(
     """Measure every case of :func:`default_cases` (after a warm-up that is not reported)."""
     cases = default_cases(engine)
     step_times(cases[0][1], steps=500)  # first calls: compiled code loaded, caches warm
-    return [measure(label, sc, run_seconds, steps) for label, sc in cases]
+    return [
+        measure(label, sc, run_seconds if full else 0.0, steps if full else min(steps, 1000))
+        for label, sc, full in cases
+    ]
+
+
+@dataclass(frozen=True)
+class Baseline:
+    """The paper's Case 1 in armrl against the plain NumPy loop, same simulated time.
+
+    Attributes:
+        seconds: simulated time of each [s].
+        armrl_us, numpy_us: wall time per 1 ms step of each [µs] (armrl: the loop of
+            :func:`armrl.simulate`, plant and logging included).
+        ratio: ``numpy_us / armrl_us``.
+    """
+
+    seconds: float
+    armrl_us: float
+    numpy_us: float
+
+    @property
+    def ratio(self) -> float:
+        """How many times faster armrl is."""
+        return self.numpy_us / self.armrl_us
+
+
+def baseline(seconds: float = 10.0, engine: str = "pinocchio") -> Baseline | None:
+    """Run both for ``seconds`` simulated; None where ``benchmarks/`` is not there (an install)."""
+    if not BASELINE.is_file():
+        return None
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("numpy_baseline", BASELINE)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    plain = module.run(seconds)
+    case1 = load_scenario(SCENARIOS / "paper_case1.toml", engine=engine)
+    result = simulate(case1.with_overrides(duration=seconds), progress=False)
+    steps = round(result.summary.duration_s / result.summary.controller_period_s)
+    return Baseline(
+        seconds, result.loop_time_s / steps * 1e6, plain["wall_s"] / plain["steps"] * 1e6
+    )
 
 
 def format_table(rows: list[BenchRow]) -> str:
@@ -130,3 +195,14 @@ def format_table(rows: list[BenchRow]) -> str:
             f"| {r.step_p50_us:.1f} | {r.step_p99_us:.1f} | {rtf} | {r.status} |"
         )
     return "\n".join(lines)
+
+
+def format_baseline(b: Baseline | None) -> str:
+    """One line: armrl against the plain NumPy loop."""
+    if b is None:
+        return "plain NumPy loop: benchmarks/numpy_baseline.py not found (run from a checkout)"
+    return (
+        f"paper Case 1, {b.seconds:g} s simulated: armrl {b.armrl_us:.1f} µs per 1 ms step "
+        f"({1e3 / b.armrl_us:.0f}x real time), plain NumPy loop {b.numpy_us:.0f} µs "
+        f"({1e3 / b.numpy_us:.1f}x): armrl {b.ratio:.1f}x faster"
+    )

@@ -212,11 +212,13 @@ def _sweep(args) -> int:
 
 
 def _bench(args) -> int:
-    from armrl.bench import format_table, run_bench
+    from armrl.bench import baseline, format_baseline, format_table, run_bench
 
     if args.steps < 1 or args.run_seconds < 0:
         raise ArmrlError("--steps must be >= 1 and --run-seconds >= 0")
-    print(format_table(run_bench(args.run_seconds, args.steps, args.engine)))
+    print(format_table(run_bench(args.run_seconds, args.steps, args.engine)), flush=True)
+    print()
+    print(format_baseline(baseline(max(args.run_seconds, 1.0), args.engine)))
     return 0
 
 

@@ -142,7 +142,7 @@ class Step:
     def into(self, t: float, out: np.ndarray) -> None:
         """Write ``(q_ref, q̇_ref, q̈_ref)`` at ``t`` [s] into the rows of ``out`` ``(3, n)``."""
         out[0] = self.value
-        out[1:] = 0.0
+        out[1] = out[2] = 0.0
 
     def accel(self, q_ref: np.ndarray, dq_ref: np.ndarray) -> np.ndarray:
         """Exosystem acceleration: zero."""

@@ -142,12 +142,15 @@ class Result:
 
     Each series of :data:`SERIES` is an attribute, e.g. ``result.e`` ``(T, n)``.
     ``step_time_us`` ``(K,)`` holds the wall time of each ``controller.step`` [µs] where the run
-    was timed (``simulate(..., time_steps=True)``), else None; it is not written to disk.
+    was timed (``simulate(..., time_steps=True)``), else None; ``loop_time_s`` is the wall time
+    of the simulation loop alone [s] (``summary.wall_time_s`` adds building the controller and
+    summarizing). Neither is written to disk.
     """
 
     summary: Summary
     arrays: dict[str, np.ndarray] = field(repr=False)
     step_time_us: np.ndarray | None = None
+    loop_time_s: float | None = None
 
     def __post_init__(self):
         missing = set(SERIES) - set(self.arrays)

@@ -29,6 +29,7 @@ EXAMPLE_ROBOTS = {
     "double_pendulum": ("double_pendulum_description", "urdf/double_pendulum.urdf"),
     "z1": ("z1_description", "urdf/z1.urdf"),
     "xarm7": ("xarm_description", "urdf/xarm7.urdf"),
+    "baxter": ("baxter_description", "urdf/baxter.urdf"),
 }
 
 #: The paper's 2-DOF arm, shipped with armrl.

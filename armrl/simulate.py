@@ -109,10 +109,12 @@ def simulate(
 
         bar = tqdm(total=steps, unit="step", desc=scenario.name, mininterval=0.5, leave=False)
     times = np.zeros(steps) if time_steps else None
+    loop0 = time.perf_counter()
     with np.errstate(over="ignore", invalid="ignore"):  # a diverging state is caught in the loop
         done, status, message = _loop(
             scenario, controller, plant, log, steps, period, faults, bar, on_sample, times
         )
+    loop_time = time.perf_counter() - loop0
     if bar is not None:
         bar.close()
     log.finish(done)
@@ -140,7 +142,7 @@ def simulate(
     }
     summary = summarize(scenario, controller, log, run, wall0)
     step_time = None if times is None else times[:done]
-    return Result(summary=summary, arrays=log.arrays(), step_time_us=step_time)
+    return Result(summary, log.arrays(), step_time_us=step_time, loop_time_s=loop_time)
 
 
 def _loop(

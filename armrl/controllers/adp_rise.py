@@ -149,6 +149,7 @@ class AdpRiseController:
         # The buffers of the compiled step (armrl.controllers.step_kernel names their rows).
         self._joint = np.zeros((sk.JOINT_ROWS, n))
         self._joint[sk.LIMIT] = np.inf if torque_limit is None else torque_limit
+        self._reference_rows = self._joint[: sk.FEEDFORWARD]  # Q_REF, DQ_REF, DDQ_REF
         self._mats = np.zeros((2, n, n))
         self._mats[sk.LAMBDA1] = lambda1
         self._mats[sk.R_FACTOR] = np.linalg.cholesky(self.R_inv)
@@ -212,7 +213,7 @@ class AdpRiseController:
     @property
     def reference_state(self) -> np.ndarray:
         """``(q_ref, q̇_ref, q̈_ref)`` of the last step, ``(3, n)`` (a view)."""
-        return self._joint[: sk.FEEDFORWARD]
+        return self._reference_rows
 
     @property
     def batch_size(self) -> int:
@@ -257,7 +258,7 @@ class AdpRiseController:
         if self._blend and not self.reference.anchored:
             self._anchor(t, q, dq)
         if not self._compiled_reference:
-            reference_into(self.reference, t, joint)  # rows Q_REF, DQ_REF, DDQ_REF
+            reference_into(self.reference, t, self._reference_rows)
         M = pin.crba(self._model, self._data, q)  # noqa: N806
         C = pin.computeCoriolisMatrix(self._model, self._data, q, dq)  # noqa: N806
         if self.feedforward is not None:

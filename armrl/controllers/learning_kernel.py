@@ -297,6 +297,7 @@ def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, weights, gammas, gains, dt)
     wa = wc + diff
     if margin > 0.0:
         for _ in range(3):  # Kaczmarz sweeps over the violated half-spaces
+            violated = False
             for k in range(K):
                 row = rows[k]
                 val = 0.0
@@ -307,8 +308,11 @@ def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, weights, gammas, gains, dt)
                     nn += ad * ad
                 gap = margin * pb[row] - val
                 if gap > 0.0 and nn > 0.0:
+                    violated = True
                     for i in range(N):
                         wa[i] += gap / nn * pa[row, i] * d[i]
+            if not violated:  # the next sweep would change nothing
+                break
     for i in range(N):
         Wc[i] = d[i] * wc[i]
         Wa[i] = d[i] * wa[i]
