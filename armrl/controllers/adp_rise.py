@@ -177,8 +177,12 @@ class AdpRiseController:
         self._scalars = sc
         self._blend = isinstance(reference, Blend)
         nominal = reference.nominal if self._blend else reference
-        self._compiled_reference = isinstance(nominal, Sinusoid)
-        if self._compiled_reference:  # evaluated inside the compiled step
+        # A sinusoid is evaluated inside the compiled step, unless the model's feedforward or a
+        # basis evaluated in Python needs the reference before it.
+        self._compiled_reference = (
+            isinstance(nominal, Sinusoid) and feedforward is None and not self._external
+        )
+        if self._compiled_reference:
             sc[sk.SINUSOID] = 1.0
             sc[sk.BLEND_START] = np.nan
             rows = (nominal.amplitude, nominal.frequency, nominal.phase, nominal.offset)
