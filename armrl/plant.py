@@ -58,7 +58,8 @@ class Plant:
         self._work = np.zeros((rk.RK4_ROWS, scenario.n))  # RK4 in place (armrl.integrators)
         if self._has_viscous and not self._has_coulomb:  # else friction acts after each step
             self._work[rk.VISCOUS] = self.viscous
-        self._work[rk.STEP, 0] = self.h
+        self._work[rk.STEP, 0] = self._work_h = self.h
+        self._plain_rk4 = sim.integrator == "rk4" and not self._has_coulomb
         self._stage = self._work[rk.QS], self._work[rk.VS], self._work[rk.TAU_NET]
         self._q0, self._v0 = self._work[rk.Q0], self._work[rk.V0]
         self._integrate = self.step_rk4 if sim.integrator == "rk4" else self.step_euler
@@ -112,10 +113,9 @@ class Plant:
     def advance(self, t: float, q, dq, tau, duration: float):
         """``(q, q̇)`` after ``duration`` [s] from ``t`` [s] with ``tau`` held (zero-order hold)."""
         h = self.h
-        steps = round(duration / h)
-        if steps == 1 and not self._has_coulomb:
-            return self._integrate(t, q, dq, tau, h)
-        for j in range(steps):
+        if duration == h and self._plain_rk4:  # the usual case: one RK4 step
+            return self.step_rk4(t, q, dq, tau, h)
+        for j in range(round(duration / h)):
             q, dq = self._integrate(t + j * h, q, dq, tau, h)
             if self._has_coulomb:
                 q, dq = self._friction(q, dq, h)
@@ -161,14 +161,17 @@ class Plant:
     def step_rk4(self, t: float, q, dq, tau, h: float):
         """One classical Runge–Kutta step of ``h`` [s] with ``tau`` held."""
         work, model, data = self._work, self._model, self._data
-        if h != work[rk.STEP, 0]:
-            work[rk.STEP, 0] = h
+        if h != self._work_h:
+            work[rk.STEP, 0] = self._work_h = h
         if not rk.rk4_start(work, q, dq, tau, self._grid, self._grid_row(t, h)):
             self._fill_grid(t, h)  # t left the grid: the next chunk
             rk.rk4_start(work, q, dq, tau, self._grid, 0)
         stage_q, stage_v, stage_tau = self._stage
-        for _ in range(4):
-            rk.rk4_next(work, pin.aba(model, data, stage_q, stage_v, stage_tau))
+        aba, take = pin.aba, rk.rk4_next
+        take(work, aba(model, data, stage_q, stage_v, stage_tau))
+        take(work, aba(model, data, stage_q, stage_v, stage_tau))
+        take(work, aba(model, data, stage_q, stage_v, stage_tau))
+        take(work, aba(model, data, stage_q, stage_v, stage_tau))
         return self._q0.copy(), self._v0.copy()
 
     def step_euler(self, t: float, q, dq, tau, h: float):

@@ -150,6 +150,7 @@ class AdpRiseController:
         self._joint = np.zeros((sk.JOINT_ROWS, n))
         self._joint[sk.LIMIT] = np.inf if torque_limit is None else torque_limit
         self._reference_rows = self._joint[: sk.FEEDFORWARD]  # Q_REF, DQ_REF, DDQ_REF
+        self._tau = self._joint[sk.TAU]
         self._mats = np.zeros((2, n, n))
         self._mats[sk.LAMBDA1] = lambda1
         self._mats[sk.R_FACTOR] = np.linalg.cholesky(self.R_inv)
@@ -263,15 +264,16 @@ class AdpRiseController:
             self._anchor(t, q, dq)
         if not self._compiled_reference:
             reference_into(self.reference, t, self._reference_rows)
-        M = pin.crba(self._model, self._data, q)  # noqa: N806
-        C = pin.computeCoriolisMatrix(self._model, self._data, q, dq)  # noqa: N806
+        model, data = self._model, self._data
+        M = pin.crba(model, data, q)  # noqa: N806
+        C = pin.computeCoriolisMatrix(model, data, q, dq)  # noqa: N806
         if self.feedforward is not None:
             joint[sk.FEEDFORWARD] = self.feedforward(*joint[: sk.FEEDFORWARD])
         if self._external:
             self._basis_in_python(q, dq, M, C)
         sk.control_step(t, q, dq, M, C, *self._buffers)
         self.last = self._record
-        return joint[sk.TAU].copy()
+        return self._tau.copy()
 
     def _anchor(self, t: float, q: np.ndarray, dq: np.ndarray) -> None:
         """Start a blended reference at the first measurement (its terms go to the step)."""
