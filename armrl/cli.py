@@ -89,7 +89,7 @@ def _run(args) -> int:
     notes = []
     with contextlib.ExitStack() as stack:
         workers = None
-        if not args.no_figures:  # they load matplotlib while the run simulates
+        if not (args.no_figures and args.no_html):  # they load while the run simulates
             from armrl.figure_workers import FigureWorkers
 
             workers = stack.enter_context(FigureWorkers())
@@ -104,15 +104,16 @@ def _run(args) -> int:
         def fill(folder: Path) -> None:
             from armrl.results import save_result, table1
 
-            if workers is not None:
-                workers.draw(result, folder / "figures")
+            if not args.no_html:
+                robot = scenario_robot(scenario)
+                workers.playback(robot, result, scenario.name, folder / "playback.html")
+            if not args.no_figures:
+                workers.figures(result, folder / "figures")
             save_result(result, folder)
             write_scenario(scenario, folder / SCENARIO_FILE)  # re-running it reproduces this run
             (folder / "table1.md").write_text(table1(result))
-            if not args.no_html:
-                notes.append(_write_playback(result, scenario, folder / "playback.html"))
             if workers is not None:
-                workers.wait()
+                notes.append(workers.wait())
 
         write_folder(out, fill)
     note = next((n for n in notes if n), None)
@@ -130,20 +131,6 @@ def _run(args) -> int:
     if note:
         print(note)
     return 0
-
-
-def _write_playback(result, scenario, path: Path) -> str | None:
-    """Write the playback page; return a one-line note where it is not available."""
-    from armrl.viz.playback import PlaybackUnavailable, playback_html
-
-    try:
-        html = playback_html(
-            scenario_robot(scenario), result.t, result.q, result.q_ref, title=scenario.name
-        )
-    except PlaybackUnavailable as exc:
-        return f"  playback not available: {exc}"
-    path.write_text(html, encoding="utf-8")
-    return None
 
 
 def _compare(args) -> int:

@@ -1,8 +1,8 @@
-"""Worker processes that draw a run's figures, started before the run so that it pays no wait.
+"""Worker processes that draw a run's figures and playback, started before the run simulates.
 
-``armrl run`` starts them first: while the run simulates they load matplotlib on the other core,
-and once it is done they draw the figures (one job each) while the command writes the rest of the
-run folder and builds the playback.
+``armrl run`` starts them first: while the run simulates they load matplotlib and Meshcat on the
+other core, and once it is done they draw (the figures in two halves, the playback page) while
+the command writes the rest of the run folder.
 """
 
 from __future__ import annotations
@@ -13,18 +13,37 @@ from pathlib import Path
 
 
 def _load() -> None:
-    import armrl.plots  # noqa: F401  (matplotlib, loaded once per worker)
+    import armrl.plots  # noqa: F401  (matplotlib and Meshcat, loaded once per worker)
+    import armrl.viz.playback  # noqa: F401
 
 
 def _ready() -> None:
     """A job that makes a worker start (and load) now."""
 
 
-class FigureWorkers:
-    """A pool of ``workers`` processes drawing :data:`armrl.plots.FIGURES`.
+def _figures(names: list[str], result, folder: Path) -> list[Path]:
+    from armrl.plots import save_figure
 
-    Use as a context manager; :meth:`draw` submits the figures of a result, :meth:`wait`
-    returns their paths (and raises what a worker raised).
+    return [save_figure(name, result, folder) for name in names]
+
+
+def _playback(robot, result, title: str, path: Path) -> str | None:
+    """Write the playback page; a one-line note where the robot's meshes cannot be loaded."""
+    from armrl.viz.playback import PlaybackUnavailable, playback_html
+
+    try:
+        html = playback_html(robot, result.t, result.q, result.q_ref, title=title)
+    except PlaybackUnavailable as exc:
+        return f"  playback not available: {exc}"
+    path.write_text(html, encoding="utf-8")
+    return None
+
+
+class FigureWorkers:
+    """A pool of ``workers`` processes for :data:`armrl.plots.FIGURES` and the playback page.
+
+    Use as a context manager; :meth:`figures` and :meth:`playback` submit, :meth:`wait`
+    returns the playback's note (None where there is none) and raises what a worker raised.
     """
 
     def __init__(self, workers: int = 2):
@@ -34,18 +53,28 @@ class FigureWorkers:
         for _ in range(workers):
             self._pool.submit(_ready)
         self._jobs: list[Future] = []
+        self._note: Future | None = None
 
-    def draw(self, result, folder: Path) -> None:
-        """Submit every figure of ``result`` into ``folder`` (PNG)."""
-        from armrl.plots import FIGURES, save_figure
+    def playback(self, robot, result, title: str, path: Path) -> None:
+        """Submit the playback page of ``result`` on ``robot`` into ``path``."""
+        self._note = self._pool.submit(_playback, robot, result, title, path)
+
+    def figures(self, result, folder: Path) -> None:
+        """Submit every figure of ``result`` into ``folder`` (PNG), in two halves."""
+        from armrl.plots import FIGURES
 
         folder.mkdir(parents=True, exist_ok=True)
-        self._jobs += [self._pool.submit(save_figure, name, result, folder) for name in FIGURES]
+        names = list(FIGURES)
+        for half in (names[::2], names[1::2]):
+            self._jobs.append(self._pool.submit(_figures, half, result, folder))
 
-    def wait(self) -> list[Path]:
-        """The paths of the figures submitted, once drawn."""
+    def wait(self) -> str | None:
+        """Wait for what was submitted; the playback's note, if any."""
         jobs, self._jobs = self._jobs, []
-        return [job.result() for job in jobs]
+        for job in jobs:
+            job.result()
+        note, self._note = self._note, None
+        return None if note is None else note.result()
 
     def __enter__(self) -> FigureWorkers:
         return self
