@@ -151,6 +151,7 @@ class AdpRiseController:
         self._joint[sk.LIMIT] = np.inf if torque_limit is None else torque_limit
         self._reference_rows = self._joint[: sk.FEEDFORWARD]  # Q_REF, DQ_REF, DDQ_REF
         self._tau = self._joint[sk.TAU]
+        self._reference_views = tuple(self._reference_rows)
         self._mats = np.zeros((2, n, n))
         self._mats[sk.LAMBDA1] = lambda1
         self._mats[sk.R_FACTOR] = np.linalg.cholesky(self.R_inv)
@@ -268,7 +269,7 @@ class AdpRiseController:
         M = pin.crba(model, data, q)  # noqa: N806
         C = pin.computeCoriolisMatrix(model, data, q, dq)  # noqa: N806
         if self.feedforward is not None:
-            joint[sk.FEEDFORWARD] = self.feedforward(*joint[: sk.FEEDFORWARD])
+            joint[sk.FEEDFORWARD] = self.feedforward(*self._reference_views)
         if self._external:
             self._basis_in_python(q, dq, M, C)
         sk.control_step(t, q, dq, M, C, *self._buffers)

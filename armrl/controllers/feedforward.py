@@ -9,6 +9,7 @@ velocity chatters, and at 1 kHz on a stiffly damped joint drove the loop unstabl
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import pinocchio as pin
 
@@ -27,6 +28,13 @@ class ModelFeedforward:
         """The torque the reference needs by the model, ``(n,)`` [N m]."""
         rb = self.robot
         tau = pin.rnea(rb.model, self._data, q_ref, dq_ref, ddq_ref)
-        if not self._friction:
-            return tau
-        return tau + rb.damping * dq_ref + rb.friction_coulomb * np.sign(dq_ref)
+        if self._friction:
+            _add_friction(tau, rb.damping, rb.friction_coulomb, dq_ref)
+        return tau
+
+
+@numba.njit(cache=True)
+def _add_friction(tau, damping, coulomb, dq):
+    """``tau += damping ⊙ q̇ + coulomb ⊙ sign(q̇)`` in place."""
+    for j in range(tau.size):
+        tau[j] += damping[j] * dq[j] + coulomb[j] * np.sign(dq[j])
