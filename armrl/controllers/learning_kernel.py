@@ -18,9 +18,11 @@ import numpy as np
 #: vectorise) and multiply-adds fused; NaN and infinity keep their meaning (a diverging run is
 #: detected by them).
 FAST = {"reassoc", "contract", "nsz", "arcp"}
+#: Rows of ``Γ⁻¹``'s factor a forward substitution takes at a time (the rest is a BLAS product).
+BLOCK = 16
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, fastmath=FAST)
 def _forward(L, v):  # noqa: N803
     """Solve ``L x = v`` for lower-triangular ``L``."""
     n = v.size
@@ -33,7 +35,7 @@ def _forward(L, v):  # noqa: N803
     return x
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, fastmath=FAST)
 def _backward_t(L, v):  # noqa: N803
     """Solve ``Lᵀ x = v`` for lower-triangular ``L``."""
     n = v.size
@@ -121,10 +123,10 @@ def bellman_errors(phi, Ft, r, Wc, Wa, rows):  # noqa: N803
 
 
 @numba.njit(cache=True, fastmath=FAST)
-def _row_terms(phi, Ft, r, Wc, Wa, d, rows):  # noqa: N803
+def _row_terms(phi, Ft, r, Wc, Wa, d, rows, norms):  # noqa: N803
     """:func:`bellman_errors` with ``σ`` scaled by ``d``, and ``‖d ⊙ F_k‖²_F`` ``(K,)``.
 
-    The four in one pass over each state's terms.
+    The four in one pass over each state's terms; the norms only where ``norms`` (else 0).
     """
     K, N, n = rows.size, phi.shape[1], Ft.shape[1]  # noqa: N806
     sigma = np.empty((K, N))
@@ -141,7 +143,9 @@ def _row_terms(phi, Ft, r, Wc, Wa, d, rows):  # noqa: N803
             fw = 0.0
             for i in range(N):
                 fw += f[i] * Wa[i]
-                fro[kk] += (d[i] * f[i]) ** 2
+            if norms:
+                for i in range(N):
+                    fro[kk] += (d[i] * f[i]) ** 2
             quad += fw * fw
             for i in range(N):
                 sig[i] -= f[i] * fw
@@ -189,21 +193,28 @@ def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, weights, gammas, gains, dt)
     Wc, Wa, d = weights[0], weights[1], weights[2]  # noqa: N806
     gamma_inv, chol, gamma0_inv = gammas[0], gammas[1], gammas[2]
     K, N, n = rows.size, phi.shape[1], Ft.shape[1]  # noqa: N806
-    sigma, delta, rest, fro = _row_terms(phi, Ft, r, Wc, Wa, d, rows)
+    sigma, delta, rest, fro = _row_terms(phi, Ft, r, Wc, Wa, d, rows, ka1 > 0.0)
     wc = Wc / d
     wa = Wa / d
-    # Z = L⁻¹ Σᵀ (N, K), so that |Z[:, k]|² = σ_kᵀ Γ σ_k; the inner loop runs along the K states.
+    # Z = L⁻¹ Σᵀ (N, K), so that |Z[:, k]|² = σ_kᵀ Γ σ_k: forward substitution by blocks of
+    # rows, what the earlier blocks contribute as one BLAS product; in a block the inner loop
+    # runs along the K states.
     Z = np.empty((N, K))  # noqa: N806
-    for i in range(N):
-        for k in range(K):
-            Z[i, k] = sigma[k, i]
-        for j in range(i):
-            lij = chol[i, j]
+    for i0 in range(0, N, BLOCK):
+        i1 = min(i0 + BLOCK, N)
+        for i in range(i0, i1):
             for k in range(K):
-                Z[i, k] -= lij * Z[j, k]
-        inv = 1.0 / chol[i, i]
-        for k in range(K):
-            Z[i, k] *= inv
+                Z[i, k] = sigma[k, i]
+        if i0 > 0:
+            Z[i0:i1] -= np.dot(np.ascontiguousarray(chol[i0:i1, :i0]), Z[:i0])
+        for i in range(i0, i1):
+            for j in range(i0, i):
+                lij = chol[i, j]
+                for k in range(K):
+                    Z[i, k] -= lij * Z[j, k]
+            inv = 1.0 / chol[i, i]
+            for k in range(K):
+                Z[i, k] *= inv
     zz = np.zeros(K)
     for i in range(N):
         for k in range(K):

@@ -15,7 +15,7 @@ import numpy as np
 from armrl.basis.base import PAIRS, PAPER
 from armrl.basis.pairs import pair_terms
 from armrl.basis.paper import paper_terms
-from armrl.controllers.learning_kernel import bellman_errors, learn_step
+from armrl.controllers.learning_kernel import FAST, bellman_errors, learn_step
 from armrl.reference import blend_into, sinusoid_into
 
 # Rows of the per-joint array ``joint`` ``(JOINT_ROWS, n)``: inputs first, then what a step
@@ -99,7 +99,7 @@ def _rise(s, coeffs, state, scalars, M, eps_hat):  # noqa: N803
             rho[j] = rho[j] + (dt * push + dt * gamma1[j] * np.sign(s[j]))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, fastmath=FAST)
 def _measured_row(g, rate, M_inv, mats, Q, e, s, Wa, phi, Ft, pa, per_state, inside):  # noqa: N803
     """Write the Bellman terms of the measured state into row 0; return the actor's input.
 
