@@ -23,7 +23,7 @@ import numba
 import numpy as np
 
 from armrl.controllers.bellman import BellmanTerms
-from armrl.controllers.learning_kernel import learn_step
+from armrl.controllers.learning_kernel import factor_norms, learn_step
 
 
 @dataclass(frozen=True)
@@ -162,15 +162,20 @@ class ActorCritic:
         Returns:
             The Bellman error at the first state of ``rows``, before the step.
         """
+        Ft = np.ascontiguousarray(np.transpose(F, (0, 2, 1)), float)  # noqa: N806
+        norms = np.zeros(len(r))
+        if self.gains.ka1 > 0.0:
+            factor_norms(Ft, self.scale, norms)
         delta0, reset, worst = learn_step(
             np.ascontiguousarray(phi, float),
-            np.ascontiguousarray(np.transpose(F, (0, 2, 1)), float),
+            Ft,
             np.asarray(r, float),
             np.asarray(weights, float),
             np.asarray(weights if actor_weights is None else actor_weights, float),
             np.arange(len(r)) if rows is None else rows,
             np.zeros_like(phi) if pa is None else pa,
             np.zeros(len(r)) if pb is None else pb,
+            norms,
             self.weights,
             self.gammas,
             self.law,

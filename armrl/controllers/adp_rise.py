@@ -13,6 +13,7 @@ from armrl.basis.base import EXTERNAL, Basis, Point, check_basis
 from armrl.controllers import step_kernel as sk
 from armrl.controllers.actor_critic import ActorCritic
 from armrl.controllers.bellman import BellmanTerms
+from armrl.controllers.learning_kernel import factor_norms
 from armrl.controllers.probe import Probe
 from armrl.controllers.rise import Rise
 from armrl.reference import Blend, Reference, Sinusoid, anchor_at_start, reference_into
@@ -195,7 +196,7 @@ class AdpRiseController:
         self._phi = np.zeros((k + 1, N))
         self._Ft = np.zeros((k + 1, n, N))  # the factors of G, transposed
         self._pa = np.zeros((k + 1, N))
-        self._per_state = np.zeros((4, k + 1))
+        self._per_state = np.zeros((5, k + 1))
         self._per_state[sk.W_CRITIC] = 1.0
         self._per_state[sk.W_ACTOR] = 1.0
         if extrapolation is not None:
@@ -206,6 +207,7 @@ class AdpRiseController:
             self._per_state[sk.W_CRITIC, 1:] = learner.gains.extrapolation_weight / b
             self._per_state[sk.W_ACTOR] = self._per_state[sk.W_CRITIC]
             self._per_state[sk.W_ACTOR, 0] = 0.0
+        factor_norms(self._Ft, learner.scale, self._per_state[sk.NORM])  # row 0: at each step
         self.last: StepRecord | None = None
         self._record = StepRecord(self._joint, self._scalars)
         lc = self.learner

@@ -90,6 +90,17 @@ def _actor_times(Ft, rows, coef, d, v):  # noqa: N803
     return out
 
 
+@numba.njit(cache=True)
+def factor_norms(Ft, d, norms):  # noqa: N803
+    """``‖d ⊙ F_k‖²_F`` of each state into ``norms`` ``(K,)``, for ``Ft`` ``(K, n, N)``."""
+    for k in range(Ft.shape[0]):
+        acc = 0.0
+        for a in range(Ft.shape[1]):
+            for i in range(Ft.shape[2]):
+                acc += (d[i] * Ft[k, a, i]) ** 2
+        norms[k] = acc
+
+
 @numba.njit(cache=True, fastmath=FAST)
 def bellman_errors(phi, Ft, r, Wc, Wa, rows):  # noqa: N803
     """``(σ (K, N), δ (K,), r + ½ Ŵaᵀ G Ŵa (K,))`` at the current weights.
@@ -123,16 +134,12 @@ def bellman_errors(phi, Ft, r, Wc, Wa, rows):  # noqa: N803
 
 
 @numba.njit(cache=True, fastmath=FAST)
-def _row_terms(phi, Ft, r, Wc, Wa, d, rows, norms):  # noqa: N803
-    """:func:`bellman_errors` with ``σ`` scaled by ``d``, and ``‖d ⊙ F_k‖²_F`` ``(K,)``.
-
-    The four in one pass over each state's terms; the norms only where ``norms`` (else 0).
-    """
+def _row_terms(phi, Ft, r, Wc, Wa, d, rows):  # noqa: N803
+    """:func:`bellman_errors` with ``σ`` scaled by ``d``: the three in one pass over each state."""
     K, N, n = rows.size, phi.shape[1], Ft.shape[1]  # noqa: N806
     sigma = np.empty((K, N))
     delta = np.empty(K)
     rest = np.empty(K)
-    fro = np.zeros(K)
     for kk in range(K):
         k = rows[kk]
         sig = sigma[kk]
@@ -143,9 +150,6 @@ def _row_terms(phi, Ft, r, Wc, Wa, d, rows, norms):  # noqa: N803
             fw = 0.0
             for i in range(N):
                 fw += f[i] * Wa[i]
-            if norms:
-                for i in range(N):
-                    fro[kk] += (d[i] * f[i]) ** 2
             quad += fw * fw
             for i in range(N):
                 sig[i] -= f[i] * fw
@@ -155,11 +159,11 @@ def _row_terms(phi, Ft, r, Wc, Wa, d, rows, norms):  # noqa: N803
             sig[i] *= d[i]
         rest[kk] = r[k] + 0.5 * quad
         delta[kk] = lin + rest[kk]
-    return sigma, delta, rest, fro
+    return sigma, delta, rest
 
 
 @numba.njit(cache=True, fastmath=FAST)
-def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, weights, gammas, gains, dt):  # noqa: N803
+def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, norms, weights, gammas, gains, dt):  # noqa: N803
     """One step of the critic and actor laws; updates the weights and ``Γ⁻¹`` in place.
 
     Args:
@@ -171,6 +175,8 @@ def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, weights, gammas, gains, dt)
         rows: the states ``(K,)`` that take part in this step; the first one's error is returned.
         pa: ``D R⁻¹ s`` of the states ``(·, N)`` (projection).
         pb: ``sᵀ R⁻¹ s`` of the states ``(·,)`` (projection).
+        norms: ``‖d ⊙ F_k‖²_F`` of the states ``(·,)`` (:func:`factor_norms`; they bound the
+            actor's matrix).
         weights: ``(3, N)``: rows ``Ŵc``, ``Ŵa`` and the scale ``d``.
         gammas: ``(3, N, N)``: ``Γ⁻¹``, its lower Cholesky factor, and ``Γ(0)⁻¹``.
         gains: ``(kc, ν, ka1, ka2, 1/φ1, margin, keep)``.
@@ -193,7 +199,7 @@ def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, weights, gammas, gains, dt)
     Wc, Wa, d = weights[0], weights[1], weights[2]  # noqa: N806
     gamma_inv, chol, gamma0_inv = gammas[0], gammas[1], gammas[2]
     K, N, n = rows.size, phi.shape[1], Ft.shape[1]  # noqa: N806
-    sigma, delta, rest, fro = _row_terms(phi, Ft, r, Wc, Wa, d, rows, ka1 > 0.0)
+    sigma, delta, rest = _row_terms(phi, Ft, r, Wc, Wa, d, rows)
     wc = Wc / d
     wa = Wa / d
     # Z = L⁻¹ Σᵀ (N, K), so that |Z[:, k]|² = σ_kᵀ Γ σ_k: forward substitution by blocks of
@@ -279,7 +285,7 @@ def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, weights, gammas, gains, dt)
             for i in range(N):
                 ss += sigma[k, i] * sigma[k, i]
             coef[k] = ka1 * dt * w_actor[rows[k]] * delta[k] / np.sqrt(1.0 + ss)
-            bound += abs(coef[k]) * fro[k]
+            bound += abs(coef[k]) * norms[rows[k]]
         if not np.isfinite(bound):  # diverged: the weights become NaN and the caller stops
             diff[:] = np.nan
         elif bound < 1e-8:  # exp(-A) = I - A to within |A|² / 2 < 5e-17: below rounding

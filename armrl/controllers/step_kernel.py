@@ -15,7 +15,7 @@ import numpy as np
 from armrl.basis.base import PAIRS, PAPER
 from armrl.basis.pairs import pair_terms
 from armrl.basis.paper import paper_terms
-from armrl.controllers.learning_kernel import FAST, bellman_errors, learn_step
+from armrl.controllers.learning_kernel import FAST, bellman_errors, factor_norms, learn_step
 from armrl.reference import blend_into, sinusoid_into
 
 # Rows of the per-joint array ``joint`` ``(JOINT_ROWS, n)``: inputs first, then what a step
@@ -32,8 +32,8 @@ USE_LIMIT, PROBE_AMPLITUDE, PROBE_UNTIL, BASIS, WEIGHTED = range(8, 13)
 SINUSOID, BLEND_START, BLEND_DURATION = range(13, 16)
 DELTA, CLIPPED, DEPLOYED_AT, STEPS = range(16, 20)
 SCALARS = 20
-# Rows of the per-state array ``per_state`` ``(4, K)``.
-R_COST, W_CRITIC, W_ACTOR, PB = 0, 1, 2, 3
+# Rows of the per-state array ``per_state`` ``(5, K)``.
+R_COST, W_CRITIC, W_ACTOR, PB, NORM = 0, 1, 2, 3, 4
 # Rows of RISE's arrays: ``coeffs`` ``(3, n)`` and ``state`` ``(3, n)``.
 K1_DIAG, LAMBDA2, GAMMA1 = 0, 1, 2
 S0, RHO, RHO_BEFORE = 0, 1, 2
@@ -224,6 +224,8 @@ def control_step(  # noqa: D417  (arguments described in groups)
             inside = False
     Wc, Wa = weights[0], weights[1]  # noqa: N806
     u_actor[:] = _measured_row(g, rate, M_inv, mats, Q, e, s, Wa, phi, Ft, pa, per_state, inside)
+    if gains[2] > 0.0:  # ka1: the actor's gradient term, whose matrix these norms bound
+        factor_norms(Ft[:1], weights[2], per_state[NORM, :1])
     if per_state.shape[1] == 1:  # no extrapolation: the actor's term uses the measured state
         per_state[W_ACTOR, 0] = per_state[W_CRITIC, 0]
     if scalars[ACTOR] == 0.0:
@@ -235,8 +237,8 @@ def control_step(  # noqa: D417  (arguments described in groups)
     r, pb = per_state[R_COST], per_state[PB]
     if scalars[LEARN] != 0.0:
         delta0, reset, worst = learn_step(
-            phi, Ft, r, per_state[W_CRITIC], per_state[W_ACTOR], rows, pa, pb, weights, gammas,
-            gains, scalars[PERIOD],
+            phi, Ft, r, per_state[W_CRITIC], per_state[W_ACTOR], rows, pa, pb, per_state[NORM],
+            weights, gammas, gains, scalars[PERIOD],
         )  # fmt: skip
         stats[0] += 1.0 if reset else 0.0
     else:  # frozen weights: the same errors, without the step
