@@ -8,11 +8,13 @@ the command writes the rest of the run folder.
 from __future__ import annotations
 
 import multiprocessing
+import os
 from concurrent.futures import Future, ProcessPoolExecutor
 from pathlib import Path
 
 
 def _load() -> None:
+    os.nice(10)  # while the run simulates, it comes first
     import armrl.plots  # noqa: F401  (matplotlib and Meshcat, loaded once per worker)
     import armrl.viz.playback  # noqa: F401
 
