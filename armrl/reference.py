@@ -282,21 +282,9 @@ class Blend:
         q, dq, ddq = self.nominal(t)
         if self.t0 is None or t - self.t0 >= self.duration:
             return q, dq, ddq
-        T = self.duration  # noqa: N806
-        u = max(t - self.t0, 0.0) / T
-        u2, u3 = u * u, u * u * u
-        h0 = 1.0 - 10.0 * u3 + 15.0 * u3 * u - 6.0 * u3 * u2
-        h0d = -30.0 * u2 + 60.0 * u3 - 30.0 * u2 * u2
-        h0dd = -60.0 * u + 180.0 * u2 - 120.0 * u3
-        h1 = u - 6.0 * u3 + 8.0 * u3 * u - 3.0 * u3 * u2
-        h1d = 1.0 - 18.0 * u2 + 32.0 * u3 - 15.0 * u2 * u2
-        h1dd = -36.0 * u + 96.0 * u2 - 60.0 * u3
-        a, v = self.dq0, self.dv0
-        return (
-            q + a * h0 + v * (T * h1),
-            dq + a * (h0d / T) + v * h1d,
-            ddq + a * (h0dd / (T * T)) + v * (h1dd / T),
-        )
+        out = np.array([q, dq, ddq], dtype=float)
+        blend_into(t, self.t0, self.duration, self.dq0, self.dv0, out)
+        return out[0], out[1], out[2]
 
     def into(self, t: float, out: np.ndarray) -> None:
         """Write ``(q_ref, q̇_ref, q̈_ref)`` at ``t`` [s] into the rows of ``out`` ``(3, n)``."""

@@ -102,11 +102,12 @@ def factor_norms(Ft, d, norms):  # noqa: N803
 
 
 @numba.njit(cache=True, fastmath=FAST)
-def bellman_errors(phi, Ft, r, Wc, Wa, rows):  # noqa: N803
+def bellman_errors(phi, Ft, r, Wc, Wa, rows, d=None):  # noqa: N803
     """``(σ (K, N), δ (K,), r + ½ Ŵaᵀ G Ŵa (K,))`` at the current weights.
 
     For the ``K`` states ``rows`` of the arrays; ``Ft`` ``(·, n, N)`` holds the factors
-    transposed: ``G_k = Ft_kᵀ Ft_k``.
+    transposed: ``G_k = Ft_kᵀ Ft_k``. With a scale ``d`` ``(N,)`` the ``σ`` returned is
+    ``d ⊙ σ`` (what the learning laws take), in the same pass.
     """
     K, N, n = rows.size, phi.shape[1], Ft.shape[1]  # noqa: N806
     sigma = np.empty((K, N))
@@ -128,35 +129,9 @@ def bellman_errors(phi, Ft, r, Wc, Wa, rows):  # noqa: N803
         lin = 0.0
         for i in range(N):
             lin += sig[i] * Wc[i]
-        rest[kk] = r[k] + 0.5 * quad
-        delta[kk] = lin + rest[kk]
-    return sigma, delta, rest
-
-
-@numba.njit(cache=True, fastmath=FAST)
-def _row_terms(phi, Ft, r, Wc, Wa, d, rows):  # noqa: N803
-    """:func:`bellman_errors` with ``σ`` scaled by ``d``: the three in one pass over each state."""
-    K, N, n = rows.size, phi.shape[1], Ft.shape[1]  # noqa: N806
-    sigma = np.empty((K, N))
-    delta = np.empty(K)
-    rest = np.empty(K)
-    for kk in range(K):
-        k = rows[kk]
-        sig = sigma[kk]
-        sig[:] = phi[k]
-        quad = 0.0
-        for a in range(n):
-            f = Ft[k, a]
-            fw = 0.0
+        if d is not None:
             for i in range(N):
-                fw += f[i] * Wa[i]
-            quad += fw * fw
-            for i in range(N):
-                sig[i] -= f[i] * fw
-        lin = 0.0
-        for i in range(N):
-            lin += sig[i] * Wc[i]
-            sig[i] *= d[i]
+                sig[i] *= d[i]
         rest[kk] = r[k] + 0.5 * quad
         delta[kk] = lin + rest[kk]
     return sigma, delta, rest
@@ -199,7 +174,7 @@ def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, norms, weights, gammas, gai
     Wc, Wa, d = weights[0], weights[1], weights[2]  # noqa: N806
     gamma_inv, chol, gamma0_inv = gammas[0], gammas[1], gammas[2]
     K, N, n = rows.size, phi.shape[1], Ft.shape[1]  # noqa: N806
-    sigma, delta, rest = _row_terms(phi, Ft, r, Wc, Wa, d, rows)
+    sigma, delta, rest = bellman_errors(phi, Ft, r, Wc, Wa, rows, d)
     wc = Wc / d
     wa = Wa / d
     # Z = L⁻¹ Σᵀ (N, K), so that |Z[:, k]|² = σ_kᵀ Γ σ_k: forward substitution by blocks of
