@@ -9,12 +9,18 @@ the arithmetic.
 
 from __future__ import annotations
 
+import hashlib
+from pathlib import Path
+
 import numba
 import numpy as np
 
+from armrl import reference
+from armrl.basis import pairs, paper
 from armrl.basis.base import PAIRS, PAPER
 from armrl.basis.pairs import pair_terms
 from armrl.basis.paper import paper_terms
+from armrl.controllers import learning_kernel
 from armrl.controllers.learning_kernel import FAST, bellman_errors, factor_norms, learn_step
 from armrl.reference import blend_into, sinusoid_into
 
@@ -279,3 +285,30 @@ def control_step(  # noqa: D417  (arguments described in groups)
                 saturated = True
         if saturated:
             scalars[CLIPPED] += 1.0
+
+
+def _drop_stale_step() -> None:
+    """Recompile :func:`control_step` when a compiled function it calls has changed.
+
+    Numba's cache checks only the file a function is defined in; ``control_step`` inlines code
+    from four other modules, so after an edit or an upgrade of one of them its cached machine
+    code would be stale. Their digest is kept beside the cache; a different one flushes it.
+    """
+    digest = hashlib.sha256()
+    for module in (learning_kernel, paper, pairs, reference):
+        digest.update(Path(module.__file__).read_bytes())
+    cache = control_step._cache
+    stamp = Path(cache._cache_path) / "step_kernel.depends"
+    try:
+        if stamp.read_text() == digest.hexdigest():
+            return
+    except OSError:
+        pass
+    cache.flush()
+    try:
+        stamp.write_text(digest.hexdigest())
+    except OSError:  # a read-only install: the flush holds for this process
+        pass
+
+
+_drop_stale_step()
