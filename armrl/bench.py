@@ -181,6 +181,62 @@ def baseline(seconds: float = 10.0, engine: str = "pinocchio") -> Baseline | Non
     )
 
 
+@dataclass(frozen=True)
+class Deadline:
+    """How close ``controller.step`` comes to its period over a long closed-loop run.
+
+    Attributes:
+        label: the case.
+        seconds: simulated time [s].
+        period_us: the control period [µs].
+        steps: steps timed (every step but the first).
+        first_ms: the first call [ms] (it loads the compiled step; a driver makes it before
+            the loop starts).
+        over_half, over_period: shares of the steps longer than 50 % and 100 % of the period.
+        p999_us, max_us: the 99.9th percentile and the longest step [µs].
+    """
+
+    label: str
+    seconds: float
+    period_us: float
+    steps: int
+    first_ms: float
+    over_half: float
+    over_period: float
+    p999_us: float
+    max_us: float
+
+
+def deadline(label: str, scenario: Scenario, seconds: float) -> Deadline:
+    """Time every step of a run of ``seconds`` simulated [s] against the scenario's period."""
+    result = simulate(scenario.with_overrides(duration=seconds), progress=False, time_steps=True)
+    times = result.step_time_us
+    period = 1e6 / scenario.simulation.controller_rate  # [µs]
+    rest = times[1:] if times.size > 1 else times
+    return Deadline(
+        label=label,
+        seconds=float(result.summary.duration_s),
+        period_us=period,
+        steps=int(rest.size),
+        first_ms=float(times[0]) * 1e-3 if times.size else 0.0,
+        over_half=float(np.mean(rest > 0.5 * period)) if rest.size else 0.0,
+        over_period=float(np.mean(rest > period)) if rest.size else 0.0,
+        p999_us=float(np.percentile(rest, 99.9)) if rest.size else 0.0,
+        max_us=float(rest.max()) if rest.size else 0.0,
+    )
+
+
+def format_deadline(d: Deadline) -> str:
+    """One line: the step's margin to its deadline."""
+    return (
+        f"{d.label}, {d.seconds:g} s at {1e6 / d.period_us:g} Hz ({d.steps} steps after the "
+        f"first): step p99.9 {d.p999_us:.1f} µs = {100 * d.p999_us / d.period_us:.1f} % of the "
+        f"{d.period_us:g} µs period, max {d.max_us:.0f} µs; over 50 % of the period "
+        f"{100 * d.over_half:.3f} % of the steps, over 100 % {100 * d.over_period:.3f} %; the "
+        f"first call (loading the compiled step) {d.first_ms:.1f} ms"
+    )
+
+
 def format_table(rows: list[BenchRow]) -> str:
     """The rows as a Markdown table."""
     lines = [

@@ -67,6 +67,10 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "--run-seconds", type=float, default=10.0, help="simulated time of each full run [s]"
     )
+    bench.add_argument(
+        "--deadline-seconds", type=float, default=150.0,
+        help="simulated time of the paper's Case 1 whose every step is timed (0: none) [s]",
+    )  # fmt: skip
     play = sub.add_parser("play", help="replay a saved run in a live Meshcat viewer")
     play.add_argument("run_dir", help="a folder written by `armrl run`")
     play.add_argument("--speed", type=float, default=1.0, help="playback speed (1 = real time)")
@@ -199,13 +203,17 @@ def _sweep(args) -> int:
 
 
 def _bench(args) -> int:
-    from armrl.bench import baseline, format_baseline, format_table, run_bench
+    from armrl import bench
+    from armrl.scenario import load_scenario
 
-    if args.steps < 1 or args.run_seconds < 0:
-        raise ArmrlError("--steps must be >= 1 and --run-seconds >= 0")
-    print(format_table(run_bench(args.run_seconds, args.steps, args.engine)), flush=True)
+    if args.steps < 1 or args.run_seconds < 0 or args.deadline_seconds < 0:
+        raise ArmrlError("--steps must be >= 1, --run-seconds and --deadline-seconds >= 0")
+    print(bench.format_table(bench.run_bench(args.run_seconds, args.steps, args.engine)))
     print()
-    print(format_baseline(baseline(max(args.run_seconds, 1.0), args.engine)))
+    print(bench.format_baseline(bench.baseline(max(args.run_seconds, 1.0), args.engine)))
+    if args.deadline_seconds > 0:
+        case1 = load_scenario(bench.SCENARIOS / "paper_case1.toml", engine=args.engine)
+        print(bench.format_deadline(bench.deadline("paper Case 1", case1, args.deadline_seconds)))
     return 0
 
 

@@ -7,7 +7,7 @@ import time
 import pytest
 from conftest import SCENARIOS, run_cli
 
-from armrl.bench import format_table, measure
+from armrl.bench import deadline, format_deadline, format_table, measure
 from armrl.scenario import load_scenario
 from armrl.sweep import sweep
 
@@ -72,6 +72,16 @@ def test_bench_row_and_table():
     assert row.step_p99_us >= row.step_p50_us and row.realtime_factor > 0
     table = format_table([row])
     assert "| case 1 | paper_arm | 2 | 8 | 30 (30/step) |" in table
+
+
+def test_the_deadline_margin_counts_every_step_but_the_first():
+    d = deadline("case 1", load_scenario(CASE1), seconds=0.3)
+    assert d.steps == 299 and d.period_us == 1000.0 and d.first_ms > 0
+    assert 0.0 <= d.over_period <= d.over_half <= 1.0
+    assert 0 < d.p999_us <= d.max_us
+    assert (d.over_period > 0) == (d.max_us > 1000.0)
+    line = format_deadline(d)
+    assert "case 1, 0.3 s at 1000 Hz (299 steps after the first): step p99.9" in line
 
 
 def test_sweep_refuses_to_resume_with_another_scenario(tmp_path):
