@@ -133,10 +133,6 @@ class Plant:
         dq_new = friction_step(M, dq, h * self.viscous, h * self.coulomb)
         return q + 0.5 * h * (dq_new - dq), dq_new
 
-    def friction(self, dq: np.ndarray) -> np.ndarray:
-        """``F(q̇)`` of the plant, ``(n,)`` [N m]."""
-        return self.viscous * dq + self.coulomb * np.sign(dq)
-
     def acceleration(self, q: np.ndarray, dq: np.ndarray, tau_net: np.ndarray) -> np.ndarray:
         """``q̈`` ``(n,)`` under ``tau_net = τ - d``.
 

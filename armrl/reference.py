@@ -76,16 +76,11 @@ class Sinusoid:
         """The configuration the reference moves about, ``(n,)``: its offset."""
         return self.offset
 
-    def __post_init__(self):
-        # Products reused at every call: a ω and -a ω².
-        object.__setattr__(self, "_aw", self.amplitude * self.frequency)
-        object.__setattr__(self, "_aw2", -self.amplitude * self.frequency**2)
-
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return ``(q_ref, q̇_ref, q̈_ref)`` at time ``t`` [s], each ``(n,)``."""
-        arg = self.frequency * t + self.phase
-        s = np.sin(arg)
-        return self.amplitude * s + self.offset, self._aw * np.cos(arg), self._aw2 * s
+        out = np.empty((3, self.amplitude.size))
+        self.into(t, out)
+        return out[0], out[1], out[2]
 
     def into(self, t: float, out: np.ndarray) -> None:
         """Write ``(q_ref, q̇_ref, q̈_ref)`` at ``t`` [s] into the rows of ``out`` ``(3, n)``."""

@@ -289,7 +289,7 @@ class AdpRiseController:
 
     def _basis_in_python(self, q, dq, M, C) -> None:  # noqa: N803
         """``∂ψ/∂s`` and ``dψ/dt`` at the measured state of a basis the step cannot compile."""
-        q_ref, dq_ref, ddq_ref = self._joint[: sk.FEEDFORWARD]
+        q_ref, dq_ref, ddq_ref = self._reference_views
         e = q_ref - q
         lam_e = self.lambda1 @ e
         s = dq_ref - dq + lam_e

@@ -25,16 +25,12 @@ class ProbeConfig:
 
 
 class Probe:
-    """``p_j(t) = amplitude Σ_k sin(ω_k t + φ_jk)`` for ``t < until``; phases from ``seed``."""
+    """``p_j(t) = amplitude Σ_k sin(ω_k t + φ_jk)`` for ``t < until``; phases from ``seed``.
+
+    The controller's compiled step evaluates it from :attr:`frequencies` and :attr:`phases`.
+    """
 
     def __init__(self, config: ProbeConfig, n: int, seed: int):
         self.config = config
         self.frequencies = np.asarray(config.frequencies, float)  # (m,) [rad/s]
         self.phases = rng(seed, Stream.PROBE).uniform(0, 2 * np.pi, (n, self.frequencies.size))
-        self._amplitudes = np.full(self.frequencies.size, config.amplitude)
-
-    def __call__(self, t: float) -> np.ndarray:
-        """The probe at time ``t`` [s], ``(n,)`` [N m]."""
-        if t >= self.config.until or self.frequencies.size == 0 or self.config.amplitude == 0.0:
-            return np.zeros(self.phases.shape[0])
-        return np.sin(self.frequencies * t + self.phases) @ self._amplitudes

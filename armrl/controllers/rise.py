@@ -8,7 +8,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
+
+# Rows of RISE's arrays: ``coeffs`` ``(3, n)`` and ``state`` ``(3, n)``.
+K1_DIAG, LAMBDA2, GAMMA1 = 0, 1, 2
+S0, RHO, RHO_BEFORE = 0, 1, 2
 
 
 @dataclass(frozen=True)
@@ -71,29 +76,46 @@ class Rise:
         """The integral ``ρ`` ``(n,)`` [N m], None before the first measurement."""
         return None if np.isnan(self.state[0, 0]) else self.state[1]
 
-    def hold(self, joints: np.ndarray) -> None:
-        """Undo the last step of ``ρ`` on ``joints`` (a mask).
-
-        Conditional integration: the integral does not wind up while those joints saturate.
-        """
-        self.state[1] = np.where(joints, self.state[2], self.state[1])
-
     def estimate(self, s: np.ndarray, dt: float, k1: np.ndarray | None = None) -> np.ndarray:
         """Return ``ε̂`` ``(n,)`` for the current ``s``, then advance ``ρ`` by ``dt`` [s].
 
         ``k1`` ``(n, n)``: ``Ks + I`` for this step where the gain is scheduled, a matrix (None:
         the constant diagonal ``gains.ks + 1``).
         """
-        s0, rho = self.state[0], self.state[1]
-        if np.isnan(s0[0]):
-            s0[:] = s
-            rho[:] = 0.0
-        self.state[2] = rho
-        k1d, lam2, gamma1 = self.coeffs
-        if k1 is None:
-            eps_hat = k1d * (s - s0) + rho
-            rho += dt * (k1d * lam2) * s + dt * gamma1 * np.sign(s)
-        else:
-            eps_hat = k1 @ (s - s0) + rho
-            rho += dt * (k1 @ (lam2 * s)) + dt * gamma1 * np.sign(s)
+        n = s.size
+        eps_hat = np.empty(n)
+        if k1 is None:  # c = 0: the constant diagonal
+            rise_step(s, self.coeffs, self.state, dt, 0.0, np.zeros((n, n)), eps_hat)
+        else:  # Ks + I = c M with c = 1, M = k1
+            rise_step(s, self.coeffs, self.state, dt, 1.0, np.asarray(k1, float), eps_hat)
         return eps_hat
+
+
+@numba.njit(cache=True)
+def rise_step(s, coeffs, state, dt, c, M, eps_hat):  # noqa: N803
+    """RISE (paper eqs. (25)–(26)): ``ε̂`` into ``eps_hat``, then ``ρ`` advanced by ``dt`` [s].
+
+    ``Ks + I`` is the diagonal ``coeffs[K1_DIAG]`` where ``c = 0``, else the scheduled ``c M``
+    (``M`` ``(n, n)``, the mass matrix).
+    """
+    n = s.size
+    s0, rho, before = state[S0], state[RHO], state[RHO_BEFORE]
+    if np.isnan(s0[0]):  # the first measurement: s(0)
+        s0[:] = s
+        rho[:] = 0.0
+    before[:] = rho
+    k1d, lam2, gamma1 = coeffs[K1_DIAG], coeffs[LAMBDA2], coeffs[GAMMA1]
+    if c == 0.0:
+        for j in range(n):
+            eps_hat[j] = k1d[j] * (s[j] - s0[j]) + rho[j]
+            rho[j] = rho[j] + (dt * (k1d[j] * lam2[j]) * s[j] + dt * gamma1[j] * np.sign(s[j]))
+    else:
+        for j in range(n):  # Ks + I = c M
+            acc = 0.0
+            push = 0.0
+            for i in range(n):
+                k1 = c * M[j, i]
+                acc += k1 * (s[i] - s0[i])
+                push += k1 * (lam2[i] * s[i])
+            eps_hat[j] = acc + rho[j]
+            rho[j] = rho[j] + (dt * push + dt * gamma1[j] * np.sign(s[j]))

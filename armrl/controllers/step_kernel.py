@@ -20,8 +20,9 @@ from armrl.basis import pairs, paper
 from armrl.basis.base import PAIRS, PAPER
 from armrl.basis.pairs import pair_terms
 from armrl.basis.paper import paper_terms
-from armrl.controllers import learning_kernel
+from armrl.controllers import learning_kernel, rise
 from armrl.controllers.learning_kernel import FAST, bellman_errors, factor_norms, learn_step
+from armrl.controllers.rise import RHO, RHO_BEFORE, rise_step
 from armrl.reference import blend_into, sinusoid_into
 
 # Rows of the per-joint array ``joint`` ``(JOINT_ROWS, n)``: inputs first, then what a step
@@ -40,9 +41,6 @@ DELTA, CLIPPED, DEPLOYED_AT, STEPS = range(16, 20)
 SCALARS = 20
 # Rows of the per-state array ``per_state`` ``(5, K)``.
 R_COST, W_CRITIC, W_ACTOR, PB, NORM = 0, 1, 2, 3, 4
-# Rows of RISE's arrays: ``coeffs`` ``(3, n)`` and ``state`` ``(3, n)``.
-K1_DIAG, LAMBDA2, GAMMA1 = 0, 1, 2
-S0, RHO, RHO_BEFORE = 0, 1, 2
 
 
 @numba.njit(cache=True)
@@ -75,34 +73,6 @@ def _inverse(M):  # noqa: N803
                         a[i, j] -= f * a[c, j]
                         inv[i, j] -= f * inv[c, j]
     return inv
-
-
-@numba.njit(cache=True)
-def _rise(s, coeffs, state, scalars, M, eps_hat):  # noqa: N803
-    """RISE (paper eqs. (25)–(26)): ``ε̂`` into ``eps_hat``, then ``ρ`` advanced by one period."""
-    n = s.size
-    dt = scalars[PERIOD]
-    s0, rho, before = state[S0], state[RHO], state[RHO_BEFORE]
-    if np.isnan(s0[0]):  # the first measurement: s(0)
-        s0[:] = s
-        rho[:] = 0.0
-    before[:] = rho
-    k1d, lam2, gamma1 = coeffs[K1_DIAG], coeffs[LAMBDA2], coeffs[GAMMA1]
-    c = scalars[SCHEDULE]
-    if c == 0.0:
-        for j in range(n):
-            eps_hat[j] = k1d[j] * (s[j] - s0[j]) + rho[j]
-            rho[j] = rho[j] + (dt * (k1d[j] * lam2[j]) * s[j] + dt * gamma1[j] * np.sign(s[j]))
-    else:
-        for j in range(n):  # Ks + I = c M
-            acc = 0.0
-            push = 0.0
-            for i in range(n):
-                k1 = c * M[j, i]
-                acc += k1 * (s[i] - s0[i])
-                push += k1 * (lam2[i] * s[i])
-            eps_hat[j] = acc + rho[j]
-            rho[j] = rho[j] + (dt * push + dt * gamma1[j] * np.sign(s[j]))
 
 
 @numba.njit(cache=True, fastmath=FAST)
@@ -207,7 +177,7 @@ def control_step(  # noqa: D417  (arguments described in groups)
             lam_e[i] += lam[i, j] * e[j]
         s[i] = dq_ref[i] - dq[i] + lam_e[i]
     M_inv = _inverse(M)  # noqa: N806
-    _rise(s, coeffs, state, scalars, M, eps_hat)
+    rise_step(s, coeffs, state, scalars[PERIOD], scalars[SCHEDULE], M, eps_hat)
 
     de = s - lam_e  # ė along the nominal system, and ṡ without input: -M⁻¹ C s
     cs = np.zeros(n)
@@ -291,11 +261,11 @@ def _drop_stale_step() -> None:
     """Recompile :func:`control_step` when a compiled function it calls has changed.
 
     Numba's cache checks only the file a function is defined in; ``control_step`` inlines code
-    from four other modules, so after an edit or an upgrade of one of them its cached machine
+    from five other modules, so after an edit or an upgrade of one of them its cached machine
     code would be stale. Their digest is kept beside the cache; a different one flushes it.
     """
     digest = hashlib.sha256()
-    for module in (learning_kernel, paper, pairs, reference):
+    for module in (learning_kernel, rise, paper, pairs, reference):
         digest.update(Path(module.__file__).read_bytes())
     cache = control_step._cache
     stamp = Path(cache._cache_path) / "step_kernel.depends"
