@@ -169,8 +169,6 @@ class AdpRiseController:
         sc[sk.DEPLOY_TOLERANCE] = np.inf if deploy_tolerance is None else deploy_tolerance
         sc[sk.ACTOR], sc[sk.LEARN] = float(actor), float(learn)
         sc[sk.SCHEDULE] = 0.0 if gain_schedule is None else gain_schedule
-        sc[sk.USE_FEEDFORWARD] = feedforward is not None
-        sc[sk.USE_LIMIT] = torque_limit is not None
         on = probe is not None and probe.config.amplitude != 0.0
         sc[sk.PROBE_AMPLITUDE] = probe.config.amplitude if on else 0.0
         sc[sk.PROBE_UNTIL] = probe.config.until if on else -np.inf

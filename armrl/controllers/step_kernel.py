@@ -34,11 +34,11 @@ JOINT_ROWS = 17
 # Rows of ``mats`` ``(2, n, n)``: λ1 and a factor ``Rf`` of ``R⁻¹ = Rf Rfᵀ``.
 LAMBDA1, R_FACTOR = 0, 1
 # Entries of ``scalars``: settings, then what the steps so far did.
-PERIOD, HALF_E, HALF_S, DEPLOY_TOLERANCE, ACTOR, LEARN, SCHEDULE, USE_FEEDFORWARD = range(8)
-USE_LIMIT, PROBE_AMPLITUDE, PROBE_UNTIL, BASIS, WEIGHTED = range(8, 13)
-SINUSOID, BLEND_START, BLEND_DURATION = range(13, 16)
-DELTA, CLIPPED, DEPLOYED_AT, STEPS = range(16, 20)
-SCALARS = 20
+PERIOD, HALF_E, HALF_S, DEPLOY_TOLERANCE, ACTOR, LEARN, SCHEDULE = range(7)
+PROBE_AMPLITUDE, PROBE_UNTIL, BASIS, WEIGHTED = range(7, 11)
+SINUSOID, BLEND_START, BLEND_DURATION = range(11, 14)
+DELTA, CLIPPED, DEPLOYED_AT, STEPS = range(14, 18)
+SCALARS = 18
 # Rows of the per-state array ``per_state`` ``(5, K)``.
 R_COST, W_CRITIC, W_ACTOR, PB, NORM = 0, 1, 2, 3, 4
 
@@ -240,21 +240,18 @@ def control_step(  # noqa: D417  (arguments described in groups)
             for k in range(probe.shape[1]):
                 acc += np.sin(probe[0, k] * t + probe[1 + j, k]) * amplitude
             u[j] += acc
-    if scalars[USE_FEEDFORWARD] != 0.0:  # the estimate of f + d is then f̂ + ε̂
-        for j in range(n):
-            eps_hat[j] += joint[FEEDFORWARD, j]
-    for j in range(n):
+    for j in range(n):  # with feedforward the estimate of f + d is f̂ + ε̂ (else the row is 0)
+        eps_hat[j] += joint[FEEDFORWARD, j]
         tau[j] = eps_hat[j] - u[j]
-    if scalars[USE_LIMIT] != 0.0:
-        limit = joint[LIMIT]
-        saturated = False
-        for j in range(n):
-            if tau[j] > limit[j] or tau[j] < -limit[j]:
-                tau[j] = min(max(tau[j], -limit[j]), limit[j])
-                state[RHO, j] = state[RHO_BEFORE, j]  # the integral holds (anti-windup)
-                saturated = True
-        if saturated:
-            scalars[CLIPPED] += 1.0
+    limit = joint[LIMIT]  # infinite without a torque limit
+    saturated = False
+    for j in range(n):
+        if tau[j] > limit[j] or tau[j] < -limit[j]:
+            tau[j] = min(max(tau[j], -limit[j]), limit[j])
+            state[RHO, j] = state[RHO_BEFORE, j]  # the integral holds (anti-windup)
+            saturated = True
+    if saturated:
+        scalars[CLIPPED] += 1.0
 
 
 def _drop_stale_step() -> None:
