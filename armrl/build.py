@@ -19,6 +19,8 @@ from armrl.controllers.feedforward import ModelFeedforward
 from armrl.controllers.probe import Probe, ProbeConfig
 from armrl.controllers.rise import Rise, RiseGains
 from armrl.controllers.warm_start import admissible_weights
+from armrl.controllers.watchdog import Watchdog
+from armrl.joint_limits import LimitBrake, keep_inside
 from armrl.reference import (
     Blend,
     CustomReference,
@@ -104,6 +106,14 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
     n = scenario.n
     learning, ctrl = scenario.learning, scenario.controller
     reference = make_reference(scenario.reference)
+    brake = None
+    if ctrl.joint_limits:
+        margin = ctrl.joint_limit_margin
+        reference, held = keep_inside(reference, robot.lower, robot.upper, margin,
+                                      scenario.duration)  # fmt: skip
+        schedule = ctrl.design.schedule / ctrl.design.period if _scheduled(ctrl) else None
+        names = [robot.joint_names[j] for j in held]
+        brake = LimitBrake(robot.lower, robot.upper, margin, ctrl.ks + 1.0, schedule, names)
     basis = make_basis(learning.basis, robot)
     N = basis.size  # noqa: N806
 
@@ -177,11 +187,17 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
         trust_region=learning.extrapolation_range if scenario.mode == "default" else None,
         batch=learning.extrapolation_batch,
         torque_limit=robot.effort if ctrl.anti_windup else None,
+        watchdog=Watchdog(
+            robot.effort if ctrl.anti_windup else np.full(n, np.inf),
+            ctrl.watchdog_weight_limit,
+            effort=robot.effort,
+        )
+        if ctrl.watchdog
+        else None,
         deploy_tolerance=learning.deploy_tolerance if scenario.mode == "default" else None,
         feedforward=ModelFeedforward(robot) if ctrl.feedforward == "model" else None,
-        gain_schedule=ctrl.design.schedule / ctrl.design.period
-        if ctrl.design is not None and ctrl.design.schedule is not None
-        else None,
+        gain_schedule=ctrl.design.schedule / ctrl.design.period if _scheduled(ctrl) else None,
+        limit_brake=brake,
         setup=Setup(
             initial_critic_weights=wc0,
             initial_actor_weights=wa0,
@@ -192,6 +208,11 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
         ),
     )
     return controller
+
+
+def _scheduled(ctrl) -> bool:
+    """Whether the designed RISE gain is scheduled with the configuration."""
+    return ctrl.design is not None and ctrl.design.schedule is not None
 
 
 def check_terms(scenario: Scenario, controller: AdpRiseController) -> BellmanTerms:

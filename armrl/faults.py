@@ -1,8 +1,10 @@
 """Faults injected between the plant and the controller, and in the plant itself.
 
 Sensor noise on the measured ``q`` and ``q̇`` (Gaussian, seeded), a delay of whole controller
-samples on the torque, saturation at the URDF's effort limits, and a payload added to the last
-link at a given time. The controller sees only the corrupted measurements; it is not told.
+samples on the torque, saturation at the URDF's effort limits, a payload added to the last
+link at a given time, and a NaN injected once: into one joint's position reading, or into one of
+the controller's critic weights (a corrupted memory). The controller sees only the corrupted
+measurements; it is not told.
 """
 
 from __future__ import annotations
@@ -26,6 +28,10 @@ class FaultSpec:
         payload_mass: mass added to the last link, at its joint's origin [kg].
         payload_time: when the payload is added [s].
         actuator_delay_steps: controller samples between computing a torque and applying it.
+        nan_measurement_time: [s] the first sample at or after it reads NaN for one joint's
+            position (the joint drawn from the run's seed); None: never.
+        nan_weight_time: [s] at the first sample at or after it, one of the controller's critic
+            weights (drawn) becomes NaN; None: never.
     """
 
     sensor_noise_q: float = 0.0
@@ -34,6 +40,8 @@ class FaultSpec:
     payload_mass: float = 0.0
     payload_time: float = 0.0
     actuator_delay_steps: int = 0
+    nan_measurement_time: float | None = None
+    nan_weight_time: float | None = None
 
     @property
     def any(self) -> bool:
@@ -44,6 +52,8 @@ class FaultSpec:
             or self.torque_saturation
             or self.payload_mass
             or self.actuator_delay_steps
+            or self.nan_measurement_time is not None
+            or self.nan_weight_time is not None
         )
 
 
@@ -60,15 +70,40 @@ class Faults:
         self._limit = plant.robot.effort
         self._payload_due = spec.payload_mass > 0
         self.saturated_steps = 0
+        draw = rng(seed, Stream.FAULT_INJECTION)
+        self._nan_joint = int(draw.integers(n))
+        self._nan_weight = int(draw.integers(1 << 30))  # taken modulo the basis size
+        self._nan_q_due = spec.nan_measurement_time is not None
+        self._nan_w_due = spec.nan_weight_time is not None
+        self.injected: list[dict] = []  # what was injected, and when
 
-    def measure(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """What the sensors report for the true ``(q, q̇)``."""
+    def measure(self, t: float, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """What the sensors report at ``t`` [s] for the true ``(q, q̇)``."""
         s = self.spec
+        if self._nan_q_due and t >= s.nan_measurement_time - 1e-9:
+            self._nan_q_due = False
+            q = q.copy()
+            q[self._nan_joint] = np.nan
+            self.injected.append(
+                {"time_s": t, "what": f"NaN in joint {self._nan_joint + 1}'s position"}
+            )
         if s.sensor_noise_q:
             q = q + self._rng.normal(0.0, s.sensor_noise_q, q.shape)
         if s.sensor_noise_dq:
             dq = dq + self._rng.normal(0.0, s.sensor_noise_dq, dq.shape)
         return q, dq
+
+    def corrupt(self, t: float, controller) -> None:
+        """At ``nan_weight_time``, set one critic weight of ``controller`` to NaN (once)."""
+        if not (self._nan_w_due and t >= self.spec.nan_weight_time - 1e-9):
+            return
+        self._nan_w_due = False
+        learner = getattr(controller, "learner", None)
+        if learner is None:
+            return
+        j = self._nan_weight % learner.Wc.size
+        learner.Wc[j] = np.nan
+        self.injected.append({"time_s": t, "what": f"NaN in critic weight {j}"})
 
     def actuate(self, t: float, tau: np.ndarray) -> np.ndarray:
         """The torque the actuators apply at ``t`` [s] when the controller asks for ``tau``."""
@@ -93,4 +128,5 @@ class Faults:
         return {
             **{k: getattr(self.spec, k) for k in FaultSpec.__dataclass_fields__},
             "saturation_time_s": (self.saturated_steps + controller_clipped_steps) * self.period,
+            "injected": self.injected,
         }

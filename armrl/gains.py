@@ -36,6 +36,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 import scipy.linalg
+import scipy.signal
 
 from armrl.errors import ArmrlError
 from armrl.robot import Robot, joint_ranges
@@ -150,8 +151,30 @@ def loop_radius(M: np.ndarray, B: np.ndarray, T: float, K: np.ndarray) -> float:
     return _radius(*_step_map(M, B, T), K)
 
 
-def _radius(phi: np.ndarray, gam: np.ndarray, K: np.ndarray) -> float:  # noqa: N803
-    return float(np.max(np.abs(np.linalg.eigvals(phi - gam @ K))))
+def _radius(phi: np.ndarray, gam: np.ndarray, K: np.ndarray, estimator=None) -> float:  # noqa: N803
+    """The one-step map's spectral radius.
+
+    With ``estimator`` ``(A, B, C, D)`` (a SISO filter applied to each joint's ``s``), that of
+    ``s`` and the filter's state together.
+    """
+    if estimator is None:
+        return float(np.max(np.abs(np.linalg.eigvals(phi - gam @ K))))
+    A, B, C, D = estimator  # noqa: N806
+    n, p = phi.shape[0], A.shape[0]
+    eye = np.eye(n)
+    gk = gam @ K
+    big = np.zeros((n * (p + 1), n * (p + 1)))
+    big[:n, :n] = phi - D[0, 0] * gk  # s⁺ = Φ s - Γ K ŝ, ŝ = C w + D s
+    big[:n, n:] = -np.kron(C, gk)
+    big[n:, :n] = np.kron(B, eye)  # w⁺ = A w + B s
+    big[n:, n:] = np.kron(A, eye)
+    return float(np.max(np.abs(np.linalg.eigvals(big))))
+
+
+def _same_length(b: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``b`` and ``a`` (powers of ``z⁻¹``) padded to one length, as ``tf2ss`` reads them in z."""
+    size = max(len(b), len(a))
+    return np.pad(b, (0, size - len(b))), np.pad(a, (0, size - len(a)))
 
 
 def loop_limits(inertia: np.ndarray, damping: np.ndarray, T: float) -> np.ndarray:  # noqa: N803
@@ -182,6 +205,7 @@ def design_gains(
     horizon: float = 10.0,
     samples: int = 64,
     seed: int = 0,
+    velocity: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> GainDesign:
     """Design RISE gains for ``robot`` sampled every ``period`` [s] (see the module's notes).
 
@@ -208,6 +232,9 @@ def design_gains(
         horizon: the reference is sampled over ``[0, horizon]`` [s] for ``f̂``.
         samples: configurations drawn in the joint ranges.
         seed: of that draw.
+        velocity: ``(b, a)`` in powers of ``z⁻¹``, the transfer from the true velocity to the
+            one the controller receives (:func:`armrl.sensors.velocity_transfer`: a
+            difference, a low-pass); the loop must contract with it. None: measured.
 
     Raises:
         ArmrlError: a joint's effort limit is below what the reference needs.
@@ -228,9 +255,11 @@ def design_gains(
     const = np.diag(loop_limits(m_min, b, T))
     gains = [M / T for M in masses] if schedule else [const] * len(masses)
 
+    estimator = None if velocity is None else scipy.signal.tf2ss(*_same_length(*velocity))
+
     def contracts(c):
         return all(
-            _radius(phi, gam, c * K) < 1.0
+            _radius(phi, gam, c * K, estimator) < 1.0
             for (phi, gam), K in zip(maps, gains, strict=True)  # noqa: N806
         )
 

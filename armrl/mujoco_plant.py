@@ -157,12 +157,15 @@ class MujocoPlant(Plant):
             data.qfrc_applied[:] = held
             data.qfrc_applied[dof] -= disturbance(data.time)
 
+        count, h = self.substeps(duration)
         mujoco.set_mjcb_control(applied)
+        m.opt.timestep = h  # another step than the plant's own for a sample moved by jitter
         try:
-            for _ in range(round(duration / self.h)):
+            for _ in range(count):
                 mujoco.mj_step(m, d)
         finally:
             mujoco.set_mjcb_control(None)
+            m.opt.timestep = self.h
         return d.qpos[self._qpos].copy(), d.qvel[self._dof].copy()
 
     def add_payload(self, mass: float) -> None:

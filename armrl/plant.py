@@ -80,9 +80,30 @@ class Plant:
     def _grid_row(self, t: float, h: float) -> int:
         """The row of ``d(t)`` in the disturbance grid (``d`` at ``t + k h/2``, filled in chunks).
 
-        Rows ``j``, ``j + 1``, ``j + 2`` are ``d`` at ``t``, ``t + h/2``, ``t + h``.
+        Rows ``j``, ``j + 1``, ``j + 2`` are ``d`` at ``t``, ``t + h/2``, ``t + h``; -1 where ``t``
+        is not a point of the grid.
         """
-        return round(2.0 * t / h) - self._grid_start if self._grid_h == h else -1
+        if self._grid_h != h:
+            return -1
+        half_steps = 2.0 * t / h
+        j = round(half_steps)
+        return j - self._grid_start if abs(half_steps - j) < 1e-6 else -1
+
+    def _disturbance_rows(self, t: float, h: float) -> tuple[np.ndarray, int]:
+        """``(grid, j)`` with ``d`` at ``t``, ``t + h/2``, ``t + h`` in rows ``j`` to ``j + 2``.
+
+        Steps of the plant's own ``h`` on its grid read the grid (refilled as ``t`` leaves
+        it); any other step (a sample moved by clock jitter) evaluates its three times.
+        """
+        if h == self.h and abs(2.0 * t / h - round(2.0 * t / h)) < 1e-6:
+            j = self._grid_row(t, h)
+            if j < 0 or j + 2 >= self._grid.shape[0]:
+                self._fill_grid(t, h)  # t left the grid: the next chunk
+                j = 0
+            return self._grid, j
+        times = np.array([t, t + 0.5 * h, t + h])
+        d = self.disturbance
+        return (d.at(times) if hasattr(d, "at") else np.array([d(ti) for ti in times])), 0
 
     def _fill_grid(self, t: float, h: float, count: int = 4096) -> None:
         start = round(2.0 * t / h)
@@ -110,12 +131,25 @@ class Plant:
         """How many steps the plant divides ``dt`` [s] into, for its damping to stay stable."""
         return max(1, math.ceil(dt * self.damping_rate() / STABLE_DECAY_STEP))
 
+    def substeps(self, duration: float) -> tuple[int, float]:
+        """``(count, h)``: the equal steps of at most :attr:`h` [s] that make up ``duration`` [s].
+
+        A whole multiple of :attr:`h` is taken in steps of :attr:`h`; another duration (a
+        sample moved by clock jitter) in ``ceil(duration / h)`` equal steps.
+        """
+        ratio = duration / self.h
+        count = round(ratio)
+        if count >= 1 and abs(ratio - count) <= 1e-9 * count:
+            return count, self.h
+        count = max(1, math.ceil(ratio))
+        return count, duration / count
+
     def advance(self, t: float, q, dq, tau, duration: float):
         """``(q, q̇)`` after ``duration`` [s] from ``t`` [s] with ``tau`` held (zero-order hold)."""
-        h = self.h
-        if duration == h and self._plain_rk4:  # the usual case: one RK4 step
-            return self.step_rk4(t, q, dq, tau, h)
-        for j in range(round(duration / h)):
+        if duration == self.h and self._plain_rk4:  # the usual case: one RK4 step
+            return self.step_rk4(t, q, dq, tau, duration)
+        count, h = self.substeps(duration)
+        for j in range(count):
             q, dq = self._integrate(t + j * h, q, dq, tau, h)
             if self._has_coulomb:
                 q, dq = self._friction(q, dq, h)
@@ -159,9 +193,7 @@ class Plant:
         work, model, data = self._work, self._model, self._data
         if h != self._work_h:
             work[rk.STEP, 0] = self._work_h = h
-        if not rk.rk4_start(work, q, dq, tau, self._grid, self._grid_row(t, h)):
-            self._fill_grid(t, h)  # t left the grid: the next chunk
-            rk.rk4_start(work, q, dq, tau, self._grid, 0)
+        rk.rk4_start(work, q, dq, tau, *self._disturbance_rows(t, h))
         stage_q, stage_v, stage_tau = self._stage
         aba, take = pin.aba, rk.rk4_next
         take(work, aba(model, data, stage_q, stage_v, stage_tau))

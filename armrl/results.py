@@ -164,8 +164,8 @@ class Result:
 
     @property
     def success(self) -> bool:
-        """True when the run finished without diverging."""
-        return self.summary.status == "ok"
+        """True when the run finished without diverging (``"ok"``, or ``"degraded"``)."""
+        return self.summary.success
 
     ok = success
 

@@ -9,6 +9,9 @@ stream per purpose, so changing one purpose's draws never shifts another's, and
 - ``EXTRAPOLATION`` (3): the extrapolation states near the reference (same);
 - ``CHECK`` (4): the states the learned branch is checked at (:func:`armrl.build.check_terms`);
 - ``SENSOR_NOISE`` (5): Gaussian sensor noise (:class:`armrl.faults.Faults`);
+- ``CLOCK`` (13): the sample-time jitter (:func:`armrl.sensors.sample_times`);
+- ``MISSED_SAMPLES`` (17): which samples the controller misses (:func:`armrl.sensors.missed`);
+- ``FAULT_INJECTION`` (19): which joint or weight an injected NaN hits (:mod:`armrl.faults`);
 - ``PROBE`` (7): the probe's phases (:class:`armrl.controllers.probe.Probe`);
 - ``DISTURBANCE`` (11): random disturbance levels (:class:`armrl.disturbance.RandomDisturbance`);
   the ``k``-th part of a sum draws with the seed ``seed + 7919 k``.
@@ -37,6 +40,9 @@ class Stream(enum.IntEnum):
     SENSOR_NOISE = 5
     PROBE = 7
     DISTURBANCE = 11
+    CLOCK = 13
+    MISSED_SAMPLES = 17
+    FAULT_INJECTION = 19
 
 
 #: Seed offset between the parts of a sum of disturbances.

@@ -26,6 +26,7 @@ from armrl.faults import Faults
 from armrl.reference import make_reference, reference_into
 from armrl.results import Result, RunLog
 from armrl.scenario import Scenario
+from armrl.sensors import Sensors, missed, sample_times
 from armrl.summarize import summarize
 
 
@@ -102,6 +103,7 @@ def simulate(
     N = 0 if learner is None else controller.basis.size  # noqa: N806
     log = RunLog(steps, round(sim.controller_rate / sim.log_rate), n, N, period, effective_cost)
     faults = Faults(scenario.faults, plant, scenario.seed, period) if scenario.faults.any else None
+    clock = SampleClock(scenario, period, steps)
     show = progress if progress is not None else (sys.stderr.isatty() and scenario.duration > 10)
     bar = None
     if show:
@@ -112,7 +114,7 @@ def simulate(
     loop0 = time.perf_counter()
     with np.errstate(over="ignore", invalid="ignore"):  # a diverging state is caught in the loop
         done, status, message = _loop(
-            scenario, controller, plant, log, steps, period, faults, bar, on_sample, times
+            scenario, controller, plant, log, steps, clock, faults, bar, on_sample, times
         )
     loop_time = time.perf_counter() - loop0
     if bar is not None:
@@ -128,6 +130,9 @@ def simulate(
             if zeta1 is not None and zeta2 is not None
             else {"holds": None, "note": "no bounds stated for a custom disturbance"}
         )
+    watchdog = getattr(controller, "watchdog", None)
+    if status == "ok" and watchdog is not None and watchdog.degraded:
+        status, message = "degraded", watchdog.message()
     run = {
         "status": status,
         "message": message,
@@ -135,6 +140,9 @@ def simulate(
         "plant_dt": plant.h,
         "rise_gain_condition": condition,
         "faults": faults.report(clipped) if faults is not None else None,
+        "sensors": clock.report(done) if clock.sensors is not None or clock.varies else None,
+        "watchdog": watchdog.report() if watchdog is not None else None,
+        "joint_limits": _limit_report(controller, plant.robot, log),
         "clipped_steps": clipped,
         "effort": plant.robot.effort,
         "engine": plant.engine,
@@ -145,11 +153,46 @@ def simulate(
     return Result(summary, log.arrays(), step_time_us=step_time, loop_time_s=loop_time)
 
 
+class SampleClock:
+    """The controller's samples: when they are taken, which are missed, and the sensors read.
+
+    Without ``[sensors]`` the samples are ``k T`` and the controller gets the plant's state.
+    """
+
+    def __init__(self, scenario: Scenario, period: float, steps: int):
+        spec = scenario.sensors
+        self.period = period  # [s]
+        self.varies = bool(spec.jitter or spec.missed_samples)
+        self.times = sample_times(period, steps, spec.jitter, scenario.seed)  # (steps + 1,) [s]
+        self.missed = (
+            missed(steps, spec.missed_samples, scenario.seed) if spec.missed_samples else None
+        )
+        self.jittered = bool(spec.jitter)
+        kinds = tuple(j.kind for j in scenario.model.joints)
+        self.sensors = Sensors(spec, kinds, period) if spec.any else None
+        self.spec = spec
+
+    def interval(self, k: int) -> float:
+        """[s] from sample ``k`` to the next."""
+        return float(self.times[k + 1] - self.times[k]) if self.jittered else self.period
+
+    def report(self, done: int) -> dict:
+        """What was applied: the sensors' settings, the missed samples, the intervals [s]."""
+        gaps = np.diff(self.times[: done + 1])
+        return {
+            **self.spec.applied(),
+            "missed_sample_count": int(self.missed[:done].sum()) if self.missed is not None else 0,
+            "interval_min_s": float(gaps.min()) if gaps.size else None,
+            "interval_max_s": float(gaps.max()) if gaps.size else None,
+        }
+
+
 def _loop(
-    scenario, controller, plant, log, steps, period, faults, bar, on_sample, times
+    scenario, controller, plant, log, steps, clock, faults, bar, on_sample, times
 ) -> tuple[int, str, str]:
     """Step controller and plant ``steps`` times; return ``(steps done, status, message)``."""
     sim = scenario.simulation
+    period = clock.period
     lam = scenario.controller.lambda1
     # tracking is scored against the reference the controller follows (a blended start is
     # anchored by the controller); a controller without one is scored against the scenario's
@@ -158,29 +201,42 @@ def _loop(
     learning = isinstance(controller, AdpRiseController)
     learner = controller.learner if learning else None
     effective = log.u_eff is not None
-    clock = time.perf_counter_ns
+    guarded = getattr(controller, "watchdog", None) is not None  # it answers for the torque
+    wall = time.perf_counter_ns
     q, dq = initial_state(scenario)
     ref = np.zeros((3, scenario.n))  # (q_ref, q̇_ref, q̈_ref) at the current step
+    held = np.zeros((3, scenario.n))  # the reference at a missed sample
+    instants, skipped, sensors = clock.times, clock.missed, clock.sensors
+    tau = np.zeros(scenario.n)
     for k in range(steps):
-        t = k * period
-        q_meas, dq_meas = (q, dq) if faults is None else faults.measure(q, dq)
-        start = clock()
-        tau = controller.step(t, q_meas, dq_meas)
-        if times is not None:
-            times[k] = (clock() - start) * 1e-3
-        if type(tau) is not np.ndarray or tau.dtype != float:
-            tau = np.asarray(tau, dtype=float)
-        if tau.shape != q.shape:
-            raise ArmrlError(
-                f"controller: step(t, q, dq) returned shape {tau.shape}, expected {q.shape}"
-            )
-        if faults is not None:
-            tau = faults.actuate(t, tau)
-        rec = controller.last if learning else None
-        if learning:  # the reference the controller just evaluated at t
-            ref = controller.reference_state
+        t = float(instants[k]) if clock.jittered else k * period
+        if skipped is not None and skipped[k]:  # missed: the driver holds the last torque
+            reference_into(reference, t, held)
+            ref = held
         else:
-            reference_into(reference, t, ref)
+            q_meas, dq_meas = q, dq
+            if faults is not None:
+                faults.corrupt(t, controller)
+                q_meas, dq_meas = faults.measure(t, q, dq)
+            if sensors is not None:
+                q_meas, dq_meas = sensors.measure(t, q_meas, dq_meas)
+            start = wall()
+            tau = controller.step(t, q_meas, dq_meas)
+            if times is not None:
+                times[k] = (wall() - start) * 1e-3
+            if type(tau) is not np.ndarray or tau.dtype != float:
+                tau = np.asarray(tau, dtype=float)
+            if tau.shape != q.shape:
+                raise ArmrlError(
+                    f"controller: step(t, q, dq) returned shape {tau.shape}, expected {q.shape}"
+                )
+            if faults is not None:
+                tau = faults.actuate(t, tau)
+            if learning:  # the reference the controller just evaluated at t
+                ref = controller.reference_state
+            else:
+                reference_into(reference, t, ref)
+        rec = controller.last if learning else None
         power = log.fast(k, q, dq, ref, lam, tau, None if rec is None else rec.u)
         fd = None
         if effective or k % log.log_every == 0:
@@ -191,10 +247,10 @@ def _loop(
             log.record(t, q, dq, ref[0], k, fd, rec, learner)
             if on_sample is not None:
                 on_sample(t, q, ref[0].copy())
-        health = power + (rec.delta if rec is not None else 0.0)
+        health = power + (rec.delta if rec is not None and not guarded else 0.0)
         if not math.isfinite(health):
             return k + 1, "diverged", _diverged(t, "", controller, learning)
-        q, dq = plant.advance(t, q, dq, tau, period)
+        q, dq = plant.advance(t, q, dq, tau, clock.interval(k))
         if not dq.dot(dq) <= max_speed_sq:  # NaN fails this test too
             if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
                 reason = "the plant's state is not finite"
@@ -203,10 +259,34 @@ def _loop(
                     f"joint-velocity norm {math.sqrt(dq @ dq):.3g} exceeds "
                     f"simulation.max_speed = {sim.max_speed:g}"
                 )
-            return k + 1, "diverged", _diverged(t + period, reason, controller, learning)
+            return k + 1, "diverged", _diverged(t + clock.interval(k), reason, controller, learning)
         if bar is not None and k % 1000 == 999:
             bar.update(1000)
     return steps, "ok", ""
+
+
+def _limit_report(controller, robot, log) -> dict | None:
+    """What the joint-limit safety did, for the summary.
+
+    The joints whose reference was held inside the limits, the steps each joint was braked, and
+    how far past a limit the plant's true state went, per joint [rad or m] (at the log's samples).
+    """
+    brake = getattr(controller, "limit_brake", None)
+    q = log.arrays()["q"]
+    q = q[np.all(np.isfinite(q), axis=1)]
+    lower, upper = robot.lower, robot.upper
+    past = (
+        np.max(np.maximum(np.maximum(lower - q, q - upper), 0.0), axis=0)
+        if q.size
+        else np.zeros(lower.size)
+    )
+    return {
+        "guarded": brake is not None,
+        "margin": None if brake is None else brake.margin,
+        "reference_held_inside": [] if brake is None else brake.reference_held,
+        "slowed_steps": None if brake is None else brake.slowed_steps,
+        "max_past_limit": [float(v) for v in past],
+    }
 
 
 def _diverged(t: float, reason: str, controller, learning: bool) -> str:

@@ -142,8 +142,9 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         )
     )
     status, message = run["status"], run["message"]
-    if status == "ok":
-        message = _outcome(learned, tracking) if learned is not None else _track_text(tracking)
+    if status in ("ok", "degraded"):
+        outcome = _outcome(learned, tracking) if learned is not None else _track_text(tracking)
+        message = outcome if status == "ok" else f"{message}. {outcome}"
     elif learned is not None:
         Wc, Wa = controller.learner.Wc, controller.learner.Wa  # noqa: N806
         message = (
@@ -187,6 +188,9 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         cost_u=log.cost(scenario.Q, scenario.R, log.u),
         cost_u_eff=log.cost(scenario.Q, scenario.R, log.u_eff),
         faults=None if faults is None else FaultReport(**faults),
+        sensors=run.get("sensors"),
+        watchdog=run.get("watchdog"),
+        joint_limits=run.get("joint_limits"),
         expectations=None if checks is None else Expectations(**checks),
         wall_time_s=time.perf_counter() - wall0,
     )

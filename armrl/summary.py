@@ -117,6 +117,9 @@ class FaultReport:
     payload_time: float
     actuator_delay_steps: int
     saturation_time_s: float
+    nan_measurement_time: float | None = None
+    nan_weight_time: float | None = None
+    injected: list[dict] | None = None
 
 
 @dataclass(frozen=True)
@@ -185,13 +188,16 @@ class Summary:
     cost_u: float | None
     cost_u_eff: float | None
     faults: FaultReport | None
+    sensors: dict | None  # what [sensors] applied: encoders, velocity, clock, missed samples
+    watchdog: dict | None  # its events (time_s, reason, action), resets, held samples
+    joint_limits: dict | None  # the reference kept inside them, joints slowed, excursions
     expectations: Expectations | None
     wall_time_s: float
 
     @property
     def success(self) -> bool:
-        """True when the run finished without diverging."""
-        return self.status == "ok"
+        """True when the run finished without diverging (``"ok"``, or ``"degraded"``)."""
+        return self.status in ("ok", "degraded")
 
     def to_dict(self) -> dict:
         """The ``summary.json`` layout: the learning keys at the top level, in order."""

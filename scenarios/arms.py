@@ -47,7 +47,9 @@ def robot_of(arm: str) -> str:
 def row(arm: str, summaries: list[Summary]) -> str:
     """The arm's figures, worst over its seeds."""
     n = len(summaries)
-    ok = sum(s.status == "ok" for s in summaries)
+    done = sum(s.success for s in summaries)  # ok, or degraded (the watchdog acted)
+    degraded = sum(s.status == "degraded" for s in summaries)
+    ok = f"{done}" + (f" ({degraded} degraded)" if degraded else "")
     learned = [s.learning for s in summaries if s.learning is not None]
     stab = sum(lr.branch == "stabilizing" for lr in learned)
     settle = [s.tracking.settle_time_s for s in summaries]

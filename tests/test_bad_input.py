@@ -407,6 +407,13 @@ KEYS = [
     ("probe", "frequencies"),
     ("uncertainty", "mass_scale"),
     ("faults", "actuator_delay_steps"),
+    ("faults", "nan_weight_time"),
+    ("sensors", "encoder_counts"),
+    ("sensors", "velocity"),
+    ("sensors", "velocity_cutoff"),
+    ("sensors", "jitter"),
+    ("sensors", "missed_samples"),
+    ("controller", "joint_limit_margin"),
     ("expect", "status"),
 ]
 

@@ -89,10 +89,15 @@ def test_joint_limits_need_mujoco_and_hold_there():
     two_link = SCENARIOS.parent / "tests/robots/two_link_description/urdf/two_link.urdf.xacro"
     table = parse_file(SCENARIOS / "track.toml", {"duration": 2.0, "robot": str(two_link)})
     table["reference"] = {"kind": "step", "value": [0.0, 3.5]}  # past the elbow's 2.5 rad
-    table["simulation"] = {**table["simulation"], "engine": "mujoco", "joint_limits": True}
-    limited = armrl.simulate(armrl.scenario_from_dict(table), progress=False)
-    table["simulation"]["joint_limits"] = False
+    table["simulation"] = {**table["simulation"], "engine": "mujoco", "joint_limits": False}
+    guarded = armrl.simulate(armrl.scenario_from_dict(table), progress=False)
+    # the controller keeps its reference 5 % of the range inside the limit: 2.25 rad
+    assert guarded.summary.joint_limits["reference_held_inside"] == ["elbow"]
+    assert guarded.q_ref[:, 1].max() <= 2.25 + 1e-9 and guarded.q[:, 1].max() < 2.3
+    table["controller"] = {**table["controller"], "joint_limits": False}  # asks past the limit
     free = armrl.simulate(armrl.scenario_from_dict(table), progress=False)
+    table["simulation"]["joint_limits"] = True
+    limited = armrl.simulate(armrl.scenario_from_dict(table), progress=False)
     assert free.q[:, 1].max() > 3.0
     assert limited.q[:, 1].max() < 2.7 and abs(limited.q[-1, 1] - 2.5) < 0.1  # soft, at 2.5 rad
 

@@ -19,11 +19,11 @@ def test_shipped_fault_scenarios_hold_what_their_files_state(path):
     scenario = armrl.load_scenario(path)
     assert scenario.expect, f"{path.name} states no bounds"
     s = armrl.simulate(scenario, progress=False).summary.to_dict()
-    assert s["status"] == "ok", s["message"]
+    assert s["status"] == scenario.expect.get("status", "ok"), s["message"]
     assert s["expectations"]["holds"], s["expectations"]
 
 
-def test_five_kinds_of_fault_are_shipped():
+def test_every_kind_of_fault_is_shipped():
     names = {p.stem for p in FAULTS}
     assert {
         "sensor_noise",
@@ -31,6 +31,10 @@ def test_five_kinds_of_fault_are_shipped():
         "payload",
         "model_error",
         "actuator_delay",
+        "encoder_velocity",
+        "clock_jitter",
+        "nan_measurement",
+        "corrupted_weight",
     } <= names
 
 

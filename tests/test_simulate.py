@@ -99,12 +99,14 @@ def test_stiff_joint_damping_splits_the_plant_step():
 
 
 def test_a_diverging_run_reports_instead_of_raising(tmp_path):
-    # paper mode: seed 4242 used to raise LinAlgError inside the compiled step, seed 3 to fail
-    # writing NaN into summary.json
+    # paper mode without the watchdog: seed 4242 used to raise LinAlgError inside the compiled
+    # step, seed 3 to fail writing NaN into summary.json
+    bare = tmp_path / "bare.toml"
+    bare.write_text(f'extends = "{CASE1}"\n[controller]\nwatchdog = false\n')
     for seed in (4242, 3):
         out = tmp_path / str(seed)
         proc = run_cli(
-            "run", CASE1, "--mode", "paper", "--seed", seed, "--out", out, "--no-html",
+            "run", bare, "--mode", "paper", "--seed", seed, "--out", out, "--no-html",
             "--no-figures",
         )  # fmt: skip
         assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
@@ -120,8 +122,18 @@ def _no_constants(name):
     raise AssertionError(f"summary.json holds {name}")
 
 
+def test_the_watchdog_turns_the_paper_modes_divergence_into_a_degraded_run():
+    sc = armrl.load_scenario(CASE1, mode="paper", seed=4242, duration=5.0)
+    r = armrl.simulate(sc, progress=False)
+    assert r.summary.status == "degraded" and r.success
+    assert r.summary.watchdog["learning_resets"] >= 1
+    assert r.summary.watchdog["events"][0]["reason"] in r.summary.message
+    assert np.all(np.isfinite(r.tau)) and np.all(np.isfinite(r.q))
+
+
 def test_a_non_finite_gain_matrix_is_reported_not_raised():
     controller = armrl.build_controller(_case1(duration=0.2))
+    controller.watchdog = None  # the bare controller: the loop itself must report it
     controller.learner.gamma_inv[0, 0] = np.inf
     result = armrl.simulate(_case1(duration=0.2), controller=controller, progress=False)
     assert result.summary.to_dict()["status"] == "diverged"

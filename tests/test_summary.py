@@ -40,10 +40,12 @@ def runs():
     sc = armrl.load_scenario(SCENARIOS / "paper_case1.toml", duration=1.0)
     diverging = armrl.load_scenario(SCENARIOS / "paper_case1.toml", duration=5.0, mode="paper",
                                     seed=4242)  # fmt: skip
+    bare = armrl.build_controller(diverging)
+    bare.watchdog = None  # without it the paper mode's weights go non-finite on this seed
     return {
         "learning": armrl.simulate(sc, progress=False),
         "damper": armrl.simulate(sc, controller=Damper(), progress=False),
-        "diverged": armrl.simulate(diverging, progress=False),
+        "diverged": armrl.simulate(diverging, controller=bare, progress=False),
     }
 
 

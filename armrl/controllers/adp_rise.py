@@ -80,6 +80,10 @@ class AdpRiseController:
             ``τ = ε̂ - u``).
         gain_schedule: ``c`` [1/s] of RISE's scheduled gain ``Ks + I = c M(q)`` at each step
             (:class:`armrl.gains.GainDesign`: ``schedule / period``), or None for constant gains.
+        limit_brake: the :class:`~armrl.joint_limits.LimitBrake` that slows a joint near its
+            limits, or None.
+        watchdog: the :class:`~armrl.controllers.watchdog.Watchdog` that keeps the torque
+            finite and within the effort limits (None: no checks).
         setup: what built it (:class:`armrl.build.Setup`: drawn and starting weights, the warm
             start), reported in the summary; None for a controller built by hand.
         torque_limit: ``(n,)`` [N m]; where given, the torque is clipped to it and RISE's
@@ -112,6 +116,8 @@ class AdpRiseController:
         deploy_tolerance: float | None = None,
         feedforward=None,
         gain_schedule=None,
+        limit_brake=None,
+        watchdog=None,
         setup=None,
     ):
         check_basis(basis)
@@ -206,6 +212,7 @@ class AdpRiseController:
             self._per_state[sk.W_ACTOR] = self._per_state[sk.W_CRITIC]
             self._per_state[sk.W_ACTOR, 0] = 0.0
         factor_norms(self._Ft, learner.scale, self._per_state[sk.NORM])  # row 0: at each step
+        self._t_last: float | None = None  # [s] the last sample's time
         self.last: StepRecord | None = None
         self._record = StepRecord(self._joint, self._scalars)
         lc = self.learner
@@ -215,6 +222,10 @@ class AdpRiseController:
             rise.state, self._g, self._rate, self._pairs, self._phi, self._Ft, self._pa,
             self._per_state, self._windows, self._turn, lc.weights, lc.gammas, lc.law, lc.stats,
         )  # fmt: skip
+        self.limit_brake = limit_brake
+        self.watchdog = watchdog
+        if watchdog is not None:
+            watchdog.attach(self)
 
     @property
     def reference_state(self) -> np.ndarray:
@@ -254,13 +265,28 @@ class AdpRiseController:
         bad = [name for name, v in parts.items() if v is not None and not np.all(np.isfinite(v))]
         return "not finite: " + ", ".join(bad) if bad else None
 
+    def close_deployment(self) -> None:
+        """Withhold the actor's input until the weights pass the deployment test again."""
+        self._turn[:] = np.inf
+
     def reset(self) -> None:
-        """Restart RISE (its ``s(0)`` and integral); the learned weights are kept."""
+        """Restart RISE (its ``s(0)`` and integral) and the clock; the learned weights are kept."""
         self.rise.reset()
+        self._t_last = None
 
     def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        """Torque ``τ`` ``(n,)`` [N m] for the measured ``q``, ``q̇`` at time ``t`` [s]."""
-        joint = self._joint
+        """Torque ``τ`` ``(n,)`` [N m] for the measured ``q``, ``q̇`` at time ``t`` [s].
+
+        RISE and the learning laws advance by the time since the last call (a missed sample,
+        or a late one, counts as such) where it lies within ``(0, 10 T]``; else by the period
+        ``T``.
+        """
+        joint, watchdog = self._joint, self.watchdog
+        if watchdog is not None:
+            if not watchdog.measurement_ok(t, q, dq):
+                return watchdog.held()
+            watchdog.before_step()
+        self._advance_clock(t)
         if self._blend and not self.reference.anchored:
             self._anchor(t, q, dq)
         if not self._compiled_reference:
@@ -274,7 +300,21 @@ class AdpRiseController:
             self._basis_in_python(q, dq, M, C)
         sk.control_step(t, q, dq, M, C, *self._buffers)
         self.last = self._record
+        if self.limit_brake is not None:
+            self.limit_brake.apply(q, dq, M, self._tau)
+        if watchdog is not None:
+            watchdog.after_step(t, joint, self._scalars)
         return self._tau.copy()
+
+    def _advance_clock(self, t: float) -> None:
+        """Set the step the laws advance by [s] from the time since the last sample."""
+        dt, period = self.period, self.period
+        if self._t_last is not None:
+            elapsed = t - self._t_last
+            if 0.0 < elapsed <= 10.0 * period and abs(elapsed - period) > 1e-9 * period:
+                dt = elapsed
+        self._scalars[sk.PERIOD] = dt
+        self._t_last = t
 
     def _anchor(self, t: float, q: np.ndarray, dq: np.ndarray) -> None:
         """Start a blended reference at the first measurement (its terms go to the step)."""

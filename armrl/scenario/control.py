@@ -77,6 +77,10 @@ def read_controller(
             "zeta1": lambda k, v: rd.number(k, v, nonnegative=True),
             "zeta2": lambda k, v: rd.number(k, v, nonnegative=True),
             "anti_windup": rd.boolean,
+            "watchdog": rd.boolean,
+            "watchdog_weight_limit": lambda k, v: rd.number(k, v, positive=True),
+            "joint_limits": rd.boolean,
+            "joint_limit_margin": lambda k, v: rd.number(k, v, nonnegative=True, high=0.45),
         },
     )
     design_keys = ("gain_margin", "model_error", "lambda1_max", "gain_schedule")
@@ -139,6 +143,7 @@ def _design(rd: Reader, robot: Robot, reference: ReferenceSpec, auto: dict, got,
             horizon=auto["horizon"],
             lambda1=got.get("lambda1"),
             start_range=auto["start_range"],
+            velocity=auto.get("velocity"),
             **{_DESIGN_ARGS.get(k, k): v for k, v in options.items()},
         )
     except ArmrlError as exc:

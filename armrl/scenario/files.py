@@ -30,6 +30,7 @@ SECTIONS = (
     "learning",
     "probe",
     "uncertainty",
+    "sensors",
     "faults",
     "expect",
 )

@@ -28,6 +28,7 @@ from armrl.scenario.sections import (
     read_faults,
     read_initial,
     read_probe,
+    read_sensors,
     read_simulation,
     read_uncertainty,
 )
@@ -39,6 +40,7 @@ from armrl.scenario.specs import (
     SimulationSpec,
     UncertaintySpec,
 )
+from armrl.sensors import SensorSpec, velocity_transfer
 
 
 @dataclass(frozen=True)
@@ -73,6 +75,7 @@ class Scenario:
     n: int = 0
     lock: tuple[str, ...] = ()
     faults: FaultSpec = field(default_factory=FaultSpec)
+    sensors: SensorSpec = field(default_factory=SensorSpec)
     expect: dict = field(default_factory=dict)
     table: dict = field(default_factory=dict, repr=False, compare=False)
     model: Robot | None = field(default=None, repr=False, compare=False)
@@ -133,12 +136,14 @@ def resolve(table: dict, source: str, robot: Robot) -> Scenario:
     disturbance = read_disturbance(rd, "disturbance", got.get("disturbance", {}), robot)
     uncertainty = read_uncertainty(rd, got.get("uncertainty", {}), robot)
     duration = float(got["duration"])
+    sensors = read_sensors(rd, got.get("sensors", {}), simulation.controller_rate)
     auto = {  # what gains = "auto" designs from: the controller's model, not the plant
         "model": scaled(robot, uncertainty),
         "disturbance": disturbance,
         "period": 1.0 / simulation.controller_rate,
         "horizon": duration,
         "start_range": start_range(initial),
+        "velocity": velocity_transfer(sensors, 1.0 / simulation.controller_rate),
     }
     ctrl = read_controller(rd, got["controller"], robot, reference, auto)
     Q, R, exact = read_cost(rd, got["cost"], robot, ctrl, reference)  # noqa: N806
@@ -166,6 +171,7 @@ def resolve(table: dict, source: str, robot: Robot) -> Scenario:
         uncertainty=uncertainty,
         n=robot.nv,
         faults=read_faults(rd, got.get("faults", {})),
+        sensors=sensors,
         expect=read_expect(rd, got.get("expect", {}), robot.nv),
         table=table,
         model=robot,

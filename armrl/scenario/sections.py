@@ -1,6 +1,6 @@
 """Readers of the scenario's plain sections, resolved against the robot.
 
-Simulation, initial state, uncertainty, probe, faults and expectations.
+Simulation, initial state, uncertainty, probe, sensors, faults and expectations.
 """
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ from armrl.faults import FaultSpec
 from armrl.robot import Robot, joint_ranges
 from armrl.scenario.reader import Reader
 from armrl.scenario.specs import InitialSpec, ProbeSpec, SimulationSpec, UncertaintySpec
+from armrl.sensors import FILTERS, VELOCITY_SOURCES, SensorSpec
 from armrl.tracking import SCALARS, WINDOWS
 
 
@@ -103,9 +104,37 @@ def read_faults(rd: Reader, value) -> FaultSpec:
             "payload_mass": nonneg,
             "payload_time": nonneg,
             "actuator_delay_steps": lambda k, v: rd.integer(k, v, low=0, high=1000),
+            "nan_measurement_time": nonneg,
+            "nan_weight_time": nonneg,
         },
     )
     return FaultSpec(**got)
+
+
+def read_sensors(rd: Reader, value, controller_rate: float) -> SensorSpec:
+    """The ``[sensors]`` table (``controller_rate`` [Hz] bounds the filter's cut-off)."""
+    got = rd.keys(
+        "sensors",
+        value,
+        {
+            "encoder_counts": lambda k, v: rd.integer(k, v, low=0, high=2**40),
+            "linear_resolution": lambda k, v: rd.number(k, v, nonnegative=True),
+            "velocity": lambda k, v: rd.choice(k, v, VELOCITY_SOURCES),
+            "velocity_filter": lambda k, v: rd.choice(k, v, FILTERS),
+            "velocity_filter_order": lambda k, v: rd.integer(k, v, low=1, high=4),
+            "velocity_cutoff": lambda k, v: rd.number(k, v, positive=True),
+            "jitter": lambda k, v: rd.number(k, v, nonnegative=True, high=0.49),
+            "missed_samples": lambda k, v: rd.number(k, v, nonnegative=True, high=0.5),
+        },
+    )
+    spec = SensorSpec(**got)
+    if spec.velocity == "filtered" and spec.velocity_cutoff >= 0.5 * controller_rate:
+        rd.fail(
+            "sensors.velocity_cutoff",
+            f"must be below half the controller rate ({0.5 * controller_rate:g} Hz), "
+            f"got {spec.velocity_cutoff:g} Hz",
+        )
+    return spec
 
 
 def read_expect(rd: Reader, value, n: int) -> dict:
@@ -118,7 +147,7 @@ def read_expect(rd: Reader, value, n: int) -> dict:
 
     spec = {key: (lambda k, v: rd.number(k, v, nonnegative=True)) for key in SCALARS}
     spec.update({key: per_joint for key in WINDOWS})
-    spec["status"] = lambda k, v: rd.choice(k, v, ("ok", "diverged"))
+    spec["status"] = lambda k, v: rd.choice(k, v, ("ok", "degraded", "diverged"))
     return rd.keys("expect", value, spec)
 
 

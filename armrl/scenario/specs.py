@@ -74,7 +74,15 @@ class ControllerSpec:
         zeta1, zeta2: bounds for the gain condition (27) [N m], [N m/s]; None derives them from
             the disturbance.
         anti_windup: clip the torque at the model's effort limits and hold RISE's integral on
-            the joints that saturate.
+            the joints that saturate (the default; the paper's cases turn it off: the paper's
+            arm has no torque limits).
+        watchdog: check every step (:mod:`armrl.controllers.watchdog`): a non-finite
+            measurement, learning gone wrong, a non-finite torque; on by default.
+        watchdog_weight_limit: the norm of the learned weights beyond which the watchdog resets
+            the learning.
+        joint_limits: keep the reference inside the URDF's limits and brake a joint near one
+            (:mod:`armrl.joint_limits`); on by default.
+        joint_limit_margin: the guard band inside each limit, a fraction of the joint's range.
         feedforward: ``"none"`` (the paper's ``τ = ε̂ - u``) or ``"model"`` (``τ = f̂ + ε̂ - u``
             with the model's ``f̂`` at the reference).
         design: the :class:`armrl.gains.GainDesign` where ``gains = "auto"``, else None.
@@ -86,7 +94,11 @@ class ControllerSpec:
     gamma1: np.ndarray
     zeta1: float | None = None
     zeta2: float | None = None
-    anti_windup: bool = False
+    anti_windup: bool = True
+    watchdog: bool = True
+    watchdog_weight_limit: float = 1e8
+    joint_limits: bool = True
+    joint_limit_margin: float = 0.05
     feedforward: str = "none"
     design: Any = None
 

@@ -1,0 +1,188 @@
+"""The controller's watchdog: a finite torque within the effort limits, whatever goes wrong inside.
+
+After every step of :class:`~armrl.controllers.adp_rise.AdpRiseController` (and before it, on the
+measurement) the watchdog checks:
+
+- **the measurement**: a non-finite ``q`` or ``q̇`` never enters the controller's state; the last
+  torque sent is held (``hold``), and the next finite sample carries on;
+- **the learning**: critic and actor weights that are not finite, or whose norm exceeds
+  ``weight_limit``, or an actor that asks for more than a joint's effort limit (a policy no
+  actuator can follow: the learning has gone wrong), are restored with ``Γ ← Γ(0)``: the first
+  time to a copy kept one to two ``snapshot`` periods before (the weights are copied every
+  ``snapshot`` seconds while they pass the check), after that to the controller's starting
+  weights. This step's torque is RISE's alone
+  (the feedforward and ``ε̂``), and so is every step until the weights pass the deployment test
+  again (where the controller has one). After ``max_resets`` resets the learning is frozen at
+  the starting weights and RISE acts alone for the rest of the run;
+- **RISE**: a torque that is still not finite restores RISE's state of the sample before and
+  holds the last torque;
+- **the effort limits**: the torque is clipped to ``limit`` (the URDF's effort limits, unless
+  the scenario turns the clip off: the paper's cases, whose arm has none).
+
+Each intervention is an event (``time_s``, ``reason``, ``action``); a run with any event ends
+with ``status = "degraded"``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from armrl.controllers import step_kernel as sk
+
+#: The default bound on the norm of the critic and actor weights together.
+WEIGHT_LIMIT = 1e8
+
+
+class Watchdog:
+    """The checks of one controller; ``events`` says what it did, and when.
+
+    Args:
+        limit: where the torque is clipped ``(n,)`` [N m] (``inf``: nowhere).
+        effort: the URDF's effort limits ``(n,)`` [N m] (``inf``: none stated), which the
+            actor's input must stay within; None: ``limit``.
+        weight_limit: largest norm of ``(Ŵc, Ŵa)`` taken as sound.
+        max_resets: resets of the learning after which it is frozen.
+        snapshot: [s] between the copies of sound weights.
+    """
+
+    def __init__(self, limit: np.ndarray, weight_limit: float = WEIGHT_LIMIT, max_resets: int = 3,
+                 snapshot: float = 1.0, effort: np.ndarray | None = None):  # fmt: skip
+        self.limit = np.asarray(limit, float)
+        self.effort = self.limit if effort is None else np.asarray(effort, float)
+        self._effort_min2 = float(np.min(self.effort)) ** 2
+        self._bounded = bool(np.any(np.isfinite(self.limit)))
+        self.weight_limit = weight_limit
+        self.max_resets = max_resets
+        self.snapshot = snapshot  # [s]
+        self.events: list[dict] = []
+        self.held_samples = 0
+        self.learning_resets = 0
+        self.frozen_at: float | None = None  # [s]
+        self.clipped_steps = 0
+        self._last_tau = np.zeros(self.limit.shape)
+        self._holding = False
+
+    def attach(self, controller) -> None:
+        """Keep what the checks need of ``controller`` (its buffers, its starting weights)."""
+        lc = controller.learner
+        self._controller = controller
+        self._weights = lc.weights[:2].reshape(-1)  # a view of (Ŵc, Ŵa)
+        self._start = lc.weights[:2].copy()
+        self._copies = [(0.0, self._start.copy()), (0.0, self._start.copy())]  # older, newer
+        self._next_copy = self.snapshot  # [s]
+        self._rise_saved = controller.rise.state.copy()
+
+    def measurement_ok(self, t: float, q: np.ndarray, dq: np.ndarray) -> bool:
+        """Whether ``(q, q̇)`` is finite; if not, the sample is held (an event once per run)."""
+        if math.isfinite(q.dot(q) + dq.dot(dq)):
+            self._holding = False
+            return True
+        self.held_samples += 1
+        if not self._holding:
+            self._holding = True
+            self._event(t, "the measurement is not finite", "held the last torque")
+        else:
+            self.events[-1]["samples"] = self.events[-1].get("samples", 1) + 1
+        return False
+
+    def held(self) -> np.ndarray:
+        """The torque to send for a sample the controller could not use ``(n,)`` [N m]."""
+        return self._last_tau.copy()
+
+    def before_step(self) -> None:
+        """Keep RISE's state, to restore if the step leaves it non-finite."""
+        np.copyto(self._rise_saved, self._controller.rise.state)
+
+    def after_step(self, t: float, joint: np.ndarray, scalars: np.ndarray) -> None:
+        """Check the step just taken; fix ``joint[TAU]`` in place (see the module)."""
+        tau = joint[sk.TAU]
+        w = self._weights
+        u = joint[sk.U_ACTOR]
+        reason = None
+        if self.frozen_at is None:
+            if not w.dot(w) <= self.weight_limit**2:  # NaN fails this test too
+                reason = (
+                    "the learned weights are not finite"
+                    if not np.all(np.isfinite(w))
+                    else f"the learned weights' norm exceeds {self.weight_limit:g}"
+                )
+            elif u.dot(u) > self._effort_min2 and np.any(np.abs(u) > self.effort):
+                j = int(np.argmax(np.abs(u) / self.effort))
+                reason = (f"the actor asks {abs(u[j]):.4g} N m of joint {j + 1}, past its effort "
+                          f"limit {self.effort[j]:.4g} N m")  # fmt: skip
+        if reason is not None:
+            self._reset_learning(t, scalars, reason)
+            tau[:] = joint[sk.EPS_HAT]  # RISE alone: f̂ + ε̂
+            joint[sk.U_ACTOR] = 0.0
+            joint[sk.U] = 0.0
+            scalars[sk.DELTA] = np.nan
+        elif t >= self._next_copy:  # sound weights: the older copy moves up
+            older = self._copies[0]
+            np.copyto(older[1], self._controller.learner.weights[:2])
+            self._copies = [self._copies[1], (float(t), older[1])]
+            self._next_copy = t + self.snapshot
+        if not math.isfinite(tau.dot(tau)):
+            np.copyto(self._controller.rise.state, self._rise_saved)
+            tau[:] = self._last_tau
+            self._event(t, "the torque is not finite", "RISE restored to the sample before; "
+                        "held the last torque")  # fmt: skip
+        if self._bounded and np.any(np.abs(tau) > self.limit):
+            np.clip(tau, -self.limit, self.limit, out=tau)
+            self.clipped_steps += 1
+        self._last_tau[:] = tau
+
+    def _reset_learning(self, t: float, scalars: np.ndarray, reason: str) -> None:
+        ctrl = self._controller
+        lc = ctrl.learner
+        first = self.learning_resets == 0
+        when, kept = self._copies[0] if first else (0.0, self._start)
+        lc.weights[:2] = kept
+        lc.reset_covariance()
+        ctrl.close_deployment()
+        self.learning_resets += 1
+        restored = f"their copy of t = {when:.3f} s" if first else "the starting weights"
+        if self.learning_resets >= self.max_resets:
+            scalars[sk.LEARN] = 0.0
+            scalars[sk.ACTOR] = 0.0
+            self.frozen_at = t
+            action = (f"learning reset {self.learning_resets} times: frozen at the starting "
+                      "weights, RISE alone from now on")  # fmt: skip
+        else:
+            action = f"weights restored to {restored}, Gamma to Gamma(0)" + (
+                "; RISE alone until they pass the deployment test again"
+                if np.isfinite(scalars[sk.DEPLOY_TOLERANCE])
+                else ""
+            )
+        self._event(t, reason, action)
+
+    def _event(self, t: float, reason: str, action: str) -> None:
+        self.events.append({"time_s": float(t), "reason": reason, "action": action})
+
+    @property
+    def degraded(self) -> bool:
+        """Whether the watchdog had to act (clipping at the effort limits aside)."""
+        return bool(self.events)
+
+    def message(self) -> str:
+        """One line: the first event (and how many more)."""
+        if not self.events:
+            return ""
+        first = self.events[0]
+        more = f" (+{len(self.events) - 1} more)" if len(self.events) > 1 else ""
+        return (
+            f"degraded at t = {first['time_s']:.3f} s: {first['reason']}; {first['action']}{more}"
+        )
+
+    def report(self) -> dict:
+        """For the summary."""
+        return {
+            "events": self.events[:50],
+            "event_count": len(self.events),
+            "held_samples": self.held_samples,
+            "learning_resets": self.learning_resets,
+            "learning_frozen_at_s": self.frozen_at,
+            "clipped_steps": self.clipped_steps,
+            "weight_limit": self.weight_limit,
+        }

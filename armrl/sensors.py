@@ -1,0 +1,204 @@
+"""Sensors and clock as a robot's driver has them: encoders, estimated velocity, a jittery clock.
+
+``[sensors]`` of a scenario puts them between the plant and the controller:
+
+- **Encoders**: each joint's position is read as a whole number of counts (``encoder_counts``
+  per revolution of a revolute joint, ``linear_resolution`` [m] per count of a prismatic one).
+- **Velocity** is ``"measured"`` (the plant's, exact), or estimated from the encoder readings:
+  ``"difference"`` (backward difference over the time between the controller's samples) or
+  ``"filtered"`` (that difference through a Butterworth low-pass of order
+  ``velocity_filter_order`` at ``velocity_cutoff`` [Hz], designed by SciPy at the nominal rate).
+- **Clock**: sample ``k`` is taken at ``k T + δ_k``, ``δ_k`` uniform in ``±jitter T``; a sample is
+  missed with probability ``missed_samples``: the controller does not run and the driver holds the
+  last torque.
+
+:class:`Encoder` and :class:`VelocityEstimator` are the same pieces a real loop can use.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.signal
+
+from armrl.seeds import Stream, rng
+
+VELOCITY_SOURCES = ("measured", "difference", "filtered")
+FILTERS = ("butterworth",)
+
+
+@dataclass(frozen=True)
+class SensorSpec:
+    """The ``[sensors]`` table.
+
+    Attributes:
+        encoder_counts: counts per revolution of a revolute joint's encoder (0: exact positions).
+        linear_resolution: [m] per count of a prismatic joint's encoder (0: exact).
+        velocity: ``"measured"``, ``"difference"`` or ``"filtered"``.
+        velocity_filter: the low-pass of ``"filtered"``: ``"butterworth"``.
+        velocity_filter_order: its order (1 to 4).
+        velocity_cutoff: its cut-off frequency [Hz], below half the controller rate.
+        jitter: half-width of the sample-time jitter, a fraction of the period, in ``[0, 0.5)``.
+        missed_samples: probability that a sample is missed, in ``[0, 0.5]``.
+    """
+
+    encoder_counts: int = 0
+    linear_resolution: float = 0.0  # [m]
+    velocity: str = "measured"
+    velocity_filter: str = "butterworth"
+    velocity_filter_order: int = 2
+    velocity_cutoff: float = 100.0  # [Hz]
+    jitter: float = 0.0
+    missed_samples: float = 0.0
+
+    @property
+    def any(self) -> bool:
+        """Whether the sensors differ from exact ones on a perfect clock."""
+        return bool(
+            self.encoder_counts
+            or self.linear_resolution
+            or self.velocity != "measured"
+            or self.jitter
+            or self.missed_samples
+        )
+
+    def applied(self) -> dict:
+        """What the run applied, for the summary (the filter only where it is used)."""
+        out = {k: getattr(self, k) for k in SensorSpec.__dataclass_fields__}
+        if self.encoder_counts:
+            out["encoder_resolution_rad"] = 2.0 * np.pi / self.encoder_counts
+        if self.velocity != "filtered":
+            for key in ("velocity_filter", "velocity_filter_order", "velocity_cutoff"):
+                out.pop(key)
+        return out
+
+
+class Encoder:
+    """Positions read as whole counts: ``round(q / resolution) * resolution``.
+
+    Args:
+        resolution: ``(n,)`` [rad or m] per count; 0 reads that joint exactly.
+    """
+
+    def __init__(self, resolution: np.ndarray):
+        self.resolution = np.asarray(resolution, float)
+        self._exact = self.resolution == 0.0
+        self._step = np.where(self._exact, 1.0, self.resolution)
+
+    @classmethod
+    def of(cls, kinds: tuple[str, ...], counts: int, linear_resolution: float) -> Encoder:
+        """The encoders of joints of ``kinds`` (URDF joint types)."""
+        angular = 2.0 * np.pi / counts if counts else 0.0
+        return cls(np.array([linear_resolution if k == "prismatic" else angular for k in kinds]))
+
+    def read(self, q: np.ndarray) -> np.ndarray:
+        """The positions the encoders report for the true ``q`` ``(n,)``."""
+        counts = np.round(q / self._step) * self._step
+        return np.where(self._exact, q, counts)
+
+
+class VelocityEstimator:
+    """Joint velocity from successive position samples: a backward difference, low-passed or not.
+
+    ``update(t, q)`` takes the sample at ``t`` [s] and returns the estimate ``(n,)``. The
+    difference divides by the time since the last sample (a missed sample doubles it); the filter
+    (SciPy's Butterworth design at the nominal period, run as second-order sections) smooths it.
+    A non-finite sample does not enter: its estimate is NaN, and the next finite one continues
+    from the last good sample. The first sample gives zero.
+
+    Args:
+        n: joints.
+        period: nominal sample period [s].
+        kind: ``"difference"`` or ``"filtered"``.
+        cutoff: cut-off of the filter [Hz].
+        order: order of the filter.
+    """
+
+    def __init__(self, n: int, period: float, kind: str = "filtered", cutoff: float = 100.0,
+                 order: int = 2):  # fmt: skip
+        self.kind = kind
+        self._q = None  # the last good sample
+        self._t = 0.0  # [s]
+        self._out = np.zeros(n)
+        self._sos = None
+        if kind == "filtered":
+            self._sos = scipy.signal.butter(order, cutoff, fs=1.0 / period, output="sos")
+            self._z = np.zeros((self._sos.shape[0], 2, n))  # transposed direct form II state
+
+    def update(self, t: float, q: np.ndarray) -> np.ndarray:
+        """The velocity estimate ``(n,)`` [rad/s or m/s] with the sample ``q`` at ``t`` [s]."""
+        if not np.all(np.isfinite(q)):
+            return np.full_like(self._out, np.nan)
+        if self._q is None or t <= self._t:
+            self._q, self._t = q.copy(), t
+            return self._out.copy()
+        x = (q - self._q) / (t - self._t)
+        self._q, self._t = q.copy(), t
+        if self._sos is not None:
+            for (b0, b1, b2, _, a1, a2), z in zip(self._sos, self._z, strict=True):
+                y = b0 * x + z[0]
+                z[0] = b1 * x - a1 * y + z[1]
+                z[1] = b2 * x - a2 * y
+                x = y
+        self._out = x
+        return x.copy()
+
+
+def velocity_transfer(spec: SensorSpec, period: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(b, a)``: the estimator's transfer from true to estimated velocity, in powers of ``z⁻¹``.
+
+    The backward difference of positions under a torque held over each period is the mean of
+    the velocity at both ends, ``(1 + z⁻¹) / 2``; ``"filtered"`` follows it with the
+    Butterworth low-pass. None where the velocity is measured.
+    """
+    if spec.velocity == "measured":
+        return None
+    b, a = np.array([0.5, 0.5]), np.array([1.0])
+    if spec.velocity == "filtered":
+        fb, fa = scipy.signal.butter(
+            spec.velocity_filter_order, spec.velocity_cutoff, fs=1.0 / period
+        )
+        b, a = np.convolve(b, fb), np.convolve(a, fa)
+    return b, a
+
+
+def sample_times(period: float, steps: int, jitter: float, seed: int) -> np.ndarray:
+    """The instants of samples ``0 … steps`` [s] ``(steps + 1,)``: ``k T`` moved by ``±jitter T``.
+
+    Sample 0 is at 0.
+    """
+    times = np.arange(steps + 1) * period
+    if jitter:
+        offsets = rng(seed, Stream.CLOCK).uniform(-jitter, jitter, steps + 1) * period
+        offsets[0] = 0.0
+        times = times + offsets
+    return times
+
+
+def missed(steps: int, probability: float, seed: int) -> np.ndarray:
+    """Which samples are missed ``(steps,)`` (never the first)."""
+    out = rng(seed, Stream.MISSED_SAMPLES).random(steps) < probability
+    if steps:
+        out[0] = False
+    return out
+
+
+class Sensors:
+    """The sensors of one run: what the controller receives for the plant's true state."""
+
+    def __init__(self, spec: SensorSpec, kinds: tuple[str, ...], period: float):
+        self.spec = spec
+        self.encoder = Encoder.of(kinds, spec.encoder_counts, spec.linear_resolution)
+        self.velocity = None
+        if spec.velocity != "measured":
+            self.velocity = VelocityEstimator(
+                len(kinds), period, spec.velocity, spec.velocity_cutoff, spec.velocity_filter_order
+            )
+
+    def measure(self, t: float, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(q, q̇)`` as the controller receives them at ``t`` [s]."""
+        q = self.encoder.read(q)
+        if self.velocity is not None:
+            dq = self.velocity.update(t, q)
+        return q, dq
