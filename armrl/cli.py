@@ -190,7 +190,8 @@ def _sweep(args) -> int:
     )
     q = s["quantiles"]["max_weight_error"]
     print(
-        f"{s['seeds_done']} seeds: {s['ok']} ok, {s['diverged']} diverged, "
+        f"{s['seeds_done']} seeds: {s['ok']} ok, {s['degraded']} degraded, "
+        f"{s['diverged']} diverged, "
         f"{s['stabilizing']} stabilizing "
         f"(success rate {s['success_rate']:.0%})"
     )

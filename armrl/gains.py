@@ -112,6 +112,8 @@ class GainDesign:
     joints: tuple[JointGains, ...]
     schedule: float | None = None
     damping: np.ndarray | None = None
+    velocity_cutoff: tuple[float, ...] | None = None  # [Hz] per joint, where chosen with them
+    inertia_abs_max: np.ndarray | None = None  # (n, n) max |M_ij| over the workspace [kg m²]
 
     def k(self, M: np.ndarray) -> np.ndarray:  # noqa: N803
         """``Ks + I`` at a configuration with mass matrix ``M`` ``(n, n)`` [N m s/rad].
@@ -128,8 +130,38 @@ class GainDesign:
             "gain_margin": self.gain_margin,
             "period_s": self.period,
             "scheduled": self.schedule is not None,
+            "velocity_cutoff_hz": None
+            if self.velocity_cutoff is None
+            else list(self.velocity_cutoff),
             "joints": [asdict(j) for j in self.joints],
         }
+
+
+#: The torque noise's peak over its standard deviation (30 s at 1 kHz: about 4.5).
+NOISE_PEAK = 5.0
+
+
+def noise_over(design: GainDesign, velocity_noise: np.ndarray) -> np.ndarray:
+    """What each joint's velocity noise adds to the torque noise of joints it does not fit.
+
+    The torque noise of joint ``j`` is ``σ_j² = Σ_i K_ji² ν_i²`` for the velocity noise ``ν``
+    ``(n,)`` [rad/s] and the loop's gain ``K`` (``c |M| / T`` at the largest ``|M_ji|`` over the
+    workspace, scheduled; else the constant diagonal). At :data:`NOISE_PEAK` standard
+    deviations it must stay within what the effort limit leaves beside the torque the reference
+    needs (a bound with the model error and the disturbance in it).
+
+    Returns:
+        ``(n, n)``: row ``j``, the terms ``K_ji² ν_i²`` where joint ``j`` does not fit, else 0.
+    """
+    joints = design.joints
+    if design.schedule is not None:
+        gain = design.schedule / design.period * design.inertia_abs_max
+    else:
+        gain = np.diag(design.ks + 1.0)
+    terms = gain**2 * np.asarray(velocity_noise) ** 2  # (n, n)
+    headroom = np.array([j.effort - j.torque_needed for j in joints])
+    over = NOISE_PEAK * np.sqrt(terms.sum(axis=1)) > headroom
+    return np.where(over[:, None], terms, 0.0)
 
 
 def _step_map(M: np.ndarray, B: np.ndarray, T: float):  # noqa: N803
@@ -154,20 +186,20 @@ def loop_radius(M: np.ndarray, B: np.ndarray, T: float, K: np.ndarray) -> float:
 def _radius(phi: np.ndarray, gam: np.ndarray, K: np.ndarray, estimator=None) -> float:  # noqa: N803
     """The one-step map's spectral radius.
 
-    With ``estimator`` ``(A, B, C, D)`` (a SISO filter applied to each joint's ``s``), that of
-    ``s`` and the filter's state together.
+    With ``estimator``, each joint's ``(A, B, C, D)`` (a SISO filter on that joint's ``s``, all
+    of one order ``p``), that of ``s`` and the filters' states together.
     """
     if estimator is None:
         return float(np.max(np.abs(np.linalg.eigvals(phi - gam @ K))))
-    A, B, C, D = estimator  # noqa: N806
-    n, p = phi.shape[0], A.shape[0]
-    eye = np.eye(n)
+    n, p = phi.shape[0], estimator[0][0].shape[0]
     gk = gam @ K
     big = np.zeros((n * (p + 1), n * (p + 1)))
-    big[:n, :n] = phi - D[0, 0] * gk  # s⁺ = Φ s - Γ K ŝ, ŝ = C w + D s
-    big[:n, n:] = -np.kron(C, gk)
-    big[n:, :n] = np.kron(B, eye)  # w⁺ = A w + B s
-    big[n:, n:] = np.kron(A, eye)
+    big[:n, :n] = phi - gk * np.array([D[0, 0] for *_, D in estimator])  # s⁺ = Φ s - Γ K ŝ
+    for j, (A, B, C, _) in enumerate(estimator):  # noqa: N806
+        w = slice(n + j * p, n + (j + 1) * p)  # joint j's filter state
+        big[:n, w] = -np.outer(gk[:, j], C[0])  # ŝ_j = C w_j + D s_j
+        big[w, j] = B[:, 0]  # w_j⁺ = A w_j + B s_j
+        big[w, w] = A
     return float(np.max(np.abs(np.linalg.eigvals(big))))
 
 
@@ -255,7 +287,11 @@ def design_gains(
     const = np.diag(loop_limits(m_min, b, T))
     gains = [M / T for M in masses] if schedule else [const] * len(masses)
 
-    estimator = None if velocity is None else scipy.signal.tf2ss(*_same_length(*velocity))
+    if velocity is None:
+        estimator = None
+    else:  # one (b, a) for every joint, or one per joint
+        per_joint = velocity if isinstance(velocity, list) else [velocity] * n
+        estimator = [scipy.signal.tf2ss(*_same_length(*tf)) for tf in per_joint]
 
     def contracts(c):
         return all(
@@ -335,6 +371,7 @@ def design_gains(
         joints=joints,
         schedule=scale if schedule else None,
         damping=b.copy(),
+        inertia_abs_max=np.max(np.abs(masses), axis=0),
     )
 
 

@@ -7,7 +7,8 @@
 - **Velocity** is ``"measured"`` (the plant's, exact), or estimated from the encoder readings:
   ``"difference"`` (backward difference over the time between the controller's samples) or
   ``"filtered"`` (that difference through a Butterworth low-pass of order
-  ``velocity_filter_order`` at ``velocity_cutoff`` [Hz], designed by SciPy at the nominal rate).
+  ``velocity_filter_order`` at ``velocity_cutoff`` [Hz], designed by SciPy at the nominal rate;
+  ``"auto"``, the default, lets the gain design choose it: see :data:`CUTOFFS`).
 - **Clock**: sample ``k`` is taken at ``k T + δ_k``, ``δ_k`` uniform in ``±jitter T``; a sample is
   missed with probability ``missed_samples``: the controller does not run and the driver holds the
   last torque.
@@ -26,6 +27,14 @@ from armrl.seeds import Stream, rng
 
 VELOCITY_SOURCES = ("measured", "difference", "filtered")
 FILTERS = ("butterworth",)
+#: [Hz] the cut-offs ``velocity_cutoff = "auto"`` tries on each joint, widest first: the gain
+#: design keeps, per joint, the widest whose torque noise fits its effort limit
+#: (:func:`armrl.gains.noise_over`). A wider filter lags less (a light joint tracks better), a
+#: narrower one passes less of the encoder's quantisation through the loop's gain (a heavy
+#: joint's torque).
+CUTOFFS = (400.0, 300.0, 200.0, 150.0, 100.0, 75.0, 50.0)
+#: [Hz] the cut-off ``"auto"`` takes where the gains are stated, not designed.
+DEFAULT_CUTOFF = 200.0
 
 
 @dataclass(frozen=True)
@@ -38,7 +47,9 @@ class SensorSpec:
         velocity: ``"measured"``, ``"difference"`` or ``"filtered"``.
         velocity_filter: the low-pass of ``"filtered"``: ``"butterworth"``.
         velocity_filter_order: its order (1 to 4).
-        velocity_cutoff: its cut-off frequency [Hz], below half the controller rate.
+        velocity_cutoff: its cut-off frequency [Hz], below half the controller rate, or one
+            per joint ``(n,)``; None (``"auto"``): chosen per joint with the gains
+            (:data:`CUTOFFS`), and reported.
         jitter: half-width of the sample-time jitter, a fraction of the period, in ``[0, 0.5)``.
         missed_samples: probability that a sample is missed, in ``[0, 0.5]``.
     """
@@ -47,8 +58,8 @@ class SensorSpec:
     linear_resolution: float = 0.0  # [m]
     velocity: str = "measured"
     velocity_filter: str = "butterworth"
-    velocity_filter_order: int = 2
-    velocity_cutoff: float = 100.0  # [Hz]
+    velocity_filter_order: int = 1
+    velocity_cutoff: float | tuple[float, ...] | None = None  # [Hz]; None: "auto"
     jitter: float = 0.0
     missed_samples: float = 0.0
 
@@ -66,6 +77,8 @@ class SensorSpec:
     def applied(self) -> dict:
         """What the run applied, for the summary (the filter only where it is used)."""
         out = {k: getattr(self, k) for k in SensorSpec.__dataclass_fields__}
+        if isinstance(self.velocity_cutoff, tuple):
+            out["velocity_cutoff"] = list(self.velocity_cutoff)
         if self.encoder_counts:
             out["encoder_resolution_rad"] = 2.0 * np.pi / self.encoder_counts
         if self.velocity != "filtered":
@@ -111,7 +124,7 @@ class VelocityEstimator:
         n: joints.
         period: nominal sample period [s].
         kind: ``"difference"`` or ``"filtered"``.
-        cutoff: cut-off of the filter [Hz].
+        cutoff: cut-off of the filter [Hz], one for all joints or ``(n,)``.
         order: order of the filter.
     """
 
@@ -123,7 +136,11 @@ class VelocityEstimator:
         self._out = np.zeros(n)
         self._sos = None
         if kind == "filtered":
-            self._sos = scipy.signal.butter(order, cutoff, fs=1.0 / period, output="sos")
+            fs = 1.0 / period
+            per_joint = np.broadcast_to(np.asarray(cutoff, float), (n,))
+            self._sos = np.stack(  # (sections, 6, n): each joint's second-order sections
+                [scipy.signal.butter(order, fc, fs=fs, output="sos") for fc in per_joint], axis=-1
+            )
             self._z = np.zeros((self._sos.shape[0], 2, n))  # transposed direct form II state
 
     def update(self, t: float, q: np.ndarray) -> np.ndarray:
@@ -145,20 +162,60 @@ class VelocityEstimator:
         return x.copy()
 
 
-def velocity_transfer(spec: SensorSpec, period: float) -> tuple[np.ndarray, np.ndarray] | None:
+def encoder_resolution(spec: SensorSpec, kinds: tuple[str, ...]) -> np.ndarray:
+    """Each joint's encoder count ``(n,)`` [rad or m] (0: exact)."""
+    return Encoder.of(kinds, spec.encoder_counts, spec.linear_resolution).resolution
+
+
+def velocity_noise(spec: SensorSpec, period: float, resolution: np.ndarray, cutoff=None):
+    """The standard deviation of the velocity estimate's quantisation noise ``(n,)`` [rad/s].
+
+    The encoders' rounding error, uniform within half a count (``σ = count / √12``), through
+    the difference and the filter (at ``cutoff`` [Hz], one or ``(n,)``, else the spec's). Zero
+    where the velocity is measured.
+    """
+    n = resolution.size
+    if spec.velocity == "measured":
+        return np.zeros(n)
+    cutoff = cutoff if cutoff is not None else spec.velocity_cutoff
+    impulse = np.zeros(4096)
+    impulse[0] = 1.0
+    gain = np.zeros(n)
+    for j, fc in enumerate(np.broadcast_to(np.asarray(cutoff, float), (n,))):
+        b, a = np.array([1.0, -1.0]) / period, np.array([1.0])  # the difference, from positions
+        if spec.velocity == "filtered":
+            fb, a = scipy.signal.butter(spec.velocity_filter_order, fc, fs=1.0 / period)
+            b = np.convolve(b, fb)
+        h = scipy.signal.lfilter(b, a, impulse)
+        gain[j] = np.sqrt(h @ h)
+    return resolution / np.sqrt(12.0) * gain
+
+
+def velocity_transfers(spec: SensorSpec, period: float, n: int, cutoff=None) -> list | None:
+    """Each joint's :func:`velocity_transfer` (``cutoff`` one or ``(n,)``), or None (measured)."""
+    if spec.velocity == "measured":
+        return None
+    cutoff = cutoff if cutoff is not None else spec.velocity_cutoff
+    per_joint = np.broadcast_to(np.asarray(cutoff if cutoff is not None else 0.0, float), (n,))
+    return [velocity_transfer(spec, period, float(fc) if fc else None) for fc in per_joint]
+
+
+def velocity_transfer(
+    spec: SensorSpec, period: float, cutoff: float | None = None
+) -> tuple[np.ndarray, np.ndarray] | None:
     """``(b, a)``: the estimator's transfer from true to estimated velocity, in powers of ``z⁻¹``.
 
     The backward difference of positions under a torque held over each period is the mean of
     the velocity at both ends, ``(1 + z⁻¹) / 2``; ``"filtered"`` follows it with the
-    Butterworth low-pass. None where the velocity is measured.
+    Butterworth low-pass at ``cutoff`` [Hz] (else the spec's). None where the velocity is
+    measured.
     """
     if spec.velocity == "measured":
         return None
     b, a = np.array([0.5, 0.5]), np.array([1.0])
     if spec.velocity == "filtered":
-        fb, fa = scipy.signal.butter(
-            spec.velocity_filter_order, spec.velocity_cutoff, fs=1.0 / period
-        )
+        cutoff = cutoff if cutoff is not None else spec.velocity_cutoff
+        fb, fa = scipy.signal.butter(spec.velocity_filter_order, cutoff, fs=1.0 / period)
         b, a = np.convolve(b, fb), np.convolve(a, fa)
     return b, a
 
@@ -191,7 +248,7 @@ class Sensors:
         self.spec = spec
         self.encoder = Encoder.of(kinds, spec.encoder_counts, spec.linear_resolution)
         self.velocity = None
-        if spec.velocity != "measured":
+        if spec.velocity != "measured":  # a cut-off of "auto" is resolved by now
             self.velocity = VelocityEstimator(
                 len(kinds), period, spec.velocity, spec.velocity_cutoff, spec.velocity_filter_order
             )

@@ -81,12 +81,18 @@ def _quantiles(values) -> dict | None:
 
 
 def summarize_sweep(rows: list[dict], requested: int) -> dict:
-    """Success rate (``ok`` and ``stabilizing``) and quantiles of the figures over seeds."""
-    good = [r for r in rows if r["status"] == "ok" and r["branch"] == "stabilizing"]
+    """Success rate and quantiles of the figures over seeds.
+
+    A seed succeeds when its run finished (``ok``, or ``degraded``: the watchdog acted) on the
+    stabilizing branch.
+    """
+    done = ("ok", "degraded")
+    good = [r for r in rows if r["status"] in done and r["branch"] == "stabilizing"]
     return {
         "seeds_requested": requested,
         "seeds_done": len(rows),
         "ok": sum(r["status"] == "ok" for r in rows),
+        "degraded": sum(r["status"] == "degraded" for r in rows),
         "diverged": sum(r["status"] == "diverged" for r in rows),
         "stabilizing": sum(r["branch"] == "stabilizing" for r in rows),
         "success_rate": len(good) / len(rows) if rows else None,

@@ -49,7 +49,7 @@ def row(arm: str, summaries: list[Summary]) -> str:
     n = len(summaries)
     done = sum(s.success for s in summaries)  # ok, or degraded (the watchdog acted)
     degraded = sum(s.status == "degraded" for s in summaries)
-    ok = f"{done}" + (f" ({degraded} degraded)" if degraded else "")
+    ok = f"{done}/{n}" + (f" ({degraded} degraded)" if degraded else "")
     learned = [s.learning for s in summaries if s.learning is not None]
     stab = sum(lr.branch == "stabilizing" for lr in learned)
     settle = [s.tracking.settle_time_s for s in summaries]
@@ -60,7 +60,7 @@ def row(arm: str, summaries: list[Summary]) -> str:
     settled = "–" if None in settle else f"{max(settle):.2f}"
     weight = f"{np.median(weights):.1e}, {max(weights):.1e}" if weights else "–"
     return (
-        f"| {arm} | {len(summaries[0].effort_Nm)} | {ok}/{n} | {stab}/{n} | {settled} "
+        f"| {arm} | {len(summaries[0].effort_Nm)} | {ok} | {stab}/{n} | {settled} "
         f"| {max(late):.2e} | {max(peak):.2f} | {clipped} | {weight} |"
     )
 

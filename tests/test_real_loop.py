@@ -70,6 +70,31 @@ def test_the_gain_design_keeps_the_loop_contracting_with_the_velocity_filter():
     assert lowpass.schedule < 0.5 * plain.schedule
 
 
+def test_auto_cut_offs_are_per_joint_narrower_where_the_noise_would_not_fit():
+    from armrl.gains import noise_over
+    from armrl.sensors import CUTOFFS, encoder_resolution, velocity_noise
+
+    base = armrl.load_scenario(SCENARIOS / "track_real_loop.toml", robot="panda")
+    cutoff = np.array(base.sensors.velocity_cutoff)
+    assert cutoff.shape == (7,) and set(cutoff) <= set(CUTOFFS)
+    assert cutoff[1] < cutoff[6]  # the shoulder, heavy, filtered more than the last wrist joint
+    design = base.controller.design
+    assert tuple(cutoff) == design.velocity_cutoff
+    kinds = tuple(j.kind for j in base.model.joints)
+    noise = velocity_noise(base.sensors, T, encoder_resolution(base.sensors, kinds))
+    assert not noise_over(design, noise)[:, cutoff > CUTOFFS[-1]].any()
+    light = armrl.load_scenario(SCENARIOS / "track_real_loop.toml", robot="paper_arm")
+    assert light.sensors.velocity_cutoff == (CUTOFFS[0], CUTOFFS[0])
+
+
+def test_per_joint_filters_follow_a_ramp():
+    est = VelocityEstimator(3, T, "filtered", cutoff=np.array([50.0, 200.0, 400.0]), order=1)
+    v = np.array([0.5, -1.0, 2.0])  # [rad/s]
+    out = [est.update(k * T, v * k * T) for k in range(400)]
+    assert np.allclose(out[-1], v, rtol=1e-6)
+    assert out[3][0] / v[0] < 0.6 and out[3][2] / v[2] > 0.9  # 50 Hz lags, 400 Hz hardly
+
+
 def test_the_plant_advances_over_an_interval_off_its_grid():
     sc = armrl.load_scenario(SCENARIOS / "ground_truth.toml", robot="paper_arm", duration=1.0)
     from armrl.disturbance import make_disturbance

@@ -285,7 +285,6 @@ class AdpRiseController:
         if watchdog is not None:
             if not watchdog.measurement_ok(t, q, dq):
                 return watchdog.held()
-            watchdog.before_step()
         self._advance_clock(t)
         if self._blend and not self.reference.anchored:
             self._anchor(t, q, dq)

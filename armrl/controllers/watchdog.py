@@ -25,8 +25,7 @@ with ``status = "degraded"``.
 
 from __future__ import annotations
 
-import math
-
+import numba
 import numpy as np
 
 from armrl.controllers import step_kernel as sk
@@ -51,8 +50,6 @@ class Watchdog:
                  snapshot: float = 1.0, effort: np.ndarray | None = None):  # fmt: skip
         self.limit = np.asarray(limit, float)
         self.effort = self.limit if effort is None else np.asarray(effort, float)
-        self._effort_min2 = float(np.min(self.effort)) ** 2
-        self._bounded = bool(np.any(np.isfinite(self.limit)))
         self.weight_limit = weight_limit
         self.max_resets = max_resets
         self.snapshot = snapshot  # [s]
@@ -75,8 +72,11 @@ class Watchdog:
         self._rise_saved = controller.rise.state.copy()
 
     def measurement_ok(self, t: float, q: np.ndarray, dq: np.ndarray) -> bool:
-        """Whether ``(q, q̇)`` is finite; if not, the sample is held (an event once per run)."""
-        if math.isfinite(q.dot(q) + dq.dot(dq)):
+        """Whether ``(q, q̇)`` is finite; if not, the sample is held (one event for a run).
+
+        Where it is, RISE's state is kept, to restore if the step leaves it non-finite.
+        """
+        if measured(q, dq, self._controller.rise.state, self._rise_saved):
             self._holding = False
             return True
         self.held_samples += 1
@@ -91,47 +91,45 @@ class Watchdog:
         """The torque to send for a sample the controller could not use ``(n,)`` [N m]."""
         return self._last_tau.copy()
 
-    def before_step(self) -> None:
-        """Keep RISE's state, to restore if the step leaves it non-finite."""
-        np.copyto(self._rise_saved, self._controller.rise.state)
-
     def after_step(self, t: float, joint: np.ndarray, scalars: np.ndarray) -> None:
         """Check the step just taken; fix ``joint[TAU]`` in place (see the module)."""
-        tau = joint[sk.TAU]
-        w = self._weights
-        u = joint[sk.U_ACTOR]
-        reason = None
-        if self.frozen_at is None:
-            if not w.dot(w) <= self.weight_limit**2:  # NaN fails this test too
-                reason = (
-                    "the learned weights are not finite"
-                    if not np.all(np.isfinite(w))
-                    else f"the learned weights' norm exceeds {self.weight_limit:g}"
-                )
-            elif u.dot(u) > self._effort_min2 and np.any(np.abs(u) > self.effort):
-                j = int(np.argmax(np.abs(u) / self.effort))
-                reason = (f"the actor asks {abs(u[j]):.4g} N m of joint {j + 1}, past its effort "
-                          f"limit {self.effort[j]:.4g} N m")  # fmt: skip
-        if reason is not None:
+        tau, u = joint[sk.TAU], joint[sk.U_ACTOR]
+        code, j = checked(self._weights, u, tau, self.effort, self.limit, self._last_tau,
+                          self.weight_limit**2, self.frozen_at is None)  # fmt: skip
+        if code == CLIPPED:
+            self.clipped_steps += 1
+        elif code != SOUND:
+            self._repair(t, code, j, joint, scalars)
+        if t >= self._next_copy and code in (SOUND, CLIPPED):  # the older copy moves up
+            older = self._copies[0]
+            np.copyto(older[1], self._controller.learner.weights[:2])
+            self._copies = [self._copies[1], (float(t), older[1])]
+            self._next_copy = t + self.snapshot
+
+    def _repair(self, t: float, code: int, j: int, joint: np.ndarray, scalars: np.ndarray):
+        """What :meth:`after_step` does when :func:`checked` finds something wrong."""
+        tau, u = joint[sk.TAU], joint[sk.U_ACTOR]
+        if code != TORQUE_NOT_FINITE:
+            reason = {
+                WEIGHTS_NOT_FINITE: "the learned weights are not finite",
+                WEIGHTS_TOO_LARGE: f"the learned weights' norm exceeds {self.weight_limit:g}",
+                ACTOR_PAST_EFFORT: f"the actor asks {abs(u[j]):.4g} N m of joint {j + 1}, past "
+                f"its effort limit {self.effort[j]:.4g} N m",
+            }[code]
             self._reset_learning(t, scalars, reason)
             tau[:] = joint[sk.EPS_HAT]  # RISE alone: f̂ + ε̂
             joint[sk.U_ACTOR] = 0.0
             joint[sk.U] = 0.0
             scalars[sk.DELTA] = np.nan
-        elif t >= self._next_copy:  # sound weights: the older copy moves up
-            older = self._copies[0]
-            np.copyto(older[1], self._controller.learner.weights[:2])
-            self._copies = [self._copies[1], (float(t), older[1])]
-            self._next_copy = t + self.snapshot
-        if not math.isfinite(tau.dot(tau)):
+            code, _ = checked(self._weights, u, tau, self.effort, self.limit, self._last_tau,
+                              np.inf, False)  # fmt: skip
+        if code == TORQUE_NOT_FINITE:
             np.copyto(self._controller.rise.state, self._rise_saved)
             tau[:] = self._last_tau
             self._event(t, "the torque is not finite", "RISE restored to the sample before; "
                         "held the last torque")  # fmt: skip
-        if self._bounded and np.any(np.abs(tau) > self.limit):
-            np.clip(tau, -self.limit, self.limit, out=tau)
+        elif code == CLIPPED:
             self.clipped_steps += 1
-        self._last_tau[:] = tau
 
     def _reset_learning(self, t: float, scalars: np.ndarray, reason: str) -> None:
         ctrl = self._controller
@@ -171,9 +169,7 @@ class Watchdog:
             return ""
         first = self.events[0]
         more = f" (+{len(self.events) - 1} more)" if len(self.events) > 1 else ""
-        return (
-            f"degraded at t = {first['time_s']:.3f} s: {first['reason']}; {first['action']}{more}"
-        )
+        return f"at t = {first['time_s']:.3f} s: {first['reason']}; {first['action']}{more}"
 
     def report(self) -> dict:
         """For the summary."""
@@ -186,3 +182,58 @@ class Watchdog:
             "clipped_steps": self.clipped_steps,
             "weight_limit": self.weight_limit,
         }
+
+
+# What checked() finds.
+SOUND, CLIPPED, WEIGHTS_NOT_FINITE, WEIGHTS_TOO_LARGE, ACTOR_PAST_EFFORT, TORQUE_NOT_FINITE = range(
+    6
+)
+
+
+@numba.njit(cache=True)
+def measured(q, dq, rise_state, saved):
+    """Whether ``q`` and ``q̇`` are finite; if so, RISE's state is copied into ``saved``."""
+    for v in q:
+        if not np.isfinite(v):
+            return False
+    for v in dq:
+        if not np.isfinite(v):
+            return False
+    saved[:] = rise_state
+    return True
+
+
+@numba.njit(cache=True)
+def checked(w, u, tau, effort, limit, last, weight_limit2, learning):
+    """``(code, joint)``: what is wrong with the step, or that it is sound (see the constants).
+
+    With ``learning``, the weights ``w`` (finite, ``|w|² ≤ weight_limit2``) and the actor's
+    input ``u`` (within ``effort``) come first; where they fail, nothing else is done. Then a
+    finite torque is clipped to ``limit`` in place and copied into ``last``.
+    """
+    if learning:
+        norm2 = 0.0
+        for v in w:
+            norm2 += v * v
+        if not norm2 <= weight_limit2:  # NaN fails this test too
+            for v in w:
+                if not np.isfinite(v):
+                    return WEIGHTS_NOT_FINITE, -1
+            return WEIGHTS_TOO_LARGE, -1
+        worst, joint = 1.0, -1
+        for j in range(u.size):
+            ratio = abs(u[j]) / effort[j]
+            if ratio > worst:
+                worst, joint = ratio, j
+        if joint >= 0:
+            return ACTOR_PAST_EFFORT, joint
+    for v in tau:
+        if not np.isfinite(v):
+            return TORQUE_NOT_FINITE, -1
+    code = SOUND
+    for j in range(tau.size):
+        if tau[j] > limit[j] or tau[j] < -limit[j]:
+            tau[j] = min(max(tau[j], -limit[j]), limit[j])
+            code = CLIPPED
+    last[:] = tau
+    return code, -1

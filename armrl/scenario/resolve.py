@@ -40,7 +40,7 @@ from armrl.scenario.specs import (
     SimulationSpec,
     UncertaintySpec,
 )
-from armrl.sensors import SensorSpec, velocity_transfer
+from armrl.sensors import DEFAULT_CUTOFF, SensorSpec
 
 
 @dataclass(frozen=True)
@@ -143,9 +143,13 @@ def resolve(table: dict, source: str, robot: Robot) -> Scenario:
         "period": 1.0 / simulation.controller_rate,
         "horizon": duration,
         "start_range": start_range(initial),
-        "velocity": velocity_transfer(sensors, 1.0 / simulation.controller_rate),
+        "sensors": sensors,
+        "kinds": tuple(j.kind for j in robot.joints),
     }
     ctrl = read_controller(rd, got["controller"], robot, reference, auto)
+    if sensors.velocity == "filtered" and sensors.velocity_cutoff is None:  # "auto"
+        chosen = ctrl.design.velocity_cutoff if ctrl.design is not None else None
+        sensors = dataclasses.replace(sensors, velocity_cutoff=chosen or DEFAULT_CUTOFF)
     Q, R, exact = read_cost(rd, got["cost"], robot, ctrl, reference)  # noqa: N806
     learning = read_learning(rd, got["learning"], robot, reference)
     named = isinstance(learning.basis, BasisSpec) and learning.basis.kind == "inertia"

@@ -122,13 +122,14 @@ def read_sensors(rd: Reader, value, controller_rate: float) -> SensorSpec:
             "velocity": lambda k, v: rd.choice(k, v, VELOCITY_SOURCES),
             "velocity_filter": lambda k, v: rd.choice(k, v, FILTERS),
             "velocity_filter_order": lambda k, v: rd.integer(k, v, low=1, high=4),
-            "velocity_cutoff": lambda k, v: rd.number(k, v, positive=True),
+            "velocity_cutoff": lambda k, v: None if v == "auto" else rd.number(k, v, positive=True),
             "jitter": lambda k, v: rd.number(k, v, nonnegative=True, high=0.49),
             "missed_samples": lambda k, v: rd.number(k, v, nonnegative=True, high=0.5),
         },
     )
     spec = SensorSpec(**got)
-    if spec.velocity == "filtered" and spec.velocity_cutoff >= 0.5 * controller_rate:
+    cutoff = spec.velocity_cutoff
+    if spec.velocity == "filtered" and cutoff is not None and cutoff >= 0.5 * controller_rate:
         rd.fail(
             "sensors.velocity_cutoff",
             f"must be below half the controller rate ({0.5 * controller_rate:g} Hz), "
