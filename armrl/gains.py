@@ -137,33 +137,6 @@ class GainDesign:
         }
 
 
-#: The torque noise's peak over its standard deviation (30 s at 1 kHz: about 4.5).
-NOISE_PEAK = 5.0
-
-
-def noise_over(design: GainDesign, velocity_noise: np.ndarray) -> np.ndarray:
-    """What each joint's velocity noise adds to the torque noise of joints it does not fit.
-
-    The torque noise of joint ``j`` is ``σ_j² = Σ_i K_ji² ν_i²`` for the velocity noise ``ν``
-    ``(n,)`` [rad/s] and the loop's gain ``K`` (``c |M| / T`` at the largest ``|M_ji|`` over the
-    workspace, scheduled; else the constant diagonal). At :data:`NOISE_PEAK` standard
-    deviations it must stay within what the effort limit leaves beside the torque the reference
-    needs (a bound with the model error and the disturbance in it).
-
-    Returns:
-        ``(n, n)``: row ``j``, the terms ``K_ji² ν_i²`` where joint ``j`` does not fit, else 0.
-    """
-    joints = design.joints
-    if design.schedule is not None:
-        gain = design.schedule / design.period * design.inertia_abs_max
-    else:
-        gain = np.diag(design.ks + 1.0)
-    terms = gain**2 * np.asarray(velocity_noise) ** 2  # (n, n)
-    headroom = np.array([j.effort - j.torque_needed for j in joints])
-    over = NOISE_PEAK * np.sqrt(terms.sum(axis=1)) > headroom
-    return np.where(over[:, None], terms, 0.0)
-
-
 def _step_map(M: np.ndarray, B: np.ndarray, T: float):  # noqa: N803
     """``(Φ, Γ)`` of ``M ṡ = -B s - u`` with ``u`` held over ``T``: ``s⁺ = Φ s - Γ u``."""
     n = M.shape[0]

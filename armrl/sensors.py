@@ -29,7 +29,7 @@ VELOCITY_SOURCES = ("measured", "difference", "filtered")
 FILTERS = ("butterworth",)
 #: [Hz] the cut-offs ``velocity_cutoff = "auto"`` tries on each joint, widest first: the gain
 #: design keeps, per joint, the widest whose torque noise fits its effort limit
-#: (:func:`armrl.gains.noise_over`). A wider filter lags less (a light joint tracks better), a
+#: (:func:`armrl.cutoffs.noise_over`). A wider filter lags less (a light joint tracks better), a
 #: narrower one passes less of the encoder's quantisation through the loop's gain (a heavy
 #: joint's torque).
 CUTOFFS = (400.0, 300.0, 200.0, 150.0, 100.0, 75.0, 50.0)

@@ -71,7 +71,7 @@ def test_the_gain_design_keeps_the_loop_contracting_with_the_velocity_filter():
 
 
 def test_auto_cut_offs_are_per_joint_narrower_where_the_noise_would_not_fit():
-    from armrl.gains import noise_over
+    from armrl.cutoffs import noise_over
     from armrl.sensors import CUTOFFS, encoder_resolution, velocity_noise
 
     base = armrl.load_scenario(SCENARIOS / "track_real_loop.toml", robot="panda")

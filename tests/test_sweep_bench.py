@@ -104,15 +104,19 @@ def test_sweep_refuses_to_resume_with_another_scenario(tmp_path):
 
 
 def test_sweep_over_diverging_seeds_completes_and_counts_them(tmp_path):
-    out = tmp_path / "sweep"
-    proc = _cli(
-        "sweep", CASE1, "--seeds", "3:5", "--workers", 1, "--out", out, "--mode", "paper",
-        "--duration", 1,
-    )  # fmt: skip
-    assert proc.returncode == 0, proc.stderr
-    summary = json.loads((out / "sweep_summary.json").read_text())
-    assert summary["seeds_done"] == 2 and summary["diverged"] == 2 and summary["ok"] == 0
-    assert "2 diverged" in proc.stdout
+    bare = tmp_path / "bare.toml"  # the paper's laws without the watchdog diverge on these seeds
+    bare.write_text(f'extends = "{CASE1}"\n[controller]\nwatchdog = false\n')
+    for scenario, counts in [(bare, (0, 0, 2)), (CASE1, (0, 2, 0))]:
+        out = tmp_path / scenario.stem
+        proc = _cli(
+            "sweep", scenario, "--seeds", "3:5", "--workers", 1, "--out", out, "--mode", "paper",
+            "--duration", 1,
+        )  # fmt: skip
+        assert proc.returncode == 0, proc.stderr
+        summary = json.loads((out / "sweep_summary.json").read_text())
+        assert summary["seeds_done"] == 2
+        assert (summary["ok"], summary["degraded"], summary["diverged"]) == counts
+        assert f"{counts[1]} degraded, {counts[2]} diverged" in proc.stdout
 
 
 def test_bench_sizes_the_disturbance_to_what_it_runs(monkeypatch):

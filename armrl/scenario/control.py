@@ -5,20 +5,19 @@ The cost, the controller's gains (designed where ``gains = "auto"``) and the lea
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from armrl.basis import BASES, BasisSpec, check_basis, make_basis
+from armrl.cutoffs import with_cutoffs
 from armrl.disturbance import make_disturbance
 from armrl.errors import ArmrlError
-from armrl.gains import design_gains, noise_over
+from armrl.gains import design_gains
 from armrl.ground_truth import exact_cost
 from armrl.reference import ReferenceSpec, make_reference
 from armrl.robot import Robot
 from armrl.scenario.reader import Reader
 from armrl.scenario.specs import ControllerSpec, InitialSpec, LearningSpec, UncertaintySpec
-from armrl.sensors import CUTOFFS, encoder_resolution, velocity_noise, velocity_transfers
+from armrl.sensors import encoder_resolution, velocity_transfers
 
 
 def read_cost(rd: Reader, value, robot: Robot, controller: ControllerSpec, reference):
@@ -112,27 +111,6 @@ def read_controller(
     return ControllerSpec(**got)
 
 
-def _with_cutoff(designed, sensors, period: float, resolution: np.ndarray):
-    """The design with, on each joint, the widest cut-off whose torque noise fits.
-
-    The cut-offs are :data:`~armrl.sensors.CUTOFFS`, the test :func:`~armrl.gains.noise_over`;
-    a joint where none fits gets the narrowest. Every joint starts at the widest; where a joint's
-    torque noise does not fit, the joint that contributes most to it steps down, and the gains
-    are designed again (the loop's gain depends on every joint's filter), until all fit.
-    """
-    last = len(CUTOFFS) - 1
-    step = np.zeros(resolution.size, dtype=int)  # index into CUTOFFS per joint
-    while True:
-        cutoff = np.array(CUTOFFS)[step]
-        gains = designed(cutoff)
-        shares = noise_over(gains, velocity_noise(sensors, period, resolution, cutoff))
-        shares[:, step == last] = 0.0  # those cannot step down
-        worst = np.unique(np.argmax(shares[shares.any(axis=1)], axis=1))
-        if worst.size == 0:
-            return dataclasses.replace(gains, velocity_cutoff=tuple(float(c) for c in cutoff))
-        step[worst] += 1
-
-
 GAIN_KEYS = ("lambda1", "lambda2", "ks", "gamma1", "rise_bandwidth", "gamma1_per_inertia")
 _DESIGN_ARGS = {"gain_margin": "margin", "gain_schedule": "schedule"}
 
@@ -176,7 +154,7 @@ def _design(rd: Reader, robot: Robot, reference: ReferenceSpec, auto: dict, got,
     try:
         if sensors.velocity == "filtered" and sensors.velocity_cutoff is None:  # "auto"
             resolution = encoder_resolution(sensors, auto["kinds"])
-            design = _with_cutoff(designed, sensors, period, resolution)
+            design = with_cutoffs(designed, sensors, period, resolution)
         else:
             design = designed()
     except ArmrlError as exc:
