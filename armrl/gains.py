@@ -36,7 +36,6 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 import scipy.linalg
-import scipy.signal
 
 from armrl.errors import ArmrlError
 from armrl.robot import Robot, joint_ranges
@@ -263,6 +262,8 @@ def design_gains(
     if velocity is None:
         estimator = None
     else:  # one (b, a) for every joint, or one per joint
+        import scipy.signal  # 0.8 s to import: only where the velocity is estimated
+
         per_joint = velocity if isinstance(velocity, list) else [velocity] * n
         estimator = [scipy.signal.tf2ss(*_same_length(*tf)) for tf in per_joint]
 

@@ -21,7 +21,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.signal
 
 from armrl.seeds import Stream, rng
 
@@ -136,6 +135,8 @@ class VelocityEstimator:
         self._out = np.zeros(n)
         self._sos = None
         if kind == "filtered":
+            import scipy.signal  # 0.8 s to import: only where a filter is used
+
             fs = 1.0 / period
             per_joint = np.broadcast_to(np.asarray(cutoff, float), (n,))
             self._sos = np.stack(  # (sections, 6, n): each joint's second-order sections
@@ -178,6 +179,8 @@ def velocity_noise(spec: SensorSpec, period: float, resolution: np.ndarray, cuto
     if spec.velocity == "measured":
         return np.zeros(n)
     cutoff = cutoff if cutoff is not None else spec.velocity_cutoff
+    import scipy.signal  # 0.8 s to import: only where a filter is used
+
     impulse = np.zeros(4096)
     impulse[0] = 1.0
     gain = np.zeros(n)
@@ -214,6 +217,8 @@ def velocity_transfer(
         return None
     b, a = np.array([0.5, 0.5]), np.array([1.0])
     if spec.velocity == "filtered":
+        import scipy.signal  # 0.8 s to import: only where a filter is used
+
         cutoff = cutoff if cutoff is not None else spec.velocity_cutoff
         fb, fa = scipy.signal.butter(spec.velocity_filter_order, cutoff, fs=1.0 / period)
         b, a = np.convolve(b, fb), np.convolve(a, fa)
