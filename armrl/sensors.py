@@ -127,8 +127,8 @@ class VelocityEstimator:
         order: order of the filter.
     """
 
-    def __init__(self, n: int, period: float, kind: str = "filtered", cutoff: float = 100.0,
-                 order: int = 2):  # fmt: skip
+    def __init__(self, n: int, period: float, kind: str = "filtered",
+                 cutoff: float | np.ndarray = DEFAULT_CUTOFF, order: int = 1):  # fmt: skip
         self.kind = kind
         self._q = None  # the last good sample
         self._t = 0.0  # [s]
@@ -175,32 +175,28 @@ def velocity_noise(spec: SensorSpec, period: float, resolution: np.ndarray, cuto
     the difference and the filter (at ``cutoff`` [Hz], one or ``(n,)``, else the spec's). Zero
     where the velocity is measured.
     """
-    n = resolution.size
-    if spec.velocity == "measured":
-        return np.zeros(n)
-    cutoff = cutoff if cutoff is not None else spec.velocity_cutoff
+    transfers = velocity_transfers(spec, period, resolution.size, cutoff)
+    if transfers is None:
+        return np.zeros(resolution.size)
     import scipy.signal  # 0.8 s to import: only where a filter is used
 
     impulse = np.zeros(4096)
     impulse[0] = 1.0
-    gain = np.zeros(n)
-    for j, fc in enumerate(np.broadcast_to(np.asarray(cutoff, float), (n,))):
-        b, a = np.array([1.0, -1.0]) / period, np.array([1.0])  # the difference, from positions
-        if spec.velocity == "filtered":
-            fb, a = scipy.signal.butter(spec.velocity_filter_order, fc, fs=1.0 / period)
-            b = np.convolve(b, fb)
-        h = scipy.signal.lfilter(b, a, impulse)
+    gain = np.zeros(resolution.size)
+    for j, (b, a) in enumerate(transfers):
+        # from positions: the difference (1 - z⁻¹)/T in place of the mean (1 + z⁻¹)/2
+        b_position = np.convolve([1.0, -1.0], scipy.signal.deconvolve(b, [0.5, 0.5])[0]) / period
+        h = scipy.signal.lfilter(b_position, a, impulse)
         gain[j] = np.sqrt(h @ h)
     return resolution / np.sqrt(12.0) * gain
 
 
 def velocity_transfers(spec: SensorSpec, period: float, n: int, cutoff=None) -> list | None:
     """Each joint's :func:`velocity_transfer` (``cutoff`` one or ``(n,)``), or None (measured)."""
-    if spec.velocity == "measured":
-        return None
+    if spec.velocity != "filtered":
+        return None if spec.velocity == "measured" else [velocity_transfer(spec, period)] * n
     cutoff = cutoff if cutoff is not None else spec.velocity_cutoff
-    per_joint = np.broadcast_to(np.asarray(cutoff if cutoff is not None else 0.0, float), (n,))
-    return [velocity_transfer(spec, period, float(fc) if fc else None) for fc in per_joint]
+    return [velocity_transfer(spec, period, float(fc)) for fc in np.broadcast_to(cutoff, (n,))]
 
 
 def velocity_transfer(
