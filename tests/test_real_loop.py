@@ -151,6 +151,22 @@ def test_learning_that_keeps_blowing_up_is_reset_then_frozen_and_reported():
     assert np.all(np.isfinite(r.tau)) and max(r.summary.peak_torque_over_effort) <= 1.0
 
 
+def test_a_dead_sensor_gets_gravity_compensation_after_the_hold():
+    sc = _track("ur5", 1.0)
+    controller = armrl.build_controller(sc)
+    q = sc.model.lower * 0.0 + 0.3
+    for k in range(20):
+        controller.step(k * T, q, np.zeros(6))
+    held = controller.step(20 * T, np.full(6, np.nan), np.zeros(6))
+    assert np.array_equal(held, controller.last.tau)  # the last torque, for a short loss
+    for k in range(21, 21 + 60):  # 60 ms without a finite reading
+        tau = controller.step(k * T, np.full(6, np.nan), np.zeros(6))
+    assert np.allclose(tau, np.clip(controller.robot.gravity(q), -sc.model.effort, sc.model.effort))
+    event = controller.watchdog.events[-1]
+    assert event["samples"] == 61 and "gravity" in event["action"]
+    assert controller.watchdog.held_samples == 61
+
+
 def test_without_the_watchdog_one_nan_sample_ends_the_run():
     sc = _track("ur5", 6.0, faults={"nan_measurement_time": 4.0})
     table = copy.deepcopy(sc.table)

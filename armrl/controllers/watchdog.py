@@ -4,16 +4,18 @@ After every step of :class:`~armrl.controllers.adp_rise.AdpRiseController` (and 
 measurement) the watchdog checks:
 
 - **the measurement**: a non-finite ``q`` or ``q̇`` never enters the controller's state; the last
-  torque sent is held (``hold``), and the next finite sample carries on;
+  torque sent is held, and the next finite sample carries on. A measurement that stays
+  non-finite for ``hold`` seconds (a dead sensor) gets the model's gravity torque at the last
+  good configuration instead, for as long as it lasts;
 - **the learning**: critic and actor weights that are not finite, or whose norm exceeds
   ``weight_limit``, or an actor that asks for more than a joint's effort limit (a policy no
   actuator can follow: the learning has gone wrong), are restored with ``Γ ← Γ(0)``: the first
   time to a copy kept one to two ``snapshot`` periods before (the weights are copied every
   ``snapshot`` seconds while they pass the check), after that to the controller's starting
-  weights. This step's torque is RISE's alone
-  (the feedforward and ``ε̂``), and so is every step until the weights pass the deployment test
-  again (where the controller has one). After ``max_resets`` resets the learning is frozen at
-  the starting weights and RISE acts alone for the rest of the run;
+  weights. This step's torque is RISE's alone (the feedforward and ``ε̂``), and so is every
+  step until the weights pass the deployment test again (where the controller has one). After
+  ``max_resets`` resets the learning is frozen at the starting weights and RISE acts alone for
+  the rest of the run;
 - **RISE**: a torque that is still not finite restores RISE's state of the sample before and
   holds the last torque;
 - **the effort limits**: the torque is clipped to ``limit`` (the URDF's effort limits, unless
@@ -44,22 +46,25 @@ class Watchdog:
         weight_limit: largest norm of ``(Ŵc, Ŵa)`` taken as sound.
         max_resets: resets of the learning after which it is frozen.
         snapshot: [s] between the copies of sound weights.
+        hold: [s] a non-finite measurement is held before gravity compensation takes over.
     """
 
     def __init__(self, limit: np.ndarray, weight_limit: float = WEIGHT_LIMIT, max_resets: int = 3,
-                 snapshot: float = 1.0, effort: np.ndarray | None = None):  # fmt: skip
+                 snapshot: float = 1.0, effort: np.ndarray | None = None,
+                 hold: float = 0.05):  # fmt: skip
         self.limit = np.asarray(limit, float)
         self.effort = self.limit if effort is None else np.asarray(effort, float)
         self.weight_limit = weight_limit
         self.max_resets = max_resets
         self.snapshot = snapshot  # [s]
+        self.hold = hold  # [s]
         self.events: list[dict] = []
         self.held_samples = 0
         self.learning_resets = 0
         self.frozen_at: float | None = None  # [s]
         self.clipped_steps = 0
         self._last_tau = np.zeros(self.limit.shape)
-        self._holding = False
+        self._held_since: float | None = None  # [s] since when the measurement is held
 
     def attach(self, controller) -> None:
         """Keep what the checks need of ``controller`` (its buffers, its starting weights)."""
@@ -70,21 +75,28 @@ class Watchdog:
         self._copies = [(0.0, self._start.copy()), (0.0, self._start.copy())]  # older, newer
         self._next_copy = self.snapshot  # [s]
         self._rise_saved = controller.rise.state.copy()
+        self._q_good = np.zeros(self.limit.shape)  # the last finite measurement's q
 
     def measurement_ok(self, t: float, q: np.ndarray, dq: np.ndarray) -> bool:
         """Whether ``(q, q̇)`` is finite; if not, the sample is held (one event for a run).
 
         Where it is, RISE's state is kept, to restore if the step leaves it non-finite.
         """
-        if measured(q, dq, self._controller.rise.state, self._rise_saved):
-            self._holding = False
+        if measured(q, dq, self._controller.rise.state, self._rise_saved, self._q_good):
+            self._held_since = None
             return True
         self.held_samples += 1
-        if not self._holding:
-            self._holding = True
+        if self._held_since is None:
+            self._held_since = t
             self._event(t, "the measurement is not finite", "held the last torque")
-        else:
-            self.events[-1]["samples"] = self.events[-1].get("samples", 1) + 1
+            return False
+        event = self.events[-1]
+        event["samples"] = event.get("samples", 1) + 1
+        if t - self._held_since >= self.hold and "gravity" not in event["action"]:
+            event["action"] += (f"; after {self.hold:g} s, the model's gravity torque at the "
+                                "last good configuration")  # fmt: skip
+            gravity = self._controller.robot.gravity(self._q_good)
+            self._last_tau[:] = np.clip(gravity, -self.limit, self.limit)
         return False
 
     def held(self) -> np.ndarray:
@@ -191,8 +203,11 @@ SOUND, CLIPPED, WEIGHTS_NOT_FINITE, WEIGHTS_TOO_LARGE, ACTOR_PAST_EFFORT, TORQUE
 
 
 @numba.njit(cache=True)
-def measured(q, dq, rise_state, saved):
-    """Whether ``q`` and ``q̇`` are finite; if so, RISE's state is copied into ``saved``."""
+def measured(q, dq, rise_state, saved, q_good):
+    """Whether ``q`` and ``q̇`` are finite.
+
+    If so, RISE's state is copied into ``saved`` and ``q`` into ``q_good``.
+    """
     for v in q:
         if not np.isfinite(v):
             return False
@@ -200,6 +215,7 @@ def measured(q, dq, rise_state, saved):
         if not np.isfinite(v):
             return False
     saved[:] = rise_state
+    q_good[:] = q
     return True
 
 
