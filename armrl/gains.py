@@ -209,7 +209,7 @@ def design_gains(
     horizon: float = 10.0,
     samples: int = 64,
     seed: int = 0,
-    velocity: tuple[np.ndarray, np.ndarray] | None = None,
+    velocity: tuple[np.ndarray, np.ndarray] | list | None = None,
 ) -> GainDesign:
     """Design RISE gains for ``robot`` sampled every ``period`` [s] (see the module's notes).
 
@@ -238,7 +238,8 @@ def design_gains(
         seed: of that draw.
         velocity: ``(b, a)`` in powers of ``z⁻¹``, the transfer from the true velocity to the
             one the controller receives (:func:`armrl.sensors.velocity_transfer`: a
-            difference, a low-pass); the loop must contract with it. None: measured.
+            difference, a low-pass), or a list of one per joint; the loop must contract with
+            it. None: measured.
 
     Raises:
         ArmrlError: a joint's effort limit is below what the reference needs.

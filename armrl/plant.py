@@ -30,6 +30,12 @@ from armrl.robot import joint_ranges
 STABLE_DECAY_STEP = 1.5
 
 
+def _on_grid(t: float, h: float) -> bool:
+    """Whether ``t`` [s] is a whole number of half steps of ``h`` [s] (a point of the grid)."""
+    half_steps = 2.0 * t / h
+    return abs(half_steps - round(half_steps)) < 1e-6
+
+
 class Plant:
     """The true robot, its unknown extra friction and the disturbance, in Pinocchio.
 
@@ -83,11 +89,9 @@ class Plant:
         Rows ``j``, ``j + 1``, ``j + 2`` are ``d`` at ``t``, ``t + h/2``, ``t + h``; -1 where ``t``
         is not a point of the grid.
         """
-        if self._grid_h != h:
+        if self._grid_h != h or not _on_grid(t, h):
             return -1
-        half_steps = 2.0 * t / h
-        j = round(half_steps)
-        return j - self._grid_start if abs(half_steps - j) < 1e-6 else -1
+        return round(2.0 * t / h) - self._grid_start
 
     def _disturbance_rows(self, t: float, h: float) -> tuple[np.ndarray, int]:
         """``(grid, j)`` with ``d`` at ``t``, ``t + h/2``, ``t + h`` in rows ``j`` to ``j + 2``.
@@ -95,21 +99,22 @@ class Plant:
         Steps of the plant's own ``h`` on its grid read the grid (refilled as ``t`` leaves
         it); any other step (a sample moved by clock jitter) evaluates its three times.
         """
-        if h == self.h and abs(2.0 * t / h - round(2.0 * t / h)) < 1e-6:
+        if h == self.h and _on_grid(t, h):
             j = self._grid_row(t, h)
             if j < 0 or j + 2 >= self._grid.shape[0]:
                 self._fill_grid(t, h)  # t left the grid: the next chunk
                 j = 0
             return self._grid, j
-        times = np.array([t, t + 0.5 * h, t + h])
+        return self._disturbance_at(np.array([t, t + 0.5 * h, t + h])), 0
+
+    def _disturbance_at(self, times: np.ndarray) -> np.ndarray:
+        """``d`` at ``times`` [s], ``(len(times), n)``."""
         d = self.disturbance
-        return (d.at(times) if hasattr(d, "at") else np.array([d(ti) for ti in times])), 0
+        return d.at(times) if hasattr(d, "at") else np.array([d(ti) for ti in times])
 
     def _fill_grid(self, t: float, h: float, count: int = 4096) -> None:
         start = round(2.0 * t / h)
-        times = (start + np.arange(2 * count + 1)) * (0.5 * h)
-        d = self.disturbance
-        self._grid = d.at(times) if hasattr(d, "at") else np.array([d(ti) for ti in times])
+        self._grid = self._disturbance_at((start + np.arange(2 * count + 1)) * (0.5 * h))
         self._grid_start, self._grid_h = start, h
 
     def damping_rate(self, samples: int = 16) -> float:

@@ -63,15 +63,19 @@ class SensorSpec:
     missed_samples: float = 0.0
 
     @property
+    def reads_differently(self) -> bool:
+        """Whether the controller receives other positions or velocities than the plant's."""
+        return bool(self.encoder_counts or self.linear_resolution or self.velocity != "measured")
+
+    @property
     def any(self) -> bool:
         """Whether the sensors differ from exact ones on a perfect clock."""
-        return bool(
-            self.encoder_counts
-            or self.linear_resolution
-            or self.velocity != "measured"
-            or self.jitter
-            or self.missed_samples
-        )
+        return bool(self.reads_differently or self.jitter or self.missed_samples)
+
+    @property
+    def auto_cutoff(self) -> bool:
+        """Whether the velocity filter's cut-offs are left to the gain design (``"auto"``)."""
+        return self.velocity == "filtered" and self.velocity_cutoff is None
 
     def applied(self) -> dict:
         """What the run applied, for the summary (the filter only where it is used)."""

@@ -140,7 +140,7 @@ def simulate(
         "plant_dt": plant.h,
         "rise_gain_condition": condition,
         "faults": faults.report(clipped) if faults is not None else None,
-        "sensors": clock.report(done) if clock.sensors is not None or clock.varies else None,
+        "sensors": clock.report(done) if scenario.sensors.any else None,
         "watchdog": watchdog.report() if watchdog is not None else None,
         "joint_limits": _limit_report(controller, plant.robot, log),
         "clipped_steps": clipped,
@@ -162,14 +162,13 @@ class SampleClock:
     def __init__(self, scenario: Scenario, period: float, steps: int):
         spec = scenario.sensors
         self.period = period  # [s]
-        self.varies = bool(spec.jitter or spec.missed_samples)
         self.times = sample_times(period, steps, spec.jitter, scenario.seed)  # (steps + 1,) [s]
         self.missed = (
             missed(steps, spec.missed_samples, scenario.seed) if spec.missed_samples else None
         )
         self.jittered = bool(spec.jitter)
         kinds = tuple(j.kind for j in scenario.model.joints)
-        self.sensors = Sensors(spec, kinds, period) if spec.any else None
+        self.sensors = Sensors(spec, kinds, period) if spec.reads_differently else None
         self.spec = spec
 
     def interval(self, k: int) -> float:

@@ -65,6 +65,7 @@ class Watchdog:
         self.clipped_steps = 0
         self._last_tau = np.zeros(self.limit.shape)
         self._held_since: float | None = None  # [s] since when the measurement is held
+        self._on_gravity = False  # the held torque is the model's gravity torque
 
     def attach(self, controller) -> None:
         """Keep what the checks need of ``controller`` (its buffers, its starting weights)."""
@@ -83,7 +84,7 @@ class Watchdog:
         Where it is, RISE's state is kept, to restore if the step leaves it non-finite.
         """
         if measured(q, dq, self._controller.rise.state, self._rise_saved, self._q_good):
-            self._held_since = None
+            self._held_since, self._on_gravity = None, False
             return True
         self.held_samples += 1
         if self._held_since is None:
@@ -92,7 +93,8 @@ class Watchdog:
             return False
         event = self.events[-1]
         event["samples"] = event.get("samples", 1) + 1
-        if t - self._held_since >= self.hold and "gravity" not in event["action"]:
+        if t - self._held_since >= self.hold and not self._on_gravity:
+            self._on_gravity = True
             event["action"] += (f"; after {self.hold:g} s, the model's gravity torque at the "
                                 "last good configuration")  # fmt: skip
             gravity = self._controller.robot.gravity(self._q_good)

@@ -152,7 +152,7 @@ def _design(rd: Reader, robot: Robot, reference: ReferenceSpec, auto: dict, got,
         )
 
     try:
-        if sensors.velocity == "filtered" and sensors.velocity_cutoff is None:  # "auto"
+        if sensors.auto_cutoff:
             resolution = encoder_resolution(sensors, auto["kinds"])
             design = with_cutoffs(designed, sensors, period, resolution)
         else:

@@ -147,7 +147,7 @@ def resolve(table: dict, source: str, robot: Robot) -> Scenario:
         "kinds": tuple(j.kind for j in robot.joints),
     }
     ctrl = read_controller(rd, got["controller"], robot, reference, auto)
-    if sensors.velocity == "filtered" and sensors.velocity_cutoff is None:  # "auto"
+    if sensors.auto_cutoff:
         chosen = ctrl.design.velocity_cutoff if ctrl.design is not None else None
         sensors = dataclasses.replace(sensors, velocity_cutoff=chosen or DEFAULT_CUTOFF)
     Q, R, exact = read_cost(rd, got["cost"], robot, ctrl, reference)  # noqa: N806
