@@ -3,8 +3,9 @@
 A wider low-pass on the differenced encoder readings lags less (a light joint tracks better); a
 narrower one passes less of the encoders' quantisation through the loop's gain as torque noise
 (a heavy joint's torque). With ``[sensors] velocity_cutoff = "auto"`` each joint gets the widest
-of :data:`~armrl.sensors.CUTOFFS` whose predicted torque noise fits its effort limit, and the
-gains are designed with those filters in the loop.
+of :func:`~armrl.sensors.cutoff_candidates` (those below the controller rate's Nyquist frequency)
+whose predicted torque noise fits its effort limit, and the gains are designed with those
+filters in the loop.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import dataclasses
 import numpy as np
 
 from armrl.gains import GainDesign
-from armrl.sensors import CUTOFFS, velocity_noise
+from armrl.sensors import cutoff_candidates, velocity_noise
 
 #: The torque noise's peak over its standard deviation (30 s at 1 kHz: about 4.5).
 NOISE_PEAK = 5.0
@@ -46,15 +47,17 @@ def noise_over(design: GainDesign, velocity_noise: np.ndarray) -> np.ndarray:
 def with_cutoffs(designed, sensors, period: float, resolution: np.ndarray):
     """The design with, on each joint, the widest cut-off whose torque noise fits.
 
-    The cut-offs are :data:`~armrl.sensors.CUTOFFS`, the test :func:`noise_over`;
+    The cut-offs are :func:`~armrl.sensors.cutoff_candidates` at the rate ``1 / period``
+    (``period`` [s]), the test :func:`noise_over`;
     a joint where none fits gets the narrowest. Every joint starts at the widest; where a joint's
     torque noise does not fit, the joint that contributes most to it steps down, and the gains
     are designed again (the loop's gain depends on every joint's filter), until all fit.
     """
-    last = len(CUTOFFS) - 1
-    step = np.zeros(resolution.size, dtype=int)  # index into CUTOFFS per joint
+    candidates = np.array(cutoff_candidates(1.0 / period))  # [Hz]
+    last = candidates.size - 1
+    step = np.zeros(resolution.size, dtype=int)  # index into candidates per joint
     while True:
-        cutoff = np.array(CUTOFFS)[step]
+        cutoff = candidates[step]
         gains = designed(cutoff)
         shares = noise_over(gains, velocity_noise(sensors, period, resolution, cutoff))
         shares[:, step == last] = 0.0  # those cannot step down

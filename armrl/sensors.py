@@ -30,10 +30,38 @@ FILTERS = ("butterworth",)
 #: design keeps, per joint, the widest whose torque noise fits its effort limit
 #: (:func:`armrl.cutoffs.noise_over`). A wider filter lags less (a light joint tracks better), a
 #: narrower one passes less of the encoder's quantisation through the loop's gain (a heavy
-#: joint's torque).
+#: joint's torque). At a controller rate they do not all fit, :func:`cutoff_candidates`.
 CUTOFFS = (400.0, 300.0, 200.0, 150.0, 100.0, 75.0, 50.0)
-#: [Hz] the cut-off ``"auto"`` takes where the gains are stated, not designed.
+#: [Hz] the cut-off ``"auto"`` takes where the gains are stated, not designed (at most
+#: :func:`widest_cutoff`).
 DEFAULT_CUTOFF = 200.0
+#: The widest cut-off ``"auto"`` picks, a fraction of the Nyquist frequency (half the controller
+#: rate). The bilinear transform maps the Nyquist frequency to an infinite analogue one: near it
+#: the digital filter's pole runs to ``z = -1`` (a first-order one alternates in sign) and it
+#: hardly filters. 0.8 keeps the prewarping factor ``tan(0.4 π) ≈ 3`` and is the 400 Hz of
+#: :data:`CUTOFFS` at 1 kHz.
+NYQUIST_MARGIN = 0.8
+#: The shortest interval the velocity estimate divides by, a fraction of the nominal period. A
+#: driver's clock stamps each sample near ``k T``: two samples closer than half a period are a
+#: glitch (a sample read twice, a stamp taken late), and one encoder count over 1 µs would read
+#: a thousand times what it reads over a period. Over the floor a count reads at most twice that.
+MIN_INTERVAL = 0.5
+
+
+def widest_cutoff(rate: float) -> float:
+    """[Hz] the widest cut-off ``"auto"`` takes at the controller rate ``rate`` [Hz]."""
+    return NYQUIST_MARGIN * 0.5 * rate
+
+
+def cutoff_candidates(rate: float) -> tuple[float, ...]:
+    """[Hz] the cut-offs ``"auto"`` tries at the controller rate ``rate`` [Hz], widest first.
+
+    Those of :data:`CUTOFFS` within :func:`widest_cutoff`; at a rate so low that none is, the
+    same ratios down from it.
+    """
+    limit = widest_cutoff(rate)
+    kept = tuple(c for c in CUTOFFS if c <= limit * (1.0 + 1e-12))
+    return kept or tuple(limit * c / CUTOFFS[0] for c in CUTOFFS)
 
 
 @dataclass(frozen=True)
@@ -48,7 +76,7 @@ class SensorSpec:
         velocity_filter_order: its order (1 to 4).
         velocity_cutoff: its cut-off frequency [Hz], below half the controller rate, or one
             per joint ``(n,)``; None (``"auto"``): chosen per joint with the gains
-            (:data:`CUTOFFS`), and reported.
+            (:func:`cutoff_candidates`), and reported.
         jitter: half-width of the sample-time jitter, a fraction of the period, in ``[0, 0.5)``.
         missed_samples: probability that a sample is missed, in ``[0, 0.5]``.
     """
@@ -118,10 +146,12 @@ class VelocityEstimator:
     """Joint velocity from successive position samples: a backward difference, low-passed or not.
 
     ``update(t, q)`` takes the sample at ``t`` [s] and returns the estimate ``(n,)``. The
-    difference divides by the time since the last sample (a missed sample doubles it); the filter
-    (SciPy's Butterworth design at the nominal period, run as second-order sections) smooths it.
-    A non-finite sample does not enter: its estimate is NaN, and the next finite one continues
-    from the last good sample. The first sample gives zero.
+    difference divides by the time since the last sample (a missed sample doubles it), but never
+    by less than ``min_interval``; the filter (SciPy's Butterworth design at the nominal period,
+    run as second-order sections) smooths it. A sample at or before the last one's time (a clock
+    that repeats or steps back) leaves the estimate as it was and is the one the next sample is
+    differenced from. A non-finite sample does not enter: its estimate is NaN, and the next
+    finite one continues from the last good sample. The first sample gives zero.
 
     Args:
         n: joints.
@@ -129,11 +159,15 @@ class VelocityEstimator:
         kind: ``"difference"`` or ``"filtered"``.
         cutoff: cut-off of the filter [Hz], one for all joints or ``(n,)``.
         order: order of the filter.
+        min_interval: [s] the shortest interval the difference divides by; None:
+            :data:`MIN_INTERVAL` of ``period``.
     """
 
     def __init__(self, n: int, period: float, kind: str = "filtered",
-                 cutoff: float | np.ndarray = DEFAULT_CUTOFF, order: int = 1):  # fmt: skip
+                 cutoff: float | np.ndarray = DEFAULT_CUTOFF, order: int = 1,
+                 min_interval: float | None = None):  # fmt: skip
         self.kind = kind
+        self.min_interval = MIN_INTERVAL * period if min_interval is None else min_interval  # [s]
         self._q = None  # the last good sample
         self._t = 0.0  # [s]
         self._out = np.zeros(n)
@@ -152,10 +186,10 @@ class VelocityEstimator:
         """The velocity estimate ``(n,)`` [rad/s or m/s] with the sample ``q`` at ``t`` [s]."""
         if not np.all(np.isfinite(q)):
             return np.full_like(self._out, np.nan)
-        if self._q is None or t <= self._t:
+        if self._q is None or not t > self._t:  # the first sample, or a clock gone back
             self._q, self._t = q.copy(), t
             return self._out.copy()
-        x = (q - self._q) / (t - self._t)
+        x = (q - self._q) / max(t - self._t, self.min_interval)
         self._q, self._t = q.copy(), t
         if self._sos is not None:
             for (b0, b1, b2, _, a1, a2), z in zip(self._sos, self._z, strict=True):
@@ -254,9 +288,12 @@ class Sensors:
         self.encoder = Encoder.of(kinds, spec.encoder_counts, spec.linear_resolution)
         self.velocity = None
         if spec.velocity != "measured":  # a cut-off of "auto" is resolved by now
+            # the floor: no shorter than the simulated clock's shortest interval, 1 - 2 jitter
+            floor = min(MIN_INTERVAL, 1.0 - 2.0 * spec.jitter) * period  # [s]
             self.velocity = VelocityEstimator(
-                len(kinds), period, spec.velocity, spec.velocity_cutoff, spec.velocity_filter_order
-            )
+                len(kinds), period, spec.velocity, spec.velocity_cutoff,
+                spec.velocity_filter_order, floor,
+            )  # fmt: skip
 
     def measure(self, t: float, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(q, q̇)`` as the controller receives them at ``t`` [s]."""

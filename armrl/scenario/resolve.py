@@ -40,7 +40,7 @@ from armrl.scenario.specs import (
     SimulationSpec,
     UncertaintySpec,
 )
-from armrl.sensors import DEFAULT_CUTOFF, SensorSpec
+from armrl.sensors import DEFAULT_CUTOFF, SensorSpec, widest_cutoff
 
 
 @dataclass(frozen=True)
@@ -149,7 +149,8 @@ def resolve(table: dict, source: str, robot: Robot) -> Scenario:
     ctrl = read_controller(rd, got["controller"], robot, reference, auto)
     if sensors.auto_cutoff:
         chosen = ctrl.design.velocity_cutoff if ctrl.design is not None else None
-        sensors = dataclasses.replace(sensors, velocity_cutoff=chosen or DEFAULT_CUTOFF)
+        fallback = min(DEFAULT_CUTOFF, widest_cutoff(simulation.controller_rate))  # [Hz]
+        sensors = dataclasses.replace(sensors, velocity_cutoff=chosen or fallback)
     Q, R, exact = read_cost(rd, got["cost"], robot, ctrl, reference)  # noqa: N806
     learning = read_learning(rd, got["learning"], robot, reference)
     named = isinstance(learning.basis, BasisSpec) and learning.basis.kind == "inertia"

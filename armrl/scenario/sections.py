@@ -11,7 +11,7 @@ from armrl.faults import FaultSpec
 from armrl.robot import Robot, joint_ranges
 from armrl.scenario.reader import Reader
 from armrl.scenario.specs import InitialSpec, ProbeSpec, SimulationSpec, UncertaintySpec
-from armrl.sensors import FILTERS, VELOCITY_SOURCES, SensorSpec
+from armrl.sensors import FILTERS, VELOCITY_SOURCES, SensorSpec, widest_cutoff
 from armrl.tracking import SCALARS, WINDOWS
 
 
@@ -133,7 +133,8 @@ def read_sensors(rd: Reader, value, controller_rate: float) -> SensorSpec:
         rd.fail(
             "sensors.velocity_cutoff",
             f"must be below half the controller rate ({0.5 * controller_rate:g} Hz), "
-            f"got {spec.velocity_cutoff:g} Hz",
+            f'got {spec.velocity_cutoff:g} Hz; lower it ("auto" chooses one below '
+            f"{widest_cutoff(controller_rate):g} Hz) or raise simulation.controller_rate",
         )
     return spec
 
