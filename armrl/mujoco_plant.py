@@ -80,9 +80,33 @@ def _mujoco_urdf(xml: str, limits: bool) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
-def _lock(mujoco, spec, name: str, value: float) -> None:
-    """Remove the joint ``name`` of ``spec``, its body held where the joint is at ``value``."""
+def _missing(name: str, label: str, known) -> ArmrlError:
+    """The one line for a joint of the robot that MuJoCo's model of it does not have."""
+    return ArmrlError(f"engine mujoco: MuJoCo's model of {label} has no joint {name!r} (it has "
+                      f"{', '.join(repr(k) for k in known) or 'none'})")  # fmt: skip
+
+
+def _spec_joint(spec, name: str, label: str):
+    """The joint ``name`` of ``spec``; a name it does not have is an :class:`ArmrlError`."""
     joint = spec.joint(name)
+    if joint is None:
+        raise _missing(name, label, [j.name for j in spec.joints])
+    return joint
+
+
+def joint_ids(mujoco, m, names, label: str) -> list[int]:
+    """The ids of the joints ``names`` in the compiled model ``m`` (never MuJoCo's -1)."""
+    ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name) for name in names]
+    for name, i in zip(names, ids, strict=True):
+        if i < 0:
+            known = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, k) for k in range(m.njnt)]
+            raise _missing(name, label, known)
+    return ids
+
+
+def _lock(mujoco, spec, name: str, value: float, label: str) -> None:
+    """Remove the joint ``name`` of ``spec``, its body held where the joint is at ``value``."""
+    joint = _spec_joint(spec, name, label)
     body = joint.parent
     axis = np.asarray(joint.axis, float) / np.linalg.norm(joint.axis)
     if joint.type == mujoco.mjtJoint.mjJNT_SLIDE:
@@ -110,7 +134,7 @@ class MujocoPlant(Plant):
         spec.compiler.fusestatic = False
         spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
         for name, value in self.robot.locked.items():
-            _lock(mujoco, spec, name, value)
+            _lock(mujoco, spec, name, value, self.robot.source.label)
         spec.option.timestep = self.h
         spec.option.integrator = (
             mujoco.mjtIntegrator.mjINT_RK4
@@ -119,7 +143,7 @@ class MujocoPlant(Plant):
         )
         spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
         for k, name in enumerate(self.robot.joint_names):
-            joint = spec.joint(name)
+            joint = _spec_joint(spec, name, self.robot.source.label)
             joint.damping = [float(self.viscous[k]), 0.0, 0.0]  # linear (no polynomial terms)
             joint.frictionloss = float(self.coulomb[k])
             joint.solref_friction = [FRICTION_TIME_CONSTANT_STEPS * self.h, 1.0]
@@ -139,8 +163,7 @@ class MujocoPlant(Plant):
         m, mujoco = self._m, self._mujoco
         if m.nv != n:
             raise ArmrlError(f"engine mujoco: MuJoCo has {m.nv} joints where Pinocchio has {n}")
-        self._joints = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
-                        for name in self.robot.joint_names]  # fmt: skip
+        self._joints = joint_ids(mujoco, m, self.robot.joint_names, self.robot.source.label)
         self._qpos = np.array([m.jnt_qposadr[i] for i in self._joints])
         self._dof = np.array([m.jnt_dofadr[i] for i in self._joints])
 

@@ -48,11 +48,16 @@ class RunLog:
         N: weights (0 for a controller that does not learn).
         period: controller period [s].
         effective: also keep ``u_eff = f + d - τ`` per step, for the cost ``J_eff``.
+        limits: ``(lower, upper)`` ``(n,)`` [rad or m], the joint limits whose excursions
+            :attr:`past_limit` keeps; None: unbounded.
     """
 
     def __init__(self, steps: int, log_every: int, n: int, N: int, period: float,  # noqa: N803
-                 effective: bool = False):  # fmt: skip
+                 effective: bool = False, limits=None):  # fmt: skip
         self.log_every = log_every
+        lower, upper = limits if limits is not None else (np.full(n, -np.inf), np.full(n, np.inf))
+        # (3, n) [rad or m]: the lower and upper limits, and the largest excursion past them
+        self._limits = np.stack([lower, upper, np.zeros(n)]).astype(float)
         self.period = period  # [s]
         self.t_fast = np.arange(steps) * period
         self.e = np.zeros((steps, n))
@@ -66,15 +71,21 @@ class RunLog:
         self._row = 0
         self.steps_done = 0
 
+    @property
+    def past_limit(self) -> np.ndarray:
+        """``(n,)`` [rad or m]: how far the true state went past a limit, at any step so far."""
+        return self._limits[2]
+
     def fast(self, k: int, q, dq, ref, lambda1, tau, u=None) -> float:
         """Per controller step: score the true state against the reference; return ``|τ|²``.
 
         Logs ``e = q_ref - q``, ``s = ė + λ1 e`` (``ref`` ``(3, n)``: the reference, its rate and
-        acceleration), the torque and, where known, the nominal input ``u``.
+        acceleration), the torque and, where known, the nominal input ``u``; keeps the largest
+        excursion past a limit (:attr:`past_limit`).
         """
         has_u = u is not None
         return _fast(k, q, dq, ref, lambda1, tau, u if has_u else tau, has_u, self.e, self.s,
-                     self.tau, self.u)  # fmt: skip
+                     self.tau, self.u, self._limits)  # fmt: skip
 
     def record(self, t, q, dq, q_ref, k: int, f_plus_d, rec=None, learner=None) -> None:
         """Per log sample, at controller step ``k``; ``rec``, ``learner``: those of a learner."""
@@ -118,11 +129,14 @@ class RunLog:
 
 
 @numba.njit(cache=True)
-def _fast(k, q, dq, ref, lam, tau, u, has_u, e_log, s_log, tau_log, u_log):  # noqa: D103
+def _fast(k, q, dq, ref, lam, tau, u, has_u, e_log, s_log, tau_log, u_log, limits):  # noqa: D103
     n = q.size
     e, s = e_log[k], s_log[k]
     for i in range(n):
         e[i] = ref[0, i] - q[i]
+        out = max(limits[0, i] - q[i], q[i] - limits[1, i])  # NaN compares false: not kept
+        if out > limits[2, i]:
+            limits[2, i] = out
     power = 0.0
     for i in range(n):
         acc = 0.0

@@ -101,7 +101,9 @@ def simulate(
     plant = make_plant(scenario, disturbance)
     learner = controller.learner if isinstance(controller, AdpRiseController) else None
     N = 0 if learner is None else controller.basis.size  # noqa: N806
-    log = RunLog(steps, round(sim.controller_rate / sim.log_rate), n, N, period, effective_cost)
+    limits = (plant.robot.lower, plant.robot.upper)
+    log = RunLog(steps, round(sim.controller_rate / sim.log_rate), n, N, period, effective_cost,
+                 limits)  # fmt: skip
     faults = Faults(scenario.faults, plant, scenario.seed, period) if scenario.faults.any else None
     clock = SampleClock(scenario, period, steps)
     show = progress if progress is not None else (sys.stderr.isatty() and scenario.duration > 10)
@@ -142,7 +144,7 @@ def simulate(
         "faults": faults.report(clipped) if faults is not None else None,
         "sensors": clock.report(done) if scenario.sensors.any else None,
         "watchdog": watchdog.report() if watchdog is not None else None,
-        "joint_limits": _limit_report(controller, plant.robot, log),
+        "joint_limits": _limit_report(controller, log),
         "clipped_steps": clipped,
         "effort": plant.robot.effort,
         "engine": plant.engine,
@@ -264,21 +266,15 @@ def _loop(
     return steps, "ok", ""
 
 
-def _limit_report(controller, robot, log) -> dict | None:
+def _limit_report(controller, log) -> dict | None:
     """What the joint-limit safety did, for the summary.
 
     The joints whose reference was held inside the limits, the steps each joint was braked, and
-    how far past a limit the plant's true state went, per joint [rad or m] (at the log's samples).
+    how far past a limit the plant's true state went, per joint [rad or m] (at every controller
+    step, :attr:`RunLog.past_limit`).
     """
     brake = getattr(controller, "limit_brake", None)
-    q = log.arrays()["q"]
-    q = q[np.all(np.isfinite(q), axis=1)]
-    lower, upper = robot.lower, robot.upper
-    past = (
-        np.max(np.maximum(np.maximum(lower - q, q - upper), 0.0), axis=0)
-        if q.size
-        else np.zeros(lower.size)
-    )
+    past = log.past_limit
     return {
         "guarded": brake is not None,
         "margin": None if brake is None else brake.margin,
