@@ -18,6 +18,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,7 +45,7 @@ NYQUIST_MARGIN = 0.8
 #: The shortest interval the velocity estimate divides by, a fraction of the nominal period. A
 #: driver's clock stamps each sample near ``k T``: two samples closer than half a period are a
 #: glitch (a sample read twice, a stamp taken late), and one encoder count over 1 µs would read
-#: a thousand times what it reads over a period. Over the floor a count reads at most twice that.
+#: a thousand times what it reads over a period; floored, it reads at most twice that much.
 MIN_INTERVAL = 0.5
 
 
@@ -150,8 +151,8 @@ class VelocityEstimator:
     by less than ``min_interval``; the filter (SciPy's Butterworth design at the nominal period,
     run as second-order sections) smooths it. A sample at or before the last one's time (a clock
     that repeats or steps back) leaves the estimate as it was and is the one the next sample is
-    differenced from. A non-finite sample does not enter: its estimate is NaN, and the next
-    finite one continues from the last good sample. The first sample gives zero.
+    differenced from. A non-finite sample (or time) does not enter: its estimate is NaN, and the
+    next finite one continues from the last good sample. The first sample gives zero.
 
     Args:
         n: joints.
@@ -184,7 +185,7 @@ class VelocityEstimator:
 
     def update(self, t: float, q: np.ndarray) -> np.ndarray:
         """The velocity estimate ``(n,)`` [rad/s or m/s] with the sample ``q`` at ``t`` [s]."""
-        if not np.all(np.isfinite(q)):
+        if not (np.all(np.isfinite(q)) and math.isfinite(t)):
             return np.full_like(self._out, np.nan)
         if self._q is None or not t > self._t:  # the first sample, or a clock gone back
             self._q, self._t = q.copy(), t
@@ -288,7 +289,7 @@ class Sensors:
         self.encoder = Encoder.of(kinds, spec.encoder_counts, spec.linear_resolution)
         self.velocity = None
         if spec.velocity != "measured":  # a cut-off of "auto" is resolved by now
-            # the floor: no shorter than the simulated clock's shortest interval, 1 - 2 jitter
+            # the floor: never above the simulated clock's shortest interval, (1 - 2 jitter) T
             floor = min(MIN_INTERVAL, 1.0 - 2.0 * spec.jitter) * period  # [s]
             self.velocity = VelocityEstimator(
                 len(kinds), period, spec.velocity, spec.velocity_cutoff,

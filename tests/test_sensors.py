@@ -96,6 +96,7 @@ def test_a_clock_that_repeats_or_goes_back_holds_the_estimate(kind):
     assert held[0] == last[0]
     # then a sample 1 µs after the stamp that went back: no spike either
     assert abs(est.update(t - 0.3 * T + 1e-6, np.array([v * t + 2 * COUNT]))[0]) <= 2 * v
+    assert np.isnan(est.update(float("nan"), np.array([v * t]))[0])  # a time that is no time
     for k in range(200, 400):  # and the estimate follows the ramp again
         out = est.update(k * T, np.array([v * k * T]))
     assert out[0] == pytest.approx(v, rel=1e-6)
