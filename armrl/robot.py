@@ -15,6 +15,7 @@ import pinocchio as pin
 
 from armrl.errors import RobotError
 from armrl.robot_source import RobotSource, resolve_robot
+from armrl.units import JointUnits, joint_units
 from armrl.urdf import JointInfo, parse_urdf
 
 
@@ -54,6 +55,15 @@ class Robot:
     def joint_names(self) -> tuple[str, ...]:
         """Names of the actuated joints, in coordinate order."""
         return tuple(j.name for j in self.joints)
+
+    @property
+    def units(self) -> tuple[JointUnits, ...]:
+        """Each joint's units (:class:`armrl.units.JointUnits`), in coordinate order.
+
+        ``units[i].position`` is ``"rad"`` or ``"m"``, ``.velocity`` ``"rad/s"``/``"m/s"``,
+        ``.effort`` ``"N m"``/``"N"``, ``.damping`` ``"N m s/rad"``/``"N s/m"``.
+        """
+        return tuple(joint_units(j.kind) for j in self.joints)
 
     @property
     def lower(self) -> np.ndarray:

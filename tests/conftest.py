@@ -8,6 +8,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 PAPER_ARM = ROOT / "robots" / "paper_arm.urdf"
+LIFT_ARM = ROOT / "tests" / "robots" / "lift_arm.urdf"  # yaw, a prismatic lift, elbow
 G = 9.81  # [m/s²]
 
 

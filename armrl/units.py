@@ -1,0 +1,46 @@
+"""Each joint's units: rad and N m for a revolute joint, m and N for a prismatic one.
+
+``Robot.units`` gives one :class:`JointUnits` per joint, in coordinate order; every report, figure
+axis and message names a joint's quantities in its own units from there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class JointUnits:
+    """The units of one joint's quantities (SI, as the URDF states them)."""
+
+    kind: str  # "revolute" or "prismatic" (continuous joints are revolute)
+    position: str  # "rad" or "m"
+    velocity: str  # "rad/s" or "m/s"
+    acceleration: str  # "rad/s^2" or "m/s^2"
+    effort: str  # "N m" or "N"
+    damping: str  # "N m s/rad" or "N s/m"
+
+    @property
+    def prismatic(self) -> bool:
+        """Whether the joint translates (lengths in m, forces in N)."""
+        return self.kind == "prismatic"
+
+
+REVOLUTE = JointUnits("revolute", "rad", "rad/s", "rad/s^2", "N m", "N m s/rad")
+PRISMATIC = JointUnits("prismatic", "m", "m/s", "m/s^2", "N", "N s/m")
+
+
+def joint_units(kind: str) -> JointUnits:
+    """The units of a joint of URDF type ``kind`` (``prismatic``, else revolute)."""
+    return PRISMATIC if kind == "prismatic" else REVOLUTE
+
+
+def unit_list(units: tuple[JointUnits, ...], quantity: str) -> list[str]:
+    """One unit per joint for ``quantity`` (a :class:`JointUnits` field), e.g. ``["rad", "m"]``."""
+    return [getattr(u, quantity) for u in units]
+
+
+def common_unit(units: tuple[JointUnits, ...], quantity: str) -> str:
+    """The unit shared by every joint, or ``"rad or m"``-style text when they differ."""
+    distinct = list(dict.fromkeys(unit_list(units, quantity)))
+    return " or ".join(distinct)
