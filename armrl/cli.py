@@ -123,12 +123,15 @@ def _run(args) -> int:
     note = next((n for n in notes if n), None)
     s = result.summary
     print(f"{s.scenario} seed {s.seed} ({s.mode} mode): {s.status}: {s.message}")
+    for line in s.robot_notes or ():
+        print(f"  note: {line}")
     tr, learned = s.tracking, s.learning
     if learned is not None and learned.max_weight_error is not None:
         print(f"  max |W - W*| = {learned.max_weight_error:.3g}, branch {learned.branch}")
     if tr.rms_error_rad is not None:
+        unit = " and ".join(dict.fromkeys(tr.units or ["rad"]))  # each joint's own: rad, m
         print(
-            f"  settle {tr.settle_time_s:.2f} s, RMS error {tr.rms_error_rad:.4f} rad "
+            f"  settle {tr.settle_time_s:.2f} s, RMS error {tr.rms_error_rad:.4f} {unit} "
             f"after settling, cost J = {s.cost_u:.4g}"
         )
     print(f"  wall {s.wall_time_s:.1f} s; results in {out}/")

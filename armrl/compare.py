@@ -25,7 +25,7 @@ from armrl.build import build_controller
 from armrl.reference import anchor_at_start, make_reference
 from armrl.scenario import Scenario, controller_robot
 from armrl.simulate import simulate
-from armrl.tracking import SETTLE_THRESHOLD, worst
+from armrl.tracking import SETTLE_THRESHOLD
 
 CONTROLLERS = ("adp_rise", "rise_only", "pd", "computed_torque")
 
@@ -110,6 +110,10 @@ def run_controller(scenario: Scenario, kind: str) -> BaselineRun:
         "max_abs_error_after_5s_rad": tr.max_abs_error_after_5s_rad,
         "peak_torque_Nm": s.peak_torque_Nm,
         "faults": s.to_dict()["faults"],
+        "joint_names": s.joint_names,
+        "joint_units": s.joint_units,  # {"position", "effort", ...}: (n,) each joint's unit
+        "settle_band": tr.settle_band,
+        "effort_Nm": s.effort_Nm,
     }
     return BaselineRun(row, result.t, np.linalg.norm(result.e, axis=1))
 
@@ -119,21 +123,45 @@ def compare(scenario: Scenario, kinds=CONTROLLERS) -> list[BaselineRun]:
     return [run_controller(scenario, kind) for kind in kinds]
 
 
+def _worst_cell(row: dict, key: str, unit: str, scale_key: str) -> str:
+    """The joint furthest out (``value / row[scale_key]``) with its unit and name, or ``–``."""
+    value = row.get(key)
+    if value is None:
+        return "–"
+    if not isinstance(value, list):
+        return f"{value:.4g}"
+    values = np.asarray(value, float)
+    scale = np.asarray(row.get(scale_key) or np.ones(values.size), float)
+    scale = np.where(np.isfinite(scale) & (scale > 0), scale, 1.0)
+    j = int(np.argmax(values / scale))
+    names = row.get("joint_names") or [f"joint {i + 1}" for i in range(values.size)]
+    units = (row.get("joint_units") or {}).get(unit) or ["rad" if unit == "position" else "N m"]
+    return f"{values[j]:.4g} {units[j % len(units)]} ({names[j]})"
+
+
 def table(rows: list[dict]) -> str:
-    """The rows as a plain-text table (worst joint where a figure is per joint)."""
+    """The rows as a plain-text table.
 
-    def fmt(value, spec):
-        v = worst(value)
-        return format(v, spec) if v is not None else "–"
-
-    header = ("controller", "status", "cost J_eff", "max |e| last half", "peak |τ| [N m]")
-    lines = [f"{header[0]:16s} {header[1]:9s} {header[2]:>12s} {header[3]:>18s} {header[4]:>15s}"]
-    for r in rows:
-        lines.append(
-            f"{r['controller']:16s} {r['status']:9s} {fmt(r['cost_u_eff'], '12.5g')} "
-            f"{fmt(r['max_abs_error_last_half_rad'], '18.4g')} "
-            f"{fmt(r['peak_torque_Nm'], '15.4g')}"
+    Where a figure is per joint it shows the joint furthest out (the error against its settle
+    band, the torque against its effort limit), with its unit (rad or m, N m or N) and name.
+    """
+    header = ("controller", "status", "cost J_eff", "max |e| last half", "peak |τ|")
+    cells = [
+        (
+            r["controller"],
+            r["status"],
+            format(r["cost_u_eff"], ".5g") if r["cost_u_eff"] is not None else "–",
+            _worst_cell(r, "max_abs_error_last_half_rad", "position", "settle_band"),
+            _worst_cell(r, "peak_torque_Nm", "effort", "effort_Nm"),
         )
+        for r in rows
+    ]
+    widths = [max(len(c[i]) for c in [header, *cells]) for i in range(len(header))]
+    lines = []
+    for c in [header, *cells]:
+        left = [f"{c[i]:{widths[i]}s}" for i in range(2)]
+        right = [f"{c[i]:>{widths[i]}s}" for i in range(2, len(header))]
+        lines.append(" ".join(left + right))
     return "\n".join(lines)
 
 
@@ -148,6 +176,9 @@ def error_figure(runs: list[BaselineRun], title: str):
     for i, run in enumerate(runs):
         ax.semilogy(run.t, run.error_norm + 1e-12, lw=1, color=f"C{i}", label=run.row["controller"])
     ax.axhline(SETTLE_THRESHOLD, color="grey", ls=":", lw=1)
-    ax.set(xlabel="time [s]", ylabel="|e| [rad]", title=f"{title}: tracking error by controller")
+    units = (runs[0].row.get("joint_units") or {}).get("position") or ["rad"]
+    unit = " and ".join(dict.fromkeys(units))  # the norm's: rad, m, or both for a mixed arm
+    title = f"{title}: tracking error by controller"
+    ax.set(xlabel="time [s]", ylabel=f"|e| [{unit}]", title=title)
     ax.legend(fontsize=8)
     return fig

@@ -37,7 +37,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import scipy.linalg
 
-from armrl.errors import ArmrlError
+from armrl.effort_check import check_effort
 from armrl.robot import Robot, joint_ranges
 
 GAMMA1_MARGIN = 1.5  # γ1 over the right-hand side of (27)
@@ -293,7 +293,7 @@ def design_gains(
     lambda2 = fast / POLE_RATIO
     lam1 = np.minimum(fast / LAMBDA1_RATIO, lambda1_max) if lambda1 is None else None
 
-    f_hat, df_hat, ddf_hat, coulomb = _model_torque(robot, reference, horizon)
+    f_hat, df_hat, ddf_hat, coulomb, gravity = _model_torque(robot, reference, horizon)
     share = 1.0 if feedforward == "none" else model_error
     z1 = np.asarray(zeta1, float) + share * f_hat + robot.friction_coulomb
     z2 = np.asarray(zeta2, float) + share * df_hat
@@ -304,15 +304,7 @@ def design_gains(
     gamma1 = np.maximum(GAMMA1_MARGIN * required, 1e-9)
     needed = (1.0 + model_error) * (f_hat + coulomb) + np.asarray(zeta1, float)
     effort = robot.effort
-    over = np.nonzero(needed > effort)[0]
-    if over.size:
-        j = int(over[0])
-        raise ArmrlError(
-            f"gains = \"auto\": joint '{robot.joint_names[j]}' needs about {needed[j]:.3g} N m "
-            f"(the reference, {model_error:.0%} model error and the stated disturbance) but its "
-            f"effort limit is {effort[j]:.3g} N m; lower the disturbance or the reference's "
-            "amplitude or frequency"
-        )
+    check_effort(robot, needed, gravity, model_error, 'gains = "auto"')
     lambda1 = np.diag(lam1) if lam1 is not None else np.array(lambda1, float)
     columns = {  # per-joint figures of JointGains, (n,) each
         "inertia_min": m_min,
@@ -351,21 +343,19 @@ def design_gains(
 
 
 def _model_torque(robot: Robot, reference, horizon: float, count: int = 2001):
-    """``(max |f̂|, max |df̂/dt|, max |d²f̂/dt²|, Coulomb)`` per joint along the reference.
+    """``(max |f̂|, max |df̂/dt|, max |d²f̂/dt²|, Coulomb, max |G|)`` per joint along the reference.
 
     ``f̂ = M q̈_ref + C q̇_ref + G + b q̇_ref`` at zero error; the Coulomb part
     ``f_c sign(q̇_ref)``, a jump, is returned apart and left out of the rate.
     """
     times = np.linspace(0.0, horizon, count)
     f = np.empty((count, robot.nv))
+    g = np.empty((count, robot.nv))
     for i, t in enumerate(times):
         q, dq, ddq = reference(float(t))
-        f[i] = (
-            robot.mass_matrix(q) @ ddq
-            + robot.coriolis_matrix(q, dq) @ dq
-            + robot.gravity(q)
-            + robot.damping * dq
-        )
+        g[i] = robot.gravity(q)
+        f[i] = robot.mass_matrix(q) @ ddq + robot.coriolis_matrix(q, dq) @ dq + g[i]
+        f[i] += robot.damping * dq
     rate = np.gradient(f, times, axis=0)
     rate2 = np.gradient(rate, times, axis=0)
     return (
@@ -373,6 +363,7 @@ def _model_torque(robot: Robot, reference, horizon: float, count: int = 2001):
         np.abs(rate).max(axis=0),
         np.abs(rate2).max(axis=0),
         robot.friction_coulomb.copy(),
+        np.abs(g).max(axis=0),
     )
 
 

@@ -85,6 +85,22 @@ class Robot:
         effort = np.array([j.effort for j in self.joints])
         return np.where(effort > 0, effort, np.inf)
 
+    @property
+    def effort_not_stated(self) -> tuple[str, ...]:
+        """The joints whose URDF effort is 0, read as "not stated" (no limit): by name."""
+        return tuple(j.name for j in self.joints if not j.effort > 0)
+
+    def notes(self) -> list[str]:
+        """What armrl assumed of the URDF that a report should say (one line each)."""
+        names = self.effort_not_stated
+        if not names:
+            return []
+        quoted = ", ".join(f"'{n}'" for n in names)
+        return [
+            f'effort="0" in the URDF read as not stated (no effort limit) for joint(s) {quoted}: '
+            "nothing is clipped there and effort fractions use the joint's gravity load"
+        ]
+
     def effort_scale(self, samples: int = 64) -> np.ndarray:
         """What "a fraction of the effort" refers to, ``(n,)`` [N m or N].
 

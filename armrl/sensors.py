@@ -172,6 +172,33 @@ def encoder_resolution(spec: SensorSpec, kinds: tuple[str, ...]) -> np.ndarray:
     return Encoder.of(kinds, spec.encoder_counts, spec.linear_resolution).resolution
 
 
+MIN_COUNTS_PER_RANGE = 100  # an encoder reads a joint's range in at least this many counts
+
+
+def coarse_encoders(spec: SensorSpec, robot) -> list[tuple[str, str]]:
+    """Encoders coarser than 1/100 of their joint's range: ``(key, problem)`` per joint.
+
+    The range is ``upper - lower`` (a full turn for an unbounded joint), in the joint's unit;
+    the list is empty where every encoder is fine enough.
+    """
+    resolution = encoder_resolution(spec, tuple(j.kind for j in robot.joints))
+    lo, hi = robot.lower, robot.upper
+    span = np.where(np.isfinite(hi - lo) & (hi > lo), hi - lo, 2.0 * np.pi)
+    out = []
+    for j in np.nonzero(resolution * MIN_COUNTS_PER_RANGE > span)[0]:
+        unit = robot.units[j].position
+        key = "linear_resolution" if robot.units[j].prismatic else "encoder_counts"
+        out.append(
+            (
+                key,
+                f"joint '{robot.joint_names[j]}' would read its range of {span[j]:.3g} {unit} "
+                f"in {span[j] / resolution[j]:.3g} counts of {resolution[j]:.3g} {unit}; give at "
+                f"least {MIN_COUNTS_PER_RANGE} counts over the range",
+            )
+        )
+    return out
+
+
 def velocity_noise(spec: SensorSpec, period: float, resolution: np.ndarray, cutoff=None):
     """The standard deviation of the velocity estimate's quantisation noise ``(n,)`` [rad/s].
 

@@ -30,10 +30,17 @@ from armrl.sensors import Sensors, missed, sample_times
 from armrl.summarize import summarize
 
 
-def rise_bounds(scenario: Scenario, disturbance) -> tuple[float | None, float | None]:
-    """``(ζ1, ζ2)`` for the gain condition: the scenario's, or those of its disturbance."""
+def rise_bounds(scenario: Scenario, disturbance) -> tuple:
+    """``(ζ1, ζ2)`` for the gain condition: the scenario's, or those of its disturbance.
+
+    Each a number or one per joint ``(n,)`` (the disturbance's ``joint_bounds`` where it has
+    them), None where unknown.
+    """
     ctrl = scenario.controller
     z1, z2 = disturbance.bounds() if hasattr(disturbance, "bounds") else (None, None)
+    per_joint = disturbance.joint_bounds() if hasattr(disturbance, "joint_bounds") else None
+    if per_joint is not None and per_joint[0] is not None and per_joint[1] is not None:
+        z1, z2 = per_joint
     return (
         ctrl.zeta1 if ctrl.zeta1 is not None else z1,
         ctrl.zeta2 if ctrl.zeta2 is not None else z2,
@@ -126,7 +133,7 @@ def simulate(
     condition = None
     if rise is not None:
         condition = (
-            gain_condition(rise.gains, zeta1, zeta2)
+            gain_condition(rise.gains, zeta1, zeta2, plant.robot.joint_names)
             if zeta1 is not None and zeta2 is not None
             else {"holds": None, "note": "no bounds stated for a custom disturbance"}
         )

@@ -26,7 +26,7 @@ from armrl.summary import (
     Tracking,
     WeightStart,
 )
-from armrl.tracking import check_expectations, tracking_metrics, worst
+from armrl.tracking import check_expectations, tracking_metrics
 from armrl.writing import json_ready
 
 
@@ -122,7 +122,7 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         log: the run's logs, finished.
         run: what the loop knows: ``status``, ``message``, ``period`` [s], ``plant_dt`` [s],
             ``rise_gain_condition`` (a dict or None), ``faults`` (report dict or None),
-            ``clipped_steps``, ``effort`` ``(n,)`` [N m], ``engine`` and ``engine_version``.
+            ``clipped_steps``, ``effort`` ``(n,)`` [N m or N], ``engine`` and ``engine_version``.
         wall0: ``time.perf_counter()`` at the start of the run.
     """
     period = run["period"]
@@ -133,17 +133,24 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
     )
     probe = scenario.probe
     probe_on = probe.amplitude > 0 and bool(probe.frequencies) and learned is not None
+    robot = scenario.model
+    units, names = robot.units, list(robot.joint_names)
+    band = [u.settle_band for u in units]
     tracking = Tracking(
         **tracking_metrics(
             log.t_fast,
             log.e,
             scenario.duration,
             probe.until if probe_on and probe.until < scenario.duration else None,
-        )
+            np.array(band),
+        ),
+        settle_band=band,
+        units=[u.position for u in units],
     )
     status, message = run["status"], run["message"]
     if status in ("ok", "degraded"):
-        outcome = _outcome(learned, tracking) if learned is not None else _track_text(tracking)
+        track = _track_text(tracking, names)
+        outcome = _outcome(learned, tracking, track) if learned is not None else track
         message = outcome if status == "ok" else f"{message}. {outcome}"
     elif learned is not None:
         Wc, Wa = controller.learner.Wc, controller.learner.Wa  # noqa: N806
@@ -164,6 +171,9 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         versions={**versions(), run["engine"]: run["engine_version"]},
         robot=scenario.robot,
         lock=list(scenario.lock),
+        joint_names=names,
+        joint_units={k: [u.as_dict()[k] for u in units] for k in units[0].as_dict()},
+        robot_notes=robot.notes(),
         seed=scenario.seed,
         mode=scenario.mode,
         controller=type(controller).__name__,
@@ -176,7 +186,9 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         status=status,
         message=message,
         learning=learned,
-        rise_gain_condition=None if condition is None else GainCondition(**condition),
+        rise_gain_condition=None
+        if condition is None
+        else GainCondition(**condition, units=[u.effort for u in units]),
         tracking=tracking,
         peak_torque_Nm=_floats(peak),
         effort_Nm=_floats(effort),
@@ -196,20 +208,25 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
     )
 
 
-def _track_text(tracking: Tracking) -> str:
-    settle = tracking.settle_time_s
-    if settle is None:
-        return "tracking never settled below 0.05 rad"
+def _track_text(tracking: Tracking, names: list[str]) -> str:
+    """What tracking reached, each joint's error in its own unit (rad, or m for a lift)."""
+    units = tracking.units or ["rad"] * len(names)
+    band = tracking.settle_band or [0.05] * len(names)
+    if tracking.settle_time_s is None:
+        bands = ", ".join(dict.fromkeys(f"{b:g} {u}" for b, u in zip(band, units, strict=True)))
+        return f"tracking never settled inside the settle band ({bands} per joint)"
     late = tracking.max_abs_error_last_half_rad
-    tail = f", max |e| over the last half {worst(late):.3g} rad" if late is not None else ""
-    return f"tracking settled at {settle:.2f} s{tail}"
+    tail = ""
+    if late is not None:  # the joint furthest out of its band
+        j = int(np.argmax(np.asarray(late) / np.asarray(band)))
+        tail = f", max |e| over the last half {late[j]:.3g} {units[j]} (joint '{names[j]}')"
+    return f"tracking settled at {tracking.settle_time_s:.2f} s{tail}"
 
 
-def _outcome(learned: Learning, tracking: Tracking) -> str:
+def _outcome(learned: Learning, tracking: Tracking, track: str) -> str:
     branch, weight_error = learned.branch, learned.max_weight_error
     other_error = learned.max_weight_error_to_mirrored_solution
     bellman = learned.max_abs_bellman_error_at_check_states
-    track = _track_text(tracking)
     if learned.approximation:  # said with every outcome: the figures are an approximation's
         best = learned.least_squares_bellman_error_at_check_states
         track = (

@@ -32,8 +32,10 @@ def _build(cls, data: dict | None):
 class Tracking:
     """Tracking on the plant's true state (see :func:`armrl.tracking.tracking_metrics`).
 
-    Scalars [s] or [rad]; the windows are one maximum per joint ``(n,)`` [rad], None where the
-    run has no such window.
+    Scalars [s] or [rad]; the windows are one maximum per joint ``(n,)``, each in its joint's
+    unit (``units``: ``"rad"``, or ``"m"`` for a prismatic joint; the ``_rad`` of the key names
+    is the revolute joints'), None where the run has no such window. ``settle_band`` ``(n,)``:
+    each joint's band [rad or m] that ``settle_time_s`` is measured against.
     """
 
     settle_time_s: float | None = None
@@ -42,6 +44,8 @@ class Tracking:
     max_abs_error_after_probe_rad: list[float] | None = None
     max_abs_error_last_half_rad: list[float] | None = None
     max_abs_error_after_5s_rad: list[float] | None = None
+    settle_band: list[float] | None = None
+    units: list[str] | None = None
 
 
 @dataclass(frozen=True)
@@ -93,17 +97,25 @@ class Learning:
 
 @dataclass(frozen=True)
 class GainCondition:
-    """RISE's sufficient condition (27), ``γ1j > ζ1 + ζ2 / λ2j``, per joint.
+    """RISE's sufficient condition (27), ``γ1j > ζ1j + ζ2j / λ2j``, per joint.
 
-    ``holds`` is None (with a ``note``) where the disturbance states no bounds.
+    Each joint's bounds are its own (``zeta1_per_joint``, ``zeta2_per_joint``: the
+    disturbance's for that joint, or the scenario's ``zeta1``, ``zeta2`` for every joint), as
+    in the gain design. ``holds``
+    is None (with a ``note``) where the disturbance states no bounds. ``units``: each joint's
+    effort unit (``"N m"``, or ``"N"`` for a prismatic joint; rates per second).
     """
 
     holds: bool | None
-    zeta1: float | None = None  # [N m]
-    zeta2: float | None = None  # [N m/s]
-    gamma1: list[float] | None = None  # (n,) [N m]
-    required: list[float] | None = None  # (n,) [N m]
+    zeta1: float | None = None  # the largest of zeta1_per_joint [N m or N]
+    zeta2: float | None = None  # the largest of zeta2_per_joint [N m/s or N/s]
+    gamma1: list[float] | None = None  # (n,) [N m/s or N/s]
+    required: list[float] | None = None  # (n,) [N m/s or N/s]
     note: str | None = None
+    zeta1_per_joint: list[float] | None = None  # (n,) [N m or N]
+    zeta2_per_joint: list[float] | None = None  # (n,) [N m/s or N/s]
+    failing: list[str] | None = None  # the joints where it fails, by name
+    units: list[str] | None = None  # (n,) each joint's effort unit
 
 
 @dataclass(frozen=True)
@@ -155,7 +167,9 @@ class Expectations:
 class Summary:
     """One run's summary.
 
-    Units are in the names (``_s``, ``_Nm``, ``_rad``); per-joint lists are ``(n,)``.
+    Units are in the names (``_s``, ``_Nm``, ``_rad``); per-joint lists are ``(n,)``, each
+    entry in its joint's unit: ``joint_units`` gives them (``"m"``, ``"N"`` for a prismatic
+    joint where the names say rad and N m).
     """
 
     scenario: str
@@ -164,6 +178,9 @@ class Summary:
     versions: dict
     robot: str
     lock: list[str]
+    joint_names: list[str] | None
+    joint_units: dict | None  # {"position", "velocity", "effort", "damping"}: (n,) unit names
+    robot_notes: list[str] | None  # what was assumed of the URDF (effort="0": not stated)
     seed: int
     mode: str
     controller: str

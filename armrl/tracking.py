@@ -11,7 +11,8 @@ import numpy as np
 
 from armrl.summary import Check
 
-SETTLE_THRESHOLD = 0.05  # [rad] max |e| below which tracking counts as settled
+SETTLE_THRESHOLD = 0.05  # [rad] |e_j| below which a revolute joint counts as settled
+# (a prismatic joint's band, in m, is armrl.units.SETTLE_BAND_M; Robot.units gives each joint's)
 LATE_START = 5.0  # [s] start of the ``after_5s`` window
 
 #: Per-joint windows: key in ``summary["tracking"]`` → what the window is.
@@ -37,12 +38,18 @@ def _window_max(t: np.ndarray, abs_e: np.ndarray, start: float | None) -> list[f
 
 
 def tracking_metrics(
-    t: np.ndarray, e: np.ndarray, duration: float, probe_until: float | None
+    t: np.ndarray,
+    e: np.ndarray,
+    duration: float,
+    probe_until: float | None,
+    band: np.ndarray | None = None,
 ) -> dict:
     """Tracking figures from the per-step errors ``e`` ``(K, n)`` at times ``t`` ``(K,)`` [s].
 
-    ``settle_time_s`` is the first time after which ``max |e| ≤ 0.05 rad`` for the rest of the
-    run (0 if it always was; None if it never settles); ``rms_error_rad`` is over ``t ≥
+    ``settle_time_s`` is the first time after which every ``|e_j| ≤ band_j`` for the rest of the
+    run (0 if it always was; None if it never settles); ``band`` ``(n,)`` is each joint's settle
+    band in its own unit (None: :data:`SETTLE_THRESHOLD` for every joint, 0.05 rad);
+    ``rms_error_rad`` is over ``t ≥
     settle_time_s``; ``max_abs_error_rad`` over the whole run. The windows of :data:`WINDOWS`
     give one maximum per joint. ``duration`` [s] is what was asked for: a run that stopped early
     has no "last half" beyond what it computed, so the window is that of the requested run.
@@ -52,7 +59,9 @@ def tracking_metrics(
         return empty
     abs_e = np.abs(e)
     emax = abs_e.max(axis=1)
-    above = np.nonzero(~(emax <= SETTLE_THRESHOLD))[0]  # NaN counts as above
+    band = np.full(e.shape[1], SETTLE_THRESHOLD) if band is None else np.asarray(band, float)
+    inside = np.all(abs_e <= band, axis=1)  # NaN counts as outside
+    above = np.nonzero(~inside)[0]
     settle = rms = None
     if not (above.size and above[-1] == emax.size - 1):
         start = 0 if above.size == 0 else above[-1] + 1

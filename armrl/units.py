@@ -19,6 +19,12 @@ class JointUnits:
     acceleration: str  # "rad/s^2" or "m/s^2"
     effort: str  # "N m" or "N"
     damping: str  # "N m s/rad" or "N s/m"
+    inertia: str  # "kg m^2" or "kg": what M_jj is
+    settle_band: float  # [position unit] |e_j| below which the joint counts as settled
+
+    def as_dict(self) -> dict:
+        """``{"position", "velocity", "effort", "damping"}``: the units a report names."""
+        return {k: getattr(self, k) for k in ("position", "velocity", "effort", "damping")}
 
     @property
     def prismatic(self) -> bool:
@@ -26,8 +32,14 @@ class JointUnits:
         return self.kind == "prismatic"
 
 
-REVOLUTE = JointUnits("revolute", "rad", "rad/s", "rad/s^2", "N m", "N m s/rad")
-PRISMATIC = JointUnits("prismatic", "m", "m/s", "m/s^2", "N", "N s/m")
+#: The settle bands: 0.05 rad for a revolute joint; 0.01 m for a prismatic one (0.05 rad moves
+#: the end of a 0.2 m link by 1 cm).
+SETTLE_BAND_RAD = 0.05  # [rad]
+SETTLE_BAND_M = 0.01  # [m]
+
+REVOLUTE = JointUnits("revolute", "rad", "rad/s", "rad/s^2", "N m", "N m s/rad", "kg m^2",
+                      SETTLE_BAND_RAD)  # fmt: skip
+PRISMATIC = JointUnits("prismatic", "m", "m/s", "m/s^2", "N", "N s/m", "kg", SETTLE_BAND_M)
 
 
 def joint_units(kind: str) -> JointUnits:
@@ -44,3 +56,15 @@ def common_unit(units: tuple[JointUnits, ...], quantity: str) -> str:
     """The unit shared by every joint, or ``"rad or m"``-style text when they differ."""
     distinct = list(dict.fromkeys(unit_list(units, quantity)))
     return " or ".join(distinct)
+
+
+def units_of(kinds) -> tuple[JointUnits, ...]:
+    """Per-joint units from the joints' URDF types, e.g. ``("revolute", "prismatic")``."""
+    return tuple(joint_units(k) for k in kinds)
+
+
+def from_lists(position: list[str] | None, n: int) -> tuple[JointUnits, ...]:
+    """Per-joint units from a summary's position-unit list (None: ``n`` revolute joints)."""
+    if position is None:
+        return (REVOLUTE,) * n
+    return tuple(PRISMATIC if u == "m" else REVOLUTE for u in position)

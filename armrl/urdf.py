@@ -19,6 +19,8 @@ from armrl.errors import RobotError
 from armrl.robot_source import RobotSource
 
 SUPPORTED_JOINTS = ("revolute", "continuous", "prismatic", "fixed")
+DEGREES_LIKE = 4.0 * np.pi  # [rad] a revolute limit beyond two turns reads as degrees ...
+UNBOUNDED_MARK = 1e3  # [rad] ... up to this; larger ones mark "no limit" (1e16 in some URDFs)
 
 
 @dataclass(frozen=True)
@@ -90,6 +92,7 @@ def parse_urdf(
                 raise RobotError(f"{where}: joint '{name}' names {tag} link '{link}', not defined")
         if kind == "fixed":
             continue
+        _check_limit(where, joint, name, kind)
         locking = any(fnmatch.fnmatchcase(name, pattern) for pattern in lock)
         mimic = joint.find("mimic")
         if mimic is not None and not locking:
@@ -172,3 +175,42 @@ def _check_inertial(where: str, link: ET.Element) -> None:
             raise RobotError(
                 f"{where}: link '{name}' has an inertia tensor that is not positive semi-definite"
             )
+
+
+def _check_limit(where: str, joint: ET.Element, name: str, kind: str) -> None:
+    """Refuse what urdfdom would refuse without naming the cause, and limits in degrees.
+
+    A revolute or prismatic joint needs a ``<limit>`` and every ``<limit>`` an ``effort`` and a
+    ``velocity`` (urdfdom's rule; Pinocchio then reports only "not a valid URDF model"). A
+    revolute limit beyond two turns (:data:`DEGREES_LIKE`) but below :data:`UNBOUNDED_MARK` is
+    taken for degrees: URDF angles are radians.
+    """
+    limit = joint.find("limit")
+    unit = "N" if kind == "prismatic" else "N m"
+    if limit is None:
+        if kind in ("revolute", "prismatic"):
+            raise RobotError(
+                f"{where}: joint '{name}' ({kind}) has no <limit>; a {kind} joint needs "
+                f'<limit lower=".." upper=".." effort=".." velocity=".."/> (effort in {unit})'
+            )
+        return
+    for key, what in (("effort", unit), ("velocity", "m/s" if kind == "prismatic" else "rad/s")):
+        if limit.get(key) is None:
+            raise RobotError(
+                f"{where}: joint '{name}': its limit has no {key}; URDF requires one: add "
+                f'{key}=".." to its <limit> (in {what}; effort="0" where it is not known)'
+            )
+    if kind != "revolute":
+        return
+    try:
+        values = [float(limit.get(k, "0")) for k in ("lower", "upper")]
+    except ValueError:
+        return  # said where the limits are read
+    widest = max(abs(v) for v in values)
+    if DEGREES_LIKE < widest < UNBOUNDED_MARK:
+        lo, hi = values
+        raise RobotError(
+            f"{where}: joint '{name}' has limits [{lo:g}, {hi:g}], more than two turns: they "
+            f"look like degrees; URDF angles are in radians ([{np.radians(lo):.4g}, "
+            f"{np.radians(hi):.4g}] rad), or make the joint continuous"
+        )

@@ -31,24 +31,36 @@ class RiseGains:
     gamma1: np.ndarray
 
 
-def gain_condition(gains: RiseGains, zeta1: float, zeta2: float) -> dict:
-    """Evaluate the sufficient condition (27), ``γ1j > ζ1 + ζ2 / λ2j``, for every joint.
+def gain_condition(gains: RiseGains, zeta1, zeta2, names=None) -> dict:
+    """Evaluate the sufficient condition (27), ``γ1j > ζ1j + ζ2j / λ2j``, for every joint.
 
     Args:
         gains: the RISE gains.
-        zeta1: bound on the disturbance-and-model residual [N m].
-        zeta2: bound on its time derivative [N m/s].
+        zeta1: bound on the disturbance-and-model residual, one for every joint or one per
+            joint ``(n,)`` [N m or N].
+        zeta2: bound on its time derivative, likewise [N m/s or N/s].
+        names: the joints' names ``(n,)``, for ``failing`` (None: ``joint 1``, ...).
 
     Returns:
-        ``{"zeta1", "zeta2", "gamma1", "required", "holds"}``: per-joint lists and a bool.
+        ``{"zeta1", "zeta2"`` (the largest over the joints), ``"zeta1_per_joint",
+        "zeta2_per_joint", "gamma1", "required", "failing", "holds"}``: per-joint lists, the
+        names of the joints where it fails, and a bool.
     """
-    required = zeta1 + zeta2 / gains.lambda2
+    n = gains.lambda2.size
+    z1 = np.broadcast_to(np.asarray(zeta1, float), (n,))
+    z2 = np.broadcast_to(np.asarray(zeta2, float), (n,))
+    required = z1 + z2 / gains.lambda2
+    names = [f"joint {j + 1}" for j in range(n)] if names is None else list(names)
+    ok = gains.gamma1 > required
     return {
-        "zeta1": float(zeta1),
-        "zeta2": float(zeta2),
+        "zeta1": float(np.max(z1)),
+        "zeta2": float(np.max(z2)),
+        "zeta1_per_joint": z1.tolist(),
+        "zeta2_per_joint": z2.tolist(),
         "gamma1": gains.gamma1.tolist(),
         "required": required.tolist(),
-        "holds": bool(np.all(gains.gamma1 > required)),
+        "failing": [name for name, good in zip(names, ok, strict=True) if not good],
+        "holds": bool(np.all(ok)),
     }
 
 

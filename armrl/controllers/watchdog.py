@@ -40,8 +40,8 @@ class Watchdog:
     """The checks of one controller; ``events`` says what it did, and when.
 
     Args:
-        limit: where the torque is clipped ``(n,)`` [N m] (``inf``: nowhere).
-        effort: the URDF's effort limits ``(n,)`` [N m] (``inf``: none stated), which the
+        limit: where the torque is clipped ``(n,)`` [N m or N] (``inf``: nowhere).
+        effort: the URDF's effort limits ``(n,)`` [N m or N] (``inf``: none stated), which the
             actor's input must stay within; None: ``limit``.
         weight_limit: largest norm of ``(Ŵc, Ŵa)`` taken as sound.
         max_resets: resets of the learning after which it is frozen.
@@ -127,9 +127,14 @@ class Watchdog:
             reason = {
                 WEIGHTS_NOT_FINITE: "the learned weights are not finite",
                 WEIGHTS_TOO_LARGE: f"the learned weights' norm exceeds {self.weight_limit:g}",
-                ACTOR_PAST_EFFORT: f"the actor asks {abs(u[j]):.4g} N m of joint {j + 1}, past "
-                f"its effort limit {self.effort[j]:.4g} N m",
+                ACTOR_PAST_EFFORT: "",
             }[code]
+            if code == ACTOR_PAST_EFFORT:  # in the joint's own unit: N m, or N for a lift
+                robot = self._controller.robot
+                unit = robot.units[j].effort
+                reason = (f"the actor asks {abs(u[j]):.4g} {unit} of joint "
+                          f"'{robot.joint_names[j]}', past its effort limit "
+                          f"{self.effort[j]:.4g} {unit}")  # fmt: skip
             self._reset_learning(t, scalars, reason)
             tau[:] = joint[sk.EPS_HAT]  # RISE alone: f̂ + ε̂
             joint[sk.U_ACTOR] = 0.0

@@ -40,7 +40,7 @@ from armrl.scenario.specs import (
     SimulationSpec,
     UncertaintySpec,
 )
-from armrl.sensors import DEFAULT_CUTOFF, SensorSpec
+from armrl.sensors import DEFAULT_CUTOFF, SensorSpec, coarse_encoders
 
 
 @dataclass(frozen=True)
@@ -137,6 +137,10 @@ def resolve(table: dict, source: str, robot: Robot) -> Scenario:
     uncertainty = read_uncertainty(rd, got.get("uncertainty", {}), robot)
     duration = float(got["duration"])
     sensors = read_sensors(rd, got.get("sensors", {}), simulation.controller_rate)
+    coarse = coarse_encoders(sensors, robot)
+    if coarse:  # every joint named, not just the first
+        keys = " and ".join(dict.fromkeys(f"sensors.{key}" for key, _ in coarse))
+        rd.fail(keys, "is too coarse: " + "; ".join(problem for _, problem in coarse))
     auto = {  # what gains = "auto" designs from: the controller's model, not the plant
         "model": scaled(robot, uncertainty),
         "disturbance": disturbance,

@@ -1,0 +1,59 @@
+"""Whether each joint's effort limit covers what the reference needs, said per joint by cause.
+
+A joint whose limit is below its own gravity load along the reference cannot hold the arm up
+whatever the reference does: the URDF's effort (or its masses) is wrong, and lowering the
+reference's amplitude will not help. Every joint short of effort is named, each in its unit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from armrl.errors import ArmrlError
+
+
+def check_effort(
+    robot, needed: np.ndarray, gravity: np.ndarray, model_error: float, where: str
+) -> None:
+    """Refuse, in one line naming every joint short of effort and why.
+
+    Args:
+        robot: the controller's model (:class:`armrl.robot.Robot`).
+        needed: what the reference needs at most per joint, model error and disturbance
+            included ``(n,)`` [N m or N].
+        gravity: the largest gravity load of each joint along the reference ``(n,)``.
+        model_error: the share of the model's torque it may miss (0.2: 20 %).
+        where: what the line starts with (``gains = "auto"``).
+
+    Raises:
+        ArmrlError: some joint's effort limit is below ``needed``.
+    """
+    effort = robot.effort
+    over = np.nonzero(needed > effort)[0]
+    if not over.size:
+        return
+    heavy, short = [], []
+    for j in over:
+        name, unit = robot.joint_names[j], robot.units[j].effort
+        if gravity[j] > effort[j]:
+            heavy.append(
+                f"joint '{name}' carries a gravity load of {gravity[j]:.3g} {unit} along the "
+                f"reference, above its effort limit {effort[j]:.3g} {unit}"
+            )
+        else:
+            short.append(
+                f"joint '{name}' needs about {needed[j]:.3g} {unit} but its effort limit is "
+                f"{effort[j]:.3g} {unit}"
+            )
+    parts = []
+    if heavy:
+        parts.append(
+            "; ".join(heavy) + ": no reference can fit; check the URDF's effort limits and the "
+            "masses the joint carries"
+        )
+    if short:
+        parts.append(
+            "; ".join(short) + f" (the reference, {model_error:.0%} model error and the stated "
+            "disturbance); lower the disturbance or the reference's amplitude or frequency"
+        )
+    raise ArmrlError(f"{where}: " + "; and ".join(parts))
