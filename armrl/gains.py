@@ -48,7 +48,9 @@ WORKSPACE_MARGIN = 0.2  # [rad] around what the reference sweeps
 
 @dataclass(frozen=True)
 class JointGains:
-    """The design of one joint (what the summary reports).
+    """The design of one joint (what the summary reports), in the joint's units.
+
+    As below for a revolute joint; N, kg and N s/m for N m, kg m² and N m s/rad if prismatic.
 
     Attributes:
         joint: the URDF joint name.
@@ -113,6 +115,7 @@ class GainDesign:
     damping: np.ndarray | None = None
     velocity_cutoff: tuple[float, ...] | None = None  # [Hz] per joint, where chosen with them
     inertia_abs_max: np.ndarray | None = None  # (n, n) max |M_ij| over the workspace [kg m²]
+    units: tuple | None = None  # per joint: armrl.units.JointUnits (kg and N for a lift)
 
     def k(self, M: np.ndarray) -> np.ndarray:  # noqa: N803
         """``Ks + I`` at a configuration with mass matrix ``M`` ``(n, n)`` [N m s/rad].
@@ -132,8 +135,17 @@ class GainDesign:
             "velocity_cutoff_hz": None
             if self.velocity_cutoff is None
             else list(self.velocity_cutoff),
-            "joints": [asdict(j) for j in self.joints],
+            "joints": [
+                {**asdict(j), "units": None if self.units is None else _units(self.units[i])}
+                for i, j in enumerate(self.joints)
+            ],
         }
+
+
+def _units(u) -> dict:
+    """The units of one joint's design figures (N m and kg m², or N and kg for a lift)."""
+    return {"torque": u.effort, "rate": f"{u.effort}/s", "inertia": u.inertia,
+            "damping": u.damping}  # fmt: skip
 
 
 def _step_map(M: np.ndarray, B: np.ndarray, T: float):  # noqa: N803
@@ -339,6 +351,7 @@ def design_gains(
         schedule=scale if schedule else None,
         damping=b.copy(),
         inertia_abs_max=np.max(np.abs(masses), axis=0),
+        units=robot.units,
     )
 
 

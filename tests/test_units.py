@@ -126,3 +126,10 @@ def test_watchdog_names_the_joint_and_its_unit(lift_run):
     ctrl.watchdog.after_step(0.1, joint, scalars)
     reason = ctrl.watchdog.events[-1]["reason"]
     assert "of joint 'lift'" in reason and "60 N" in reason and "N m" not in reason
+
+
+def test_gain_design_reports_each_joint_s_units(lift_run):
+    design = lift_run[1].summary.gain_design
+    lift = design["joints"][1]
+    assert lift["joint"] == "lift" and lift["units"]["torque"] == "N"
+    assert lift["units"]["inertia"] == "kg" and design["joints"][0]["units"]["torque"] == "N m"
