@@ -12,16 +12,16 @@ import numpy as np
 from armrl.errors import ArmrlError
 
 
-def check_effort(
-    robot, needed: np.ndarray, gravity: np.ndarray, model_error: float, where: str
-) -> None:
+def check_effort(robot, needed: np.ndarray, gravity: tuple, model_error: float, where: str) -> None:
     """Refuse, in one line naming every joint short of effort and why.
 
     Args:
         robot: the controller's model (:class:`armrl.robot.Robot`).
         needed: what the reference needs at most per joint, model error and disturbance
             included ``(n,)`` [N m or N].
-        gravity: the largest gravity load of each joint along the reference ``(n,)``.
+        gravity: ``(load, at_rest)``: the largest gravity load of each joint along the
+            reference, and what holding it needs with the model error and the disturbance
+            (Coulomb friction included), ``(n,)`` each.
         model_error: the share of the model's torque it may miss (0.2: 20 %).
         where: what the line starts with (``gains = "auto"``).
 
@@ -32,13 +32,20 @@ def check_effort(
     over = np.nonzero(needed > effort)[0]
     if not over.size:
         return
-    heavy, short = [], []
+    load, at_rest = gravity
+    heavy, holding, short = [], [], []
     for j in over:
         name, unit = robot.joint_names[j], robot.units[j].effort
-        if gravity[j] > effort[j]:
+        if load[j] > effort[j]:
             heavy.append(
-                f"joint '{name}' carries a gravity load of {gravity[j]:.3g} {unit} along the "
+                f"joint '{name}' carries a gravity load of {load[j]:.3g} {unit} along the "
                 f"reference, above its effort limit {effort[j]:.3g} {unit}"
+            )
+        elif at_rest[j] > effort[j]:
+            holding.append(
+                f"joint '{name}' carries a gravity load of {load[j]:.3g} {unit}, which with "
+                f"{model_error:.0%} model error and the stated disturbance needs "
+                f"{at_rest[j]:.3g} {unit} at rest, above its effort limit {effort[j]:.3g} {unit}"
             )
         else:
             short.append(
@@ -50,6 +57,11 @@ def check_effort(
         parts.append(
             "; ".join(heavy) + ": no reference can fit; check the URDF's effort limits and the "
             "masses the joint carries"
+        )
+    if holding:
+        parts.append(
+            "; ".join(holding) + ": a smaller reference cannot help; lower the disturbance or "
+            "controller.model_error, or check the URDF's effort limits"
         )
     if short:
         parts.append(

@@ -76,3 +76,12 @@ def test_a_coarse_encoder_is_refused_naming_the_joint(tmp_path):
     with pytest.raises(ScenarioError) as exc:
         armrl.scenario_from_dict(data)
     assert "joint 'yaw'" in str(exc.value) and "joint 'elbow'" in str(exc.value)
+
+
+def test_an_effort_that_holds_gravity_only_without_margin_says_so(tmp_path):
+    path = lift_variant(tmp_path, {'effort="60"': 'effort="30"'})  # 27.1 N by the model
+    with pytest.raises(ScenarioError) as exc:
+        _track(path)
+    text = str(exc.value)
+    assert "joint 'lift' carries a gravity load of 27.1 N, which with 20% model error" in text
+    assert "above its effort limit 30 N" in text and "a smaller reference cannot help" in text
