@@ -75,6 +75,9 @@ def parse_urdf(
         raise RobotError(f"{where}: no <link> elements")
     for link in root.findall("link"):
         _check_inertial(where, link)
+    problems = [p for j in root.findall("joint") if (p := _limit_problem(j))]
+    if problems:  # every joint whose limits are wrong, not the first only
+        raise RobotError(f"{where}: " + "; ".join(problems))
     joints: list[JointInfo] = []
     locked: dict[str, float] = {}
     for joint in root.findall("joint"):
@@ -92,7 +95,6 @@ def parse_urdf(
                 raise RobotError(f"{where}: joint '{name}' names {tag} link '{link}', not defined")
         if kind == "fixed":
             continue
-        _check_limit(where, joint, name, kind)
         locking = any(fnmatch.fnmatchcase(name, pattern) for pattern in lock)
         mimic = joint.find("mimic")
         if mimic is not None and not locking:
@@ -177,40 +179,44 @@ def _check_inertial(where: str, link: ET.Element) -> None:
             )
 
 
-def _check_limit(where: str, joint: ET.Element, name: str, kind: str) -> None:
-    """Refuse what urdfdom would refuse without naming the cause, and limits in degrees.
+def _limit_problem(joint: ET.Element) -> str | None:
+    """What urdfdom would refuse without naming the cause, or limits in degrees; None if fine.
 
     A revolute or prismatic joint needs a ``<limit>`` and every ``<limit>`` an ``effort`` and a
     ``velocity`` (urdfdom's rule; Pinocchio then reports only "not a valid URDF model"). A
     revolute limit beyond two turns (:data:`DEGREES_LIKE`) but below :data:`UNBOUNDED_MARK` is
     taken for degrees: URDF angles are radians.
     """
+    name, kind = joint.get("name", "?"), joint.get("type", "")
+    if kind not in ("revolute", "prismatic", "continuous"):
+        return None
     limit = joint.find("limit")
     unit = "N" if kind == "prismatic" else "N m"
     if limit is None:
-        if kind in ("revolute", "prismatic"):
-            raise RobotError(
-                f"{where}: joint '{name}' ({kind}) has no <limit>; a {kind} joint needs "
-                f'<limit lower=".." upper=".." effort=".." velocity=".."/> (effort in {unit})'
-            )
-        return
-    for key, what in (("effort", unit), ("velocity", "m/s" if kind == "prismatic" else "rad/s")):
-        if limit.get(key) is None:
-            raise RobotError(
-                f"{where}: joint '{name}': its limit has no {key}; URDF requires one: add "
-                f'{key}=".." to its <limit> (in {what}; effort="0" where it is not known)'
-            )
+        if kind == "continuous":
+            return None
+        return (
+            f"joint '{name}' ({kind}) has no <limit>; a {kind} joint needs "
+            f'<limit lower=".." upper=".." effort=".." velocity=".."/> (effort in {unit})'
+        )
+    missing = [key for key in ("effort", "velocity") if limit.get(key) is None]
+    if missing:
+        what = " and ".join(missing)
+        return (
+            f"joint '{name}': its limit has no {what}; URDF requires them: add "
+            + " ".join(f'{key}=".."' for key in missing)
+            + f' to its <limit> (effort in {unit}; effort="0" where it is not known)'
+        )
     if kind != "revolute":
-        return
+        return None
     try:
-        values = [float(limit.get(k, "0")) for k in ("lower", "upper")]
+        lo, hi = (float(limit.get(k, "0")) for k in ("lower", "upper"))
     except ValueError:
-        return  # said where the limits are read
-    widest = max(abs(v) for v in values)
-    if DEGREES_LIKE < widest < UNBOUNDED_MARK:
-        lo, hi = values
-        raise RobotError(
-            f"{where}: joint '{name}' has limits [{lo:g}, {hi:g}], more than two turns: they "
-            f"look like degrees; URDF angles are in radians ([{np.radians(lo):.4g}, "
+        return None  # said where the limits are read
+    if DEGREES_LIKE < max(abs(lo), abs(hi)) < UNBOUNDED_MARK:
+        return (
+            f"joint '{name}' has limits [{lo:g}, {hi:g}], more than two turns: they look like "
+            f"degrees; URDF angles are in radians ([{np.radians(lo):.4g}, "
             f"{np.radians(hi):.4g}] rad), or make the joint continuous"
         )
+    return None

@@ -38,7 +38,10 @@ def test_every_joint_short_of_effort_is_named(tmp_path):
 
 def test_a_limit_without_effort_names_the_joint(tmp_path):
     path = lift_variant(tmp_path, {'upper="0.4" effort="60" ': 'upper="0.4" '})
-    with pytest.raises(RobotError, match="joint 'lift': its limit has no effort"):
+    with pytest.raises(RobotError, match="joint 'lift': its limit has no effort;"):
+        armrl.load_robot(path)
+    path = lift_variant(tmp_path, {'effort="60" velocity="0.5"': ""})
+    with pytest.raises(RobotError, match="joint 'lift': its limit has no effort and velocity;"):
         armrl.load_robot(path)
 
 
@@ -49,13 +52,21 @@ def test_a_revolute_joint_without_limit_names_the_joint(tmp_path):
         armrl.load_robot(path)
 
 
-def test_limits_in_degrees_are_refused_naming_the_joint(tmp_path):
-    path = lift_variant(tmp_path, {'lower="-2.0" upper="2.0"': 'lower="-160" upper="160"'})
+def test_limits_in_degrees_are_refused_naming_every_joint(tmp_path):
+    path = lift_variant(
+        tmp_path,
+        {
+            'lower="-2.0" upper="2.0"': 'lower="-160" upper="160"',
+            'lower="-2.6" upper="2.6"': 'lower="-90" upper="90"',
+        },
+    )
     with pytest.raises(RobotError) as exc:
         armrl.load_robot(path)
     text = str(exc.value)
-    assert "joint 'elbow'" in text and "degrees" in text and "radians" in text
+    assert "joint 'elbow' has limits [-160, 160]" in text and "joint 'yaw'" in text
+    assert "degrees" in text and "radians" in text and "'lift'" not in text
     assert "-2.793" in text  # what they are in radians
+    assert len(text.splitlines()) == 1
 
 
 def test_an_unbounded_marker_is_not_taken_for_degrees(tmp_path):
