@@ -203,7 +203,9 @@ def _limit_problem(joint: ET.Element) -> str | None:
     if missing:
         what = " and ".join(missing)
         return (
-            f"joint '{name}': its limit has no {what}; URDF requires them: add "
+            f"joint '{name}': its limit has no {what}; URDF requires "
+            + ("it" if len(missing) == 1 else "them")
+            + ": add "
             + " ".join(f'{key}=".."' for key in missing)
             + f' to its <limit> (effort in {unit}; effort="0" where it is not known)'
         )
