@@ -56,15 +56,3 @@ def common_unit(units: tuple[JointUnits, ...], quantity: str) -> str:
     """The unit shared by every joint, or ``"rad or m"``-style text when they differ."""
     distinct = list(dict.fromkeys(unit_list(units, quantity)))
     return " or ".join(distinct)
-
-
-def units_of(kinds) -> tuple[JointUnits, ...]:
-    """Per-joint units from the joints' URDF types, e.g. ``("revolute", "prismatic")``."""
-    return tuple(joint_units(k) for k in kinds)
-
-
-def from_lists(position: list[str] | None, n: int) -> tuple[JointUnits, ...]:
-    """Per-joint units from a summary's position-unit list (None: ``n`` revolute joints)."""
-    if position is None:
-        return (REVOLUTE,) * n
-    return tuple(PRISMATIC if u == "m" else REVOLUTE for u in position)
