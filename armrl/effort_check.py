@@ -20,8 +20,8 @@ def check_effort(robot, needed: np.ndarray, gravity: tuple, model_error: float, 
         needed: what the reference needs at most per joint, model error and disturbance
             included ``(n,)`` [N m or N].
         gravity: ``(load, at_rest)``: the largest gravity load of each joint along the
-            reference, and what holding it needs with the model error and the disturbance
-            (Coulomb friction included), ``(n,)`` each.
+            reference, and what holding it needs with the model error (Coulomb friction
+            included), ``(n,)`` each.
         model_error: the share of the model's torque it may miss (0.2: 20 %).
         where: what the line starts with (``gains = "auto"``).
 
@@ -44,8 +44,8 @@ def check_effort(robot, needed: np.ndarray, gravity: tuple, model_error: float, 
         elif at_rest[j] > effort[j]:
             holding.append(
                 f"joint '{name}' carries a gravity load of {load[j]:.3g} {unit}, which with "
-                f"{model_error:.0%} model error and the stated disturbance needs "
-                f"{at_rest[j]:.3g} {unit} at rest, above its effort limit {effort[j]:.3g} {unit}"
+                f"{model_error:.0%} model error needs {at_rest[j]:.3g} {unit} to hold, above its "
+                f"effort limit {effort[j]:.3g} {unit}"
             )
         else:
             short.append(
@@ -60,8 +60,8 @@ def check_effort(robot, needed: np.ndarray, gravity: tuple, model_error: float, 
         )
     if holding:
         parts.append(
-            "; ".join(holding) + ": a smaller reference cannot help; lower the disturbance or "
-            "controller.model_error, or check the URDF's effort limits"
+            "; ".join(holding) + ": a smaller reference cannot help; check the URDF's effort "
+            "limits and masses, or lower controller.model_error"
         )
     if short:
         parts.append(

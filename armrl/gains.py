@@ -316,7 +316,7 @@ def design_gains(
     gamma1 = np.maximum(GAMMA1_MARGIN * required, 1e-9)
     needed = (1.0 + model_error) * (f_hat + coulomb) + np.asarray(zeta1, float)
     effort = robot.effort
-    static = (1.0 + model_error) * (gravity + coulomb) + np.asarray(zeta1, float)  # at rest
+    static = (1.0 + model_error) * (gravity + coulomb)  # holding the arm up, by the model
     check_effort(robot, needed, (gravity, static), model_error, 'gains = "auto"')
     lambda1 = np.diag(lam1) if lam1 is not None else np.array(lambda1, float)
     columns = {  # per-joint figures of JointGains, (n,) each

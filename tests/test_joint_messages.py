@@ -94,5 +94,5 @@ def test_an_effort_that_holds_gravity_only_without_margin_says_so(tmp_path):
     with pytest.raises(ScenarioError) as exc:
         _track(path)
     text = str(exc.value)
-    assert "joint 'lift' carries a gravity load of 27.1 N, which with 20% model error" in text
+    assert "joint 'lift' carries a gravity load of 27.1 N, which with 20% model error needs" in text
     assert "above its effort limit 30 N" in text and "a smaller reference cannot help" in text
