@@ -26,8 +26,23 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see `{self.prog} --help`)\n")
 
 
+class _Versions(argparse.Action):
+    """``--version``: armrl's version and those of the libraries that decide its numbers."""
+
+    def __init__(self, option_strings, dest, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from armrl.printout import version_text
+
+        parser.exit(0, version_text() + "\n")
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="armrl", description="Learning-based optimal control of robot arms.")
+    parser.add_argument(
+        "--version", action=_Versions, help="print the versions of armrl and its libraries"
+    )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     run = sub.add_parser("run", help="simulate a scenario and write its results")
     run.add_argument("scenario", help="scenario TOML file")
@@ -121,17 +136,11 @@ def _run(args) -> int:
 
         write_folder(out, fill)
     note = next((n for n in notes if n), None)
-    s = result.summary
-    print(f"{s.scenario} seed {s.seed} ({s.mode} mode): {s.status}: {s.message}")
-    tr, learned = s.tracking, s.learning
-    if learned is not None and learned.max_weight_error is not None:
-        print(f"  max |W - W*| = {learned.max_weight_error:.3g}, branch {learned.branch}")
-    if tr.rms_error_rad is not None:
-        print(
-            f"  settle {tr.settle_time_s:.2f} s, RMS error {tr.rms_error_rad:.4f} rad "
-            f"after settling, cost J = {s.cost_u:.4g}"
-        )
-    print(f"  wall {s.wall_time_s:.1f} s; results in {out}/")
+    from armrl.printout import run_lines
+
+    for line in run_lines(result.summary):
+        print(line)
+    print(f"  wall {result.summary.wall_time_s:.1f} s; results in {out}/")
     if note:
         print(note)
     return 0

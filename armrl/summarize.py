@@ -7,7 +7,6 @@ branch, Bellman error, warm start) is filled for armrl's :class:`AdpRiseControll
 from __future__ import annotations
 
 import hashlib
-import importlib.metadata
 import json
 import time
 
@@ -16,7 +15,10 @@ import numpy as np
 from armrl.build import check_terms
 from armrl.controllers.actor_critic import assess_branch
 from armrl.controllers.adp_rise import AdpRiseController
+from armrl.plant_check import plant_check
+from armrl.printout import versions
 from armrl.results import RunLog
+from armrl.scenario import scenario_robot
 from armrl.summary import (
     Expectations,
     FaultReport,
@@ -28,19 +30,6 @@ from armrl.summary import (
 )
 from armrl.tracking import check_expectations, tracking_metrics, worst
 from armrl.writing import json_ready
-
-
-def versions() -> dict:
-    """Versions of armrl and of the libraries that decide a run's numbers."""
-    import numba
-    import pinocchio
-
-    return {
-        "armrl": importlib.metadata.version("armrl"),
-        "pinocchio": pinocchio.__version__,
-        "numpy": np.__version__,
-        "numba": numba.__version__,
-    }
 
 
 def scenario_hash(scenario) -> str:
@@ -157,6 +146,8 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
     design = scenario.controller.design
     condition, faults = run["rise_gain_condition"], run["faults"]
     checks = check_expectations(scenario.expect, status, tracking)
+    robot = scenario_robot(scenario)
+    on_plant = plant_check(scenario, controller, log.arrays()) if learned is not None else None
     return Summary(
         scenario=scenario.name,
         scenario_file=scenario.source,
@@ -164,6 +155,11 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         versions={**versions(), run["engine"]: run["engine_version"]},
         robot=scenario.robot,
         lock=list(scenario.lock),
+        joints=list(robot.joint_names),
+        joint_units={
+            key: [getattr(u, key) for u in robot.units]
+            for key in ("position", "velocity", "effort")
+        },
         seed=scenario.seed,
         mode=scenario.mode,
         controller=type(controller).__name__,
@@ -176,6 +172,7 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         status=status,
         message=message,
         learning=learned,
+        plant_check=on_plant,
         rise_gain_condition=None if condition is None else GainCondition(**condition),
         tracking=tracking,
         peak_torque_Nm=_floats(peak),
@@ -205,6 +202,36 @@ def _track_text(tracking: Tracking) -> str:
     return f"tracking settled at {settle:.2f} s{tail}"
 
 
+#: Largest max ``|W − W*|``, relative to ``max(1, max |W*|)``, said to be "at" ``W*``.
+AT_EXACT = 1e-6
+
+
+def _reached(learned: Learning) -> str:
+    """What weights on the stabilizing branch reached, no more: at ``W*``, or how near.
+
+    The branch says ``|δ|`` is within 1 % of the running cost at the check states of the
+    controller's model; only a weight error within :data:`AT_EXACT` is "on the solution".
+    """
+    error, exact = learned.max_weight_error, learned.exact_weights
+    bellman = learned.max_abs_bellman_error_at_check_states
+    if learned.approximation:
+        return (
+            "weights on the model's stabilizing branch, as near its HJB solution as the basis "
+            f"allows (max |delta| = {bellman:.3g} at the check states)"
+        )
+    if error is None:
+        return (
+            "weights on the model's stabilizing branch, solving its HJB to within 1 % of the "
+            f"running cost at the check states (max |delta| = {bellman:.3g})"
+        )
+    if error <= AT_EXACT * max(1.0, max(abs(w) for w in exact)):
+        return f"weights on the model's stabilizing HJB solution; max |W - W*| = {error:.2e}"
+    return (
+        "weights on the model's stabilizing branch but not at its solution W* yet: "
+        f"max |W - W*| = {error:.3g} (max |delta| = {bellman:.3g} at the check states)"
+    )
+
+
 def _outcome(learned: Learning, tracking: Tracking) -> str:
     branch, weight_error = learned.branch, learned.max_weight_error
     other_error = learned.max_weight_error_to_mirrored_solution
@@ -218,9 +245,7 @@ def _outcome(learned: Learning, tracking: Tracking) -> str:
             f"ones {bellman:.3g})"
         )
     if branch == "stabilizing":
-        tail = f"; max |W - W*| = {weight_error:.2e}" if weight_error is not None else ""
-        what = "an approximate" if learned.approximation else "the"
-        return f"weights on {what} stabilizing HJB solution{tail}; {track}"
+        return f"{_reached(learned)}; {track}"
     if branch == "anti-stabilizing":
         tail = (
             f"; max |W - W'| = {other_error:.2e} to the mirrored solution W' (s-weights negated), "

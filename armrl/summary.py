@@ -92,6 +92,27 @@ class Learning:
 
 
 @dataclass(frozen=True)
+class PlantCheck:
+    """The learned value function checked on the plant (:mod:`armrl.plant_check`).
+
+    The summary's other Bellman errors and its weight error use the controller's model; these
+    use the plant: at the check states on the plant's error system (``M``, ``C`` of the plant,
+    the actor's policy), and along the last half of the run with the plant's measured
+    trajectory and the input its error system received (``f + d − τ``). ``cost_to_go_*`` are
+    ``V̂`` at sampled times and the cost measured over the next 1 s plus ``V̂`` there.
+    """
+
+    max_abs_bellman_error_at_check_states: float
+    max_relative_bellman_error_at_check_states: float  # max |δ| / (½ xᵀQx + ½ ûᵀRû)
+    exact_weights_max_abs_bellman_error_at_check_states: float | None = None
+    max_abs_bellman_error_along_run: float | None = None
+    mean_running_cost_along_run: float | None = None
+    cost_to_go_times_s: list[float] | None = None
+    cost_to_go_predicted: list[float] | None = None
+    cost_to_go_measured: list[float] | None = None
+
+
+@dataclass(frozen=True)
 class GainCondition:
     """RISE's sufficient condition (27), ``γ1j > ζ1 + ζ2 / λ2j``, per joint.
 
@@ -164,6 +185,8 @@ class Summary:
     versions: dict
     robot: str
     lock: list[str]
+    joints: list[str] | None  # the joints' names, in coordinate order
+    joint_units: dict | None  # {"position": (n,), "velocity": (n,), "effort": (n,)} unit names
     seed: int
     mode: str
     controller: str
@@ -176,6 +199,7 @@ class Summary:
     status: str
     message: str
     learning: Learning | None
+    plant_check: PlantCheck | None  # the learned V̂ on the plant (the learning keys: the model)
     rise_gain_condition: GainCondition | None
     tracking: Tracking
     peak_torque_Nm: list[float] | None  # noqa: N815
@@ -220,6 +244,7 @@ class Summary:
         """A summary from the ``summary.json`` layout."""
         values = {k: data.get(k) for k in _fields(cls)}
         values["learning"] = Learning.from_dict(data)
+        values["plant_check"] = _build(PlantCheck, values["plant_check"])
         values["rise_gain_condition"] = _build(GainCondition, values["rise_gain_condition"])
         values["tracking"] = _build(Tracking, values["tracking"] or {})
         values["faults"] = _build(FaultReport, values["faults"])

@@ -1,0 +1,128 @@
+"""What ``armrl run`` prints about a run, and what ``armrl --version`` prints.
+
+Every figure is printed to three significant digits (never rounded to zero), each joint's by its
+name and in its unit.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+
+import numpy as np
+
+from armrl.summary import Summary
+
+
+def _g(value: float) -> str:
+    return f"{value:.3g}"
+
+
+def _joint_unit(s: Summary, j: int) -> str:
+    units = (s.joint_units or {}).get("position")
+    return units[j] if units else "rad"
+
+
+def _joint_name(s: Summary, j: int) -> str:
+    return s.joints[j] if s.joints else f"joint {j + 1}"
+
+
+def _common_unit(s: Summary) -> str:
+    units = list(dict.fromkeys((s.joint_units or {}).get("position") or ["rad"]))
+    return " or ".join(units)
+
+
+def worst_joint(s: Summary) -> str | None:
+    """``"elbow 4.67e-05 rad after 5 s"``: the joint with the largest max ``|e|`` of a window.
+
+    The window after 5 s where the run has one, else the last half of the run.
+    """
+    tr = s.tracking
+    for values, window in (
+        (tr.max_abs_error_after_5s_rad, "after 5 s"),
+        (tr.max_abs_error_last_half_rad, "over the last half"),
+    ):
+        if values:
+            j = int(np.argmax(values))
+            name, unit = _joint_name(s, j), _joint_unit(s, j)
+            return f"max |e| {window}: {_g(values[j])} {unit} at {name} (the worst joint)"
+    return None
+
+
+def plant_line(s: Summary) -> str | None:
+    """The plant-based check in one line (None for a run that did not learn)."""
+    pc = s.plant_check
+    if pc is None:
+        return None
+    exact = pc.exact_weights_max_abs_bellman_error_at_check_states
+    ref = f" (W*: {_g(exact)})" if exact is not None else ""
+    line = (
+        f"  on the plant: max |delta| = {_g(pc.max_abs_bellman_error_at_check_states)}{ref} at "
+        "the check states"
+    )
+    if pc.cost_to_go_measured:
+        line += (
+            f"; cost-to-go over 1 s, median of {len(pc.cost_to_go_measured)} times: measured "
+            f"{_g(float(np.median(pc.cost_to_go_measured)))}, V-hat "
+            f"{_g(float(np.median(pc.cost_to_go_predicted)))}"
+        )
+    return line
+
+
+def run_lines(s: Summary) -> list[str]:
+    """The lines ``armrl run`` prints for a finished run (the wall time and folder follow)."""
+    lines = [f"{s.scenario} seed {s.seed} ({s.mode} mode): {s.status}: {s.message}"]
+    learned, tr = s.learning, s.tracking
+    if learned is not None:
+        if learned.max_weight_error is not None:
+            lines.append(
+                f"  max |W - W*| = {_g(learned.max_weight_error)} to the model's HJB solution, "
+                f"branch {learned.branch}"
+            )
+        plant = plant_line(s)
+        if plant:
+            lines.append(plant)
+    parts = []
+    if tr.settle_time_s is not None:
+        parts.append(f"settle {_g(tr.settle_time_s)} s")
+    if tr.rms_error_rad is not None:
+        parts.append(f"RMS error {_g(tr.rms_error_rad)} {_common_unit(s)} after settling")
+    late = worst_joint(s)
+    if late:
+        parts.append(late)
+    if s.cost_u is not None:
+        parts.append(f"cost J = {s.cost_u:.4g}")
+    if parts:
+        lines.append("  " + ", ".join(parts))
+    return lines
+
+
+def versions(engines: bool = False) -> dict[str, str]:
+    """Versions of armrl and of the libraries that decide a run's numbers.
+
+    Args:
+        engines: also MuJoCo's (``"not installed"`` where it is not).
+    """
+    import numba
+    import pinocchio
+
+    out = {
+        "armrl": importlib.metadata.version("armrl"),
+        "pinocchio": pinocchio.__version__,
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+    }
+    if engines:
+        try:
+            out["mujoco"] = importlib.metadata.version("mujoco")
+        except importlib.metadata.PackageNotFoundError:
+            out["mujoco"] = "not installed"
+    return out
+
+
+def version_text() -> str:
+    """``armrl 0.x (Pinocchio …, NumPy …, Numba …, MuJoCo …)``."""
+    v = versions(engines=True)
+    return (
+        f"armrl {v['armrl']} (Pinocchio {v['pinocchio']}, NumPy {v['numpy']}, "
+        f"Numba {v['numba']}, MuJoCo {v['mujoco']})"
+    )
