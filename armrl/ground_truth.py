@@ -83,3 +83,59 @@ def exact_cost(robot: Robot | int, P, lambda1, R) -> ExactCost:  # noqa: N803
     Q = 0.5 * (Q + Q.T)  # noqa: N806
     basis = InertiaBasis(n) if isinstance(robot, int) else InertiaBasis.for_robot(robot)
     return ExactCost(Q=Q, R=R, basis=basis, weights=basis.exact_weights(P))
+
+
+def ground_truth_P(Q, R, lambda1) -> np.ndarray | None:  # noqa: N802, N803
+    """``P`` where ``(Q, R)`` is the cost of :func:`exact_cost` for ``λ1``, else None.
+
+    ``Q``'s off-diagonal block is ``−2 P``; the cost is the ground-truth one when its other
+    blocks are ``2 (P λ1 + λ1ᵀ P)`` and ``R⁻¹`` to rounding, with ``P`` positive definite.
+
+    Args:
+        Q: ``(2n, 2n)`` state weight.
+        R: ``(n, n)`` input weight.
+        lambda1: ``(n, n)`` sliding-variable gain [1/s].
+    """
+    Q, R, lam = (np.asarray(a, float) for a in (Q, R, lambda1))  # noqa: N806
+    n = lam.shape[0]
+    P = -0.5 * Q[:n, n:]  # noqa: N806
+    expected = np.block([[2.0 * (P @ lam + lam.T @ P), -2.0 * P], [-2.0 * P, np.linalg.inv(R)]])
+    scale = max(1.0, float(np.abs(Q).max()))
+    if not np.allclose(Q, expected, rtol=0.0, atol=1e-9 * scale):
+        return None
+    P = 0.5 * (P + P.T)  # noqa: N806
+    return P if np.linalg.eigvalsh(P).min() > 0 else None
+
+
+def value_at(points, P) -> np.ndarray:  # noqa: N803
+    """``V* = eᵀ P e + ½ sᵀ M s`` at each of ``points`` (their model's ``M``), ``(K,)``."""
+    return np.array([p.e @ P @ p.e + 0.5 * p.s @ p.M @ p.s for p in points])
+
+
+#: Largest residual of ``V*`` fitted in a basis, relative to ``max |V*|``, that counts as exact.
+ROUNDING = 1e-9
+
+
+def weights_in_basis(basis, points, P) -> np.ndarray | None:  # noqa: N803
+    """The exact weights of ``V* = eᵀ P e + ½ sᵀ M s`` in ``basis``, where it lies in its span.
+
+    ``V*`` sampled at ``points`` is fitted by least squares onto the basis functions there; the
+    weights are returned only when they are unique (the functions independent at the points)
+    and the fit leaves a residual at rounding level (:data:`ROUNDING` of ``max |V*|``).
+
+    Args:
+        basis: any :class:`~armrl.basis.base.Basis`.
+        points: states (:class:`~armrl.basis.base.Point`), more than ``basis.size`` of them.
+        P: ``(n, n)`` the ground truth's ``P``.
+    """
+    if len(points) <= basis.size:
+        return None
+    A = np.array([basis.values(p) for p in points])  # noqa: N806  (K, N)
+    v = value_at(points, P)
+    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(v))):
+        return None
+    w, _, rank, _ = np.linalg.lstsq(A, v, rcond=None)
+    if rank < basis.size:
+        return None
+    residual = float(np.max(np.abs(A @ w - v)))
+    return w if residual <= ROUNDING * float(np.max(np.abs(v))) else None

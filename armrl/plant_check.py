@@ -20,9 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from armrl.basis.base import make_point
-from armrl.build import sample_points
 from armrl.scenario import scenario_robot
-from armrl.seeds import Stream, rng
 from armrl.summary import PlantCheck
 
 HORIZON = 1.0  # [s] of the measured cost-to-go
@@ -94,26 +92,21 @@ def _along_run(scenario, controller, arrays: dict, Wc) -> dict | None:  # noqa: 
     }
 
 
-def plant_check(scenario, controller, arrays: dict) -> PlantCheck | None:
+def plant_check(scenario, controller, arrays: dict, points: list, exact) -> PlantCheck | None:
     """The plant-based checks of a learning controller's final weights (None if not finite).
 
     Args:
         scenario: the scenario run.
         controller: its :class:`~armrl.controllers.adp_rise.AdpRiseController`.
         arrays: the run's logged series (:data:`armrl.results.SERIES`), ``(T, ·)`` each.
+        points: the check states of the model's check (:class:`~armrl.basis.base.Point`).
+        exact: the exact weights of the model's HJB ``(N,)``, or None.
     """
     Wc, Wa = controller.learner.Wc, controller.learner.Wa  # noqa: N806
     if not (np.all(np.isfinite(Wc)) and np.all(np.isfinite(Wa))):
         return None
-    points = sample_points(
-        scenario,
-        controller.robot,
-        controller.reference,
-        scenario.learning.check_points,
-        rng(scenario.seed, Stream.CHECK),
-    )  # the check states of the model's check
     learned, learned_rel = _on_plant(scenario, controller, points, Wc, Wa)
-    exact = scenario.learning.exact_weights
+    exact = None if exact is None else np.asarray(exact, float)
     exact_err = None if exact is None else _on_plant(scenario, controller, points, exact, exact)
     run = _along_run(scenario, controller, arrays, Wc) or {}
     return PlantCheck(

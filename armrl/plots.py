@@ -16,52 +16,130 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from armrl.results import Result  # noqa: E402
-from armrl.tracking import SETTLE_THRESHOLD  # noqa: E402
+from armrl.tracking import LATE_START, SETTLE_THRESHOLD  # noqa: E402
+
+
+def _joints(result: Result) -> tuple[list[str], list[str], list[str]]:
+    """Each joint's name, position unit and effort unit, from the summary."""
+    s = result.summary
+    n = result.q.shape[1]
+    names = list(s.joints) if s.joints else [f"joint {j + 1}" for j in range(n)]
+    units = s.joint_units or {}
+    return names, units.get("position") or ["rad"] * n, units.get("effort") or ["N m"] * n
+
+
+def _envelope(t: np.ndarray, y: np.ndarray, width: float) -> np.ndarray:
+    """The running maximum of ``y`` ``(T, n)`` over the last ``width`` [s] at each sample."""
+    if t.size < 2:
+        return y
+    k = max(1, int(round(width / float(np.median(np.diff(t))))))
+    padded = np.concatenate([np.full((k - 1, y.shape[1]), -np.inf), y])
+    return np.lib.stride_tricks.sliding_window_view(padded, k, axis=0).max(axis=-1)
+
+
+def _error_limits(e: np.ndarray) -> tuple[float, float]:
+    """A log range that holds ``|e|`` ``(T, n)`` (from its smallest 0.1 %) and the settle bar."""
+    finite = e[np.isfinite(e) & (e > 0)]
+    if not finite.size:
+        return 1e-6, 1.0
+    return max(float(np.quantile(finite, 0.001)), 1e-12) / 2, max(float(finite.max()), 0.1) * 2
+
+
+def error_panel(ax, result: Result, joints=None, envelope: float | None = None) -> None:
+    """``|e|`` of ``joints`` (all by default) on a log axis, the windows' maxima, the settle bar.
+
+    Each window of :data:`armrl.tracking.WINDOWS` the run has is drawn as the joint's maximum
+    over its span (last half dashed, after 5 s dotted), so the summary's figures are on the
+    plot. ``envelope`` [s]: draw the running maximum over that time instead of ``|e|`` itself,
+    one distinct line per joint.
+    """
+    names, units, _ = _joints(result)
+    joints = range(len(names)) if joints is None else joints
+    t, e = result.t, np.abs(result.e)
+    tr, duration = result.summary.tracking, result.summary.requested_duration_s
+    windows = (
+        (tr.max_abs_error_last_half_rad, 0.5 * duration, "--"),
+        (tr.max_abs_error_after_5s_rad, LATE_START, ":"),
+    )
+    shown = _envelope(t, e, envelope) if envelope else e
+    floor = np.finfo(float).tiny
+    for j in joints:
+        colour = f"C{j % 10}"
+        ax.semilogy(t, np.maximum(shown[:, j], floor), color=colour, lw=0.8,
+                    label=f"{names[j]} [{units[j]}]")  # fmt: skip
+        for values, start, style in windows:
+            if values is not None and t.size:
+                ax.hlines(values[j], start, t[-1], colors=colour, linestyles=style, lw=1.3)
+    ax.axhline(SETTLE_THRESHOLD, color="grey", ls="-.", lw=1)
+    ax.set_ylim(*_error_limits(e))
+
+
+def _error_note() -> str:
+    return f"|e|, log axis; bar {SETTLE_THRESHOLD} rad -.; maxima: last half --, after 5 s :"
 
 
 def tracking(result: Result) -> Figure:
-    """Joint positions against the reference, and the tracking error."""
+    """Each joint: its position against the reference, and its ``|e|`` on a log axis."""
     n = result.q.shape[1]
-    fig, axes = plt.subplots(
-        n + 1, 1, figsize=(9, 2.2 * (n + 1)), sharex=True, layout="constrained"
-    )
+    names, units, _ = _joints(result)
+    fig, axes = plt.subplots(n, 2, figsize=(13, 1.9 * n + 1.4), sharex=True, squeeze=False,
+                             layout="constrained")  # fmt: skip
     for j in range(n):
-        ax = axes[j]
-        ax.plot(result.t, result.q_ref[:, j], "--", color="k", lw=1, label=f"$q_{{ref,{j + 1}}}$")
-        ax.plot(result.t, result.q[:, j], color=f"C{j}", lw=1.2, label=f"$q_{j + 1}$")
-        ax.set_ylabel(f"joint {j + 1} [rad]")
-        ax.legend(loc="upper right", fontsize=8)
-    ax = axes[-1]
-    for j in range(n):
-        ax.plot(result.t, result.e[:, j], color=f"C{j}", lw=1, label=f"$e_{j + 1}$")
-    for sign in (1, -1):
-        ax.axhline(sign * SETTLE_THRESHOLD, color="grey", ls=":", lw=1)
-    ax.set_ylim(-0.2, 0.2)
-    ax.set_ylabel("error [rad]")
-    ax.set_xlabel("time [s]")
-    ax.legend(loc="upper right", fontsize=8)
+        ax = axes[j, 0]
+        ax.plot(result.t, result.q_ref[:, j], "--", color="k", lw=1, label="reference")
+        ax.plot(result.t, result.q[:, j], color=f"C{j % 10}", lw=1.2, label=names[j])
+        ax.set_ylabel(f"{names[j]} [{units[j]}]", fontsize=8)
+        ax.legend(loc="upper right", fontsize=7)
+        ax = axes[j, 1]
+        error_panel(ax, result, joints=[j])
+        ax.set_ylabel(f"|e| [{units[j]}]", fontsize=8)
+        late = result.summary.tracking.max_abs_error_after_5s_rad
+        if late is not None:
+            ax.text(0.01, 0.04, f"{names[j]}: max |e| after 5 s {late[j]:.3g} {units[j]}",
+                    transform=ax.transAxes, fontsize=7, va="bottom",
+                    bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})  # fmt: skip
+    axes[0, 0].set_title("position (reference dashed)", fontsize=9)
+    axes[0, 1].set_title(_error_note(), fontsize=8)
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
     settle = result.summary.tracking.settle_time_s
-    note = f"settled at {settle:.2f} s" if settle is not None else "not settled"
-    fig.suptitle(f"{result.summary.scenario}: tracking ({note}; ±{SETTLE_THRESHOLD} rad dotted)")
+    note = f"settled at {settle:.3g} s" if settle is not None else "not settled"
+    fig.suptitle(f"{result.summary.scenario}: tracking ({note})")
     return fig
 
 
-def _joint_panels(result: Result, solid, dashed, clip_to, title: str) -> Figure:
-    """One panel per joint [N m]: ``solid = (label, (T, n))`` in colour, ``dashed`` in black.
+def _joint_panels(result: Result, solid, dashed, clip_to, title: str, limits=False) -> Figure:
+    """One panel per joint, in its effort unit: ``solid = (label, (T, n))``, ``dashed`` black.
 
-    The y axis is limited to the range of ``clip_to`` ``(T, n)`` after settling.
+    The y axis is limited to the range of ``clip_to`` ``(T, n)`` after settling, or, with
+    ``limits``, to the joint's effort limits (drawn red) and what reached beyond them.
     """
     n = result.q.shape[1]
-    fig, axes = plt.subplots(n, 1, figsize=(9, 2.3 * n), sharex=True, layout="constrained")
+    names, _, effort_units = _joints(result)
+    effort = result.summary.effort_Nm
+    fig, axes = plt.subplots(n, 1, figsize=(9, 2.0 * n + 1.0), sharex=True, layout="constrained")
+    axes = np.atleast_1d(axes)
     for j in range(n):
         ax = axes[j]
         ax.plot(result.t, dashed[1][:, j], "--", color="k", lw=0.9, label=dashed[0])
-        ax.plot(result.t, solid[1][:, j], color=f"C{j}", lw=1, label=solid[0])
-        ax.set_ylabel(f"joint {j + 1} [N m]")
-        _clip_to_steady(ax, result, clip_to[:, j])
-        ax.legend(loc="upper right", fontsize=8)
+        ax.plot(result.t, solid[1][:, j], color=f"C{j % 10}", lw=1, label=solid[0])
+        ax.set_ylabel(f"{names[j]} [{effort_units[j]}]", fontsize=8)
+        if limits and effort is not None:
+            limit = float(effort[j])
+            for sign in (1, -1):
+                ax.axhline(sign * limit, color="C3", lw=1, ls="-")
+            peak = float(np.nanmax(np.abs(solid[1][:, j]))) if result.t.size else 0.0
+            top = 1.1 * max(limit, peak)
+            ax.set_ylim(-top, top)
+            ax.text(0.01, 0.04, f"limit ±{limit:.3g}, peak {peak:.3g} ({peak / limit:.0%})",
+                    transform=ax.transAxes, fontsize=7, va="bottom",
+                    bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})  # fmt: skip
+        else:
+            _clip_to_steady(ax, result, clip_to[:, j])
+        ax.legend(loc="upper right", fontsize=7)
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle(f"{result.summary.scenario}: {title} (transient clipped)")
+    tail = "effort limits red" if limits else "transient clipped"
+    fig.suptitle(f"{result.summary.scenario}: {title} ({tail})")
     return fig
 
 
@@ -99,7 +177,12 @@ def _weights(result: Result, key: str, title: str) -> Figure:
 def torque(result: Result) -> Figure:
     """Joint torques ``τ`` and the actor's share ``û``."""
     return _joint_panels(
-        result, (r"$\tau$", result.tau), (r"actor $\hat u$", result.u_actor), result.tau, "torque"
+        result,
+        (r"$\tau$", result.tau),
+        (r"actor $\hat u$", result.u_actor),
+        result.tau,
+        "torque",
+        limits=True,
     )
 
 
@@ -140,31 +223,35 @@ def dashboard(result: Result) -> Figure:
     n = result.q.shape[1]
     fig, axes = plt.subplots(3, 2, figsize=(14, 10), layout="constrained")
     t = result.t
+    names, units, efforts = _joints(result)
     ax = axes[0, 0]
     for j in range(n):
         ax.plot(t, result.q_ref[:, j], "--", color="k", lw=0.8)
-        ax.plot(t, result.q[:, j], color=f"C{j}", lw=1, label=f"$q_{j + 1}$")
-    ax.set(title="joints (reference dashed)", ylabel="[rad]")
+        ax.plot(t, result.q[:, j], color=f"C{j % 10}", lw=1, label=f"{names[j]} [{units[j]}]")
+    ax.set(title="joints (reference dashed)", ylabel="position")
     ax.legend(fontsize=7, loc="upper right")
     ax = axes[0, 1]
-    for j in range(n):
-        ax.plot(t, result.e[:, j], color=f"C{j}", lw=0.8, label=f"$e_{j + 1}$")
-    for sign in (1, -1):
-        ax.axhline(sign * SETTLE_THRESHOLD, color="grey", ls=":", lw=1)
-    ax.set(title="tracking error", ylabel="[rad]", ylim=(-0.2, 0.2))
-    ax.legend(fontsize=7, loc="upper right")
+    error_panel(ax, result, envelope=0.25)
+    ax.set_title(_error_note().replace("|e|", "|e| (max over 0.25 s)"), fontsize=9)
+    ax.legend(fontsize=7, loc="lower right", ncol=min(n, 4))
     ax = axes[1, 0]
     for j in range(n):
         ax.plot(t, result.f_plus_d[:, j], "--", color="k", lw=0.8)
-        ax.plot(t, result.eps_hat[:, j], color=f"C{j}", lw=0.8, label=rf"$\hat\epsilon_{j + 1}$")
+        ax.plot(t, result.eps_hat[:, j], color=f"C{j % 10}", lw=0.8, label=names[j])
     _clip_to_steady(ax, result, result.f_plus_d)
-    ax.set(title="RISE estimate (true f + d dashed)", ylabel="[N m]")
+    ax.set(
+        title="RISE estimate (true f + d dashed)", ylabel=f"[{' or '.join(dict.fromkeys(efforts))}]"
+    )
     ax.legend(fontsize=7, loc="upper right")
     ax = axes[1, 1]
+    effort = np.asarray(result.summary.effort_Nm, float)
     for j in range(n):
-        ax.plot(t, result.tau[:, j], color=f"C{j}", lw=0.8, label=rf"$\tau_{j + 1}$")
-    _clip_to_steady(ax, result, result.tau)
-    ax.set(title="torque", ylabel="[N m]")
+        ax.plot(t, result.tau[:, j] / effort[j], color=f"C{j % 10}", lw=0.8, label=names[j])
+    for sign in (1, -1):
+        ax.axhline(sign, color="C3", lw=1)
+    ax.set(title="torque over each joint's effort limit (limits red)", ylabel=r"$\tau$ / limit")
+    top = 1.1 * max(1.0, float(np.nanmax(np.abs(result.tau) / effort, initial=0.0)))
+    ax.set_ylim(-top, top)
     ax.legend(fontsize=7, loc="upper right")
     exact = result.summary.learning.exact_weights
     for ax, W, name in ((axes[2, 0], result.Wc, "critic"), (axes[2, 1], result.Wa, "actor")):  # noqa: N806

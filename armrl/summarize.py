@@ -12,13 +12,15 @@ import time
 
 import numpy as np
 
-from armrl.build import check_terms
+from armrl.build import point_terms, sample_points
 from armrl.controllers.actor_critic import assess_branch
 from armrl.controllers.adp_rise import AdpRiseController
+from armrl.ground_truth import ground_truth_P, weights_in_basis
 from armrl.plant_check import plant_check
 from armrl.printout import versions
 from armrl.results import RunLog
 from armrl.scenario import scenario_robot
+from armrl.seeds import Stream, rng
 from armrl.summary import (
     Expectations,
     FaultReport,
@@ -48,12 +50,42 @@ def _floats(a) -> list | None:
     return None if a is None else [float(v) for v in np.asarray(a)]
 
 
-def learning_summary(scenario, controller: AdpRiseController) -> Learning:
-    """The learning part of the summary, from a learning controller's final weights."""
+def check_points(scenario, controller: AdpRiseController) -> list:
+    """The states the learned weights are checked at (not used in learning)."""
+    return sample_points(
+        scenario,
+        controller.robot,
+        controller.reference,
+        scenario.learning.check_points,
+        rng(scenario.seed, Stream.CHECK),
+    )
+
+
+def exact_weights(scenario, controller: AdpRiseController, points: list) -> np.ndarray | None:
+    """The exact weights: the scenario's, or, for the ground-truth cost, ``V*`` in the basis.
+
+    Where ``(Q, R)`` is the cost of :func:`armrl.ground_truth.exact_cost` (``V* = eᵀPe +
+    ½ sᵀM̂s`` optimal), any basis whose span holds ``V*`` gets its weights of ``V*``
+    (:func:`armrl.ground_truth.weights_in_basis`), e.g. the inertia basis written as terms.
+    """
+    if scenario.learning.exact_weights is not None:
+        return scenario.learning.exact_weights
+    P = ground_truth_P(scenario.Q, scenario.R, scenario.controller.lambda1)  # noqa: N806
+    return None if P is None else weights_in_basis(controller.basis, points, P)
+
+
+def learning_summary(scenario, controller: AdpRiseController, points: list) -> Learning:
+    """The learning part of the summary, from a learning controller's final weights.
+
+    Args:
+        scenario: the scenario run.
+        controller: its learning controller.
+        points: the check states (:func:`check_points`).
+    """
     learner = controller.learner
     Wc, Wa = learner.Wc, learner.Wa  # noqa: N806
-    exact = scenario.learning.exact_weights
-    terms = check_terms(scenario, controller)
+    exact = exact_weights(scenario, controller, points)
+    terms = point_terms(scenario, controller.robot, controller.basis, points)
     finite = bool(np.all(np.isfinite(Wc)) and np.all(np.isfinite(Wa)))
     branch = assess_branch(terms, Wc, Wa) if finite else "unknown"
     weight_error = other_error = bellman = injecting = best = approximation = None
@@ -115,11 +147,9 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         wall0: ``time.perf_counter()`` at the start of the run.
     """
     period = run["period"]
-    learned = (
-        learning_summary(scenario, controller)
-        if isinstance(controller, AdpRiseController)
-        else None
-    )
+    learns = isinstance(controller, AdpRiseController)
+    points = check_points(scenario, controller) if learns else []
+    learned = learning_summary(scenario, controller, points) if learns else None
     probe = scenario.probe
     probe_on = probe.amplitude > 0 and bool(probe.frequencies) and learned is not None
     tracking = Tracking(
@@ -147,7 +177,9 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
     condition, faults = run["rise_gain_condition"], run["faults"]
     checks = check_expectations(scenario.expect, status, tracking)
     robot = scenario_robot(scenario)
-    on_plant = plant_check(scenario, controller, log.arrays()) if learned is not None else None
+    on_plant = None
+    if learned is not None:
+        on_plant = plant_check(scenario, controller, log.arrays(), points, learned.exact_weights)
     return Summary(
         scenario=scenario.name,
         scenario_file=scenario.source,
