@@ -35,7 +35,8 @@ class _Versions(argparse.Action):
     def __call__(self, parser, namespace, values, option_string=None):
         from armrl.printout import version_text
 
-        parser.exit(0, version_text() + "\n")
+        print(version_text())
+        parser.exit(0)
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -42,7 +42,7 @@ def _on_plant(scenario, controller, points, Wc, Wa) -> tuple[float, float]:  # n
         r = 0.5 * (x @ Q @ x + u @ R @ u)
         delta = abs(float(Wc @ basis.rate(p, p.s - lam @ p.e, ds) + r))
         worst, worst_rel = max(worst, delta), max(worst_rel, delta / max(r, 1e-300))
-    return worst, worst_rel
+    return float(worst), float(worst_rel)
 
 
 def _along_run(scenario, controller, arrays: dict, Wc) -> dict | None:  # noqa: N803

@@ -238,7 +238,7 @@ def _track_text(tracking: Tracking) -> str:
 AT_EXACT = 1e-6
 
 
-def _reached(learned: Learning) -> str:
+def reached(learned: Learning) -> str:
     """What weights on the stabilizing branch reached, no more: at ``W*``, or how near.
 
     The branch says ``|δ|`` is within 1 % of the running cost at the check states of the
@@ -277,7 +277,7 @@ def _outcome(learned: Learning, tracking: Tracking) -> str:
             f"ones {bellman:.3g})"
         )
     if branch == "stabilizing":
-        return f"{_reached(learned)}; {track}"
+        return f"{reached(learned)}; {track}"
     if branch == "anti-stabilizing":
         tail = (
             f"; max |W - W'| = {other_error:.2e} to the mirrored solution W' (s-weights negated), "
