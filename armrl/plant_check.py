@@ -57,7 +57,8 @@ def _along_run(scenario, controller, arrays: dict, Wc) -> dict | None:  # noqa: 
     u = arrays["f_plus_d"][keep] - arrays["tau"][keep]  # what the plant's error system got
     x = np.concatenate([e, s], axis=1)
     Q, R = scenario.Q, scenario.R  # noqa: N806
-    r = 0.5 * (np.einsum("ki,ij,kj->k", x, Q, x) + np.einsum("ki,ij,kj->k", u, R, u))
+    state_cost = 0.5 * np.einsum("ki,ij,kj->k", x, Q, x)
+    r = state_cost + 0.5 * np.einsum("ki,ij,kj->k", u, R, u)
     zero = np.zeros(scenario.n)
     values = np.array(
         [
@@ -86,6 +87,7 @@ def _along_run(scenario, controller, arrays: dict, Wc) -> dict | None:  # noqa: 
     return {
         "max_abs_bellman_error_along_run": float(np.max(np.abs(delta))),
         "mean_running_cost_along_run": float(r.mean()),
+        "mean_state_cost_along_run": float(state_cost.mean()),
         "cost_to_go_times_s": times,
         "cost_to_go_predicted": predicted,
         "cost_to_go_measured": measured,

@@ -54,10 +54,11 @@ def plant_line(s: Summary) -> str | None:
     if pc is None:
         return None
     exact = pc.exact_weights_max_abs_bellman_error_at_check_states
-    ref = f" (W*: {_g(exact)})" if exact is not None else ""
+    ref = f"; W*: {_g(exact)}" if exact is not None else ""
+    relative = _g(pc.max_relative_bellman_error_at_check_states)
     line = (
-        f"  on the plant: max |delta| = {_g(pc.max_abs_bellman_error_at_check_states)}{ref} at "
-        "the check states"
+        f"  on the plant: max |delta| = {_g(pc.max_abs_bellman_error_at_check_states)} at the "
+        f"check states ({relative} of the running cost{ref})"
     )
     if pc.cost_to_go_measured:
         line += (

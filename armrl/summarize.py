@@ -231,7 +231,7 @@ def _track_text(tracking: Tracking) -> str:
         return "tracking never settled below 0.05 rad"
     late = tracking.max_abs_error_last_half_rad
     tail = f", max |e| over the last half {worst(late):.3g} rad" if late is not None else ""
-    return f"tracking settled at {settle:.2f} s{tail}"
+    return f"tracking settled at {settle:.3g} s{tail}"
 
 
 #: Largest max ``|W − W*|``, relative to ``max(1, max |W*|)``, said to be "at" ``W*``.

@@ -107,6 +107,7 @@ class PlantCheck:
     exact_weights_max_abs_bellman_error_at_check_states: float | None = None
     max_abs_bellman_error_along_run: float | None = None
     mean_running_cost_along_run: float | None = None
+    mean_state_cost_along_run: float | None = None  # its ½ xᵀQx part
     cost_to_go_times_s: list[float] | None = None
     cost_to_go_predicted: list[float] | None = None
     cost_to_go_measured: list[float] | None = None
