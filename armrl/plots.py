@@ -192,7 +192,7 @@ def bellman_error(result: Result) -> Figure:
     ax.semilogy(result.t, np.abs(result.delta) + 1e-300, lw=0.8, color="C3")
     ax.set_xlabel("time [s]")
     ax.set_ylabel(r"$|\delta|$ at the measured state")
-    ax.set_title(f"{result.summary.scenario}: Bellman error")
+    ax.set_title(f"{result.summary.scenario}: Bellman error (the controller's model's dynamics)")
     return fig
 
 

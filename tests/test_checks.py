@@ -110,6 +110,17 @@ def test_the_error_panels_show_each_joint_at_its_size(track_runs):
     plt.close("all")
 
 
+def test_each_joint_is_drawn_in_its_own_unit(track_runs):
+    result = track_runs["same"]
+    units = {"position": ["rad", "m"], "velocity": ["rad/s", "m/s"], "effort": ["N m", "N"]}
+    summary = dataclasses.replace(result.summary, joints=["yaw", "lift"], joint_units=units)
+    lifted = armrl.Result(summary, result.arrays)
+    labels = [ax.get_ylabel() for ax in plots.tracking(lifted).axes]
+    assert {"yaw [rad]", "lift [m]", "|e| [rad]", "|e| [m]"} <= set(labels)
+    assert {"yaw [N m]", "lift [N]"} <= {ax.get_ylabel() for ax in plots.torque(lifted).axes}
+    plt.close("all")
+
+
 def test_torque_is_drawn_against_each_joints_effort_limits(track_runs):
     result = track_runs["same"]
     fig = plots.torque(result)
