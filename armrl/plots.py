@@ -23,7 +23,7 @@ def _joints(result: Result) -> tuple[list[str], list[str], list[str]]:
     """Each joint's name, position unit and effort unit, from the summary."""
     s = result.summary
     n = result.q.shape[1]
-    names = list(s.joints) if s.joints else [f"joint {j + 1}" for j in range(n)]
+    names = list(s.joint_names) if s.joint_names else [f"joint {j + 1}" for j in range(n)]
     units = s.joint_units or {}
     return names, units.get("position") or ["rad"] * n, units.get("effort") or ["N m"] * n
 
@@ -70,12 +70,14 @@ def error_panel(ax, result: Result, joints=None, envelope: float | None = None) 
         for values, start, style in windows:
             if values is not None and t.size:
                 ax.hlines(values[j], start, t[-1], colors=colour, linestyles=style, lw=1.3)
-    ax.axhline(SETTLE_THRESHOLD, color="grey", ls="-.", lw=1)
+    bands = tr.settle_band or [SETTLE_THRESHOLD] * len(names)
+    for band in sorted({float(bands[j]) for j in joints}):  # each joint's own settle band
+        ax.axhline(band, color="grey", ls="-.", lw=1)
     ax.set_ylim(*_error_limits(e))
 
 
 def _error_note() -> str:
-    return f"|e|, log axis; bar {SETTLE_THRESHOLD} rad -.; maxima: last half --, after 5 s :"
+    return "|e|, log axis; settle band -.; maxima: last half --, after 5 s :"
 
 
 def tracking(result: Result) -> Figure:
@@ -95,7 +97,9 @@ def tracking(result: Result) -> Figure:
         ax.set_ylabel(f"|e| [{units[j]}]", fontsize=8)
         late = result.summary.tracking.max_abs_error_after_5s_rad
         if late is not None:
-            ax.text(0.01, 0.04, f"{names[j]}: max |e| after 5 s {late[j]:.3g} {units[j]}",
+            band = (result.summary.tracking.settle_band or [SETTLE_THRESHOLD] * n)[j]
+            ax.text(0.01, 0.04, f"{names[j]}: max |e| after 5 s {late[j]:.3g} {units[j]} "
+                    f"(settle band {band:g})",
                     transform=ax.transAxes, fontsize=7, va="bottom",
                     bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})  # fmt: skip
     axes[0, 0].set_title("position (reference dashed)", fontsize=9)

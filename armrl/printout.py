@@ -23,12 +23,12 @@ def _joint_unit(s: Summary, j: int) -> str:
 
 
 def _joint_name(s: Summary, j: int) -> str:
-    return s.joints[j] if s.joints else f"joint {j + 1}"
+    return s.joint_names[j] if s.joint_names else f"joint {j + 1}"
 
 
 def _common_unit(s: Summary) -> str:
     units = list(dict.fromkeys((s.joint_units or {}).get("position") or ["rad"]))
-    return " or ".join(units)
+    return " and ".join(units)
 
 
 def worst_joint(s: Summary) -> str | None:
@@ -72,6 +72,7 @@ def plant_line(s: Summary) -> str | None:
 def run_lines(s: Summary) -> list[str]:
     """The lines ``armrl run`` prints for a finished run (the wall time and folder follow)."""
     lines = [f"{s.scenario} seed {s.seed} ({s.mode} mode): {s.status}: {s.message}"]
+    lines += [f"  note: {note}" for note in s.robot_notes or ()]
     learned, tr = s.learning, s.tracking
     if learned is not None:
         if learned.max_weight_error is not None:

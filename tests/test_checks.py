@@ -95,7 +95,7 @@ def test_the_error_panels_show_each_joint_at_its_size(track_runs):
     e_max = np.abs(result.e).max(axis=0)
     assert e_max.max() < 0.01  # the errors this is about: far below the old ±0.2 rad axis
     fig = plots.tracking(result)
-    names = result.summary.joints
+    names = result.summary.joint_names
     assert names == list(armrl.load_robot(PAPER_ARM).joint_names)
     panels = _axis_with(fig, "|e|")
     assert len(panels) == 2  # one per joint
@@ -113,7 +113,7 @@ def test_the_error_panels_show_each_joint_at_its_size(track_runs):
 def test_each_joint_is_drawn_in_its_own_unit(track_runs):
     result = track_runs["same"]
     units = {"position": ["rad", "m"], "velocity": ["rad/s", "m/s"], "effort": ["N m", "N"]}
-    summary = dataclasses.replace(result.summary, joints=["yaw", "lift"], joint_units=units)
+    summary = dataclasses.replace(result.summary, joint_names=["yaw", "lift"], joint_units=units)
     lifted = armrl.Result(summary, result.arrays)
     labels = [ax.get_ylabel() for ax in plots.tracking(lifted).axes]
     assert {"yaw [rad]", "lift [m]", "|e| [rad]", "|e| [m]"} <= set(labels)
@@ -125,7 +125,7 @@ def test_torque_is_drawn_against_each_joints_effort_limits(track_runs):
     result = track_runs["same"]
     fig = plots.torque(result)
     effort = result.summary.effort_Nm
-    for j, name in enumerate(result.summary.joints):
+    for j, name in enumerate(result.summary.joint_names):
         (ax,) = _axis_with(fig, name)
         levels = {round(float(line.get_ydata()[0]), 9) for line in ax.get_lines()[2:]}
         assert {round(effort[j], 9), round(-effort[j], 9)} <= levels
@@ -141,7 +141,7 @@ def test_the_printout_keeps_significant_digits_and_names_the_worst_joint(track_r
     )
     text = "\n".join(run_lines(dataclasses.replace(s, tracking=tracking)))
     assert "RMS error 3.1e-05 rad" in text and "0.0000" not in text
-    assert f"4.2e-05 rad at {s.joints[1]}" in text
+    assert f"4.2e-05 rad at {s.joint_names[1]}" in text
     assert "on the plant" in text
 
 
