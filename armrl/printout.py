@@ -32,7 +32,7 @@ def _common_unit(s: Summary) -> str:
 
 
 def worst_joint(s: Summary) -> str | None:
-    """``"elbow 4.67e-05 rad after 5 s"``: the joint with the largest max ``|e|`` of a window.
+    """The joint whose max ``|e|`` over a window is furthest out of its settle band, in its unit.
 
     The window after 5 s where the run has one, else the last half of the run.
     """
@@ -41,8 +41,9 @@ def worst_joint(s: Summary) -> str | None:
         (tr.max_abs_error_after_5s_rad, "after 5 s"),
         (tr.max_abs_error_last_half_rad, "over the last half"),
     ):
-        if values:
-            j = int(np.argmax(values))
+        if values:  # the joint furthest out of its settle band (rad and m do not compare)
+            band = np.asarray(tr.settle_band or [1.0] * len(values), float)
+            j = int(np.argmax(np.asarray(values) / band))
             name, unit = _joint_name(s, j), _joint_unit(s, j)
             return f"max |e| {window}: {_g(values[j])} {unit} at {name} (the worst joint)"
     return None
