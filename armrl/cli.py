@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from armrl.engines import ENGINES
@@ -236,7 +238,9 @@ def _play(args) -> int:
     if not args.speed > 0:
         raise ArmrlError(f"--speed: must be > 0, got {args.speed:g}")
     viewer = LiveViewer(load_robot(summary.robot, lock=summary.lock or []))
-    print(f"live viewer: {viewer.url} (Ctrl-C to stop)", flush=True)
+    length = (float(t[-1] - t[0]) if t.size else 0.0) / args.speed  # [s] of wall time
+    until = "until Ctrl-C" if args.loop else f"once, {length:.1f} s; --loop repeats it"
+    print(f"live viewer: {viewer.url} (plays the run {until})", flush=True)
     try:
         while True:
             viewer.replay(t, q, q_ref, speed=args.speed)
@@ -247,9 +251,15 @@ def _play(args) -> int:
     return 0
 
 
+def _terminated(signum, frame):
+    raise SystemExit(128 + signum)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``armrl`` command; returns the exit code."""
     args = _parser().parse_args(argv)
+    if threading.current_thread() is threading.main_thread():  # cleanup runs as on an exit
+        signal.signal(signal.SIGTERM, _terminated)
     try:
         if args.command == "run":
             return _run(args)

@@ -1,17 +1,23 @@
 """A live Meshcat viewer: streams a simulation as it runs, or replays a saved run.
 
-The Meshcat server is started as a subprocess and binds to 127.0.0.1 only.
+The Meshcat server (:mod:`armrl.viz.server`) runs in its own process group and listens on
+127.0.0.1 only; :meth:`LiveViewer.close` ends the group.
 """
 
 from __future__ import annotations
 
 import contextlib
 import io
+import os
+import signal
+import subprocess
+import sys
 import time
 
 import meshcat
 import numpy as np
 
+from armrl.errors import ArmrlError
 from armrl.robot import Robot
 from armrl.viz.playback import FPS, Frames, build_scene, resample, visual_model
 
@@ -21,12 +27,17 @@ class LiveViewer:
 
     def __init__(self, robot: Robot, fps: float = FPS):
         geometry = visual_model(robot)
-        with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL itself
-            self.vis = meshcat.Visualizer()
-        self.url = self.vis.url()
-        n = robot.nv
-        empty = Frames(np.zeros(0), np.zeros((0, n)), np.zeros((0, n)))
-        self._actual, self._ghost = build_scene(self.vis, robot, geometry, empty)
+        self._server, zmq_url = _start_server()
+        try:
+            with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL itself
+                self.vis = meshcat.Visualizer(zmq_url=zmq_url)
+            self.url = self.vis.url()
+            n = robot.nv
+            empty = Frames(np.zeros(0), np.zeros((0, n)), np.zeros((0, n)))
+            self._actual, self._ghost = build_scene(self.vis, robot, geometry, empty)
+        except BaseException:
+            self.close()
+            raise
         self._period = 1.0 / fps  # [s] of simulated time between frames shown
         self._last = -np.inf
 
@@ -50,8 +61,35 @@ class LiveViewer:
             self._ghost.display(frames.q_ref[k])
 
     def close(self) -> None:
-        """Stop the Meshcat server (``Visualizer.close`` does not, in meshcat 0.3.2)."""
-        proc = getattr(self.vis.window, "server_proc", None)
-        if proc is not None and proc.poll() is None:
-            proc.kill()
-            proc.wait(timeout=10)
+        """Stop the Meshcat server: its process group gets SIGTERM, then SIGKILL after 5 s."""
+        proc = self._server
+        if proc.poll() is None:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGTERM)
+            try:
+                proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+
+
+def _start_server() -> tuple[subprocess.Popen, str]:
+    """Start :mod:`armrl.viz.server` in a new process group; return it and its ZeroMQ URL."""
+    proc = subprocess.Popen(
+        [sys.executable, "-u", "-m", "armrl.viz.server"],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+        start_new_session=True,
+    )
+    lines = {}
+    for line in proc.stdout:
+        key, _, value = line.strip().partition("=")
+        lines[key] = value
+        if "web_url" in lines:
+            proc.stdout.close()
+            return proc, lines["zmq_url"]
+    proc.wait()
+    raise ArmrlError(f"the live viewer's Meshcat server exited with code {proc.returncode}")
