@@ -6,14 +6,20 @@ is reused only when its ``scenario_hash`` is that of the scenario asked for now 
 contents, overrides, robot and seed); otherwise the sweep is refused before anything runs. The table
 ``DIR/sweep.csv`` and ``DIR/sweep_summary.json`` are rewritten from all the seeds' files at the end.
 Seeds run in a local process pool, or on a Dask distributed cluster when a scheduler address is
-given.
+given. The scenario is read and resolved here, on the client; each worker gets its tables
+(``extends`` merged, overrides applied) with the robot as its URDF text (a xacro compiled), so a
+worker needs none of the client's files and runs from any folder. A sweep plays nothing back, so
+no mesh is sent. A worker's refusal comes back as a :class:`WorkerError` naming the worker.
 """
 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import json
+import os
+import socket
 import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -52,13 +58,46 @@ def parse_seeds(text: str) -> range:
     return range(lo, hi)
 
 
-def run_seed(path: str, seed: int, overrides: dict) -> Summary:
-    """Simulate one seed of a scenario file; return its summary (runs in a worker)."""
-    from armrl.scenario import load_scenario
+class WorkerError(ArmrlError):
+    """A seed a worker refused: its message names the worker, the seed and the reason."""
+
+
+def worker_table(scenario) -> dict:
+    """What a worker needs of a resolved scenario: its tables, the robot as URDF text.
+
+    The client's paths go: ``robot`` becomes the (compiled) URDF text, ``package_dirs`` is
+    dropped (a sweep loads no mesh).
+    """
+    table = {k: v for k, v in scenario.table.items() if k != "package_dirs"}
+    table["robot"] = scenario.model.source.text
+    return table
+
+
+def _where() -> str:
+    """This worker, for a message: its Dask address where it is one, host, process, folder."""
+    name = f"{socket.gethostname()} pid {os.getpid()} in {os.getcwd()}"
+    try:
+        from distributed import get_worker
+
+        return f"{get_worker().address} ({name})"
+    except (ImportError, ValueError):
+        return name
+
+
+def run_seed(table: dict, source: str, seed: int) -> Summary:
+    """Simulate one seed of a scenario's :func:`worker_table`; return its summary (in a worker).
+
+    Raises:
+        WorkerError: the worker refused the scenario or the run (its memory, its engines).
+    """
+    from armrl.scenario import scenario_from_dict
     from armrl.simulate import simulate
 
-    scenario = load_scenario(path, seed=seed, **overrides)
-    return simulate(scenario, progress=False).summary
+    try:
+        scenario = scenario_from_dict({**table, "seed": seed}, source)
+        return simulate(scenario, progress=False).summary
+    except ArmrlError as exc:
+        raise WorkerError(f"worker {_where()}, seed {seed}: {exc}") from None
 
 
 def _row(summary: Summary) -> dict:
@@ -156,15 +195,20 @@ def sweep(
 
         bar = tqdm(total=len(seeds), initial=len(seeds) - len(todo), unit="seed", leave=False)
     if todo:
+        job = (worker_table(scenario), str(path))
+
+        def save(summary: Summary) -> None:  # the seed's file names the robot as the client does
+            _save_seed(folder, dataclasses.replace(summary, robot=scenario.robot))
+            if bar is not None:
+                bar.update(1)
+
         if scheduler:
-            _run_dask(str(path), todo, overrides, folder, scheduler, bar)
+            _run_dask(job, todo, scheduler, save)
         else:
             with ProcessPoolExecutor(max_workers=workers) as pool:
-                futures = [pool.submit(run_seed, str(path), s, overrides) for s in todo]
+                futures = [pool.submit(run_seed, *job, s) for s in todo]
                 for future in as_completed(futures):
-                    _save_seed(folder, future.result())
-                    if bar is not None:
-                        bar.update(1)
+                    save(future.result())
     if bar is not None:
         bar.close()
     rows = [_row(Summary.load(folder / f"{s}.json")) for s in seeds]
@@ -181,7 +225,7 @@ def sweep(
     return summary
 
 
-def _run_dask(path, todo, overrides, folder, scheduler, bar) -> None:
+def _run_dask(job, todo, scheduler, save) -> None:
     try:
         from dask.distributed import Client
         from dask.distributed import as_completed as dask_completed
@@ -192,8 +236,7 @@ def _run_dask(path, todo, overrides, folder, scheduler, bar) -> None:
     except OSError as exc:
         raise ArmrlError(f"--scheduler {scheduler}: cannot connect ({exc})") from exc
     with client:
-        futures = [client.submit(run_seed, path, s, overrides, pure=False) for s in todo]
+        [table] = client.scatter([job[0]], broadcast=True)  # sent once, not once per seed
+        futures = [client.submit(run_seed, table, job[1], s, pure=False) for s in todo]
         for future in dask_completed(futures):
-            _save_seed(folder, future.result())
-            if bar is not None:
-                bar.update(1)
+            save(future.result())
