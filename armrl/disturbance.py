@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from armrl.kinds import NoParameters, Registry, RunContext
+from armrl.memory import FLOAT, require
 from armrl.seeds import PART_OFFSET, Stream, rng
 
 #: The disturbance kinds a scenario can name (``[disturbance] kind``).
@@ -101,6 +102,8 @@ class RandomDisturbance:
         self.high = np.asarray(high, float)
         self.hold = float(hold)
         count = int(np.ceil(max(duration, 0.0) / self.hold)) + 2
+        require(FLOAT * count * self.low.size, f"a random disturbance ({count:.3g} levels)",
+                "duration, or raise disturbance.hold")  # fmt: skip
         gen = rng(seed, Stream.DISTURBANCE)
         self._levels = gen.uniform(self.low, self.high, size=(count, self.low.size))
 

@@ -125,12 +125,16 @@ def _xacro(path: Path, args: dict[str, str], dirs: list[Path]) -> str:
         from xacrodoc import XacroDoc
     except ImportError:
         raise RobotError(f"robot {path}: xacro files need xacrodoc: pip install xacrodoc") from None
+    from armrl.xacro_sandbox import refusal, restricted
+
     _finder(path.parent, dirs)
     try:
-        doc = XacroDoc.from_file(path, walk_up=False, subargs=args, resolve_packages=False)
-        return doc.to_urdf_string()
+        with restricted():  # no expression of the file runs code
+            doc = XacroDoc.from_file(path, walk_up=False, subargs=args, resolve_packages=False)
+            return doc.to_urdf_string()
     except Exception as exc:  # xacro raises many kinds; all mean the file cannot be compiled
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        first = refusal(exc) or first
         raise RobotError(f"robot {path}: xacro cannot compile it ({first})") from exc
 
 

@@ -23,6 +23,7 @@ from armrl.disturbance import make_disturbance
 from armrl.engines import make_plant
 from armrl.errors import ArmrlError
 from armrl.faults import Faults
+from armrl.memory import check_run
 from armrl.reference import make_reference, reference_into
 from armrl.results import Result, RunLog
 from armrl.scenario import Scenario
@@ -96,6 +97,7 @@ def simulate(
     controller = controller if controller is not None else build_controller(scenario)
     check_controller(controller, period)
     n = scenario.n
+    check_run(scenario, effective=effective_cost, time_steps=time_steps)  # before any allocation
     steps = int(np.floor(scenario.duration / period + 1e-9))
     disturbance = make_disturbance(scenario.disturbance, n, steps * period, scenario.seed)
     plant = make_plant(scenario, disturbance)

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from armrl.errors import ArmrlError
+from armrl.memory import check_run
 from armrl.summarize import scenario_hash
 from armrl.summary import Summary
 from armrl.tracking import worst
@@ -77,7 +78,7 @@ def _where() -> str:
     """This worker, for a message: its Dask address where it is one, host, process, folder."""
     name = f"{socket.gethostname()} pid {os.getpid()} in {os.getcwd()}"
     try:
-        from distributed import get_worker
+        from dask.distributed import get_worker
 
         return f"{get_worker().address} ({name})"
     except (ImportError, ValueError):
@@ -187,7 +188,8 @@ def sweep(
     scenario = load_scenario(path, **overrides)  # bad input fails here, before any file is written
     folder = out / "seeds"
     todo = _pending(scenario, seeds, folder) if folder.is_dir() else list(seeds)
-    folder.mkdir(parents=True, exist_ok=True)
+    if not scheduler:  # a cluster's workers check their own memory
+        check_run(scenario, runs=min(workers, len(todo)) or 1)
     show = progress if progress is not None else sys.stderr.isatty()
     bar = None
     if show and todo:
@@ -198,6 +200,7 @@ def sweep(
         job = (worker_table(scenario), str(path))
 
         def save(summary: Summary) -> None:  # the seed's file names the robot as the client does
+            folder.mkdir(parents=True, exist_ok=True)  # once a seed is done: none, nothing written
             _save_seed(folder, dataclasses.replace(summary, robot=scenario.robot))
             if bar is not None:
                 bar.update(1)
