@@ -8,7 +8,6 @@ expression is parsed and refused, before it is evaluated, where it
 - reads an attribute that starts with ``_`` or reaches into frames, code and generators
   (``gi_frame``, ``f_globals``, ``co_code``, ...), or the attributes ``format``, ``mro``,
   ``type``, ``vars`` (which reach any attribute by name);
-- holds a string with ``__`` in it (an attribute name in disguise);
 - in ``$(eval ...)``, names a builtin outside :data:`SAFE_BUILTINS`.
 
 What ROS description packages write (arithmetic, comparisons, ``arg('x')``, ``math.pi``,
@@ -51,8 +50,6 @@ def check(text: str, where: str, *, with_builtins: bool = False) -> None:
             node.attr.startswith(_PREFIXES) or node.attr in _ATTRIBUTES
         ):
             bad = f"the attribute '{node.attr}'"
-        elif isinstance(node, ast.Constant) and isinstance(node.value, str) and "__" in node.value:
-            bad = "a string with '__' in it"
         elif (
             with_builtins
             and isinstance(node, ast.Name)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import ast
 import functools
 import itertools
+import math
 import re
 from typing import TYPE_CHECKING
 
@@ -30,6 +31,7 @@ FUNCTIONS = ("sin", "cos", "tan", "exp", "sqrt", "tanh")  # SymPy's, by name
 FAMILIES = ("e", "s", "q", "qr", "dqr")
 MAX_TERM_LENGTH = 400  # characters
 MAX_EXPONENT = 12
+MAX_TERMS = 1000  # a basis's functions: each is differentiated and compiled
 
 
 def _symbols(n: int) -> dict[str, sp.Symbol]:
@@ -143,6 +145,10 @@ def monomials(n: int, of, degrees, times=None) -> list[str]:
     if times == "M" and list(degrees) != [2]:
         raise TermError("monomials: times = \"M\" pairs degree-2 monomials x_i y_j with M_ij; "
                         "give degrees = [2]")  # fmt: skip
+    count = sum(math.comb(len(names) + d - 1, d) for d in degrees)
+    if count > MAX_TERMS:
+        raise TermError(f"monomials: they give {count:,} terms; a basis has at most {MAX_TERMS} "
+                        "terms; give fewer variables or lower degrees")  # fmt: skip
     terms = []
     for degree in degrees:
         for combo in itertools.combinations_with_replacement(names, degree):
@@ -183,6 +189,8 @@ class PolynomialBasis:
         self.n = n
         if isinstance(terms, str) or not isinstance(terms, list | tuple) or not terms:
             raise TermError(f"terms: must be a list of expressions, got {terms!r}")
+        if len(terms) > MAX_TERMS:
+            raise TermError(f"terms: {len(terms):,} terms; a basis has at most {MAX_TERMS} terms")
         exprs = [parse_term(t, symbols) for t in terms]
         zero = {symbols[f"{f}{i}"]: 0 for f in ("e", "s") for i in range(1, n + 1)}
         for text, expr in zip(terms, exprs, strict=True):

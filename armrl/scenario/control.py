@@ -31,12 +31,12 @@ def read_cost(rd: Reader, value, robot: Robot, controller: ControllerSpec, refer
         R = rd.spd("cost.R", cost.pop("R"), n)  # noqa: N806
     else:  # R = diag(1 / (ω m_j)): u* = -R⁻¹ s then acts at ω [rad/s] on every joint
         omega = rd.number("cost.R_bandwidth", cost.pop("R_bandwidth"), positive=True)
-        R = np.diag(1.0 / (omega * m))  # noqa: N806
+        R = np.diag(1.0 / rd.product("cost.R_bandwidth", omega, m))  # noqa: N806
     if "P_per_inertia" in cost:
         if "P" in cost:
             rd.fail("cost.P", "give P or P_per_inertia, not both")
         p = rd.number("cost.P_per_inertia", cost.pop("P_per_inertia"), positive=True)
-        cost["P"] = p * np.diag(m)
+        cost["P"] = np.diag(rd.product("cost.P_per_inertia", p, m))
     if "Q" in cost and "P" in cost:
         rd.fail("cost", "give Q, or P (for the cost whose optimal value is known), not both")
     if "P" in cost:
@@ -102,9 +102,11 @@ def read_controller(
     if "rise_bandwidth" in got or "gamma1_per_inertia" in got:
         m = joint_inertia(robot, reference)
         if "rise_bandwidth" in got:  # (Ks + I)_j = bandwidth · m_j
-            got["ks"] = got.pop("rise_bandwidth") * m - 1.0
+            got["ks"] = rd.product("controller.rise_bandwidth", got.pop("rise_bandwidth"), m) - 1.0
         if "gamma1_per_inertia" in got:
-            got["gamma1"] = got.pop("gamma1_per_inertia") * m
+            got["gamma1"] = rd.product(
+                "controller.gamma1_per_inertia", got.pop("gamma1_per_inertia"), m
+            )
     for key in ("lambda1", "lambda2"):
         if key not in got:
             rd.fail(f"controller.{key}", "is required")
@@ -152,13 +154,18 @@ def _design(rd: Reader, robot: Robot, reference: ReferenceSpec, auto: dict, got,
         )
 
     try:
-        if sensors.auto_cutoff:
-            resolution = encoder_resolution(sensors, auto["kinds"])
-            design = with_cutoffs(designed, sensors, period, resolution)
-        else:
-            design = designed()
+        with np.errstate(over="ignore", invalid="ignore"):  # huge bounds: refused just below
+            if sensors.auto_cutoff:
+                resolution = encoder_resolution(sensors, auto["kinds"])
+                design = with_cutoffs(designed, sensors, period, resolution)
+            else:
+                design = designed()
     except ArmrlError as exc:
         rd.fail("controller.gains", str(exc).removeprefix('gains = "auto": '))
+    gains = (design.lambda1, design.lambda2, design.ks, design.gamma1)
+    if not all(np.all(np.isfinite(g)) for g in gains):
+        rd.fail("controller.gains", "the design gives gains that are not finite numbers; lower "
+                "gain_margin, model_error, zeta1 or zeta2")  # fmt: skip
     return {
         "lambda1": design.lambda1,
         "lambda2": design.lambda2,
@@ -244,7 +251,9 @@ def read_learning(rd: Reader, value, robot: Robot, reference) -> LearningSpec:
             "learning.warm_start_gain", "give warm_start_gain or warm_start_bandwidth, not both"
         )
     if "warm_start_bandwidth" in got:  # u0 = -ω0 diag(m) s
-        got["warm_start_gain"] = got.pop("warm_start_bandwidth") * joint_inertia(robot, reference)
+        got["warm_start_gain"] = rd.product("learning.warm_start_bandwidth",
+                                            got.pop("warm_start_bandwidth"),
+                                            joint_inertia(robot, reference))  # fmt: skip
     lam0 = float(np.linalg.eigvalsh(got["gamma0"]).min())
     if got["phi1"] >= lam0:
         rd.fail(

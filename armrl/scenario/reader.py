@@ -156,6 +156,14 @@ class Reader:
         self.leftovers(section, table, spec)
         return out
 
+    def product(self, key, value, factor, what: str = "the joints' inertias") -> np.ndarray:
+        """``value × factor`` (a scale per joint), refused where a product is not finite."""
+        with np.errstate(over="ignore", invalid="ignore"):
+            out = np.asarray(value, float) * np.asarray(factor, float)
+        if not np.all(np.isfinite(out)):
+            self.fail(key, f"times {what} it is not a finite number; give a smaller value")
+        return out
+
     def function(self, key, value):
         """A callable (only a scenario given as a dict, in Python, can hold one)."""
         if not callable(value):
@@ -174,7 +182,8 @@ class Reader:
                 if key in table:
                     self.fail(f"{section}.{name}", f"give {name} or {key}, not both")
                 frac = self.vector(f"{section}.{name}", table.pop(name), robot.nv)
-                table[key] = frac * robot.effort_scale()
+                table[key] = self.product(f"{section}.{name}", frac, robot.effort_scale(),
+                                          "the joints' efforts")  # fmt: skip
 
 
 def _shape_text(shape) -> str:

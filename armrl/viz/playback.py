@@ -83,17 +83,18 @@ def _check_meshes(robot: Robot) -> None:
     roots = [Path(d).resolve() for d in robot.source.package_dirs]
     for mesh in ET.fromstring(robot.xml).iter("mesh"):
         name = mesh.get("filename", "")
-        if name.startswith("package://"):
-            candidates = [root / name.removeprefix("package://") for root in roots]
+        if name.startswith("package://"):  # inside the package it names, not only a root
+            package, _, rest = name.removeprefix("package://").partition("/")
+            named = (
+                [] if package in ("", ".", "..") else [(root / package).resolve() for root in roots]
+            )
+            inside = [(p / rest).resolve() for p in named]
+            inside = [c for c, p in zip(inside, named, strict=True) if c.is_relative_to(p)]
         else:
             rel = Path(name.removeprefix("file://"))
             base = robot.source.urdf.parent if robot.source.urdf is not None else Path.cwd()
-            candidates = [rel if rel.is_absolute() else base / rel]
-        inside = [
-            c.resolve()
-            for c in candidates
-            if any(c.resolve().is_relative_to(root) for root in roots)
-        ]
+            c = (rel if rel.is_absolute() else base / rel).resolve()
+            inside = [c] if any(c.is_relative_to(root) for root in roots) else []
         if not inside:
             raise PlaybackUnavailable(
                 f"mesh {name} of {robot.source.label} lies outside the robot's package folders "
