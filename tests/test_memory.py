@@ -1,0 +1,43 @@
+"""A run that cannot fit in memory is refused before anything is allocated; one that fits runs."""
+
+import importlib
+
+import numpy as np
+import pytest
+from conftest import SCENARIOS
+
+import armrl
+from armrl import memory
+from armrl.errors import ArmrlError
+
+CASE1 = SCENARIOS / "paper_case1.toml"
+
+
+def test_the_estimate_covers_what_a_run_allocates():
+    scenario = armrl.load_scenario(CASE1, duration=0.5)
+    result = armrl.simulate(scenario, progress=False)
+    steps, n = 500, scenario.n
+    logged = sum(a.nbytes for a in result.arrays.values())
+    per_step = steps * (1 + 4 * n + 1) * 8  # t_fast, e, s, u, tau; the sample instants
+    weights = scenario.learning.gamma0.shape[0]
+    assert logged + per_step <= memory.run_bytes(steps, 10, n, weights)
+
+
+def test_a_run_that_does_not_fit_is_refused_before_allocating(monkeypatch):
+    scenario = armrl.load_scenario(CASE1, duration=2.0)
+    monkeypatch.setattr(memory, "available_bytes", lambda: 1000)
+    allocated = []
+    module = importlib.import_module("armrl.simulate")
+    monkeypatch.setattr(module, "RunLog", lambda *a, **k: allocated.append(a))
+    with pytest.raises(ArmrlError, match=r"the run \(2e\+03 controller steps of 2 joints\) needs "
+                       r"about .* GiB .* lower duration, simulation.controller_rate or "
+                       r"simulation.log_rate"):  # fmt: skip
+        armrl.simulate(scenario, progress=False)
+    assert not allocated
+
+
+def test_a_random_disturbance_that_does_not_fit_is_refused():
+    from armrl.disturbance import RandomDisturbance
+
+    with pytest.raises(ArmrlError, match="raise disturbance.hold"):
+        RandomDisturbance(np.zeros(2), np.ones(2), hold=1e-12, duration=1e6, seed=0)
