@@ -1,7 +1,7 @@
 """armrl: sliding-variable RISE with an online actor–critic, for any robot described by a URDF."""
 
 from armrl.basis import PolynomialBasis
-from armrl.build import build_controller
+from armrl.build import build_controller, initial_state, scenario_disturbance, scenario_reference
 from armrl.errors import ArmrlError, RobotError, ScenarioError
 from armrl.gains import GainDesign, design_gains
 from armrl.ground_truth import ExactCost, exact_cost
@@ -28,8 +28,11 @@ __all__ = [
     "build_controller",
     "design_gains",
     "exact_cost",
+    "initial_state",
     "load_robot",
     "load_scenario",
+    "scenario_disturbance",
     "scenario_from_dict",
+    "scenario_reference",
     "simulate",
 ]

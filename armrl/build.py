@@ -20,6 +20,7 @@ from armrl.controllers.probe import Probe, ProbeConfig
 from armrl.controllers.rise import Rise, RiseGains
 from armrl.controllers.warm_start import admissible_weights
 from armrl.controllers.watchdog import Watchdog
+from armrl.disturbance import Disturbance, make_disturbance
 from armrl.joint_limits import LimitBrake, keep_inside
 from armrl.reference import (
     Blend,
@@ -34,7 +35,11 @@ from armrl.seeds import Stream, rng
 
 
 def initial_state(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """``(q(0), q̇(0))``, each ``(n,)``: the scenario's, or uniform draws in its ranges."""
+    """``(q(0), q̇(0))``, each ``(n,)``: where :func:`armrl.simulate` starts the plant.
+
+    In [rad or m] and [rad/s or m/s]: the scenario's, or uniform draws in its ranges from the
+    run's seed; on the reference at ``t = 0`` for ``q = "reference"``.
+    """
     gen = rng(scenario.seed, Stream.INITIAL_STATE)
     init, n = scenario.initial, scenario.n
     if init.on_reference:
@@ -43,6 +48,43 @@ def initial_state(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
     q = init.q if init.q is not None else gen.uniform(*init.q_range, size=n)
     dq = init.dq if init.dq is not None else gen.uniform(*init.dq_range, size=n)
     return np.array(q, float), np.array(dq, float)
+
+
+def scenario_disturbance(scenario: Scenario) -> Disturbance:
+    """The disturbance :func:`armrl.simulate` applies to the plant: ``d(t)`` ``(n,)`` [N m or N].
+
+    Drawn, where random, from the run's seed for its ``steps · period`` [s]; the same object
+    every call for the same scenario and seed.
+    """
+    duration = scenario.steps * scenario.period
+    return make_disturbance(scenario.disturbance, scenario.n, duration, scenario.seed)
+
+
+def scenario_reference(scenario: Scenario, robot: Robot | None = None) -> Reference:
+    """The reference the scenario's controller follows, and :func:`armrl.simulate` scores against.
+
+    ``reference(t) -> (q_ref, q̇_ref, q̈_ref)``, each ``(n,)``: the scenario's, held inside the
+    URDF's limits where ``controller.joint_limits`` asks (:func:`armrl.joint_limits.keep_inside`).
+    With ``blend > 0`` it is a :class:`armrl.reference.Blend`, which is the nominal reference
+    until ``reference.anchor(t, q, dq)`` starts it at a measured state (the controller does so
+    at its first step).
+
+    Args:
+        scenario: the resolved scenario.
+        robot: the controller's model whose limits hold it (by default
+            :func:`armrl.scenario.controller_robot`'s; its limits are the URDF's).
+    """
+    return _followed(scenario, robot or controller_robot(scenario))[0]
+
+
+def _followed(scenario: Scenario, robot: Robot) -> tuple[Reference, list[int]]:
+    """The reference the controller follows, and the joints whose reference is held inside."""
+    reference = make_reference(scenario.reference)
+    ctrl = scenario.controller
+    if not ctrl.joint_limits:
+        return reference, []
+    return keep_inside(reference, robot.lower, robot.upper, ctrl.joint_limit_margin,
+                       scenario.duration)  # fmt: skip
 
 
 def sample_points(
@@ -105,12 +147,10 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
     robot = controller_robot(scenario)
     n = scenario.n
     learning, ctrl = scenario.learning, scenario.controller
-    reference = make_reference(scenario.reference)
+    reference, held = _followed(scenario, robot)
     brake = None
     if ctrl.joint_limits:
         margin = ctrl.joint_limit_margin
-        reference, held = keep_inside(reference, robot.lower, robot.upper, margin,
-                                      scenario.duration)  # fmt: skip
         schedule = ctrl.design.schedule / ctrl.design.period if _scheduled(ctrl) else None
         names = [robot.joint_names[j] for j in held]
         brake = LimitBrake(robot.lower, robot.upper, margin, ctrl.ks + 1.0, schedule, names)

@@ -16,14 +16,13 @@ from collections.abc import Callable
 
 import numpy as np
 
-from armrl.build import build_controller, initial_state
+from armrl.build import build_controller, initial_state, scenario_disturbance, scenario_reference
 from armrl.controllers.adp_rise import AdpRiseController
 from armrl.controllers.rise import gain_condition
-from armrl.disturbance import make_disturbance
 from armrl.engines import make_plant
 from armrl.errors import ArmrlError
 from armrl.faults import Faults
-from armrl.reference import make_reference, reference_into
+from armrl.reference import reference_into
 from armrl.results import Result, RunLog
 from armrl.scenario import Scenario
 from armrl.sensors import Sensors, missed, sample_times
@@ -91,13 +90,12 @@ def simulate(
     """
     wall0 = time.perf_counter()
     sim = scenario.simulation
-    substeps = round(1.0 / (sim.controller_rate * sim.dt))
-    period = substeps * sim.dt
+    period = scenario.period
     controller = controller if controller is not None else build_controller(scenario)
     check_controller(controller, period)
     n = scenario.n
-    steps = int(np.floor(scenario.duration / period + 1e-9))
-    disturbance = make_disturbance(scenario.disturbance, n, steps * period, scenario.seed)
+    steps = scenario.steps
+    disturbance = scenario_disturbance(scenario)
     plant = make_plant(scenario, disturbance)
     learner = controller.learner if isinstance(controller, AdpRiseController) else None
     N = 0 if learner is None else controller.basis.size  # noqa: N806
@@ -195,7 +193,7 @@ def _loop(
     lam = scenario.controller.lambda1
     # tracking is scored against the reference the controller follows (a blended start is
     # anchored by the controller); a controller without one is scored against the scenario's
-    reference = getattr(controller, "reference", None) or make_reference(scenario.reference)
+    reference = getattr(controller, "reference", None) or scenario_reference(scenario)
     max_speed_sq = sim.max_speed**2
     learning = isinstance(controller, AdpRiseController)
     learner = controller.learner if learning else None

@@ -68,13 +68,36 @@ def scenario_from_dict(
 
     Args:
         data: the scenario's tables and keys (values may be arrays, callables, basis objects).
+            ``robot`` may be a loaded :class:`~armrl.robot.Robot`: it is used as it is (its
+            joints locked as it was loaded, so ``lock`` is left out), and the tables keep its
+            URDF (its file, or its text) and locked joints, so that the scenario written beside
+            the results loads the same robot.
         source: what to call it in messages.
         base_dir: folder that a relative ``robot`` path is resolved against.
 
     Raises:
         ScenarioError: any missing, unknown or invalid key.
     """
+    robot = data.get("robot") if isinstance(data, dict) else None
+    if isinstance(robot, Robot):
+        table = parse_dict({**data, **_robot_keys(robot, data, source)}, source, base_dir)
+        return resolve(table, source, robot)
     return _resolved(parse_dict(data, source, base_dir), source)
+
+
+def _robot_keys(robot: Robot, data: dict, source: str) -> dict:
+    """The top-level keys that name a loaded robot: its URDF, locked joints, package folders."""
+    if data.get("lock"):
+        Reader(source).fail(
+            "lock", "a loaded Robot is used as it was loaded; lock its joints with "
+            "armrl.load_robot(..., lock=[...]) and leave lock out"
+        )  # fmt: skip
+    urdf = robot.source.urdf
+    return {
+        "robot": str(urdf) if urdf is not None and urdf.suffix == ".urdf" else robot.source.text,
+        "lock": list(robot.locked),
+        "package_dirs": [str(d) for d in robot.source.package_dirs],
+    }
 
 
 def write_scenario(scenario: Scenario, path: Path) -> None:

@@ -1,8 +1,9 @@
 """The first step of reading a scenario: the file's tables, complete and checked at the top level.
 
 :func:`parse_file` reads the TOML, resolves ``extends`` (paths relative to the file that names
-them), makes a robot path absolute, applies the overrides and checks the top level (known sections
-and keys, the required ones, the scalar settings); no robot is needed. The result is plain data:
+them; what the extending file states replaces the base's forms of the same value), makes a
+robot path absolute, applies the overrides and checks the top level (known sections and keys,
+the required ones, the scalar settings); no robot is needed. The result is plain data:
 :func:`write_scenario` writes it back as TOML, beside a run's results, and reading that file gives
 the same scenario, so a run can be re-run from its folder alone.
 """
@@ -17,6 +18,7 @@ import numpy as np
 
 from armrl.errors import ScenarioError
 from armrl.robot_source import is_urdf_text
+from armrl.scenario.alternatives import check_forms, merge
 from armrl.scenario.reader import Reader
 
 MODES = ("default", "paper")
@@ -65,17 +67,6 @@ def _absolute_robot(data: dict, folder: Path) -> dict:
     return data
 
 
-def _merge(base: dict, child: dict) -> dict:
-    out = dict(base)
-    for key, value in child.items():
-        out[key] = (
-            _merge(out[key], value)
-            if isinstance(value, dict) and isinstance(out.get(key), dict)
-            else value
-        )
-    return out
-
-
 def _read_toml(path: Path, source: str, key: str = "") -> dict:
     try:
         text = path.read_text(encoding="utf-8")
@@ -93,7 +84,12 @@ def _read_toml(path: Path, source: str, key: str = "") -> dict:
 
 
 def _extend(data: dict, path: Path, seen: tuple) -> dict:
-    """``extends = "other.toml"``: the other file's tables, with this file's keys on top."""
+    """``extends = "other.toml"``: the other file's tables, with this file's keys on top.
+
+    A key of this file replaces the other forms of its value in the base
+    (:func:`armrl.scenario.alternatives.merge`); a base that states two forms of one value is
+    refused with its own name.
+    """
     data = _absolute_robot(data, path.parent)
     if "extends" not in data:
         return data
@@ -104,7 +100,8 @@ def _extend(data: dict, path: Path, seen: tuple) -> dict:
     if full in seen:
         raise ScenarioError(str(path), "extends", f"{base_path} extends itself, in a loop")
     base = _read_toml(full, str(path), "extends")
-    return _merge(_extend(base, full, (*seen, full)), data)
+    check_forms(base, str(full))
+    return merge(_extend(base, full, (*seen, full)), data)
 
 
 def parse_file(path: str | Path, overrides: dict | None = None) -> dict:

@@ -13,6 +13,37 @@ import numpy as np
 from armrl.errors import ScenarioError
 
 
+class Table(dict):
+    """A scenario table that remembers every key a reader asked it about.
+
+    The keys asked (``in``, ``get``, ``pop``, ``[]``, present or not) are the keys the table's
+    readers know: an unknown key's message lists them (:meth:`Reader.leftovers`), so the hint
+    is the readers' own key set. A copy (:meth:`Reader.table` of it) keeps what was asked.
+    """
+
+    def __init__(self, value=(), asked=()):
+        super().__init__(value)
+        self.asked = set(asked) | set(getattr(value, "asked", ()))
+
+    def __contains__(self, key) -> bool:
+        self.asked.add(key)
+        return super().__contains__(key)
+
+    def __getitem__(self, key):
+        self.asked.add(key)
+        return super().__getitem__(key)
+
+    def get(self, key, default=None):
+        """As :meth:`dict.get`, remembering ``key``."""
+        self.asked.add(key)
+        return super().get(key, default)
+
+    def pop(self, key, *default):
+        """As :meth:`dict.pop`, remembering ``key``."""
+        self.asked.add(key)
+        return super().pop(key, *default)
+
+
 class Reader:
     """Typed, checked reads of scenario values; every failure names the source and key."""
 
@@ -24,13 +55,19 @@ class Reader:
         raise ScenarioError(self.source, key, problem)
 
     def table(self, key: str, value) -> dict:
-        """A table (a copy of it, whose keys a reader may pop)."""
+        """A table (a copy of it, whose keys a reader may pop): a :class:`Table`."""
         if not isinstance(value, dict):
             self.fail(key, f"must be a table of keys, got {type(value).__name__} {value!r}")
-        return dict(value)
+        return Table(value)
 
     def leftovers(self, prefix: str, table: dict, known) -> None:
-        """Refuse the first key left in ``table``, naming the ``known`` ones."""
+        """Refuse the first key left in ``table``, naming the ``known`` ones.
+
+        The keys named are ``known`` and every key the readers asked ``table`` about (a
+        :class:`Table`'s), so that keys read before (``kind``, ``blend``, ``*_fraction``) are
+        named too.
+        """
+        known = set(known) | {k for k in getattr(table, "asked", ()) if isinstance(k, str)}
         for key in table:
             where = f"{prefix}.{key}" if prefix else key
             self.fail(where, f"unknown key; known keys here are: {', '.join(sorted(known))}")

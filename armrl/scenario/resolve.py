@@ -80,6 +80,21 @@ class Scenario:
     table: dict = field(default_factory=dict, repr=False, compare=False)
     model: Robot | None = field(default=None, repr=False, compare=False)
 
+    @property
+    def period(self) -> float:
+        """The controller's sampling period [s] as :func:`armrl.simulate` samples it.
+
+        A whole number of plant steps: ``round(1 / (controller_rate dt)) dt``; the samples are at
+        ``t = k period`` for ``k`` in ``range(steps)``.
+        """
+        sim = self.simulation
+        return round(1.0 / (sim.controller_rate * sim.dt)) * sim.dt
+
+    @property
+    def steps(self) -> int:
+        """The number of controller samples of a run: ``duration / period``, rounded down."""
+        return int(np.floor(self.duration / self.period + 1e-9))
+
     def with_overrides(self, **overrides) -> Scenario:
         """A copy with values replaced (``seed``, ``duration``, ``mode``, ``name``, ``engine``).
 

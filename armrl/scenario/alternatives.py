@@ -1,0 +1,108 @@
+"""Values a scenario can state in more than one form, and how ``extends`` merges them.
+
+``amplitude`` or ``amplitude_fraction``, ``R`` or ``R_bandwidth``, hand-set gains or
+``gains = "auto"``: each group of :data:`ALTERNATIVES` is one value, and a file gives at most one
+form of it (the section readers refuse two). A file that extends another replaces what it states:
+a key of the extending file removes the base's other forms of the same value, a ``kind`` other
+than the base's removes the base's keys of that kind, and a value that is itself a table
+(``learning.basis``) is replaced whole. A base file that gives two forms of one value is refused
+with its own name, as the readers refuse the file read.
+"""
+
+from __future__ import annotations
+
+from armrl.errors import ScenarioError
+
+_EFFORT = "_effort_fraction"
+
+#: Per section: groups of forms of one value, each form the keys that state it together. A file
+#: that states a key of one form of a group states none of the group's other forms.
+ALTERNATIVES: dict[str, tuple[tuple[tuple[str, ...], ...], ...]] = {
+    "initial": ((("q_range",), ("q_range_fraction",)),),
+    "reference": (
+        (("amplitude",), ("amplitude_fraction",)),
+        (("offset",), ("offset_fraction",)),
+    ),
+    "disturbance": tuple(((k,), (k + _EFFORT,)) for k in ("amplitude", "offset", "low", "high")),
+    "uncertainty": tuple(((k,), (k + _EFFORT,)) for k in ("viscous_friction", "coulomb_friction")),
+    "cost": (
+        (("R",), ("R_bandwidth",)),
+        (("Q",), ("P",), ("P_per_inertia",)),
+    ),
+    "controller": (
+        (("ks",), ("rise_bandwidth",)),
+        (("gamma1",), ("gamma1_per_inertia",)),
+        (  # designed gains (a stated lambda1 is kept by either), or gains set by hand
+            ("gains", "gain_margin", "model_error", "lambda1_max", "gain_schedule"),
+            ("lambda2", "ks", "gamma1", "rise_bandwidth", "gamma1_per_inertia"),
+        ),
+    ),
+    "learning": ((("warm_start_gain",), ("warm_start_bandwidth",)),),
+}
+
+#: Sections whose ``kind`` decides their other keys: the default kind, and the keys every kind
+#: has (kept when an extending file names another kind).
+KINDS = {"reference": ("sinusoid", ("blend",)), "disturbance": ("none", ())}
+
+#: Keys whose value, a table, an extending file replaces whole rather than key by key.
+WHOLE = {"learning": ("basis",)}
+
+
+def merge(base: dict, child: dict) -> dict:
+    """A scenario's tables: ``base``'s, with what ``child`` states replacing what it states."""
+    out = dict(base)
+    for key, value in child.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merge_section(key, out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def _merge_section(section: str, base: dict, child: dict) -> dict:
+    default, common = KINDS.get(section, (None, ()))
+    if default is not None and child.get("kind", default) != base.get("kind", default):
+        base = {k: v for k, v in base.items() if k in common}
+    dropped = set()
+    for group in ALTERNATIVES.get(section, ()):
+        stated = [form for form in group if any(k in child for k in form)]
+        if stated:
+            dropped.update(k for form in group if form not in stated for k in form)
+    if section == "initial" and child.get("q") == "reference":
+        dropped.add("dq")  # set by the reference
+    out = {k: v for k, v in base.items() if k not in dropped}
+    whole = WHOLE.get(section, ())
+    for key, value in child.items():
+        nested = isinstance(value, dict) and isinstance(out.get(key), dict) and key not in whole
+        out[key] = merge(out[key], value) if nested else value
+    return out
+
+
+def check_forms(data: dict, source: str) -> None:
+    """Refuse two forms of one value in the tables of one file, naming the file.
+
+    Raises:
+        ScenarioError: the file ``source`` states two forms of one value.
+    """
+    for section, groups in ALTERNATIVES.items():
+        table = data.get(section)
+        tables = [(section, table)] if isinstance(table, dict) else []
+        if section == "disturbance" and isinstance(table, dict):
+            parts = table.get("parts")
+            if isinstance(parts, list):
+                tables += [(f"{section}.parts[{k}]", p) for k, p in enumerate(parts)
+                           if isinstance(p, dict)]  # fmt: skip
+        for where, values in tables:
+            for group in groups:
+                given = [next(k for k in form if k in values) for form in group
+                         if any(k in values for k in form)]  # fmt: skip
+                if len(given) > 1:
+                    raise ScenarioError(
+                        source, f"{where}.{given[1]}", f"give {given[0]} or {given[1]}, not both"
+                    )
+    initial = data.get("initial")
+    if isinstance(initial, dict) and initial.get("q") == "reference":
+        if initial.get("dq", "reference") != "reference":
+            raise ScenarioError(
+                source, "initial.dq", 'is set by q = "reference"; remove it (or say "reference")'
+            )

@@ -1,0 +1,104 @@
+"""``extends``: what the extending file states replaces the base's forms of the same value."""
+
+import numpy as np
+import pytest
+from conftest import SCENARIOS
+
+import armrl
+from armrl.errors import ScenarioError
+from armrl.scenario.alternatives import ALTERNATIVES
+from armrl.scenario.files import parse_file
+
+TRACK = SCENARIOS / "track.toml"
+
+
+def _child(tmp_path, body, base=TRACK, name="child.toml"):
+    path = tmp_path / name
+    path.write_text(f'extends = "{base}"\nrobot = "paper_arm"\nduration = 1.0\n{body}')
+    return path
+
+
+def test_amplitude_and_R_replace_the_bases_fractions(tmp_path):
+    path = _child(tmp_path, "[reference]\namplitude = [0.3, 0.2]\n[cost]\nR = 0.01\n")
+    sc = armrl.load_scenario(path)
+    np.testing.assert_array_equal(sc.reference.params["amplitude"], [0.3, 0.2])
+    np.testing.assert_array_equal(sc.R, 0.01 * np.eye(2))
+    table = parse_file(path)
+    assert "amplitude_fraction" not in table["reference"] and "R_bandwidth" not in table["cost"]
+    assert table["reference"]["offset_fraction"] == 0.5  # what the child does not state stays
+
+
+def test_every_other_form_replaces_the_bases(tmp_path):
+    body = """
+[initial]
+q_range = [-0.2, 0.2]
+[disturbance]
+kind = "sinusoid"
+amplitude = 1.0
+[uncertainty]
+viscous_friction = 0.1
+coulomb_friction = 0.2
+[cost]
+Q = 1.0
+R = 0.1
+[controller]
+lambda1 = 5.0
+lambda2 = 1.0
+ks = 20.0
+gamma1_per_inertia = 2.0
+[learning]
+warm_start_gain = 3.0
+basis = "quadratic"
+gamma0 = 1.0
+"""
+    sc = armrl.load_scenario(_child(tmp_path, body))
+    assert sc.initial.q_range == (-0.2, 0.2) and sc.disturbance.kind == "sinusoid"
+    np.testing.assert_array_equal(sc.uncertainty.viscous_friction, [0.1, 0.1])
+    np.testing.assert_array_equal(sc.Q, np.eye(4))
+    assert sc.controller.design is None and np.all(sc.controller.ks == 20.0)
+    assert sc.learning.warm_start_gain == 3.0 and sc.learning.basis.kind == "quadratic"
+
+
+def test_designed_gains_replace_the_bases_and_a_kind_its_keys(tmp_path):
+    hand = _child(tmp_path, "[controller]\nlambda1 = 5.0\nlambda2 = 1.0\nks = 20.0\ngamma1 = 3.0\n"
+                  '[reference]\nkind = "step"\nvalue = [0.1, 0.2]\n', name="hand.toml")  # fmt: skip
+    sc = armrl.load_scenario(hand)
+    assert sc.reference.kind == "step" and sc.reference.blend == 2.0  # blend is every kind's
+    auto = _child(tmp_path, '[controller]\ngains = "auto"\n[initial]\nq = "reference"\n', hand)
+    sc = armrl.load_scenario(auto)
+    assert sc.controller.design is not None and sc.initial.on_reference
+
+
+def test_a_conflict_inside_one_file_names_that_file(tmp_path):
+    base = tmp_path / "base.toml"
+    base.write_text(f'extends = "{TRACK}"\n[reference]\namplitude = 0.1\n'
+                    "amplitude_fraction = 0.2\n")  # fmt: skip
+    with pytest.raises(ScenarioError) as err:
+        armrl.load_scenario(_child(tmp_path, "[cost]\nR = 0.1\n", base))
+    assert str(err.value).startswith(f"{base}: reference.amplitude_fraction: give amplitude or")
+    both = _child(tmp_path, "[cost]\nR = 0.1\nR_bandwidth = 3.0\n", name="both.toml")
+    with pytest.raises(ScenarioError, match=f"^{both}: cost.R: give exactly one of R and"):
+        armrl.load_scenario(both)
+
+
+@pytest.mark.parametrize(
+    "section, group", [(s, g) for s, groups in ALTERNATIVES.items() for g in groups]
+)
+def test_each_declared_pair_is_refused_by_its_reader(section, group):
+    """The forms merged as alternatives are the ones the section readers refuse together."""
+    base = armrl.load_scenario(TRACK, robot="paper_arm", duration=1.0).table
+    values = {"q_range": [-0.1, 0.1], "q_range_fraction": [0.4, 0.6], "gains": "auto",
+              "gain_margin": 4.0, "Q": 1.0, "P": 1.0, "P_per_inertia": 1.0}  # fmt: skip
+    table = {k: dict(v) if isinstance(v, dict) else v for k, v in base.items()}
+    if section == "disturbance":
+        table["disturbance"] = {"kind": "random" if "low" in group[0][0] or "high" in
+                                group[0][0] else "sinusoid", "hold": 0.5}  # fmt: skip
+        table["disturbance"].update({"low": -1.0, "high": 1.0, "amplitude": 1.0})
+    if section == "controller":
+        table["controller"] = {"lambda1": 5.0, "lambda2": 1.0, "ks": 20.0, "gamma1": 2.0}
+    if section == "cost":
+        table["cost"] = {"R": 0.1}
+    for form in group[:2]:
+        table[section][form[0]] = values.get(form[0], 1.0)
+    with pytest.raises(ScenarioError, match="not both|exactly one of|designed by|applies to"):
+        armrl.scenario_from_dict(table)
