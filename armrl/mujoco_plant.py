@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from armrl.errors import ArmrlError
+from armrl.mujoco_inertia import balance_report, compile_error
 from armrl.plant import Plant
 
 #: The friction loss's constraint, made as stiff as MuJoCo allows so that it approximates the dry
@@ -109,6 +110,7 @@ class MujocoPlant(Plant):
         spec = mujoco.MjSpec.from_string(_mujoco_urdf(self.robot.xml, limits))
         spec.compiler.fusestatic = False
         spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+        spec.compiler.balanceinertia = balance = scenario.simulation.balance_inertia
         for name, value in self.robot.locked.items():
             _lock(mujoco, spec, name, value)
         spec.option.timestep = self.h
@@ -129,10 +131,12 @@ class MujocoPlant(Plant):
         try:
             self._spec, self._m = spec, spec.compile()
         except ValueError as exc:
-            raise ArmrlError(f"engine mujoco: MuJoCo cannot compile {self.robot.source.label} "
-                             f"({str(exc).strip().splitlines()[0]})") from exc  # fmt: skip
+            raise compile_error(exc, self.robot.xml, self.robot.source.label) from exc
         self._d = mujoco.MjData(self._m)
         self._index(scenario.n)
+        self.balanced_inertia = (  # what balancing the links' inertias changed (the summary's)
+            balance_report(mujoco, self._m, self.robot, self._qpos, self._dof) if balance else None
+        )
 
     def _index(self, n: int) -> None:
         """Each of the robot's joints in MuJoCo: its id, and where it sits in ``qpos``, ``qvel``."""

@@ -46,8 +46,10 @@ class Sinusoid:
     def read(cls, rd, where: str, table: dict, robot) -> dict:
         """Amplitude and frequency (required), phase and offset (0), each ``(n,)``.
 
-        ``amplitude_fraction`` and ``offset_fraction`` give them as fractions of each joint's
-        range (unbounded joints: ``[-π, π]``).
+        ``amplitude_fraction`` ``f`` gives the share of each joint's range the sinusoid sweeps
+        (``amplitude = ½ f (upper - lower)``: 1 sweeps the whole range), ``offset_fraction``
+        where in the range it is centred (``lower + f (upper - lower)``); unbounded joints:
+        ``[-π, π]``.
         """
         n = robot.nv
         for key in ("amplitude_fraction", "offset_fraction"):

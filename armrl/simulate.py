@@ -145,6 +145,7 @@ def simulate(
         "effort": plant.robot.effort,
         "engine": plant.engine,
         "engine_version": plant.version(),
+        "balanced_inertia": getattr(plant, "balanced_inertia", None),
     }
     summary = summarize(scenario, controller, log, run, wall0)
     step_time = None if times is None else times[:done]

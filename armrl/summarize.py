@@ -168,6 +168,7 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         mode=scenario.mode,
         controller=type(controller).__name__,
         engine=run["engine"],
+        balanced_inertia=run.get("balanced_inertia"),
         duration_s=float(log.steps_done * period),
         requested_duration_s=scenario.duration,
         dt_s=scenario.simulation.dt,

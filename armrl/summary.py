@@ -168,6 +168,7 @@ class Summary:
     mode: str
     controller: str
     engine: str
+    balanced_inertia: dict | None  # links MuJoCo balanced, and the change in M(q) it made
     duration_s: float
     requested_duration_s: float
     dt_s: float

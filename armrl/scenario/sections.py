@@ -28,11 +28,14 @@ def read_simulation(rd: Reader, value) -> SimulationSpec:
             "max_speed": lambda k, v: rd.number(k, v, positive=True),
             "engine": lambda k, v: rd.choice(k, v, tuple(ENGINES)),
             "joint_limits": rd.boolean,
+            "balance_inertia": rd.boolean,
         },
     )
     spec = SimulationSpec(**got)
     if spec.joint_limits and spec.engine != "mujoco":
         rd.fail("simulation.joint_limits", 'needs engine = "mujoco" (the Pinocchio plant has none)')
+    if spec.balance_inertia and spec.engine != "mujoco":
+        rd.fail("simulation.balance_inertia", 'needs engine = "mujoco" (Pinocchio needs none)')
     try:
         check_engine(spec.engine)
     except ArmrlError as exc:

@@ -28,6 +28,8 @@ class SimulationSpec:
             (:mod:`armrl.engines`).
         joint_limits: MuJoCo's plant enforces the URDF's joint limits (off by default, as in
             the Pinocchio plant, which has none).
+        balance_inertia: MuJoCo balances a link whose principal moments break the triangle
+            inequality (its compiler's ``balanceinertia``; :mod:`armrl.mujoco_inertia`).
     """
 
     dt: float = 0.001
@@ -37,6 +39,7 @@ class SimulationSpec:
     max_speed: float = 1e3
     engine: str = "pinocchio"
     joint_limits: bool = False
+    balance_inertia: bool = False
 
 
 @dataclass(frozen=True)
