@@ -61,7 +61,7 @@ def merge(base: dict, child: dict) -> dict:
 
 def _merge_section(section: str, base: dict, child: dict) -> dict:
     default, common = KINDS.get(section, (None, ()))
-    if default is not None and child.get("kind", default) != base.get("kind", default):
+    if default is not None and "kind" in child and child["kind"] != base.get("kind", default):
         base = {k: v for k, v in base.items() if k in common}
     dropped = set()
     for group in ALTERNATIVES.get(section, ()):
