@@ -79,7 +79,8 @@ def test_initial_state_and_reference_are_simulates(scenario, run):
     np.testing.assert_array_equal(result.dq[0], dq0)
     assert np.ptp(q0) > 0  # drawn, not a default
     reference = armrl.scenario_reference(scenario)
-    reference.anchor(0.0, q0, dq0)  # a blended start, as the controller anchors it
+    armrl.reference.anchor_at_start(reference, 0.0, q0, dq0)  # as the controller anchors it
+    assert isinstance(reference, armrl.reference.Blend)  # the blended start is reproduced
     q_ref = np.array([reference(t)[0] for t in result.t])
     np.testing.assert_array_equal(result.q_ref, q_ref)
 
