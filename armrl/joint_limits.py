@@ -5,10 +5,10 @@ Each bounded joint has a guard band of ``margin`` of its range inside each limit
 - :func:`keep_inside` samples the nominal reference over the run; where it would enter a joint's
   band, the reference is held at the band's edge (:class:`WithinLimits`: its position stops
   there, its velocity and acceleration are zero while it does).
-- :class:`LimitBrake` acts in the controller's step: a joint inside its band and moving towards
-  the limit gets a damping torque ``-k_j q̇_j`` that grows from 0 at the band's edge to the full
-  ``k_j`` at the limit, ``k_j`` the loop's proportional gain on that joint (``c M_jj`` scheduled,
-  ``(Ks + I)_jj`` constant).
+- :class:`LimitBrake` acts in the controller's compiled step, before the torque is clipped to the
+  effort limits: a joint inside its band and moving towards the limit gets a damping torque
+  ``-k_j q̇_j`` that grows from 0 at the band's edge to the full ``k_j`` at the limit, ``k_j`` the
+  loop's proportional gain on that joint (``c M_jj`` scheduled, ``(Ks + I)_jj`` constant).
 
 Both are reported in the summary (``joint_limits``), with how far the plant's true state went
 past a limit.
@@ -118,6 +118,11 @@ class LimitBrake:
         self.rows[2] = np.where(bounded, margin * np.where(bounded, upper - lower, 0.0), 1.0)
         self.rows[3] = gain
         self.schedule = 0.0 if schedule is None else float(schedule)
+
+    def attach(self, rows: np.ndarray) -> None:
+        """Keep the rows in ``rows`` ``(5, n)``: the controller's, which its compiled step reads."""
+        rows[:] = self.rows
+        self.rows = rows
 
     @property
     def slowed_steps(self) -> list[int]:

@@ -10,6 +10,7 @@ import numpy as np
 import pinocchio as pin
 
 from armrl.basis.base import EXTERNAL, Basis, Point, check_basis
+from armrl.controllers import safety_kernel as guard_rows
 from armrl.controllers import step_kernel as sk
 from armrl.controllers.actor_critic import ActorCritic
 from armrl.controllers.bellman import BellmanTerms
@@ -172,6 +173,7 @@ class AdpRiseController:
         half = trust_region if trust_region is not None else (np.inf, np.inf)
         sc = np.zeros(sk.SCALARS)
         sc[sk.PERIOD], sc[sk.HALF_E], sc[sk.HALF_S] = period, half[0], half[1]
+        sc[sk.NOMINAL], sc[sk.T_LAST] = period, np.nan
         sc[sk.DEPLOY_TOLERANCE] = np.inf if deploy_tolerance is None else deploy_tolerance
         sc[sk.ACTOR], sc[sk.LEARN] = float(actor), float(learn)
         sc[sk.SCHEDULE] = 0.0 if gain_schedule is None else gain_schedule
@@ -212,20 +214,27 @@ class AdpRiseController:
             self._per_state[sk.W_ACTOR] = self._per_state[sk.W_CRITIC]
             self._per_state[sk.W_ACTOR, 0] = 0.0
         factor_norms(self._Ft, learner.scale, self._per_state[sk.NORM])  # row 0: at each step
-        self._t_last: float | None = None  # [s] the last sample's time
         self.last: StepRecord | None = None
         self._record = StepRecord(self._joint, self._scalars)
         lc = self.learner
+        # the brake's and the watchdog's rows (armrl.controllers.safety_kernel names them)
+        self._guard = np.zeros((guard_rows.GUARD_ROWS, n))
+        self._guard[guard_rows.EFFORT] = np.inf
+        self._guard[guard_rows.Q_GOOD] = np.nan
+        if limit_brake is not None:
+            limit_brake.attach(self._guard[: guard_rows.BRAKE_ROWS])
+            sc[sk.BRAKE_ON], sc[sk.BRAKE_SCHEDULE] = 1.0, limit_brake.schedule
         # every array control_step takes after (t, q, dq, M, C), in its order
         self._buffers = (
             self._joint, self._mats, self._Q, self._probe, self._scalars, rise.coeffs,
-            rise.state, self._g, self._rate, self._pairs, self._phi, self._Ft, self._pa,
-            self._per_state, self._windows, self._turn, lc.weights, lc.gammas, lc.law, lc.stats,
+            rise.state, self._guard, self._g, self._rate, self._pairs, self._phi, self._Ft,
+            self._pa, self._per_state, self._windows, self._turn, lc.weights, lc.gammas, lc.law,
+            lc.stats,
         )  # fmt: skip
         self.limit_brake = limit_brake
         self.watchdog = watchdog
         if watchdog is not None:
-            watchdog.attach(self)
+            watchdog.attach(self, self._joint, self._scalars, self._guard)
 
     @property
     def reference_state(self) -> np.ndarray:
@@ -272,21 +281,18 @@ class AdpRiseController:
     def reset(self) -> None:
         """Restart RISE (its ``s(0)`` and integral) and the clock; the learned weights are kept."""
         self.rise.reset()
-        self._t_last = None
+        self._scalars[sk.T_LAST] = np.nan
 
     def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Torque ``τ`` ``(n,)`` [N m] for the measured ``q``, ``q̇`` at time ``t`` [s].
 
-        RISE and the learning laws advance by the time since the last call (a missed sample,
-        or a late one, counts as such) where it lies within ``(0, 10 T]``; else by the period
-        ``T``.
+        RISE and the learning laws advance by the time since the last sample used (a missed
+        sample, or a late one, counts as such) where it lies within ``(0, 10 T]``; else by the
+        period ``T``. The brake and the watchdog's checks are part of the compiled step; the
+        watchdog acts in Python only on a step where something is wrong.
         """
-        joint, watchdog = self._joint, self.watchdog
-        if watchdog is not None:
-            if not watchdog.measurement_ok(t, q, dq):
-                return watchdog.held()
-        self._advance_clock(t)
-        if self._blend and not self.reference.anchored:
+        joint = self._joint
+        if self._blend and not self.reference.anchored and _finite(q, dq):
             self._anchor(t, q, dq)
         if not self._compiled_reference:
             reference_into(self.reference, t, self._reference_rows)
@@ -295,25 +301,15 @@ class AdpRiseController:
         C = pin.computeCoriolisMatrix(model, data, q, dq)  # noqa: N806
         if self.feedforward is not None:
             joint[sk.FEEDFORWARD] = self.feedforward(*self._reference_views)
-        if self._external:
+        if self._external and _finite(q, dq):
             self._basis_in_python(q, dq, M, C)
-        sk.control_step(t, q, dq, M, C, *self._buffers)
+        code = sk.control_step(t, q, dq, M, C, *self._buffers)
+        if code > guard_rows.SATURATED:  # only with a watchdog: it acts
+            if code == guard_rows.BAD_MEASUREMENT:
+                return self.watchdog.held_torque(t)
+            self.watchdog.act(code, t, q, dq, M)
         self.last = self._record
-        if self.limit_brake is not None:
-            self.limit_brake.apply(q, dq, M, self._tau)
-        if watchdog is not None:
-            watchdog.after_step(t, joint, self._scalars)
         return self._tau.copy()
-
-    def _advance_clock(self, t: float) -> None:
-        """Set the step the laws advance by [s] from the time since the last sample."""
-        dt, period = self.period, self.period
-        if self._t_last is not None:
-            elapsed = t - self._t_last
-            if 0.0 < elapsed <= 10.0 * period and abs(elapsed - period) > 1e-9 * period:
-                dt = elapsed
-        self._scalars[sk.PERIOD] = dt
-        self._t_last = t
 
     def _anchor(self, t: float, q: np.ndarray, dq: np.ndarray) -> None:
         """Start a blended reference at the first measurement (its terms go to the step)."""
@@ -333,3 +329,7 @@ class AdpRiseController:
         p = Point(e, s, q_ref.copy(), dq_ref.copy(), ddq_ref.copy(), q, dq, M, C)
         self._g[:] = self.basis.grad_s(p)
         self._rate[:] = self.basis.rate(p, s - lam_e, -np.linalg.solve(M, C @ s))
+
+
+def _finite(q: np.ndarray, dq: np.ndarray) -> bool:
+    return bool(np.isfinite(q).all() and np.isfinite(dq).all())

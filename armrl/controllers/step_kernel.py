@@ -15,14 +15,26 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from armrl import reference
+from armrl import joint_limits, reference
 from armrl.basis import pairs, paper
 from armrl.basis.base import PAIRS, PAPER
 from armrl.basis.pairs import pair_terms
 from armrl.basis.paper import paper_terms
-from armrl.controllers import learning_kernel, rise
+from armrl.controllers import learning_kernel, rise, safety_kernel
 from armrl.controllers.learning_kernel import FAST, bellman_errors, factor_norms, learn_step
-from armrl.controllers.rise import RHO, RHO_BEFORE, rise_step
+from armrl.controllers.rise import rise_step
+from armrl.controllers.safety_kernel import (
+    BAD_MEASUREMENT,
+    BRAKE_ROWS,
+    EFFORT,
+    SATURATED,
+    SNAPSHOT,
+    SOUND,
+    learning_code,
+    measurement,
+    settle,
+)
+from armrl.joint_limits import brake
 from armrl.reference import blend_into, sinusoid_into
 
 # Rows of the per-joint array ``joint`` ``(JOINT_ROWS, n)``: inputs first, then what a step
@@ -38,7 +50,12 @@ PERIOD, HALF_E, HALF_S, DEPLOY_TOLERANCE, ACTOR, LEARN, SCHEDULE = range(7)
 PROBE_AMPLITUDE, PROBE_UNTIL, BASIS, WEIGHTED = range(7, 11)
 SINUSOID, BLEND_START, BLEND_DURATION = range(11, 14)
 DELTA, CLIPPED, DEPLOYED_AT, STEPS = range(14, 18)
-SCALARS = 18
+# The clock: the last sample's time [s] (NaN: none yet) and the nominal period [s] (``PERIOD``
+# is the step the laws advance by); the watchdog's settings (on, checking the learning, the
+# squared weight limit, when its next copy of the weights is due [s]); the brake's (on, ``c``).
+T_LAST, NOMINAL, WATCH, CHECK_LEARNING, WEIGHT_LIMIT2, NEXT_COPY = range(18, 24)
+BRAKE_ON, BRAKE_SCHEDULE = 24, 25
+SCALARS = 26
 # Rows of the per-state array ``per_state`` ``(5, K)``.
 R_COST, W_CRITIC, W_ACTOR, PB, NORM = 0, 1, 2, 3, 4
 
@@ -129,10 +146,21 @@ def _measured_row(g, rate, M_inv, mats, Q, e, s, Wa, phi, Ft, pa, per_state, ins
 
 @numba.njit(cache=True)
 def control_step(  # noqa: D417  (arguments described in groups)
-    t, q, dq, M, C, joint, mats, Q, probe, scalars, coeffs, state,  # noqa: N803
+    t, q, dq, M, C, joint, mats, Q, probe, scalars, coeffs, state, guard,  # noqa: N803
     g, rate, pairs, phi, Ft, pa, per_state, windows, turn, weights, gammas, gains, stats,  # noqa: N803
 ):  # fmt: skip
     """One controller step at time ``t`` [s]; the torque is left in ``joint[TAU]``.
+
+    The laws advance by the time since the last sample where it lies within ``(0, 10 T]``,
+    else by the period ``T``. The torque is ``ε̂ - u``, the joint-limit brake added, clipped to
+    ``joint[LIMIT]`` with RISE's integral held on the clipped joints. With the watchdog on
+    (``scalars[WATCH]``), a non-finite measurement ends the step before anything changes, and
+    learning gone wrong or a non-finite torque before the torque is settled.
+
+    Returns:
+        a code of :mod:`armrl.controllers.safety_kernel`: ``SOUND`` or ``SATURATED`` (plus
+        ``SNAPSHOT`` where the watchdog's copy of the weights is due) where the torque is to
+        be sent, else what the watchdog must repair.
 
     Args:
         t: time [s].
@@ -146,7 +174,8 @@ def control_step(  # noqa: D417  (arguments described in groups)
         Q: cost weight ``(2n, 2n)``.
         probe: ``(1 + n, m)``: the probe's frequencies [rad/s], then each joint's phases [rad].
         scalars: settings and counters (``PERIOD`` … ``STEPS``).
-        coeffs, state: RISE's gains and state, ``(3, n)`` each.
+        coeffs, state: RISE's gains ``(3, n)`` and state ``(4, n)``.
+        guard: the watchdog's and the brake's rows ``(GUARD_ROWS, n)`` (``safety_kernel``).
         g, rate: ``∂ψ/∂s`` ``(N, n)`` and ``dψ/dt`` ``(N,)`` at the measured state: computed
             here for a compiled basis (``scalars[BASIS]``), given by the caller otherwise.
         pairs: ``(2, N)`` indices into ``x = [e, s]`` of a pair basis.
@@ -159,6 +188,15 @@ def control_step(  # noqa: D417  (arguments described in groups)
             last worst error are counted in ``stats``).
     """
     n = q.size
+    watch = scalars[WATCH] != 0.0
+    if watch and not measurement(q, dq, guard, state):
+        return BAD_MEASUREMENT
+    dt = nominal = scalars[NOMINAL]
+    elapsed = t - scalars[T_LAST]  # NaN before the first sample
+    if 0.0 < elapsed <= 10.0 * nominal and abs(elapsed - nominal) > 1e-9 * nominal:
+        dt = elapsed
+    scalars[PERIOD] = dt
+    scalars[T_LAST] = t
     if scalars[SINUSOID] != 0.0:  # the reference is computed here (else: by the caller)
         ref = joint[Q_REF : DDQ_REF + 1]
         sinusoid_into(t, joint[AMPLITUDE], joint[FREQUENCY], joint[PHASE], joint[OFFSET], ref)
@@ -243,26 +281,37 @@ def control_step(  # noqa: D417  (arguments described in groups)
     for j in range(n):  # with feedforward the estimate of f + d is f̂ + ε̂ (else the row is 0)
         eps_hat[j] += joint[FEEDFORWARD, j]
         tau[j] = eps_hat[j] - u[j]
-    limit = joint[LIMIT]  # infinite without a torque limit
-    saturated = False
-    for j in range(n):
-        if tau[j] > limit[j] or tau[j] < -limit[j]:
-            tau[j] = min(max(tau[j], -limit[j]), limit[j])
-            state[RHO, j] = state[RHO_BEFORE, j]  # the integral holds (anti-windup)
-            saturated = True
-    if saturated:
+    if watch and scalars[CHECK_LEARNING] != 0.0:
+        code = learning_code(weights[0], weights[1], u_actor, guard[EFFORT], scalars[WEIGHT_LIMIT2])
+        if code != SOUND:
+            return code
+    return settle_torque(t, q, dq, M, joint, state, scalars, guard)
+
+
+@numba.njit(cache=True)
+def settle_torque(t, q, dq, M, joint, state, scalars, guard):  # noqa: N803
+    """The brake added to ``joint[TAU]``, then the clip (see :func:`control_step`); its code."""
+    tau = joint[TAU]
+    if scalars[BRAKE_ON] != 0.0:
+        brake(q, dq, M, tau, guard[:BRAKE_ROWS], scalars[BRAKE_SCHEDULE])
+    watch = scalars[WATCH] != 0.0
+    code = settle(tau, joint[LIMIT], state, guard, watch)
+    if code == SATURATED:
         scalars[CLIPPED] += 1.0
+    if watch and code <= SATURATED and t >= scalars[NEXT_COPY]:
+        code += SNAPSHOT
+    return code
 
 
 def _drop_stale_step() -> None:
     """Recompile :func:`control_step` when a compiled function it calls has changed.
 
     Numba's cache checks only the file a function is defined in; ``control_step`` inlines code
-    from five other modules, so after an edit or an upgrade of one of them its cached machine
+    from seven other modules, so after an edit or an upgrade of one of them its cached machine
     code would be stale. Their digest is kept beside the cache; a different one flushes it.
     """
     digest = hashlib.sha256()
-    for module in (learning_kernel, rise, paper, pairs, reference):
+    for module in (learning_kernel, rise, safety_kernel, joint_limits, paper, pairs, reference):
         digest.update(Path(module.__file__).read_bytes())
     cache = control_step._cache
     stamp = Path(cache._cache_path) / "step_kernel.depends"

@@ -1,12 +1,14 @@
 """The controller's watchdog: a finite torque within the effort limits, whatever goes wrong inside.
 
-After every step of :class:`~armrl.controllers.adp_rise.AdpRiseController` (and before it, on the
-measurement) the watchdog checks:
+In every step of :class:`~armrl.controllers.adp_rise.AdpRiseController` the watchdog checks
+(within the step's compiled call, :mod:`armrl.controllers.safety_kernel`; it acts in Python only
+where something is wrong):
 
 - **the measurement**: a non-finite ``q`` or ``q̇`` never enters the controller's state; the last
   torque sent is held, and the next finite sample carries on. A measurement that stays
   non-finite for ``hold`` seconds (a dead sensor) gets the model's gravity torque at the last
-  good configuration instead, for as long as it lasts;
+  good configuration instead, for as long as it lasts: each joint's last finite reading, and
+  for a joint never read finite the reference's position at the first sample;
 - **the learning**: critic and actor weights that are not finite, or whose norm exceeds
   ``weight_limit``, or an actor that asks for more than a joint's effort limit (a policy no
   actuator can follow: the learning has gone wrong), are restored with ``Γ ← Γ(0)``: the first
@@ -18,8 +20,10 @@ measurement) the watchdog checks:
   the rest of the run;
 - **RISE**: a torque that is still not finite restores RISE's state of the sample before and
   holds the last torque;
-- **the effort limits**: the torque is clipped to ``limit`` (the URDF's effort limits, unless
-  the scenario turns the clip off: the paper's cases, whose arm has none).
+- **the effort limits**: the torque, the joint-limit brake included, is clipped to ``limit``
+  (the URDF's effort limits, unless the scenario turns the clip off: the paper's cases, whose arm
+  has none) whatever path produced it, RISE's integral held on the clipped joints; every clip is
+  counted in the controller's ``clipped_steps``.
 
 Each intervention is an event (``time_s``, ``reason``, ``action``); a run with any event ends
 with ``status = "degraded"``.
@@ -27,10 +31,11 @@ with ``status = "degraded"``.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from armrl.controllers import safety_kernel as safety
 from armrl.controllers import step_kernel as sk
+from armrl.reference import Blend, reference_into
 
 #: The default bound on the norm of the critic and actor weights together.
 WEIGHT_LIMIT = 1e8
@@ -62,88 +67,102 @@ class Watchdog:
         self.held_samples = 0
         self.learning_resets = 0
         self.frozen_at: float | None = None  # [s]
-        self.clipped_steps = 0
-        self._last_tau = np.zeros(self.limit.shape)
         self._held_since: float | None = None  # [s] since when the measurement is held
+        self._held_at_step = -1.0  # the controller's step count when the hold began
         self._on_gravity = False  # the held torque is the model's gravity torque
 
-    def attach(self, controller) -> None:
-        """Keep what the checks need of ``controller`` (its buffers, its starting weights)."""
-        lc = controller.learner
-        self._controller = controller
-        self._weights = lc.weights[:2].reshape(-1)  # a view of (Ŵc, Ŵa)
-        self._start = lc.weights[:2].copy()
-        self._copies = [(0.0, self._start.copy()), (0.0, self._start.copy())]  # older, newer
-        self._next_copy = self.snapshot  # [s]
-        self._rise_saved = controller.rise.state.copy()
-        self._q_good = np.zeros(self.limit.shape)  # the last finite measurement's q
+    def attach(self, controller, joint: np.ndarray, scalars: np.ndarray, guard: np.ndarray):
+        """Turn the checks of ``controller``'s compiled step on; keep its starting weights.
 
-    def measurement_ok(self, t: float, q: np.ndarray, dq: np.ndarray) -> bool:
-        """Whether ``(q, q̇)`` is finite; if not, the sample is held (one event for a run).
-
-        Where it is, RISE's state is kept, to restore if the step leaves it non-finite.
+        ``joint``, ``scalars``, ``guard`` are its step's buffers. Its torque limit becomes the
+        lower of its own and ``limit``: one clip, RISE's integral held on the clipped joints and
+        the step counted, whatever path the torque took.
         """
-        if measured(q, dq, self._controller.rise.state, self._rise_saved, self._q_good):
-            self._held_since, self._on_gravity = None, False
-            return True
+        self._controller = controller
+        self._joint, self._scalars, self._guard = joint, scalars, guard
+        self._start = controller.learner.weights[:2].copy()
+        self._copies = [(0.0, self._start.copy()), (0.0, self._start.copy())]  # older, newer
+        np.minimum(joint[sk.LIMIT], self.limit, out=joint[sk.LIMIT])
+        guard[safety.EFFORT] = self.effort
+        scalars[sk.WATCH], scalars[sk.CHECK_LEARNING] = 1.0, 1.0
+        scalars[sk.WEIGHT_LIMIT2] = self.weight_limit**2
+        scalars[sk.NEXT_COPY] = self.snapshot
+
+    @property
+    def clipped_steps(self) -> int:
+        """Steps whose torque was clipped (the controller's count: one clip, every path)."""
+        return self._controller.clipped_steps
+
+    def held_torque(self, t: float) -> np.ndarray:
+        """The torque ``(n,)`` [N m] for a sample whose measurement is not finite.
+
+        The last torque sent, or after ``hold`` seconds the model's gravity torque at
+        :meth:`pose`; one event for each hold.
+        """
         self.held_samples += 1
-        if self._held_since is None:
-            self._held_since = t
+        steps = self._scalars[sk.STEPS]  # it moves only with a step that used its sample
+        last = self._guard[safety.LAST_TAU]
+        if self._held_since is None or steps != self._held_at_step:
+            self._held_since, self._held_at_step, self._on_gravity = t, steps, False
             self._event(t, "the measurement is not finite", "held the last torque")
-            return False
+            return last.copy()
         event = self.events[-1]
         event["samples"] = event.get("samples", 1) + 1
         if t - self._held_since >= self.hold and not self._on_gravity:
             self._on_gravity = True
             event["action"] += (f"; after {self.hold:g} s, the model's gravity torque at the "
                                 "last good configuration")  # fmt: skip
-            gravity = self._controller.robot.gravity(self._q_good)
-            self._last_tau[:] = np.clip(gravity, -self.limit, self.limit)
-        return False
+            limit = self._joint[sk.LIMIT]
+            last[:] = np.clip(self._controller.robot.gravity(self.pose()), -limit, limit)
+        return last.copy()
 
-    def held(self) -> np.ndarray:
-        """The torque to send for a sample the controller could not use ``(n,)`` [N m]."""
-        return self._last_tau.copy()
+    def pose(self) -> np.ndarray:
+        """The configuration of the gravity hold ``(n,)``: each joint's last finite reading.
 
-    def after_step(self, t: float, joint: np.ndarray, scalars: np.ndarray) -> None:
-        """Check the step just taken; fix ``joint[TAU]`` in place (see the module)."""
-        tau, u = joint[sk.TAU], joint[sk.U_ACTOR]
-        code, j = checked(self._weights, u, tau, self.effort, self.limit, self._last_tau,
-                          self.weight_limit**2, self.frozen_at is None)  # fmt: skip
-        if code == CLIPPED:
-            self.clipped_steps += 1
-        elif code != SOUND:
-            self._repair(t, code, j, joint, scalars)
-        if t >= self._next_copy and code in (SOUND, CLIPPED):  # the older copy moves up
+        A joint that has never read finite has been so since the first sample, and so has the
+        hold: it takes the reference's position at that sample (where a run starts the arm).
+        """
+        q = self._guard[safety.Q_GOOD].copy()
+        unread = ~np.isfinite(q)
+        if unread.any():
+            reference = self._controller.reference
+            nominal = reference.nominal if isinstance(reference, Blend) else reference
+            start = np.zeros((3, q.size))
+            reference_into(nominal, self._held_since, start)
+            q[unread] = start[0, unread]
+        return q
+
+    def act(self, code: int, t: float, q: np.ndarray, dq: np.ndarray, M: np.ndarray) -> None:  # noqa: N803
+        """Act on what the step found (a code of ``safety_kernel``); ``joint[TAU]`` in place."""
+        if code >= safety.SNAPSHOT:  # a sound step: the older copy moves up
             older = self._copies[0]
             np.copyto(older[1], self._controller.learner.weights[:2])
             self._copies = [self._copies[1], (float(t), older[1])]
-            self._next_copy = t + self.snapshot
-
-    def _repair(self, t: float, code: int, j: int, joint: np.ndarray, scalars: np.ndarray):
-        """What :meth:`after_step` does when :func:`checked` finds something wrong."""
-        tau, u = joint[sk.TAU], joint[sk.U_ACTOR]
-        if code != TORQUE_NOT_FINITE:
+            self._scalars[sk.NEXT_COPY] = t + self.snapshot
+            return
+        joint, scalars, guard = self._joint, self._scalars, self._guard
+        state = self._controller.rise.state
+        if code != safety.TORQUE_NOT_FINITE:
+            u = joint[sk.U_ACTOR]
+            j = int(np.argmax(np.abs(u) / self.effort))
             reason = {
-                WEIGHTS_NOT_FINITE: "the learned weights are not finite",
-                WEIGHTS_TOO_LARGE: f"the learned weights' norm exceeds {self.weight_limit:g}",
-                ACTOR_PAST_EFFORT: f"the actor asks {abs(u[j]):.4g} N m of joint {j + 1}, past "
-                f"its effort limit {self.effort[j]:.4g} N m",
+                safety.WEIGHTS_NOT_FINITE: "the learned weights are not finite",
+                safety.WEIGHTS_TOO_LARGE: "the learned weights' norm exceeds "
+                f"{self.weight_limit:g}",
+                safety.ACTOR_PAST_EFFORT: f"the actor asks {abs(u[j]):.4g} N m of joint {j + 1}, "
+                f"past its effort limit {self.effort[j]:.4g} N m",
             }[code]
             self._reset_learning(t, scalars, reason)
-            tau[:] = joint[sk.EPS_HAT]  # RISE alone: f̂ + ε̂
+            joint[sk.TAU] = joint[sk.EPS_HAT]  # RISE alone: f̂ + ε̂
             joint[sk.U_ACTOR] = 0.0
             joint[sk.U] = 0.0
             scalars[sk.DELTA] = np.nan
-            code, _ = checked(self._weights, u, tau, self.effort, self.limit, self._last_tau,
-                              np.inf, False)  # fmt: skip
-        if code == TORQUE_NOT_FINITE:
-            np.copyto(self._controller.rise.state, self._rise_saved)
-            tau[:] = self._last_tau
+            code = sk.settle_torque(t, q, dq, M, joint, state, scalars, guard) % safety.SNAPSHOT
+        if code == safety.TORQUE_NOT_FINITE:
+            np.copyto(state, guard[safety.RISE_SAVED :])
+            joint[sk.TAU] = guard[safety.LAST_TAU]
             self._event(t, "the torque is not finite", "RISE restored to the sample before; "
                         "held the last torque")  # fmt: skip
-        elif code == CLIPPED:
-            self.clipped_steps += 1
 
     def _reset_learning(self, t: float, scalars: np.ndarray, reason: str) -> None:
         ctrl = self._controller
@@ -158,6 +177,7 @@ class Watchdog:
         if self.learning_resets >= self.max_resets:
             scalars[sk.LEARN] = 0.0
             scalars[sk.ACTOR] = 0.0
+            scalars[sk.CHECK_LEARNING] = 0.0
             self.frozen_at = t
             action = (f"learning reset {self.learning_resets} times: frozen at the starting "
                       "weights, RISE alone from now on")  # fmt: skip
@@ -196,62 +216,3 @@ class Watchdog:
             "clipped_steps": self.clipped_steps,
             "weight_limit": self.weight_limit,
         }
-
-
-# What checked() finds.
-SOUND, CLIPPED, WEIGHTS_NOT_FINITE, WEIGHTS_TOO_LARGE, ACTOR_PAST_EFFORT, TORQUE_NOT_FINITE = range(
-    6
-)
-
-
-@numba.njit(cache=True)
-def measured(q, dq, rise_state, saved, q_good):
-    """Whether ``q`` and ``q̇`` are finite.
-
-    If so, RISE's state is copied into ``saved`` and ``q`` into ``q_good``.
-    """
-    for v in q:
-        if not np.isfinite(v):
-            return False
-    for v in dq:
-        if not np.isfinite(v):
-            return False
-    saved[:] = rise_state
-    q_good[:] = q
-    return True
-
-
-@numba.njit(cache=True)
-def checked(w, u, tau, effort, limit, last, weight_limit2, learning):
-    """``(code, joint)``: what is wrong with the step, or that it is sound (see the constants).
-
-    With ``learning``, the weights ``w`` (finite, ``|w|² ≤ weight_limit2``) and the actor's
-    input ``u`` (within ``effort``) come first; where they fail, nothing else is done. Then a
-    finite torque is clipped to ``limit`` in place and copied into ``last``.
-    """
-    if learning:
-        norm2 = 0.0
-        for v in w:
-            norm2 += v * v
-        if not norm2 <= weight_limit2:  # NaN fails this test too
-            for v in w:
-                if not np.isfinite(v):
-                    return WEIGHTS_NOT_FINITE, -1
-            return WEIGHTS_TOO_LARGE, -1
-        worst, joint = 1.0, -1
-        for j in range(u.size):
-            ratio = abs(u[j]) / effort[j]
-            if ratio > worst:
-                worst, joint = ratio, j
-        if joint >= 0:
-            return ACTOR_PAST_EFFORT, joint
-    for v in tau:
-        if not np.isfinite(v):
-            return TORQUE_NOT_FINITE, -1
-    code = SOUND
-    for j in range(tau.size):
-        if tau[j] > limit[j] or tau[j] < -limit[j]:
-            tau[j] = min(max(tau[j], -limit[j]), limit[j])
-            code = CLIPPED
-    last[:] = tau
-    return code, -1
