@@ -17,6 +17,7 @@ from armrl.controllers.bellman import BellmanTerms
 from armrl.controllers.learning_kernel import factor_norms
 from armrl.controllers.probe import Probe
 from armrl.controllers.rise import Rise
+from armrl.controllers.safety_kernel import BAD_MEASUREMENT, SATURATED
 from armrl.reference import Blend, Reference, Sinusoid, anchor_at_start, reference_into
 from armrl.robot import Robot
 
@@ -218,7 +219,7 @@ class AdpRiseController:
         self._record = StepRecord(self._joint, self._scalars)
         lc = self.learner
         # the brake's and the watchdog's rows (armrl.controllers.safety_kernel names them)
-        self._guard = np.zeros((guard_rows.GUARD_ROWS, n))
+        self._guard = self._joint[sk.GUARD :]
         self._guard[guard_rows.EFFORT] = np.inf
         self._guard[guard_rows.Q_GOOD] = np.nan
         if limit_brake is not None:
@@ -227,14 +228,14 @@ class AdpRiseController:
         # every array control_step takes after (t, q, dq, M, C), in its order
         self._buffers = (
             self._joint, self._mats, self._Q, self._probe, self._scalars, rise.coeffs,
-            rise.state, self._guard, self._g, self._rate, self._pairs, self._phi, self._Ft,
-            self._pa, self._per_state, self._windows, self._turn, lc.weights, lc.gammas, lc.law,
-            lc.stats,
+            rise.state, self._g, self._rate, self._pairs, self._phi, self._Ft, self._pa,
+            self._per_state, self._windows, self._turn, lc.weights, lc.gammas, lc.law, lc.stats,
         )  # fmt: skip
         self.limit_brake = limit_brake
         self.watchdog = watchdog
+        self._in_python = self._python_work()
         if watchdog is not None:
-            watchdog.attach(self, self._joint, self._scalars, self._guard)
+            watchdog.attach(self, self._joint, self._scalars)
 
     @property
     def reference_state(self) -> np.ndarray:
@@ -291,25 +292,38 @@ class AdpRiseController:
         period ``T``. The brake and the watchdog's checks are part of the compiled step; the
         watchdog acts in Python only on a step where something is wrong.
         """
-        joint = self._joint
-        if self._blend and not self.reference.anchored and _finite(q, dq):
-            self._anchor(t, q, dq)
-        if not self._compiled_reference:
-            reference_into(self.reference, t, self._reference_rows)
         model, data = self._model, self._data
         M = pin.crba(model, data, q)  # noqa: N806
         C = pin.computeCoriolisMatrix(model, data, q, dq)  # noqa: N806
-        if self.feedforward is not None:
-            joint[sk.FEEDFORWARD] = self.feedforward(*self._reference_views)
-        if self._external and _finite(q, dq):
-            self._basis_in_python(q, dq, M, C)
+        if self._in_python:
+            self._before_step(t, q, dq, M, C)
         code = sk.control_step(t, q, dq, M, C, *self._buffers)
-        if code > guard_rows.SATURATED:  # only with a watchdog: it acts
-            if code == guard_rows.BAD_MEASUREMENT:
+        if code > SATURATED:  # only with a watchdog: it acts
+            if code == BAD_MEASUREMENT:
                 return self.watchdog.held_torque(t)
             self.watchdog.act(code, t, q, dq, M)
         self.last = self._record
         return self._tau.copy()
+
+    def _before_step(self, t, q, dq, M, C) -> None:  # noqa: N803
+        """What the step needs from Python: a blend anchored, a reference, ``f̂``, a basis."""
+        finite = _finite(q, dq)
+        if self._blend and not self.reference.anchored and finite:
+            self._anchor(t, q, dq)
+            self._in_python = self._python_work()
+        if not self._compiled_reference:
+            reference_into(self.reference, t, self._reference_rows)
+        if self.feedforward is not None:
+            self._joint[sk.FEEDFORWARD] = self.feedforward(*self._reference_views)
+        if self._external and finite:
+            self._basis_in_python(q, dq, M, C)
+
+    def _python_work(self) -> bool:
+        """Whether a step has work to do in Python before the compiled call."""
+        anchor = self._blend and not self.reference.anchored
+        return (
+            anchor or not self._compiled_reference or self.feedforward is not None or self._external
+        )
 
     def _anchor(self, t: float, q: np.ndarray, dq: np.ndarray) -> None:
         """Start a blended reference at the first measurement (its terms go to the step)."""

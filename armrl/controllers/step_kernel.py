@@ -27,6 +27,7 @@ from armrl.controllers.safety_kernel import (
     BAD_MEASUREMENT,
     BRAKE_ROWS,
     EFFORT,
+    GUARD_ROWS,
     SATURATED,
     SNAPSHOT,
     SOUND,
@@ -42,7 +43,8 @@ from armrl.reference import blend_into, sinusoid_into
 Q_REF, DQ_REF, DDQ_REF, FEEDFORWARD, LIMIT = 0, 1, 2, 3, 4
 E, S, EPS_HAT, U_ACTOR, U, TAU = 5, 6, 7, 8, 9, 10
 AMPLITUDE, FREQUENCY, PHASE, OFFSET, BLEND_Q, BLEND_V = 11, 12, 13, 14, 15, 16  # a sinusoid's
-JOINT_ROWS = 17
+GUARD = 17  # from here, the brake's and the watchdog's rows (``safety_kernel`` names them)
+JOINT_ROWS = GUARD + GUARD_ROWS
 # Rows of ``mats`` ``(2, n, n)``: λ1 and a factor ``Rf`` of ``R⁻¹ = Rf Rfᵀ``.
 LAMBDA1, R_FACTOR = 0, 1
 # Entries of ``scalars``: settings, then what the steps so far did.
@@ -146,7 +148,7 @@ def _measured_row(g, rate, M_inv, mats, Q, e, s, Wa, phi, Ft, pa, per_state, ins
 
 @numba.njit(cache=True)
 def control_step(  # noqa: D417  (arguments described in groups)
-    t, q, dq, M, C, joint, mats, Q, probe, scalars, coeffs, state, guard,  # noqa: N803
+    t, q, dq, M, C, joint, mats, Q, probe, scalars, coeffs, state,  # noqa: N803
     g, rate, pairs, phi, Ft, pa, per_state, windows, turn, weights, gammas, gains, stats,  # noqa: N803
 ):  # fmt: skip
     """One controller step at time ``t`` [s]; the torque is left in ``joint[TAU]``.
@@ -166,7 +168,8 @@ def control_step(  # noqa: D417  (arguments described in groups)
         t: time [s].
         q, dq: measured joint state ``(n,)``.
         M, C: the controller model's mass and Coriolis matrices at ``(q, q̇)``, ``(n, n)``.
-        joint: per-joint rows (``Q_REF`` … ``BLEND_V``), ``(JOINT_ROWS, n)``; the reference
+        joint: per-joint rows (``Q_REF`` … ``BLEND_V``, then the brake's and the watchdog's
+            from ``GUARD``), ``(JOINT_ROWS, n)``; the reference
             rows are computed here for a sinusoid (``scalars[SINUSOID]``, its parameters in
             the rows ``AMPLITUDE`` …, a blend in ``BLEND_Q``, ``BLEND_V``) and filled by the
             caller otherwise, as is ``FEEDFORWARD`` where used.
@@ -175,7 +178,6 @@ def control_step(  # noqa: D417  (arguments described in groups)
         probe: ``(1 + n, m)``: the probe's frequencies [rad/s], then each joint's phases [rad].
         scalars: settings and counters (``PERIOD`` … ``STEPS``).
         coeffs, state: RISE's gains ``(3, n)`` and state ``(4, n)``.
-        guard: the watchdog's and the brake's rows ``(GUARD_ROWS, n)`` (``safety_kernel``).
         g, rate: ``∂ψ/∂s`` ``(N, n)`` and ``dψ/dt`` ``(N,)`` at the measured state: computed
             here for a compiled basis (``scalars[BASIS]``), given by the caller otherwise.
         pairs: ``(2, N)`` indices into ``x = [e, s]`` of a pair basis.
@@ -189,6 +191,7 @@ def control_step(  # noqa: D417  (arguments described in groups)
     """
     n = q.size
     watch = scalars[WATCH] != 0.0
+    guard = joint[GUARD:]
     if watch and not measurement(q, dq, guard, state):
         return BAD_MEASUREMENT
     dt = nominal = scalars[NOMINAL]
@@ -285,13 +288,13 @@ def control_step(  # noqa: D417  (arguments described in groups)
         code = learning_code(weights[0], weights[1], u_actor, guard[EFFORT], scalars[WEIGHT_LIMIT2])
         if code != SOUND:
             return code
-    return settle_torque(t, q, dq, M, joint, state, scalars, guard)
+    return settle_torque(t, q, dq, M, joint, state, scalars)
 
 
 @numba.njit(cache=True)
-def settle_torque(t, q, dq, M, joint, state, scalars, guard):  # noqa: N803
+def settle_torque(t, q, dq, M, joint, state, scalars):  # noqa: N803
     """The brake added to ``joint[TAU]``, then the clip (see :func:`control_step`); its code."""
-    tau = joint[TAU]
+    tau, guard = joint[TAU], joint[GUARD:]
     if scalars[BRAKE_ON] != 0.0:
         brake(q, dq, M, tau, guard[:BRAKE_ROWS], scalars[BRAKE_SCHEDULE])
     watch = scalars[WATCH] != 0.0

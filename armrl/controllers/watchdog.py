@@ -71,15 +71,16 @@ class Watchdog:
         self._held_at_step = -1.0  # the controller's step count when the hold began
         self._on_gravity = False  # the held torque is the model's gravity torque
 
-    def attach(self, controller, joint: np.ndarray, scalars: np.ndarray, guard: np.ndarray):
+    def attach(self, controller, joint: np.ndarray, scalars: np.ndarray) -> None:
         """Turn the checks of ``controller``'s compiled step on; keep its starting weights.
 
-        ``joint``, ``scalars``, ``guard`` are its step's buffers. Its torque limit becomes the
+        ``joint`` and ``scalars`` are its step's buffers. Its torque limit becomes the
         lower of its own and ``limit``: one clip, RISE's integral held on the clipped joints and
         the step counted, whatever path the torque took.
         """
         self._controller = controller
-        self._joint, self._scalars, self._guard = joint, scalars, guard
+        self._joint, self._scalars, self._guard = joint, scalars, joint[sk.GUARD :]
+        guard = self._guard
         self._start = controller.learner.weights[:2].copy()
         self._copies = [(0.0, self._start.copy()), (0.0, self._start.copy())]  # older, newer
         np.minimum(joint[sk.LIMIT], self.limit, out=joint[sk.LIMIT])
@@ -157,7 +158,7 @@ class Watchdog:
             joint[sk.U_ACTOR] = 0.0
             joint[sk.U] = 0.0
             scalars[sk.DELTA] = np.nan
-            code = sk.settle_torque(t, q, dq, M, joint, state, scalars, guard) % safety.SNAPSHOT
+            code = sk.settle_torque(t, q, dq, M, joint, state, scalars) % safety.SNAPSHOT
         if code == safety.TORQUE_NOT_FINITE:
             np.copyto(state, guard[safety.RISE_SAVED :])
             joint[sk.TAU] = guard[safety.LAST_TAU]
