@@ -27,18 +27,19 @@ def test_rise_estimate_follows_25_26():
         rho = rho + dt * (k1 * PAPER.lambda2 * s + PAPER.gamma1 * np.sign(s))
 
 
-def test_with_scheduled_gains_the_start_is_a_constant_offset():
+def test_with_scheduled_gains_the_start_leaves_no_term_that_moves_with_q():
     # Two estimators fed the same s and mass matrix after their first samples, which differ:
-    # their estimates must differ by a constant (the integral removes it once), not by a term
-    # (Ks + I)(q) s(0) that moves with the configuration.
+    # once the start's offset has faded their estimates differ by a constant (the integral
+    # removes it), not by a term (Ks + I)(q) s(0) that moves with the configuration.
     dt, c = 1e-3, 50.0  # [s], [1/s]
     a, b = Rise(PAPER), Rise(PAPER)
     M0 = np.array([[2.0, 0.3], [0.3, 1.0]])  # noqa: N806
     a.estimate(np.array([3.0, -2.0]), dt, c * M0)
     b.estimate(np.array([-1.0, 0.5]), dt, c * M0)
     gaps = []
-    for k in range(200):
-        M = M0 * (1.0 + 0.5 * np.sin(0.05 * k))  # noqa: N806
-        s = np.array([0.01 * np.cos(0.1 * k), 0.02 * np.sin(0.07 * k)])
+    for k in range(12000):  # 12 s: 24 time constants of the fading
+        M = M0 * (1.0 + 0.5 * np.sin(0.005 * k))  # noqa: N806
+        s = np.array([0.01 * np.cos(0.01 * k), 0.02 * np.sin(0.007 * k)])
         gaps.append(a.estimate(s, dt, c * M) - b.estimate(s, dt, c * M))
-    np.testing.assert_allclose(gaps, np.broadcast_to(gaps[0], (200, 2)), rtol=0, atol=1e-9)
+    late = np.array(gaps[-2000:])  # over the last 2 s, M swings by ±50 %
+    assert np.ptp(late, axis=0).max() <= 1e-6

@@ -5,10 +5,12 @@ It estimates ``f + d`` of the sliding dynamics ``M ṡ = -C s - τ + f + d`` fro
 
 With a gain scheduled with the configuration, ``Ks + I = c M(q)``, the printed form would keep a
 term ``c M(q) s(0)`` that moves with ``q`` for the whole run (a start off the reference, or a
-reset while the arm moves, would leave a lasting bias the sign term chases). There the estimate
-follows (25)'s derivative instead, ``dε̂/dt = (Ks + I)(q) (ṡ + Λ2 s) + Γ1 sgn(s)`` from
-``ε̂(0) = 0``, kept as ``ε̂ = (Ks + I)(q) s + ρ``: the start enters ``ρ(0) = -(Ks + I)(q0) s(0)``,
-a constant the integral removes once. For constant gains the two forms are the same estimate.
+reset while the arm moves, would leave a lasting bias the sign term chases). There the offset
+``s(0)`` fades, ``σ̇ = -σ / FADE`` from ``σ(0) = s(0)``, with ``ε̂ = c M(q)(s - σ) + ρ``; what it
+leaves moves into ``ρ`` (``ρ`` takes ``-c M(q) Δσ`` as ``σ`` changes by ``Δσ``), so ``ε̂`` stays
+continuous and, once it has faded, nothing in the estimate depends on where the run started.
+Its start is (25)'s as printed, whose transient (``ε̂(0) = 0``) it keeps. Constant gains keep
+(25) as printed: there the term is a constant.
 """
 
 from __future__ import annotations
@@ -18,10 +20,12 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-# Rows of RISE's arrays: ``coeffs`` ``(3, n)`` and ``state`` ``(4, n)``.
+# Rows of RISE's arrays: ``coeffs`` ``(3, n)`` and ``state`` ``(3, n)``.
 K1_DIAG, LAMBDA2, GAMMA1 = 0, 1, 2
-S0, RHO, RHO_BEFORE, K1_S = 0, 1, 2, 3
-STATE_ROWS = 4
+S0, RHO, RHO_BEFORE = 0, 1, 2
+STATE_ROWS = 3
+#: [s] the time constant over which the start's offset fades with scheduled gains.
+FADE = 0.5
 
 
 @dataclass(frozen=True)
@@ -64,9 +68,9 @@ class Rise:
     """The RISE estimator, integrated at the controller's rate (explicit Euler on ``ρ``).
 
     Its state lives in two arrays the compiled controller step shares: ``coeffs`` ``(3, n)``
-    (``Ks + 1``, ``Λ2``, ``Γ1``) and ``state`` ``(4, n)`` (``s(0)``, NaN until the first
-    measurement, with scheduled gains ``s`` of the last step; ``ρ``; ``ρ`` before the last
-    step; with scheduled gains ``(Ks + I) s`` of the last step).
+    (``Ks + 1``, ``Λ2``, ``Γ1``) and ``state`` ``(3, n)`` (``s(0)``, NaN until the first
+    measurement, with scheduled gains the fading offset ``σ``; ``ρ``; ``ρ`` before the last
+    step).
     """
 
     def __init__(self, gains: RiseGains):
@@ -105,12 +109,11 @@ def rise_step(s, coeffs, state, dt, c, M, eps_hat):  # noqa: N803
     """RISE (paper eqs. (25)–(26)): ``ε̂`` into ``eps_hat``, then ``ρ`` advanced by ``dt`` [s].
 
     ``Ks + I`` is the diagonal ``coeffs[K1_DIAG]`` where ``c = 0``, else the scheduled ``c M``
-    (``M`` ``(n, n)``, the mass matrix), with the estimate in its derivative form (see the
-    module): ``ρ`` also takes ``-(K(q_k) - K(q_{k-1})) s_{k-1}``, so that ``ε̂`` changes by
-    ``K(q_k) (s_k - s_{k-1})`` and the integral's terms alone.
+    (``M`` ``(n, n)``, the mass matrix), whose start's offset fades over ``FADE`` [s] (see the
+    module).
     """
     n = s.size
-    s0, rho, before, k1s = state[S0], state[RHO], state[RHO_BEFORE], state[K1_S]
+    s0, rho, before = state[S0], state[RHO], state[RHO_BEFORE]
     k1d, lam2, gamma1 = coeffs[K1_DIAG], coeffs[LAMBDA2], coeffs[GAMMA1]
     if c == 0.0:
         if np.isnan(s0[0]):  # the first measurement: s(0)
@@ -121,28 +124,24 @@ def rise_step(s, coeffs, state, dt, c, M, eps_hat):  # noqa: N803
             eps_hat[j] = k1d[j] * (s[j] - s0[j]) + rho[j]
             rho[j] = rho[j] + (dt * (k1d[j] * lam2[j]) * s[j] + dt * gamma1[j] * np.sign(s[j]))
         return
-    if np.isnan(s0[0]):  # the first measurement: ρ(0) = -c M(q0) s(0), ε̂(0) = 0
-        for j in range(n):
-            acc = 0.0
-            for i in range(n):
-                acc += c * M[j, i] * s[i]
-            k1s[j] = acc
-            rho[j] = -acc
+    if np.isnan(s0[0]):  # the first measurement: s(0)
         s0[:] = s
-    for j in range(n):  # the gain's change since the last step, at the last step's s
+        rho[:] = 0.0
+    fade = dt / FADE
+    for j in range(n):  # the offset fades: what it leaves moves into ρ, so ε̂ is continuous
         acc = 0.0
         for i in range(n):
-            acc += c * M[j, i] * s0[i]
-        rho[j] -= acc - k1s[j]
+            acc += c * M[j, i] * (s0[i] * fade)
+        rho[j] -= acc
+    for i in range(n):
+        s0[i] -= s0[i] * fade
     before[:] = rho
     for j in range(n):
         acc = 0.0
         push = 0.0
         for i in range(n):
             k1 = c * M[j, i]
-            acc += k1 * s[i]
+            acc += k1 * (s[i] - s0[i])
             push += k1 * (lam2[i] * s[i])
         eps_hat[j] = acc + rho[j]
-        k1s[j] = acc
         rho[j] = rho[j] + (dt * push + dt * gamma1[j] * np.sign(s[j]))
-    s0[:] = s

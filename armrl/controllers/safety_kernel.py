@@ -44,7 +44,7 @@ def measurement(q, dq, guard, rise_state):
         if not np.isfinite(dq[j]):
             ok = False
     if ok:
-        for r in range(STATE_ROWS):
+        for r in range(rise_state.shape[0]):
             for j in range(q.size):
                 guard[RISE_SAVED + r, j] = rise_state[r, j]
     return ok

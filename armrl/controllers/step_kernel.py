@@ -177,7 +177,7 @@ def control_step(  # noqa: D417  (arguments described in groups)
         Q: cost weight ``(2n, 2n)``.
         probe: ``(1 + n, m)``: the probe's frequencies [rad/s], then each joint's phases [rad].
         scalars: settings and counters (``PERIOD`` … ``STEPS``).
-        coeffs, state: RISE's gains ``(3, n)`` and state ``(4, n)``.
+        coeffs, state: RISE's gains and state, ``(3, n)`` each.
         g, rate: ``∂ψ/∂s`` ``(N, n)`` and ``dψ/dt`` ``(N,)`` at the measured state: computed
             here for a compiled basis (``scalars[BASIS]``), given by the caller otherwise.
         pairs: ``(2, N)`` indices into ``x = [e, s]`` of a pair basis.
