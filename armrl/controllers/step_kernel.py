@@ -15,14 +15,27 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from armrl import reference
+from armrl import joint_limits, reference
 from armrl.basis import pairs, paper
 from armrl.basis.base import PAIRS, PAPER
 from armrl.basis.pairs import pair_terms
 from armrl.basis.paper import paper_terms
-from armrl.controllers import learning_kernel, rise
+from armrl.controllers import learning_kernel, rise, safety_kernel
 from armrl.controllers.learning_kernel import FAST, bellman_errors, factor_norms, learn_step
-from armrl.controllers.rise import RHO, RHO_BEFORE, rise_step
+from armrl.controllers.rise import rise_step
+from armrl.controllers.safety_kernel import (
+    BAD_MEASUREMENT,
+    BRAKE_ROWS,
+    EFFORT,
+    GUARD_ROWS,
+    SATURATED,
+    SNAPSHOT,
+    SOUND,
+    learning_code,
+    measurement,
+    settle,
+)
+from armrl.joint_limits import brake
 from armrl.reference import blend_into, sinusoid_into
 
 # Rows of the per-joint array ``joint`` ``(JOINT_ROWS, n)``: inputs first, then what a step
@@ -30,7 +43,8 @@ from armrl.reference import blend_into, sinusoid_into
 Q_REF, DQ_REF, DDQ_REF, FEEDFORWARD, LIMIT = 0, 1, 2, 3, 4
 E, S, EPS_HAT, U_ACTOR, U, TAU = 5, 6, 7, 8, 9, 10
 AMPLITUDE, FREQUENCY, PHASE, OFFSET, BLEND_Q, BLEND_V = 11, 12, 13, 14, 15, 16  # a sinusoid's
-JOINT_ROWS = 17
+GUARD = 17  # from here, the brake's and the watchdog's rows (``safety_kernel`` names them)
+JOINT_ROWS = GUARD + GUARD_ROWS
 # Rows of ``mats`` ``(2, n, n)``: λ1 and a factor ``Rf`` of ``R⁻¹ = Rf Rfᵀ``.
 LAMBDA1, R_FACTOR = 0, 1
 # Entries of ``scalars``: settings, then what the steps so far did.
@@ -38,7 +52,12 @@ PERIOD, HALF_E, HALF_S, DEPLOY_TOLERANCE, ACTOR, LEARN, SCHEDULE = range(7)
 PROBE_AMPLITUDE, PROBE_UNTIL, BASIS, WEIGHTED = range(7, 11)
 SINUSOID, BLEND_START, BLEND_DURATION = range(11, 14)
 DELTA, CLIPPED, DEPLOYED_AT, STEPS = range(14, 18)
-SCALARS = 18
+# The clock: the last sample's time [s] (NaN: none yet) and the nominal period [s] (``PERIOD``
+# is the step the laws advance by); the watchdog's settings (on, checking the learning, the
+# squared weight limit, when its next copy of the weights is due [s]); the brake's (on, ``c``).
+T_LAST, NOMINAL, WATCH, CHECK_LEARNING, WEIGHT_LIMIT2, NEXT_COPY = range(18, 24)
+BRAKE_ON, BRAKE_SCHEDULE = 24, 25
+SCALARS = 26
 # Rows of the per-state array ``per_state`` ``(5, K)``.
 R_COST, W_CRITIC, W_ACTOR, PB, NORM = 0, 1, 2, 3, 4
 
@@ -134,11 +153,23 @@ def control_step(  # noqa: D417  (arguments described in groups)
 ):  # fmt: skip
     """One controller step at time ``t`` [s]; the torque is left in ``joint[TAU]``.
 
+    The laws advance by the time since the last sample where it lies within ``(0, 10 T]``,
+    else by the period ``T``. The torque is ``ε̂ - u``, the joint-limit brake added, clipped to
+    ``joint[LIMIT]`` with RISE's integral held on the clipped joints. With the watchdog on
+    (``scalars[WATCH]``), a non-finite measurement ends the step before anything changes, and
+    learning gone wrong or a non-finite torque before the torque is settled.
+
+    Returns:
+        a code of :mod:`armrl.controllers.safety_kernel`: ``SOUND`` or ``SATURATED`` (plus
+        ``SNAPSHOT`` where the watchdog's copy of the weights is due) where the torque is to
+        be sent, else what the watchdog must repair.
+
     Args:
         t: time [s].
         q, dq: measured joint state ``(n,)``.
         M, C: the controller model's mass and Coriolis matrices at ``(q, q̇)``, ``(n, n)``.
-        joint: per-joint rows (``Q_REF`` … ``BLEND_V``), ``(JOINT_ROWS, n)``; the reference
+        joint: per-joint rows (``Q_REF`` … ``BLEND_V``, then the brake's and the watchdog's
+            from ``GUARD``), ``(JOINT_ROWS, n)``; the reference
             rows are computed here for a sinusoid (``scalars[SINUSOID]``, its parameters in
             the rows ``AMPLITUDE`` …, a blend in ``BLEND_Q``, ``BLEND_V``) and filled by the
             caller otherwise, as is ``FEEDFORWARD`` where used.
@@ -159,6 +190,16 @@ def control_step(  # noqa: D417  (arguments described in groups)
             last worst error are counted in ``stats``).
     """
     n = q.size
+    watch = scalars[WATCH] != 0.0
+    guard = joint[GUARD:]
+    if watch and not measurement(q, dq, guard, state):
+        return BAD_MEASUREMENT
+    dt = nominal = scalars[NOMINAL]
+    elapsed = t - scalars[T_LAST]  # NaN before the first sample
+    if 0.0 < elapsed <= 10.0 * nominal and abs(elapsed - nominal) > 1e-9 * nominal:
+        dt = elapsed
+    scalars[PERIOD] = dt
+    scalars[T_LAST] = t
     if scalars[SINUSOID] != 0.0:  # the reference is computed here (else: by the caller)
         ref = joint[Q_REF : DDQ_REF + 1]
         sinusoid_into(t, joint[AMPLITUDE], joint[FREQUENCY], joint[PHASE], joint[OFFSET], ref)
@@ -243,26 +284,37 @@ def control_step(  # noqa: D417  (arguments described in groups)
     for j in range(n):  # with feedforward the estimate of f + d is f̂ + ε̂ (else the row is 0)
         eps_hat[j] += joint[FEEDFORWARD, j]
         tau[j] = eps_hat[j] - u[j]
-    limit = joint[LIMIT]  # infinite without a torque limit
-    saturated = False
-    for j in range(n):
-        if tau[j] > limit[j] or tau[j] < -limit[j]:
-            tau[j] = min(max(tau[j], -limit[j]), limit[j])
-            state[RHO, j] = state[RHO_BEFORE, j]  # the integral holds (anti-windup)
-            saturated = True
-    if saturated:
+    if watch and scalars[CHECK_LEARNING] != 0.0:
+        code = learning_code(weights[0], weights[1], u_actor, guard[EFFORT], scalars[WEIGHT_LIMIT2])
+        if code != SOUND:
+            return code
+    return settle_torque(t, q, dq, M, joint, state, scalars)
+
+
+@numba.njit(cache=True)
+def settle_torque(t, q, dq, M, joint, state, scalars):  # noqa: N803
+    """The brake added to ``joint[TAU]``, then the clip (see :func:`control_step`); its code."""
+    tau, guard = joint[TAU], joint[GUARD:]
+    if scalars[BRAKE_ON] != 0.0:
+        brake(q, dq, M, tau, guard[:BRAKE_ROWS], scalars[BRAKE_SCHEDULE])
+    watch = scalars[WATCH] != 0.0
+    code = settle(tau, joint[LIMIT], state, guard, watch)
+    if code == SATURATED:
         scalars[CLIPPED] += 1.0
+    if watch and code <= SATURATED and t >= scalars[NEXT_COPY]:
+        code += SNAPSHOT
+    return code
 
 
 def _drop_stale_step() -> None:
     """Recompile :func:`control_step` when a compiled function it calls has changed.
 
     Numba's cache checks only the file a function is defined in; ``control_step`` inlines code
-    from five other modules, so after an edit or an upgrade of one of them its cached machine
+    from seven other modules, so after an edit or an upgrade of one of them its cached machine
     code would be stale. Their digest is kept beside the cache; a different one flushes it.
     """
     digest = hashlib.sha256()
-    for module in (learning_kernel, rise, paper, pairs, reference):
+    for module in (learning_kernel, rise, safety_kernel, joint_limits, paper, pairs, reference):
         digest.update(Path(module.__file__).read_bytes())
     cache = control_step._cache
     stamp = Path(cache._cache_path) / "step_kernel.depends"
