@@ -128,8 +128,12 @@ def _joint_panels(result: Result, solid, dashed, clip_to, title: str, limits=Fal
         ax.plot(result.t, dashed[1][:, j], "--", color="k", lw=0.9, label=dashed[0])
         ax.plot(result.t, solid[1][:, j], color=f"C{j % 10}", lw=1, label=solid[0])
         ax.set_ylabel(f"{names[j]} [{effort_units[j]}]", fontsize=8)
-        if limits and effort is not None:
-            limit = float(effort[j])
+        limit = np.inf if effort is None or effort[j] is None else float(effort[j])
+        if limits and not np.isfinite(limit):
+            _clip_to_steady(ax, result, clip_to[:, j])
+            ax.text(0.01, 0.04, "no effort limit stated", transform=ax.transAxes, fontsize=7,
+                    va="bottom", bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})  # fmt: skip
+        elif limits:
             for sign in (1, -1):
                 ax.axhline(sign * limit, color="C3", lw=1, ls="-")
             peak = float(np.nanmax(np.abs(solid[1][:, j]))) if result.t.size else 0.0
@@ -248,13 +252,16 @@ def dashboard(result: Result) -> Figure:
     )
     ax.legend(fontsize=7, loc="upper right")
     ax = axes[1, 1]
-    effort = np.asarray(result.summary.effort_Nm, float)
+    effort = np.array([np.inf if e is None else e for e in result.summary.effort_Nm], float)
+    peak = np.nanmax(np.abs(result.tau), axis=0, initial=0.0)
+    scale = np.where(np.isfinite(effort), effort, np.where(peak > 0, peak, 1.0))
     for j in range(n):
-        ax.plot(t, result.tau[:, j] / effort[j], color=f"C{j % 10}", lw=0.8, label=names[j])
+        label = names[j] if np.isfinite(effort[j]) else f"{names[j]} (no limit: over its peak)"
+        ax.plot(t, result.tau[:, j] / scale[j], color=f"C{j % 10}", lw=0.8, label=label)
     for sign in (1, -1):
         ax.axhline(sign, color="C3", lw=1)
     ax.set(title="torque over each joint's effort limit (limits red)", ylabel=r"$\tau$ / limit")
-    top = 1.1 * max(1.0, float(np.nanmax(np.abs(result.tau) / effort, initial=0.0)))
+    top = 1.1 * max(1.0, float(np.nanmax(np.abs(result.tau) / scale, initial=0.0)))
     ax.set_ylim(-top, top)
     ax.legend(fontsize=7, loc="upper right")
     exact = result.summary.learning.exact_weights

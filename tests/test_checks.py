@@ -169,3 +169,17 @@ def test_version_prints_the_libraries_and_exits_0():
         ("MuJoCo", mujoco.__version__),
     ):
         assert f"{name} {version}" in out, out
+
+
+def test_figures_of_a_robot_with_no_effort_limit_are_drawn():
+    # effort="0" on both joints of example-robot-data's double pendulum: no limit stated
+    scenario = armrl.load_scenario(SCENARIOS / "track.toml", robot="double_pendulum", duration=0.5)
+    result = armrl.simulate(scenario, progress=False)
+    assert not np.isfinite(result.summary.effort_Nm).any()
+    for draw in (plots.torque, plots.dashboard, plots.tracking):
+        fig = draw(result)
+        for ax in fig.axes:
+            assert np.all(np.isfinite(ax.get_ylim()))
+    texts = [t.get_text() for ax in plots.torque(result).axes for t in ax.texts]
+    assert texts.count("no effort limit stated") == 2
+    plt.close("all")
