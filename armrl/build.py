@@ -53,8 +53,8 @@ def initial_state(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
 def scenario_disturbance(scenario: Scenario) -> Disturbance:
     """The disturbance :func:`armrl.simulate` applies to the plant: ``d(t)`` ``(n,)`` [N m or N].
 
-    Drawn, where random, from the run's seed for its ``steps · period`` [s]; the same object
-    every call for the same scenario and seed.
+    Drawn, where random, from the run's seed for its ``steps · period`` [s]: a new object each
+    call, equal to the last for the same scenario and seed.
     """
     duration = scenario.steps * scenario.period
     return make_disturbance(scenario.disturbance, scenario.n, duration, scenario.seed)
@@ -253,15 +253,3 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
 def _scheduled(ctrl) -> bool:
     """Whether the designed RISE gain is scheduled with the configuration."""
     return ctrl.design is not None and ctrl.design.schedule is not None
-
-
-def check_terms(scenario: Scenario, controller: AdpRiseController) -> BellmanTerms:
-    """Bellman terms at the states the learned branch is checked at (not used in learning)."""
-    points = sample_points(
-        scenario,
-        controller.robot,
-        controller.reference,
-        scenario.learning.check_points,
-        rng(scenario.seed, Stream.CHECK),
-    )
-    return point_terms(scenario, controller.robot, controller.basis, points)

@@ -56,12 +56,14 @@ def check_effort(robot, needed: np.ndarray, gravity: tuple, model_error: float, 
     if heavy:
         parts.append(
             "; ".join(heavy) + ": no reference can fit; check the URDF's effort limits and the "
-            "masses the joint carries"
+            "masses the joint carries (the loads are the controller's model's: the URDF's masses "
+            "times uncertainty.mass_scale)"
         )
     if holding:
         parts.append(
             "; ".join(holding) + ": a smaller reference cannot help; check the URDF's effort "
-            "limits and masses, or lower controller.model_error"
+            "limits and masses (the loads are the controller's model's: the URDF's masses times "
+            "uncertainty.mass_scale), or lower controller.model_error"
         )
     if short:
         parts.append(

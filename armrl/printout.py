@@ -26,9 +26,8 @@ def _joint_name(s: Summary, j: int) -> str:
     return s.joint_names[j] if s.joint_names else f"joint {j + 1}"
 
 
-def _common_unit(s: Summary) -> str:
-    units = list(dict.fromkeys((s.joint_units or {}).get("position") or ["rad"]))
-    return " and ".join(units)
+def _position_units(s: Summary) -> list[str]:
+    return list(dict.fromkeys((s.joint_units or {}).get("position") or ["rad"]))
 
 
 def worst_joint(s: Summary) -> str | None:
@@ -87,8 +86,9 @@ def run_lines(s: Summary) -> list[str]:
     parts = []
     if tr.settle_time_s is not None:
         parts.append(f"settle {_g(tr.settle_time_s)} s")
-    if tr.rms_error_rad is not None:
-        parts.append(f"RMS error {_g(tr.rms_error_rad)} {_common_unit(s)} after settling")
+    units = _position_units(s)
+    if tr.rms_error_rad is not None and len(units) == 1:  # one RMS over m and rad means nothing
+        parts.append(f"RMS error {_g(tr.rms_error_rad)} {units[0]} after settling")
     late = worst_joint(s)
     if late:
         parts.append(late)

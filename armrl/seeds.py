@@ -7,7 +7,7 @@ stream per purpose, so changing one purpose's draws never shifts another's, and
 - ``INITIAL_STATE`` (1): random ``q(0)``, ``q̇(0)`` (:func:`armrl.build.initial_state`);
 - ``WEIGHTS`` (2): random initial critic and actor weights (:func:`armrl.build.build_controller`);
 - ``EXTRAPOLATION`` (3): the extrapolation states near the reference (same);
-- ``CHECK`` (4): the states the learned branch is checked at (:func:`armrl.build.check_terms`);
+- ``CHECK`` (4): the states the learned branch is checked at (:func:`armrl.summarize.check_points`);
 - ``SENSOR_NOISE`` (5): Gaussian sensor noise (:class:`armrl.faults.Faults`);
 - ``CLOCK`` (13): the sample-time jitter (:func:`armrl.sensors.sample_times`);
 - ``MISSED_SAMPLES`` (17): which samples the controller misses (:func:`armrl.sensors.missed`);

@@ -131,8 +131,8 @@ class GainCondition:
     holds: bool | None
     zeta1: float | None = None  # the largest of zeta1_per_joint [N m or N]
     zeta2: float | None = None  # the largest of zeta2_per_joint [N m/s or N/s]
-    gamma1: list[float] | None = None  # (n,) [N m/s or N/s]
-    required: list[float] | None = None  # (n,) [N m/s or N/s]
+    gamma1: list[float] | None = None  # (n,) [N m or N]
+    required: list[float] | None = None  # (n,) [N m or N]
     note: str | None = None
     zeta1_per_joint: list[float] | None = None  # (n,) [N m or N]
     zeta2_per_joint: list[float] | None = None  # (n,) [N m/s or N/s]

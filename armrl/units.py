@@ -45,14 +45,3 @@ PRISMATIC = JointUnits("prismatic", "m", "m/s", "m/s^2", "N", "N s/m", "kg", SET
 def joint_units(kind: str) -> JointUnits:
     """The units of a joint of URDF type ``kind`` (``prismatic``, else revolute)."""
     return PRISMATIC if kind == "prismatic" else REVOLUTE
-
-
-def unit_list(units: tuple[JointUnits, ...], quantity: str) -> list[str]:
-    """One unit per joint for ``quantity`` (a :class:`JointUnits` field), e.g. ``["rad", "m"]``."""
-    return [getattr(u, quantity) for u in units]
-
-
-def common_unit(units: tuple[JointUnits, ...], quantity: str) -> str:
-    """The unit shared by every joint, or ``"rad or m"``-style text when they differ."""
-    distinct = list(dict.fromkeys(unit_list(units, quantity)))
-    return " or ".join(distinct)

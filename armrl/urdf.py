@@ -207,7 +207,12 @@ def _limit_problem(joint: ET.Element) -> str | None:
             + ("it" if len(missing) == 1 else "them")
             + ": add "
             + " ".join(f'{key}=".."' for key in missing)
-            + f' to its <limit> (effort in {unit}; effort="0" where it is not known)'
+            + " to its <limit>"
+            + (
+                f' (effort in {unit}; effort="0" where it is not known)'
+                if "effort" in missing
+                else ""
+            )
         )
     if kind != "revolute":
         return None

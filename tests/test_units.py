@@ -7,6 +7,7 @@ from conftest import LIFT_ARM, SCENARIOS
 import armrl
 from armrl.compare import table
 from armrl.controllers import RiseGains, gain_condition
+from armrl.controllers import safety_kernel as safety
 from armrl.controllers import step_kernel as sk
 from armrl.tracking import tracking_metrics
 from armrl.units import SETTLE_BAND_M, SETTLE_BAND_RAD
@@ -121,9 +122,10 @@ def test_compare_table_names_the_worst_joint_in_its_unit():
 def test_watchdog_names_the_joint_and_its_unit(lift_run):
     scenario = lift_run[0]
     ctrl = armrl.build_controller(scenario)
-    joint, scalars = ctrl._joint, ctrl._scalars
+    joint = ctrl._joint
     joint[sk.U_ACTOR] = [0.0, 1e4, 0.0]  # [N] on the lift, past its 60 N
-    ctrl.watchdog.after_step(0.1, joint, scalars)
+    q = np.clip(np.zeros(3), ctrl.robot.lower, ctrl.robot.upper)
+    ctrl.watchdog.act(safety.ACTOR_PAST_EFFORT, 0.1, q, np.zeros(3), ctrl.robot.mass_matrix(q))
     reason = ctrl.watchdog.events[-1]["reason"]
     assert "of joint 'lift'" in reason and "60 N" in reason and "N m" not in reason
 

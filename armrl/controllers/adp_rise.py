@@ -232,9 +232,23 @@ class AdpRiseController:
             self._per_state, self._windows, self._turn, lc.weights, lc.gammas, lc.law, lc.stats,
         )  # fmt: skip
         self.limit_brake = limit_brake
+        self._own_limit = self._joint[sk.LIMIT].copy()
         self.watchdog = watchdog
         self._in_python = self._python_work()
-        if watchdog is not None:
+
+    @property
+    def watchdog(self):
+        """The :class:`~armrl.controllers.watchdog.Watchdog` whose checks the step runs, or None."""
+        return self._watchdog
+
+    @watchdog.setter
+    def watchdog(self, watchdog) -> None:
+        """Attach ``watchdog`` (its checks on in the compiled step), or with None detach it."""
+        self._watchdog = watchdog
+        if watchdog is None:
+            self._scalars[sk.WATCH] = self._scalars[sk.CHECK_LEARNING] = 0.0
+            self._joint[sk.LIMIT] = self._own_limit
+        else:
             watchdog.attach(self, self._joint, self._scalars)
 
     @property

@@ -155,7 +155,7 @@ def resolve(table: dict, source: str, robot: Robot) -> Scenario:
     coarse = coarse_encoders(sensors, robot)
     if coarse:  # every joint named, not just the first
         keys = " and ".join(dict.fromkeys(f"sensors.{key}" for key, _ in coarse))
-        rd.fail(keys, "is too coarse: " + "; ".join(problem for _, problem in coarse))
+        rd.fail(keys, "the encoders are too coarse: " + "; ".join(p for _, p in coarse))
     auto = {  # what gains = "auto" designs from: the controller's model, not the plant
         "model": scaled(robot, uncertainty),
         "disturbance": disturbance,
