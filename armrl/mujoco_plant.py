@@ -1,9 +1,11 @@
-"""A second plant: the same URDF simulated by MuJoCo, to check the controller against.
+"""A second plant: the same robot simulated by MuJoCo, to check the controller against.
 
-MuJoCo compiles the robot's own URDF (its visual and collision geometry left out: contacts are
-off), with the bodies of fixed joints kept as bodies (``fusestatic`` off), the inertias of the
-URDF (not from geometry), the locked joints removed at their values, and the joint limits off
-unless ``simulation.joint_limits`` asks for them. The plant's damping and Coulomb friction (the
+An MJCF robot is MuJoCo's own file (:func:`armrl.mjcf.dynamics_spec`: its options and
+inertias, without geometry or actuators). For a URDF, MuJoCo compiles the robot's own URDF
+(its visual and collision geometry left out: contacts are off), with the bodies of fixed joints
+kept as bodies (``fusestatic`` off), the inertias of the URDF (not from geometry), the locked
+joints removed at their values, and the joint limits off unless ``simulation.joint_limits`` asks
+for them. The plant's damping and Coulomb friction (the
 URDF's plus ``[uncertainty]``'s) become MuJoCo's joint damping and friction loss; MuJoCo takes the
 friction loss as a soft constraint (made as stiff as it allows, :data:`FRICTION_SOLIMP`), the
 Pinocchio plant as a hard one (:func:`armrl.integrators.friction_step`).
@@ -22,6 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from armrl.errors import ArmrlError
+from armrl.mjcf import dynamics_spec
 from armrl.plant import Plant
 
 #: The friction loss's constraint, made as stiff as MuJoCo allows so that it approximates the dry
@@ -38,8 +41,7 @@ def import_mujoco():
         import mujoco
     except ImportError:
         raise ArmrlError(
-            "engine mujoco: MuJoCo is not installed; install it with "
-            "`pip install -e '.[mujoco]'` (or `pip install mujoco`)"
+            "engine mujoco: MuJoCo is not installed; install it with `pip install mujoco`"
         ) from None
     return mujoco
 
@@ -106,11 +108,15 @@ class MujocoPlant(Plant):
         super().__init__(scenario, disturbance)  # the Pinocchio copy scores f + d
         mujoco = self._mujoco = import_mujoco()
         limits = scenario.simulation.joint_limits
-        spec = mujoco.MjSpec.from_string(_mujoco_urdf(self.robot.xml, limits))
-        spec.compiler.fusestatic = False
-        spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
-        for name, value in self.robot.locked.items():
-            _lock(mujoco, spec, name, value)
+        if self.robot.source.format == "mjcf":  # the file itself, as MuJoCo reads it
+            spec = dynamics_spec(mujoco, self.robot.xml, self.robot.source.label,
+                                 self.robot.locked)  # fmt: skip
+        else:
+            spec = mujoco.MjSpec.from_string(_mujoco_urdf(self.robot.xml, limits))
+            spec.compiler.fusestatic = False
+            spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+            for name, value in self.robot.locked.items():
+                _lock(mujoco, spec, name, value)
         spec.option.timestep = self.h
         spec.option.integrator = (
             mujoco.mjtIntegrator.mjINT_RK4
@@ -122,6 +128,7 @@ class MujocoPlant(Plant):
             joint = spec.joint(name)
             joint.damping = [float(self.viscous[k]), 0.0, 0.0]  # linear (no polynomial terms)
             joint.frictionloss = float(self.coulomb[k])
+            joint.armature = float(self.robot.model.armature[k])
             joint.solref_friction = [FRICTION_TIME_CONSTANT_STEPS * self.h, 1.0]
             joint.solimp_friction = list(FRICTION_SOLIMP)
             joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE if limits and np.isfinite(

@@ -14,6 +14,7 @@ import numpy as np
 import pinocchio as pin
 
 from armrl.errors import RobotError
+from armrl.mjcf import check_agreement, pinocchio_model, read_mjcf
 from armrl.robot_source import RobotSource, resolve_robot
 from armrl.urdf import JointInfo, parse_urdf
 
@@ -141,13 +142,14 @@ def joint_ranges(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
 def load_robot(
     path_or_name: str | Path, lock: tuple[str, ...] | list[str] = (), package_dirs=()
 ) -> Robot:
-    """Load a robot from a name, a URDF or xacro file, or URDF text.
+    """Load a robot from a name, a URDF, xacro or MJCF file, or URDF or MJCF text.
 
     Args:
         path_or_name: ``paper_arm`` or an example-robot-data name (``panda``, ``ur5``, ...,
             :data:`armrl.robot_source.EXAMPLE_ROBOTS`), a URDF file, a xacro file followed by
-            its arguments (``"arm.urdf.xacro prefix:=left_"``), or the URDF itself (text that
-            starts with ``<``).
+            its arguments (``"arm.urdf.xacro prefix:=left_"``), an MJCF file (root element
+            ``<mujoco>``; :mod:`armrl.mjcf`), or the URDF or MJCF itself (text that starts with
+            ``<``; an MJCF text's includes and assets are found from the current folder).
         lock: ``fnmatch`` patterns of joints to lock (fixed at 0, or at the limit nearest it),
             e.g. ``["*finger*"]`` for a gripper that should not move.
         package_dirs: folders holding the packages that ``package://`` URIs name (besides the
@@ -157,27 +159,48 @@ def load_robot(
         RobotError: missing or malformed URDF, or a joint armrl does not support.
     """
     source = resolve_robot(path_or_name, package_dirs)
-    xml, joints, locked = parse_urdf(source, tuple(lock))
+    where = f"{source.format.upper()} {source.label}"
+    if source.format == "mjcf":
+        xml, joints, locked, gravity = read_mjcf(source, tuple(lock))
+        full = pinocchio_model(xml, where, gravity)
+    else:
+        xml, joints, locked = parse_urdf(source, tuple(lock))
+        full = None
     try:
-        model = pin.buildModelFromXML(xml)
+        model = pin.buildModelFromXML(xml) if full is None else full
         if locked:  # held at their values, the bodies they carry merged into their parents
-            ids = [model.getJointId(name) for name in locked]
-            q_lock = pin.neutral(model)
-            for jid, value in zip(ids, locked.values(), strict=True):
-                q_lock[model.joints[jid].idx_q] = value
-            model = pin.buildReducedModel(model, ids, q_lock)
+            model = pin.buildReducedModel(model, *lock_configuration(model, locked))
     except (RuntimeError, ValueError) as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise RobotError(f"URDF {source.label}: Pinocchio cannot build it ({first})") from exc
+        raise RobotError(f"{where}: Pinocchio cannot build it ({first})") from exc
     if model.nq != model.nv or model.nv != len(joints):
-        raise RobotError(
-            f"URDF {source.label}: expected one coordinate per joint, got nq={model.nq}"
-        )
+        raise RobotError(f"{where}: expected one coordinate per joint, got nq={model.nq}")
     order = [model.names[i] for i in range(1, model.njoints)]
     by_name = {j.name: j for j in joints}
-    robot = Robot(model, [by_name[name] for name in order], source, xml, locked)
+    if set(order) != set(by_name):
+        raise RobotError(f"{where}: Pinocchio reads the joints {order}, expected {list(by_name)}")
+    joints = [by_name[name] for name in order]
+    if source.format == "mjcf":  # MuJoCo's reading of the armature is the one both engines use
+        model.armature = np.array([j.armature for j in joints])
+    robot = Robot(model, joints, source, xml, locked)
     _check_mass_matrix(robot)
+    if source.format == "mjcf":
+        lo, hi = joint_ranges(robot)
+        check_agreement(robot, np.random.default_rng(0).uniform(lo, hi, size=(8, robot.nq)))
     return robot
+
+
+def lock_configuration(model: pin.Model, locked: dict[str, float]) -> tuple[list[int], np.ndarray]:
+    """The joint ids of ``locked`` in the full ``model`` and the configuration that holds them.
+
+    Each locked joint is at its value (a ball joint at its neutral pose), the others at neutral.
+    """
+    ids = [model.getJointId(name) for name in locked]
+    q_lock = pin.neutral(model)
+    for jid, value in zip(ids, locked.values(), strict=True):
+        if model.joints[jid].nq == 1:
+            q_lock[model.joints[jid].idx_q] = value
+    return ids, q_lock
 
 
 def _check_mass_matrix(robot: Robot, samples: int = 8) -> None:
@@ -194,8 +217,9 @@ def _check_mass_matrix(robot: Robot, samples: int = 8) -> None:
         lam, vec = np.linalg.eigh(robot.mass_matrix(q))
         if lam[0] <= 1e-12 * max(1.0, lam[-1]):
             joint = robot.joint_names[int(np.argmax(np.abs(vec[:, 0])))]
+            where = f"{robot.source.format.upper()} {robot.source.label}"
             raise RobotError(
-                f"URDF {robot.source.label}: joint '{joint}' moves no mass (M(q) is singular at "
+                f"{where}: joint '{joint}' moves no mass (M(q) is singular at "
                 f"q = {np.round(q, 3).tolist()}); give the links it moves a positive mass or "
                 "inertia, or lock it (scenario key lock, or load_robot(..., lock=[...]))"
             )

@@ -2,7 +2,8 @@
 
 A robot is named by a name (``paper_arm``, or an example-robot-data robot), by a URDF file, by a
 xacro file with its arguments (``arm.urdf.xacro prefix:=left_``, compiled by xacrodoc, no ROS
-needed), or given as URDF text in Python. The ``package://NAME/...`` files of its URDF (meshes,
+needed), by an MJCF file (MuJoCo's format, root element ``<mujoco>``), or given as URDF or MJCF
+text in Python. The ``package://NAME/...`` files of its URDF (meshes,
 for playback) are looked for in the folders given (``package_dirs``, as Pinocchio takes them:
 folders holding packages), in the robot's own folders (walking up from its file to the package
 whose ``package.xml`` is ``NAME``), in ``ROS_PACKAGE_PATH`` and in ``AMENT_PREFIX_PATH``'s
@@ -47,27 +48,34 @@ def example_robot_data_share() -> Path | None:
 
 @dataclass(frozen=True)
 class RobotSource:
-    """A robot's URDF and the folders its ``package://`` files resolve in.
+    """A robot's URDF (or MJCF) and the folders its ``package://`` files resolve in.
 
     Attributes:
         urdf: the file it was read from (the ``.xacro`` for a xacro robot); None for text.
-        text: the URDF (compiled, for a xacro robot).
+        text: the URDF (compiled, for a xacro robot), or the MJCF as written.
         package_dirs: folders holding the packages its ``package://`` files name.
+        format: ``"urdf"`` or ``"mjcf"``.
     """
 
     urdf: Path | None
     text: str
     package_dirs: tuple[Path, ...]
+    format: str = "urdf"
 
     @property
     def label(self) -> str:
         """What to call it in messages."""
-        return str(self.urdf) if self.urdf is not None else "<URDF text>"
+        return str(self.urdf) if self.urdf is not None else f"<{self.format.upper()} text>"
 
 
 def is_urdf_text(ref: str) -> bool:
-    """Whether a robot reference is URDF text rather than a name or a path."""
+    """Whether a robot reference is URDF (or MJCF) text rather than a name or a path."""
     return ref.lstrip().startswith("<")
+
+
+def is_mjcf(text: str) -> bool:
+    """Whether robot text is MJCF: its root element, past any prolog, is ``<mujoco>``."""
+    return re.match(r"\s*(<\?.*?\?>\s*|<!--.*?-->\s*)*<mujoco[\s>/]", text, re.DOTALL) is not None
 
 
 def split_ref(ref: str) -> tuple[str, dict[str, str]]:
@@ -138,8 +146,8 @@ def resolve_robot(ref: str | Path, package_dirs=()) -> RobotSource:
     """Find and read the URDF of a name, a URDF or xacro file (with arguments), or URDF text.
 
     Args:
-        ref: ``paper_arm``, a name of :data:`EXAMPLE_ROBOTS`, a ``.urdf`` path, a ``.xacro``
-            path followed by ``name:=value`` arguments, or the URDF itself.
+        ref: ``paper_arm``, a name of :data:`EXAMPLE_ROBOTS`, a ``.urdf`` or MJCF path, a
+            ``.xacro`` path followed by ``name:=value`` arguments, or the URDF or MJCF itself.
         package_dirs: folders holding the packages its ``package://`` URIs name.
 
     Raises:
@@ -149,6 +157,8 @@ def resolve_robot(ref: str | Path, package_dirs=()) -> RobotSource:
     ref = str(ref)
     dirs = [Path(d).resolve() for d in package_dirs] + ros_package_dirs()
     if is_urdf_text(ref):
+        if is_mjcf(ref):
+            return RobotSource(None, ref, (), "mjcf")
         return RobotSource(None, ref, _package_roots(ref, None, dirs))
     if ref == "paper_arm":
         path, dirs = PAPER_ARM, [PAPER_ARM.parent, *dirs]
@@ -167,8 +177,8 @@ def resolve_robot(ref: str | Path, package_dirs=()) -> RobotSource:
         if not path.is_file():
             names = ", ".join(["paper_arm", *EXAMPLE_ROBOTS])
             raise RobotError(
-                f"robot '{ref}': no such URDF file (or .xacro), and not a known robot name "
-                f"({names})"
+                f"robot '{ref}': no such URDF file (or .xacro, or MJCF), and not a known robot "
+                f"name ({names})"
             )
         if path.suffix == ".xacro":
             text = _xacro(path, args, dirs)
@@ -181,4 +191,6 @@ def resolve_robot(ref: str | Path, package_dirs=()) -> RobotSource:
         text = path.read_bytes().decode("utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise RobotError(f"URDF {path}: cannot be read ({exc})") from exc
+    if is_mjcf(text):
+        return RobotSource(path, text, (), "mjcf")
     return RobotSource(path, text, _package_roots(text, path.parent, dirs))

@@ -180,6 +180,7 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         tracking=tracking,
         peak_torque_Nm=_floats(peak),
         effort_Nm=_floats(effort),
+        effort_source=[j.effort_source for j in scenario.model.joints],
         peak_torque_over_effort=None if peak is None else _floats(peak / effort),
         clipped_steps=run["clipped_steps"],
         gain_design=None if design is None else design.to_dict(),

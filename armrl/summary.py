@@ -180,6 +180,7 @@ class Summary:
     tracking: Tracking
     peak_torque_Nm: list[float] | None  # noqa: N815
     effort_Nm: list[float]  # noqa: N815
+    effort_source: list[str]
     peak_torque_over_effort: list[float] | None
     clipped_steps: int
     gain_design: dict | None

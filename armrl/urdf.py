@@ -23,7 +23,7 @@ SUPPORTED_JOINTS = ("revolute", "continuous", "prismatic", "fixed")
 
 @dataclass(frozen=True)
 class JointInfo:
-    """One actuated joint: its URDF name, type and limits (``inf`` where the URDF gives none)."""
+    """One actuated joint: its name, type and limits (``inf`` where the file gives none)."""
 
     name: str
     kind: str
@@ -33,6 +33,8 @@ class JointInfo:
     velocity: float  # [rad/s] or [m/s]
     damping: float  # [N m s/rad] or [N s/m]
     friction: float  # [N m] or [N]
+    armature: float = 0.0  # rotor inertia [kg m²] or [kg]
+    effort_source: str = "URDF <limit effort>"  # where ``effort`` came from
 
 
 def lock_value(joint: ET.Element, where: str) -> float:

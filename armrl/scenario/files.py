@@ -50,7 +50,7 @@ def absolute_robot(robot: str, folder: Path) -> str:
     if (folder / robot).is_file():  # a path, even one with spaces in it
         return str((folder / robot).resolve())
     head, _, args = robot.strip().partition(" ")
-    if "/" not in head and not head.endswith((".urdf", ".xacro")):
+    if "/" not in head and not head.endswith((".urdf", ".xacro", ".xml", ".mjcf")):
         return robot  # a robot's name
     path = str((folder / head).resolve())  # an absolute path stays as it is
     return f"{path} {args.strip()}" if args.strip() else path

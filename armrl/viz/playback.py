@@ -7,6 +7,7 @@ page that ``armrl run`` writes as ``playback.html``.
 
 from __future__ import annotations
 
+import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,7 +21,8 @@ from pinocchio.visualize import MeshcatVisualizer
 from scipy.spatial.transform import Rotation
 
 from armrl.errors import ArmrlError
-from armrl.robot import Robot
+from armrl.mjcf import asset_files
+from armrl.robot import Robot, lock_configuration
 from armrl.viz.recorder import SceneRecorder
 
 FPS = 30  # frames per second of simulated time
@@ -61,6 +63,8 @@ def visual_model(robot: Robot) -> pin.GeometryModel:
     Raises:
         PlaybackUnavailable: a mesh cannot be found or read.
     """
+    if robot.source.format == "mjcf":
+        return _mjcf_visual_model(robot)
     dirs = [str(p) for p in robot.source.package_dirs]
     _check_meshes(robot)
     try:
@@ -72,6 +76,31 @@ def visual_model(robot: Robot) -> pin.GeometryModel:
         raise PlaybackUnavailable(
             f"the visual geometry of {robot.source.label} cannot be loaded ({first})"
         ) from exc
+    return geometry
+
+
+def _mjcf_visual_model(robot: Robot) -> pin.GeometryModel:
+    """The visual geometry of an MJCF robot (its meshes and MuJoCo's primitive shapes).
+
+    The file's asset folders were checked when it was loaded (:func:`armrl.mjcf.expand`).
+    """
+    for tag, name, _, file in asset_files(ET.fromstring(robot.xml), Path.cwd()):
+        if not file.is_file():
+            raise PlaybackUnavailable(f"{tag} {name} of {robot.source.label} not found ({file})")
+    with tempfile.TemporaryDirectory(prefix="armrl-mjcf-") as folder:
+        path = str(Path(folder) / "robot.xml")
+        Path(path).write_text(robot.xml, encoding="utf-8")
+        try:
+            full = pin.buildModelFromMJCF(path)
+            geometry = pin.buildGeomFromMJCF(full, path, pin.GeometryType.VISUAL)
+            if robot.locked:
+                ids, q_lock = lock_configuration(full, robot.locked)
+                _, (geometry,) = pin.buildReducedModel(full, [geometry], ids, q_lock)
+        except (RuntimeError, ValueError, OSError, IndexError) as exc:
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise PlaybackUnavailable(
+                f"the visual geometry of {robot.source.label} cannot be loaded ({first})"
+            ) from exc
     return geometry
 
 

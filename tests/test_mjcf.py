@@ -1,0 +1,187 @@
+"""MJCF robots: read as MuJoCo reads them, the same model in both engines, refused in one line."""
+
+import json
+
+import numpy as np
+import pytest
+from browser import MESH_COUNT_JS, open_page, require_chromium
+from conftest import ROOT, SCENARIOS, run_cli
+
+import armrl
+from armrl.errors import RobotError
+from armrl.scenario.files import parse_file
+
+ARM = ROOT / "robots" / "mjcf_arm" / "arm.xml"
+
+#: A two-link arm to vary per test: ``{joints}``, ``{extra}`` (top-level elements) and
+#: ``{tip}`` (what the second body holds) are filled in.
+TEMPLATE = """<mujoco model="t">
+  <compiler angle="radian"/>
+  <worldbody>
+    <body name="a" pos="0 0 0.1">
+      <inertial pos="0 0 0.1" mass="1" diaginertia="0.01 0.01 0.01"/>
+      {joint_a}
+      <body name="b" pos="0 0 0.2">
+        <inertial pos="0.1 0 0" mass="0.5" diaginertia="0.001 0.002 0.003"/>
+        <joint name="j2" axis="0 1 0" range="-1 1"/>
+        {tip}
+      </body>
+    </body>
+  </worldbody>
+  {extra}
+</mujoco>
+"""
+
+
+def _mjcf(tmp_path, joint_a='<joint name="j1" axis="0 0 1" range="-1 1"/>', tip="", extra=""):
+    path = tmp_path / "robot.xml"
+    path.write_text(TEMPLATE.format(joint_a=joint_a, tip=tip, extra=extra))
+    return path
+
+
+def test_the_shipped_arm_is_read_as_mujoco_reads_it():
+    robot = armrl.load_robot(ARM)
+    assert robot.joint_names == ("yaw", "shoulder", "elbow")
+    # degrees (compiler angle) into radians, the include's default classes, childclass
+    assert np.allclose(robot.upper, np.radians([170, 120, 150]))
+    assert np.allclose(robot.damping, [0.4, 0.4, 0.2])
+    assert np.allclose(robot.model.armature, [0.05, 0.05, 0.02])
+    # effort: motor ctrlrange × gear, forcerange × gear, the joint's actuatorfrcrange
+    assert np.allclose(robot.effort, [20.0, 40.0, 15.0])
+    assert [j.effort_source.split()[0] for j in robot.joints] == ["motor", "actuator",
+                                                                  "actuatorfrcrange"]  # fmt: skip
+
+
+def test_mass_matrix_and_gravity_equal_mujocos_at_100_configurations():
+    import mujoco
+
+    from armrl.mjcf import dynamics_spec
+
+    robot = armrl.load_robot(ARM)
+    model = dynamics_spec(mujoco, robot.xml, "arm").compile()
+    data = mujoco.MjData(model)
+    full = np.zeros((3, 3))
+    rng = np.random.default_rng(7)
+    for q in rng.uniform(robot.lower, robot.upper, size=(100, 3)):
+        data.qpos[:], data.qvel[:] = q, 0.0
+        mujoco.mj_forward(model, data)
+        mujoco.mj_fullM(model, data, full)
+        mass = robot.mass_matrix(q)
+        assert np.abs(mass - full).max() <= 1e-9 * np.abs(full).max()
+        assert np.allclose(robot.gravity(q), data.qfrc_bias, rtol=1e-9, atol=1e-12)
+
+
+def test_friction_loss_damping_and_armature_come_from_the_file(tmp_path):
+    joint = ('<joint name="j1" axis="0 0 1" range="-1 1" damping="0.3" frictionloss="0.7" '
+             'armature="0.2"/>')  # fmt: skip
+    robot = armrl.load_robot(_mjcf(tmp_path, joint_a=joint))
+    assert robot.damping[0] == 0.3 and robot.friction_coulomb[0] == 0.7
+    assert robot.model.armature[0] == 0.2
+    # a joint no actuator drives and with no force range states no limit
+    assert np.all(np.isinf(robot.effort))
+    assert robot.joints[0].effort_source == "none stated"
+
+
+def test_mjcf_text_is_a_robot_too():
+    text = TEMPLATE.format(joint_a='<joint name="j1" axis="0 0 1"/>', tip="", extra="")
+    robot = armrl.load_robot(text)
+    assert robot.source.format == "mjcf" and robot.joint_names == ("j1", "j2")
+    assert robot.joints[0].kind == "continuous" and np.isinf(robot.upper[0])
+
+
+def test_a_locked_joint_is_held_in_both_engines(tmp_path):
+    import mujoco
+
+    from armrl.mjcf import dynamics_spec
+
+    joint = '<joint name="j1" axis="0 0 1" range="0.3 1"/>'  # held at its limit nearest 0
+    robot = armrl.load_robot(_mjcf(tmp_path, joint_a=joint), lock=["j1"])
+    assert robot.joint_names == ("j2",) and robot.locked == {"j1": 0.3}
+    model = dynamics_spec(mujoco, robot.xml, "t", robot.locked).compile()
+    data = mujoco.MjData(model)
+    data.qpos[:] = 0.4
+    mujoco.mj_forward(model, data)
+    assert np.allclose(robot.gravity(np.array([0.4])), data.qfrc_bias, atol=1e-12)
+
+
+def test_an_equality_between_locked_joints_is_accepted(tmp_path):
+    extra = '<equality><joint joint1="j1" joint2="j2"/></equality>'
+    tip = ('<body name="c" pos="0.2 0 0"><inertial pos="0.05 0 0" mass="0.2" '
+           'diaginertia="1e-4 1e-4 1e-4"/><joint name="j3" axis="0 1 0"/></body>')  # fmt: skip
+    with pytest.raises(RobotError, match="couples joints 'j1', 'j2'.*lock them"):
+        armrl.load_robot(_mjcf(tmp_path, tip=tip, extra=extra))
+    robot = armrl.load_robot(_mjcf(tmp_path, tip=tip, extra=extra), lock=["j1", "j2"])
+    assert robot.joint_names == ("j3",)
+
+
+BAD = {
+    "free joint": ('<freejoint name="float"/>', "", "", "'float' is a free joint"),
+    "ball joint": ('<joint name="j1" type="ball"/>', "", "", "ball joint; armrl models one"),
+    "missing include": (None, "", '<include file="nothere.xml"/>', "<include file='nothere.xml'>"),
+    "tendon coupling": (None, "", '<tendon><fixed name="t" stiffness="5"><joint joint="j1" '
+                        'coef="1"/><joint joint="j2" coef="-1"/></fixed></tendon>',
+                        "tendon 't' couples joints 'j1', 'j2'"),
+    "mesh outside": (None, "", '<asset><mesh name="m" file="../../etc/passwd.stl"/></asset>',
+                     "lies outside its folder"),
+    "entity": (None, "", "", "XML entities are not allowed"),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_malformed_or_unsupported_mjcf_is_one_line_and_nothing_written(tmp_path, case):
+    joint, tip, extra, message = BAD[case]
+    path = _mjcf(tmp_path, **({"joint_a": joint} if joint else {}), tip=tip, extra=extra)
+    if case == "entity":
+        text = path.read_text()
+        path.write_text('<!DOCTYPE m [<!ENTITY x "1">]>\n' + text.replace('mass="1"', 'mass="&x;"'))
+    out = tmp_path / "run"
+    proc = run_cli("run", SCENARIOS / "track.toml", "--robot", path, "--duration", "0.1",
+                   "--out", out)  # fmt: skip
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], proc.stderr
+    assert "Traceback" not in proc.stderr and not out.exists()
+
+
+def test_a_body_whose_inertia_comes_from_its_geoms_is_refused(tmp_path):
+    tip = '<body name="c"><joint name="j3"/><geom size="0.1"/></body>'
+    path = _mjcf(tmp_path, tip=tip)
+    with pytest.raises(RobotError, match="body 'c' takes its inertia from its geoms"):
+        armrl.load_robot(path)
+
+
+def test_the_engines_agree_on_the_shipped_arm_with_the_controller_in_the_loop():
+    table = parse_file(SCENARIOS / "track.toml", {"robot": str(ARM), "duration": 10.0})
+    mujoco = {**table, "simulation": {**table["simulation"], "engine": "mujoco"}}
+    a = armrl.simulate(armrl.scenario_from_dict(table), progress=False)
+    b = armrl.simulate(armrl.scenario_from_dict(mujoco), progress=False)
+    assert a.success and b.success
+    assert np.abs(a.q - b.q).max() <= 1e-6  # [rad] over 10 s, at every logged sample
+    assert a.summary.effort_source == b.summary.effort_source
+
+
+@pytest.mark.browser
+def test_playback_of_an_mjcf_run_draws_its_mesh_and_primitives(tmp_path):
+    require_chromium()
+    from playwright.sync_api import sync_playwright
+
+    out = tmp_path / "run"
+    proc = run_cli("run", SCENARIOS / "track.toml", "--robot", ARM, "--duration", "3",
+                   "--out", out, "--no-figures")  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["effort_source"][2] == "actuatorfrcrange"
+    requests = []
+    with sync_playwright() as pw:
+        browser, page = open_page(pw, out / "playback.html", requests)
+        try:
+            # the base's mesh, three capsules and a sphere, for the robot and for its ghost
+            assert page.evaluate(MESH_COUNT_JS) == 10
+            page.wait_for_timeout(300)
+            first = page.screenshot()
+            page.wait_for_timeout(1500)
+            assert page.screenshot() != first
+        finally:
+            browser.close()
+    fetched = [url for url in requests if not url.startswith(("file://", "data:", "blob:"))]
+    assert requests and not fetched, fetched
