@@ -300,6 +300,12 @@ def _check_structure(mujoco, model, names: list[str], locked: dict, where: str) 
                 f"{where}: joint '{names[j]}' is a ball joint; armrl models one coordinate per "
                 f'joint: lock it (scenario key lock = ["{names[j]}"])'
             )
+        if model.jnt_stiffness[j] != 0.0:
+            raise RobotError(
+                f"{where}: joint '{names[j]}' has a spring (stiffness "
+                f"{model.jnt_stiffness[j]:g}); armrl's plants model no joint springs: remove it, "
+                f'or lock the joint (scenario key lock = ["{names[j]}"])'
+            )
     moved_by = _joints_moving_bodies(model)
     free = {j for j in moving}
 

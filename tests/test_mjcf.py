@@ -116,6 +116,7 @@ def test_an_equality_between_locked_joints_is_accepted(tmp_path):
 
 BAD = {
     "free joint": ('<freejoint name="float"/>', "", "", "'float' is a free joint"),
+    "joint spring": ('<joint name="j1" axis="0 0 1" stiffness="3"/>', "", "", "has a spring"),
     "ball joint": ('<joint name="j1" type="ball"/>', "", "", "ball joint; armrl models one"),
     "missing include": (None, "", '<include file="nothere.xml"/>', "<include file='nothere.xml'>"),
     "tendon coupling": (None, "", '<tendon><fixed name="t" stiffness="5"><joint joint="j1" '
@@ -152,6 +153,9 @@ def test_a_body_whose_inertia_comes_from_its_geoms_is_refused(tmp_path):
 
 def test_the_engines_agree_on_the_shipped_arm_with_the_controller_in_the_loop():
     table = parse_file(SCENARIOS / "track.toml", {"robot": str(ARM), "duration": 10.0})
+    # Coulomb friction, which the two plants model differently (README), off; all else as in
+    # track.toml: a random start, a sinusoid and a random disturbance, a model 20 % off
+    table["uncertainty"] = {**table["uncertainty"], "coulomb_friction_effort_fraction": 0.0}
     mujoco = {**table, "simulation": {**table["simulation"], "engine": "mujoco"}}
     a = armrl.simulate(armrl.scenario_from_dict(table), progress=False)
     b = armrl.simulate(armrl.scenario_from_dict(mujoco), progress=False)
