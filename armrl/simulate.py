@@ -16,24 +16,31 @@ from collections.abc import Callable
 
 import numpy as np
 
-from armrl.build import build_controller, initial_state
+from armrl.build import build_controller, initial_state, scenario_disturbance, scenario_reference
 from armrl.controllers.adp_rise import AdpRiseController
 from armrl.controllers.rise import gain_condition
-from armrl.disturbance import make_disturbance
 from armrl.engines import make_plant
 from armrl.errors import ArmrlError
 from armrl.faults import Faults
-from armrl.reference import make_reference, reference_into
+from armrl.memory import check_run
+from armrl.reference import reference_into
 from armrl.results import Result, RunLog
 from armrl.scenario import Scenario
 from armrl.sensors import Sensors, missed, sample_times
 from armrl.summarize import summarize
 
 
-def rise_bounds(scenario: Scenario, disturbance) -> tuple[float | None, float | None]:
-    """``(ζ1, ζ2)`` for the gain condition: the scenario's, or those of its disturbance."""
+def rise_bounds(scenario: Scenario, disturbance) -> tuple:
+    """``(ζ1, ζ2)`` for the gain condition: the scenario's, or those of its disturbance.
+
+    Each a number or one per joint ``(n,)`` (the disturbance's ``joint_bounds`` where it has
+    them), None where unknown.
+    """
     ctrl = scenario.controller
     z1, z2 = disturbance.bounds() if hasattr(disturbance, "bounds") else (None, None)
+    per_joint = disturbance.joint_bounds() if hasattr(disturbance, "joint_bounds") else None
+    if per_joint is not None and per_joint[0] is not None and per_joint[1] is not None:
+        z1, z2 = per_joint
     return (
         ctrl.zeta1 if ctrl.zeta1 is not None else z1,
         ctrl.zeta2 if ctrl.zeta2 is not None else z2,
@@ -91,17 +98,19 @@ def simulate(
     """
     wall0 = time.perf_counter()
     sim = scenario.simulation
-    substeps = round(1.0 / (sim.controller_rate * sim.dt))
-    period = substeps * sim.dt
+    period = scenario.period
     controller = controller if controller is not None else build_controller(scenario)
     check_controller(controller, period)
     n = scenario.n
-    steps = int(np.floor(scenario.duration / period + 1e-9))
-    disturbance = make_disturbance(scenario.disturbance, n, steps * period, scenario.seed)
+    check_run(scenario, effective=effective_cost, time_steps=time_steps)  # before any allocation
+    steps = scenario.steps
+    disturbance = scenario_disturbance(scenario)
     plant = make_plant(scenario, disturbance)
     learner = controller.learner if isinstance(controller, AdpRiseController) else None
     N = 0 if learner is None else controller.basis.size  # noqa: N806
-    log = RunLog(steps, round(sim.controller_rate / sim.log_rate), n, N, period, effective_cost)
+    limits = (plant.robot.lower, plant.robot.upper)
+    log = RunLog(steps, round(sim.controller_rate / sim.log_rate), n, N, period, effective_cost,
+                 limits)  # fmt: skip
     faults = Faults(scenario.faults, plant, scenario.seed, period) if scenario.faults.any else None
     clock = SampleClock(scenario, period, steps)
     show = progress if progress is not None else (sys.stderr.isatty() and scenario.duration > 10)
@@ -126,7 +135,7 @@ def simulate(
     condition = None
     if rise is not None:
         condition = (
-            gain_condition(rise.gains, zeta1, zeta2)
+            gain_condition(rise.gains, zeta1, zeta2, plant.robot.joint_names)
             if zeta1 is not None and zeta2 is not None
             else {"holds": None, "note": "no bounds stated for a custom disturbance"}
         )
@@ -142,11 +151,12 @@ def simulate(
         "faults": faults.report(clipped) if faults is not None else None,
         "sensors": clock.report(done) if scenario.sensors.any else None,
         "watchdog": watchdog.report() if watchdog is not None else None,
-        "joint_limits": _limit_report(controller, plant.robot, log),
+        "joint_limits": _limit_report(controller, log),
         "clipped_steps": clipped,
         "effort": plant.robot.effort,
         "engine": plant.engine,
         "engine_version": plant.version(),
+        "balanced_inertia": getattr(plant, "balanced_inertia", None),
     }
     summary = summarize(scenario, controller, log, run, wall0)
     step_time = None if times is None else times[:done]
@@ -195,7 +205,7 @@ def _loop(
     lam = scenario.controller.lambda1
     # tracking is scored against the reference the controller follows (a blended start is
     # anchored by the controller); a controller without one is scored against the scenario's
-    reference = getattr(controller, "reference", None) or make_reference(scenario.reference)
+    reference = getattr(controller, "reference", None) or scenario_reference(scenario)
     max_speed_sq = sim.max_speed**2
     learning = isinstance(controller, AdpRiseController)
     learner = controller.learner if learning else None
@@ -264,21 +274,15 @@ def _loop(
     return steps, "ok", ""
 
 
-def _limit_report(controller, robot, log) -> dict | None:
+def _limit_report(controller, log) -> dict | None:
     """What the joint-limit safety did, for the summary.
 
     The joints whose reference was held inside the limits, the steps each joint was braked, and
-    how far past a limit the plant's true state went, per joint [rad or m] (at the log's samples).
+    how far past a limit the plant's true state went, per joint [rad or m] (at every controller
+    step, :attr:`RunLog.past_limit`).
     """
     brake = getattr(controller, "limit_brake", None)
-    q = log.arrays()["q"]
-    q = q[np.all(np.isfinite(q), axis=1)]
-    lower, upper = robot.lower, robot.upper
-    past = (
-        np.max(np.maximum(np.maximum(lower - q, q - upper), 0.0), axis=0)
-        if q.size
-        else np.zeros(lower.size)
-    )
+    past = log.past_limit
     return {
         "guarded": brake is not None,
         "margin": None if brake is None else brake.margin,

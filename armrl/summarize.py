@@ -7,16 +7,19 @@ branch, Bellman error, warm start) is filled for armrl's :class:`AdpRiseControll
 from __future__ import annotations
 
 import hashlib
-import importlib.metadata
 import json
 import time
 
 import numpy as np
 
-from armrl.build import check_terms
+from armrl.build import point_terms, sample_points
 from armrl.controllers.actor_critic import assess_branch
 from armrl.controllers.adp_rise import AdpRiseController
+from armrl.ground_truth import ground_truth_P, weights_in_basis
+from armrl.plant_check import plant_check
+from armrl.printout import versions
 from armrl.results import RunLog
+from armrl.seeds import Stream, rng
 from armrl.summary import (
     Expectations,
     FaultReport,
@@ -26,21 +29,8 @@ from armrl.summary import (
     Tracking,
     WeightStart,
 )
-from armrl.tracking import check_expectations, tracking_metrics, worst
+from armrl.tracking import check_expectations, tracking_metrics
 from armrl.writing import json_ready
-
-
-def versions() -> dict:
-    """Versions of armrl and of the libraries that decide a run's numbers."""
-    import numba
-    import pinocchio
-
-    return {
-        "armrl": importlib.metadata.version("armrl"),
-        "pinocchio": pinocchio.__version__,
-        "numpy": np.__version__,
-        "numba": numba.__version__,
-    }
 
 
 def scenario_hash(scenario) -> str:
@@ -59,12 +49,42 @@ def _floats(a) -> list | None:
     return None if a is None else [float(v) for v in np.asarray(a)]
 
 
-def learning_summary(scenario, controller: AdpRiseController) -> Learning:
-    """The learning part of the summary, from a learning controller's final weights."""
+def check_points(scenario, controller: AdpRiseController) -> list:
+    """The states the learned weights are checked at (not used in learning)."""
+    return sample_points(
+        scenario,
+        controller.robot,
+        controller.reference,
+        scenario.learning.check_points,
+        rng(scenario.seed, Stream.CHECK),
+    )
+
+
+def exact_weights(scenario, controller: AdpRiseController, points: list) -> np.ndarray | None:
+    """The exact weights: the scenario's, or, for the ground-truth cost, ``V*`` in the basis.
+
+    Where ``(Q, R)`` is the cost of :func:`armrl.ground_truth.exact_cost` (``V* = eᵀPe +
+    ½ sᵀM̂s`` optimal), any basis whose span holds ``V*`` gets its weights of ``V*``
+    (:func:`armrl.ground_truth.weights_in_basis`), e.g. the inertia basis written as terms.
+    """
+    if scenario.learning.exact_weights is not None:
+        return scenario.learning.exact_weights
+    P = ground_truth_P(scenario.Q, scenario.R, scenario.controller.lambda1)  # noqa: N806
+    return None if P is None else weights_in_basis(controller.basis, points, P)
+
+
+def learning_summary(scenario, controller: AdpRiseController, points: list) -> Learning:
+    """The learning part of the summary, from a learning controller's final weights.
+
+    Args:
+        scenario: the scenario run.
+        controller: its learning controller.
+        points: the check states (:func:`check_points`).
+    """
     learner = controller.learner
     Wc, Wa = learner.Wc, learner.Wa  # noqa: N806
-    exact = scenario.learning.exact_weights
-    terms = check_terms(scenario, controller)
+    exact = exact_weights(scenario, controller, points)
+    terms = point_terms(scenario, controller.robot, controller.basis, points)
     finite = bool(np.all(np.isfinite(Wc)) and np.all(np.isfinite(Wa)))
     branch = assess_branch(terms, Wc, Wa) if finite else "unknown"
     weight_error = other_error = bellman = injecting = best = approximation = None
@@ -122,28 +142,33 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         log: the run's logs, finished.
         run: what the loop knows: ``status``, ``message``, ``period`` [s], ``plant_dt`` [s],
             ``rise_gain_condition`` (a dict or None), ``faults`` (report dict or None),
-            ``clipped_steps``, ``effort`` ``(n,)`` [N m], ``engine`` and ``engine_version``.
+            ``clipped_steps``, ``effort`` ``(n,)`` [N m or N], ``engine`` and ``engine_version``.
         wall0: ``time.perf_counter()`` at the start of the run.
     """
     period = run["period"]
-    learned = (
-        learning_summary(scenario, controller)
-        if isinstance(controller, AdpRiseController)
-        else None
-    )
+    learns = isinstance(controller, AdpRiseController)
+    points = check_points(scenario, controller) if learns else []
+    learned = learning_summary(scenario, controller, points) if learns else None
     probe = scenario.probe
     probe_on = probe.amplitude > 0 and bool(probe.frequencies) and learned is not None
+    robot = scenario.model
+    units, names = robot.units, list(robot.joint_names)
+    band = [u.settle_band for u in units]
     tracking = Tracking(
         **tracking_metrics(
             log.t_fast,
             log.e,
             scenario.duration,
             probe.until if probe_on and probe.until < scenario.duration else None,
-        )
+            np.array(band),
+        ),
+        settle_band=band,
+        units=[u.position for u in units],
     )
     status, message = run["status"], run["message"]
     if status in ("ok", "degraded"):
-        outcome = _outcome(learned, tracking) if learned is not None else _track_text(tracking)
+        track = _track_text(tracking, names)
+        outcome = _outcome(learned, tracking, track) if learned is not None else track
         message = outcome if status == "ok" else f"{message}. {outcome}"
     elif learned is not None:
         Wc, Wa = controller.learner.Wc, controller.learner.Wa  # noqa: N806
@@ -157,6 +182,9 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
     design = scenario.controller.design
     condition, faults = run["rise_gain_condition"], run["faults"]
     checks = check_expectations(scenario.expect, status, tracking)
+    on_plant = None
+    if learned is not None:
+        on_plant = plant_check(scenario, controller, log.arrays(), points, learned.exact_weights)
     return Summary(
         scenario=scenario.name,
         scenario_file=scenario.source,
@@ -164,10 +192,14 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         versions={**versions(), run["engine"]: run["engine_version"]},
         robot=scenario.robot,
         lock=list(scenario.lock),
+        joint_names=names,
+        joint_units={k: [u.as_dict()[k] for u in units] for k in units[0].as_dict()},
+        robot_notes=robot.notes(),
         seed=scenario.seed,
         mode=scenario.mode,
         controller=type(controller).__name__,
         engine=run["engine"],
+        balanced_inertia=run.get("balanced_inertia"),
         duration_s=float(log.steps_done * period),
         requested_duration_s=scenario.duration,
         dt_s=scenario.simulation.dt,
@@ -176,7 +208,10 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         status=status,
         message=message,
         learning=learned,
-        rise_gain_condition=None if condition is None else GainCondition(**condition),
+        plant_check=on_plant,
+        rise_gain_condition=None
+        if condition is None
+        else GainCondition(**condition, units=[u.effort for u in units]),
         tracking=tracking,
         peak_torque_Nm=_floats(peak),
         effort_Nm=_floats(effort),
@@ -197,20 +232,55 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
     )
 
 
-def _track_text(tracking: Tracking) -> str:
-    settle = tracking.settle_time_s
-    if settle is None:
-        return "tracking never settled below 0.05 rad"
+def _track_text(tracking: Tracking, names: list[str]) -> str:
+    """What tracking reached, each joint's error in its own unit (rad, or m for a lift)."""
+    units = tracking.units or ["rad"] * len(names)
+    band = tracking.settle_band or [0.05] * len(names)
+    if tracking.settle_time_s is None:
+        bands = ", ".join(dict.fromkeys(f"{b:g} {u}" for b, u in zip(band, units, strict=True)))
+        return f"tracking never settled inside the settle band ({bands} per joint)"
     late = tracking.max_abs_error_last_half_rad
-    tail = f", max |e| over the last half {worst(late):.3g} rad" if late is not None else ""
-    return f"tracking settled at {settle:.2f} s{tail}"
+    tail = ""
+    if late is not None:  # the joint furthest out of its band
+        j = int(np.argmax(np.asarray(late) / np.asarray(band)))
+        tail = f", max |e| over the last half {late[j]:.3g} {units[j]} (joint '{names[j]}')"
+    return f"tracking settled at {tracking.settle_time_s:.3g} s{tail}"
 
 
-def _outcome(learned: Learning, tracking: Tracking) -> str:
+#: Largest max ``|W − W*|``, relative to ``max(1, max |W*|)``, said to be "at" ``W*``.
+AT_EXACT = 1e-6
+
+
+def reached(learned: Learning) -> str:
+    """What weights on the stabilizing branch reached, no more: at ``W*``, or how near.
+
+    The branch says ``|δ|`` is within 1 % of the running cost at the check states of the
+    controller's model; only a weight error within :data:`AT_EXACT` is "on the solution".
+    """
+    error, exact = learned.max_weight_error, learned.exact_weights
+    bellman = learned.max_abs_bellman_error_at_check_states
+    if learned.approximation:
+        return (
+            "weights on the model's stabilizing branch, as near its HJB solution as the basis "
+            f"allows (max |delta| = {bellman:.3g} at the check states)"
+        )
+    if error is None:
+        return (
+            "weights on the model's stabilizing branch, solving its HJB to within 1 % of the "
+            f"running cost at the check states (max |delta| = {bellman:.3g})"
+        )
+    if error <= AT_EXACT * max(1.0, max(abs(w) for w in exact)):
+        return f"weights on the model's stabilizing HJB solution; max |W - W*| = {error:.2e}"
+    return (
+        "weights on the model's stabilizing branch but not at its solution W* yet: "
+        f"max |W - W*| = {error:.3g} (max |delta| = {bellman:.3g} at the check states)"
+    )
+
+
+def _outcome(learned: Learning, tracking: Tracking, track: str) -> str:
     branch, weight_error = learned.branch, learned.max_weight_error
     other_error = learned.max_weight_error_to_mirrored_solution
     bellman = learned.max_abs_bellman_error_at_check_states
-    track = _track_text(tracking)
     if learned.approximation:  # said with every outcome: the figures are an approximation's
         best = learned.least_squares_bellman_error_at_check_states
         track = (
@@ -219,9 +289,7 @@ def _outcome(learned: Learning, tracking: Tracking) -> str:
             f"ones {bellman:.3g})"
         )
     if branch == "stabilizing":
-        tail = f"; max |W - W*| = {weight_error:.2e}" if weight_error is not None else ""
-        what = "an approximate" if learned.approximation else "the"
-        return f"weights on {what} stabilizing HJB solution{tail}; {track}"
+        return f"{reached(learned)}; {track}"
     if branch == "anti-stabilizing":
         tail = (
             f"; max |W - W'| = {other_error:.2e} to the mirrored solution W' (s-weights negated), "

@@ -32,8 +32,10 @@ def _build(cls, data: dict | None):
 class Tracking:
     """Tracking on the plant's true state (see :func:`armrl.tracking.tracking_metrics`).
 
-    Scalars [s] or [rad]; the windows are one maximum per joint ``(n,)`` [rad], None where the
-    run has no such window.
+    Scalars [s] or [rad]; the windows are one maximum per joint ``(n,)``, each in its joint's
+    unit (``units``: ``"rad"``, or ``"m"`` for a prismatic joint; the ``_rad`` of the key names
+    is the revolute joints'), None where the run has no such window. ``settle_band`` ``(n,)``:
+    each joint's band [rad or m] that ``settle_time_s`` is measured against.
     """
 
     settle_time_s: float | None = None
@@ -42,6 +44,8 @@ class Tracking:
     max_abs_error_after_probe_rad: list[float] | None = None
     max_abs_error_last_half_rad: list[float] | None = None
     max_abs_error_after_5s_rad: list[float] | None = None
+    settle_band: list[float] | None = None
+    units: list[str] | None = None
 
 
 @dataclass(frozen=True)
@@ -92,18 +96,48 @@ class Learning:
 
 
 @dataclass(frozen=True)
-class GainCondition:
-    """RISE's sufficient condition (27), ``γ1j > ζ1 + ζ2 / λ2j``, per joint.
+class PlantCheck:
+    """The learned value function checked on the plant (:mod:`armrl.plant_check`).
 
-    ``holds`` is None (with a ``note``) where the disturbance states no bounds.
+    The summary's other Bellman errors and its weight error use the controller's model; these
+    use the plant: at the check states on the plant's error system (``M``, ``C`` of the plant,
+    the actor's policy), and along the last half of the run with the plant's measured
+    trajectory and the input its error system received (``f + d − τ``). ``cost_to_go_*`` are
+    ``V̂`` at sampled times and the cost measured over the next 1 s plus ``V̂`` there.
+    """
+
+    max_abs_bellman_error_at_check_states: float
+    max_relative_bellman_error_at_check_states: float  # max |δ| / (½ xᵀQx + ½ ûᵀRû)
+    exact_weights_max_abs_bellman_error_at_check_states: float | None = None
+    max_abs_bellman_error_along_run: float | None = None
+    mean_running_cost_along_run: float | None = None
+    mean_state_cost_along_run: float | None = None  # its ½ xᵀQx part
+    cost_to_go_times_s: list[float] | None = None
+    cost_to_go_predicted: list[float] | None = None
+    cost_to_go_measured: list[float] | None = None
+
+
+@dataclass(frozen=True)
+class GainCondition:
+    """RISE's sufficient condition (27), ``γ1j > ζ1j + ζ2j / λ2j``, per joint.
+
+    Each joint's bounds are its own (``zeta1_per_joint``, ``zeta2_per_joint``: the
+    disturbance's for that joint, or the scenario's ``zeta1``, ``zeta2`` for every joint), as
+    in the gain design. ``holds``
+    is None (with a ``note``) where the disturbance states no bounds. ``units``: each joint's
+    effort unit (``"N m"``, or ``"N"`` for a prismatic joint; rates per second).
     """
 
     holds: bool | None
-    zeta1: float | None = None  # [N m]
-    zeta2: float | None = None  # [N m/s]
-    gamma1: list[float] | None = None  # (n,) [N m]
-    required: list[float] | None = None  # (n,) [N m]
+    zeta1: float | None = None  # the largest of zeta1_per_joint [N m or N]
+    zeta2: float | None = None  # the largest of zeta2_per_joint [N m/s or N/s]
+    gamma1: list[float] | None = None  # (n,) [N m/s or N/s]
+    required: list[float] | None = None  # (n,) [N m/s or N/s]
     note: str | None = None
+    zeta1_per_joint: list[float] | None = None  # (n,) [N m or N]
+    zeta2_per_joint: list[float] | None = None  # (n,) [N m/s or N/s]
+    failing: list[str] | None = None  # the joints where it fails, by name
+    units: list[str] | None = None  # (n,) each joint's effort unit
 
 
 @dataclass(frozen=True)
@@ -155,7 +189,9 @@ class Expectations:
 class Summary:
     """One run's summary.
 
-    Units are in the names (``_s``, ``_Nm``, ``_rad``); per-joint lists are ``(n,)``.
+    Units are in the names (``_s``, ``_Nm``, ``_rad``); per-joint lists are ``(n,)``, each
+    entry in its joint's unit: ``joint_units`` gives them (``"m"``, ``"N"`` for a prismatic
+    joint where the names say rad and N m).
     """
 
     scenario: str
@@ -164,10 +200,14 @@ class Summary:
     versions: dict
     robot: str
     lock: list[str]
+    joint_names: list[str] | None
+    joint_units: dict | None  # {"position", "velocity", "effort", "damping"}: (n,) unit names
+    robot_notes: list[str] | None  # what was assumed of the URDF (effort="0": not stated)
     seed: int
     mode: str
     controller: str
     engine: str
+    balanced_inertia: dict | None  # links MuJoCo balanced, and the change in M(q) it made
     duration_s: float
     requested_duration_s: float
     dt_s: float
@@ -176,6 +216,7 @@ class Summary:
     status: str
     message: str
     learning: Learning | None
+    plant_check: PlantCheck | None  # the learned V̂ on the plant (the learning keys: the model)
     rise_gain_condition: GainCondition | None
     tracking: Tracking
     peak_torque_Nm: list[float] | None  # noqa: N815
@@ -221,6 +262,7 @@ class Summary:
         """A summary from the ``summary.json`` layout."""
         values = {k: data.get(k) for k in _fields(cls)}
         values["learning"] = Learning.from_dict(data)
+        values["plant_check"] = _build(PlantCheck, values["plant_check"])
         values["rise_gain_condition"] = _build(GainCondition, values["rise_gain_condition"])
         values["tracking"] = _build(Tracking, values["tracking"] or {})
         values["faults"] = _build(FaultReport, values["faults"])

@@ -40,7 +40,7 @@ from armrl.scenario.specs import (
     SimulationSpec,
     UncertaintySpec,
 )
-from armrl.sensors import DEFAULT_CUTOFF, SensorSpec
+from armrl.sensors import DEFAULT_CUTOFF, SensorSpec, coarse_encoders, widest_cutoff
 
 
 @dataclass(frozen=True)
@@ -79,6 +79,21 @@ class Scenario:
     expect: dict = field(default_factory=dict)
     table: dict = field(default_factory=dict, repr=False, compare=False)
     model: Robot | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def period(self) -> float:
+        """The controller's sampling period [s] as :func:`armrl.simulate` samples it.
+
+        A whole number of plant steps: ``round(1 / (controller_rate dt)) dt``; the samples are at
+        ``t = k period`` for ``k`` in ``range(steps)``.
+        """
+        sim = self.simulation
+        return round(1.0 / (sim.controller_rate * sim.dt)) * sim.dt
+
+    @property
+    def steps(self) -> int:
+        """The number of controller samples of a run: ``duration / period``, rounded down."""
+        return int(np.floor(self.duration / self.period + 1e-9))
 
     def with_overrides(self, **overrides) -> Scenario:
         """A copy with values replaced (``seed``, ``duration``, ``mode``, ``name``, ``engine``).
@@ -137,6 +152,10 @@ def resolve(table: dict, source: str, robot: Robot) -> Scenario:
     uncertainty = read_uncertainty(rd, got.get("uncertainty", {}), robot)
     duration = float(got["duration"])
     sensors = read_sensors(rd, got.get("sensors", {}), simulation.controller_rate)
+    coarse = coarse_encoders(sensors, robot)
+    if coarse:  # every joint named, not just the first
+        keys = " and ".join(dict.fromkeys(f"sensors.{key}" for key, _ in coarse))
+        rd.fail(keys, "is too coarse: " + "; ".join(problem for _, problem in coarse))
     auto = {  # what gains = "auto" designs from: the controller's model, not the plant
         "model": scaled(robot, uncertainty),
         "disturbance": disturbance,
@@ -149,7 +168,8 @@ def resolve(table: dict, source: str, robot: Robot) -> Scenario:
     ctrl = read_controller(rd, got["controller"], robot, reference, auto)
     if sensors.auto_cutoff:
         chosen = ctrl.design.velocity_cutoff if ctrl.design is not None else None
-        sensors = dataclasses.replace(sensors, velocity_cutoff=chosen or DEFAULT_CUTOFF)
+        fallback = min(DEFAULT_CUTOFF, widest_cutoff(simulation.controller_rate))  # [Hz]
+        sensors = dataclasses.replace(sensors, velocity_cutoff=chosen or fallback)
     Q, R, exact = read_cost(rd, got["cost"], robot, ctrl, reference)  # noqa: N806
     learning = read_learning(rd, got["learning"], robot, reference)
     named = isinstance(learning.basis, BasisSpec) and learning.basis.kind == "inertia"

@@ -11,7 +11,7 @@ from armrl.faults import FaultSpec
 from armrl.robot import Robot, joint_ranges
 from armrl.scenario.reader import Reader
 from armrl.scenario.specs import InitialSpec, ProbeSpec, SimulationSpec, UncertaintySpec
-from armrl.sensors import FILTERS, VELOCITY_SOURCES, SensorSpec
+from armrl.sensors import FILTERS, VELOCITY_SOURCES, SensorSpec, widest_cutoff
 from armrl.tracking import SCALARS, WINDOWS
 
 
@@ -28,11 +28,14 @@ def read_simulation(rd: Reader, value) -> SimulationSpec:
             "max_speed": lambda k, v: rd.number(k, v, positive=True),
             "engine": lambda k, v: rd.choice(k, v, tuple(ENGINES)),
             "joint_limits": rd.boolean,
+            "balance_inertia": rd.boolean,
         },
     )
     spec = SimulationSpec(**got)
     if spec.joint_limits and spec.engine != "mujoco":
         rd.fail("simulation.joint_limits", 'needs engine = "mujoco" (the Pinocchio plant has none)')
+    if spec.balance_inertia and spec.engine != "mujoco":
+        rd.fail("simulation.balance_inertia", 'needs engine = "mujoco" (Pinocchio needs none)')
     try:
         check_engine(spec.engine)
     except ArmrlError as exc:
@@ -133,7 +136,8 @@ def read_sensors(rd: Reader, value, controller_rate: float) -> SensorSpec:
         rd.fail(
             "sensors.velocity_cutoff",
             f"must be below half the controller rate ({0.5 * controller_rate:g} Hz), "
-            f"got {spec.velocity_cutoff:g} Hz",
+            f'got {spec.velocity_cutoff:g} Hz; lower it ("auto" chooses one below '
+            f"{widest_cutoff(controller_rate):g} Hz) or raise simulation.controller_rate",
         )
     return spec
 
