@@ -7,21 +7,22 @@ controller's Pinocchio model comes from Pinocchio's MJCF parser on the same text
 expanded, asset folders made absolute), and is checked against MuJoCo's when the robot is loaded:
 the joint order, ``M(q)`` and gravity at sampled configurations.
 
-Only fixed-base arms are accepted: a free joint, a ball joint that is not locked, an equality
-constraint or a tendon that couples moving joints, or an actuator that drives anything but one
-joint, is refused in one line that names it and what to lock.
+Only fixed-base arms are accepted: a free joint, a ball joint that is not locked, a joint spring,
+an equality constraint or a tendon that couples moving joints, or an actuator that drives
+anything but one joint, is refused in one line that names it and what to lock. What is done to
+the file's text first is :mod:`armrl.mjcf_text`'s.
 """
 
 from __future__ import annotations
 
 import fnmatch
 import tempfile
-import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
 
 from armrl.errors import RobotError
+from armrl.mjcf_text import check_inertia, expand, without_geometry
 from armrl.urdf import JointInfo
 
 #: ``M(q)`` and ``G(q)`` of Pinocchio's parse and MuJoCo's must agree to this, relative.
@@ -39,95 +40,6 @@ def _mujoco(where: str):
 def _first_line(exc: Exception) -> str:
     text = str(exc).strip()
     return text.splitlines()[0] if text else type(exc).__name__
-
-
-def expand(text: str, base: Path, where: str) -> str:
-    """The MJCF with every ``<include>`` inlined and its asset folders made absolute.
-
-    Include files are found relative to ``base`` (the main file's folder), as MuJoCo finds
-    them; ``meshdir``, ``texturedir`` and ``assetdir`` are made absolute so that the text can be
-    read from anywhere.
-
-    Raises:
-        RobotError: an XML entity, a malformed file, a missing or recursive include.
-    """
-    root = _parse(text, where)
-    if root.tag != "mujoco":
-        raise RobotError(f"{where}: the root element is <{root.tag}>, expected <mujoco>")
-    _inline(root, base, where, seen=())
-    compilers = root.findall("compiler") or [ET.SubElement(root, "compiler")]
-    for compiler in compilers:
-        for key in ("assetdir", "meshdir", "texturedir"):
-            if compiler.get(key) is not None:
-                compiler.set(key, str((base / compiler.get(key)).resolve()))
-    assets = compilers[-1].get("assetdir", str(base.resolve()))
-    for key in ("meshdir", "texturedir"):  # where MuJoCo looks when the file names no folder
-        if all(c.get(key) is None for c in compilers):
-            compilers[-1].set(key, assets)
-    _check_asset_files(root, base, where)
-    return ET.tostring(root, encoding="unicode")
-
-
-#: Asset elements with files, and the compiler folder each is found in (``assetdir`` otherwise).
-ASSET_FOLDERS = {"mesh": "meshdir", "skin": "meshdir", "hfield": "meshdir",
-                 "texture": "texturedir"}  # fmt: skip
-
-
-def asset_files(root: ET.Element, base: Path):
-    """Each asset file an MJCF names: ``(tag, file as written, folder, resolved path)``."""
-    compiler = {}
-    for element in root.findall("compiler"):
-        compiler.update(element.attrib)
-    for tag, key in ASSET_FOLDERS.items():
-        folder = Path(compiler.get(key) or compiler.get("assetdir") or base).resolve()
-        for element in root.iter(tag):
-            if element.get("file") is not None:
-                yield tag, element.get("file"), folder, (folder / element.get("file")).resolve()
-
-
-def _check_asset_files(root: ET.Element, base: Path, where: str) -> None:
-    """Refuse an asset file that lies outside its folder (so no file elsewhere is ever read)."""
-    for tag, name, folder, path in asset_files(root, base):
-        if not path.is_relative_to(folder):
-            raise RobotError(
-                f"{where}: {tag} file '{name}' lies outside its folder {folder}; armrl reads "
-                "no file outside a model's asset folders: move it there"
-            )
-
-
-def _parse(text: str, where: str) -> ET.Element:
-    if "<!ENTITY" in text:
-        raise RobotError(f"{where}: XML entities are not allowed; expand them by hand")
-    try:
-        return ET.fromstring(text.encode("utf-8"))
-    except ET.ParseError as exc:
-        raise RobotError(f"{where}: not well-formed XML ({exc})") from exc
-
-
-def _inline(element: ET.Element, base: Path, where: str, seen: tuple[Path, ...]) -> None:
-    for k, child in enumerate(list(element)):
-        if child.tag != "include":
-            _inline(child, base, where, seen)
-            continue
-        name = child.get("file")
-        if not name:
-            raise RobotError(f"{where}: an <include> has no file attribute")
-        path = (base / name).resolve()
-        if path in seen:
-            raise RobotError(f"{where}: <include file='{name}'> includes itself")
-        try:
-            text = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise RobotError(f"{where}: <include file='{name}'>: cannot read {path} "
-                             f"({exc.__class__.__name__})") from None  # fmt: skip
-        included = _parse(text, f"{where} (include {name})")
-        if included.tag != "mujoco":
-            raise RobotError(f"{where}: included file {name} has root <{included.tag}>, "
-                             "expected <mujoco>")  # fmt: skip
-        _inline(included, base, where, (*seen, path))
-        element.remove(child)
-        for offset, grandchild in enumerate(included):
-            element.insert(k + offset, grandchild)
 
 
 def _spec(mujoco, xml: str, where: str):
@@ -210,8 +122,8 @@ def read_mjcf(source, lock: tuple[str, ...] = ()):
     mujoco = _mujoco(where)
     base = source.urdf.parent if source.urdf is not None else Path.cwd()
     xml = expand(source.text, base, where)
-    _check_inertia(xml, where)
-    bare = _compile(_spec(mujoco, _without_geometry(xml), where), where)  # actuators and all
+    check_inertia(xml, where)
+    bare = _compile(_spec(mujoco, without_geometry(xml), where), where)  # actuators and all
     names = [mujoco.mj_id2name(bare, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(bare.njnt)]
     for j, name in enumerate(names):
         if not name:
@@ -224,56 +136,6 @@ def read_mjcf(source, lock: tuple[str, ...] = ()):
     if not joints:
         raise RobotError(f"{where}: no movable joints")
     return xml, joints, locked, bare.opt.gravity.copy()
-
-
-def _check_inertia(xml: str, where: str) -> None:
-    """Refuse a moving body whose inertia MuJoCo would take from its geoms.
-
-    armrl needs each moving body's ``<inertial>`` stated: its Pinocchio model reads no geometry,
-    and its plants need no mesh file.
-    """
-    root = ET.fromstring(xml)
-    from_geoms = any(c.get("inertiafromgeom") == "true" for c in root.findall("compiler"))
-
-    def inside(element: ET.Element, tag: str):  # children, and those of <frame> children
-        for child in element:
-            if child.tag == tag:
-                yield child
-            elif child.tag == "frame":
-                yield from inside(child, tag)
-
-    def walk(body: ET.Element, moving: bool) -> None:
-        moving = moving or any(True for _ in inside(body, "joint")) or (
-            any(True for _ in inside(body, "freejoint")))  # fmt: skip
-        has_geom = any(True for _ in inside(body, "geom"))
-        if moving and has_geom and (from_geoms or body.find("inertial") is None):
-            raise RobotError(
-                f"{where}: body '{body.get('name', '?')}' takes its inertia from its geoms; armrl "
-                "needs each moving body's <inertial> stated: write it into the file"
-            )
-        for child in inside(body, "body"):
-            walk(child, moving)
-
-    for world in root.findall("worldbody"):
-        for body in inside(world, "body"):
-            walk(body, False)
-
-
-def _without_geometry(xml: str) -> str:
-    """The MJCF without geoms and meshes (their files need not exist), all else kept."""
-    root = ET.fromstring(xml)
-    for parent in root.iter():
-        for child in list(parent):
-            if child.tag in ("geom", "mesh", "skin", "hfield", "texture", "material"):
-                parent.remove(child)
-    for element in root.iter():  # what named a removed element
-        for key in ("geom1", "geom2", "material"):
-            element.attrib.pop(key, None)
-    for parent in root.iter():
-        for child in list(parent):
-            if child.tag in ("pair", "exclude") and parent.tag == "contact":
-                parent.remove(child)
-    return ET.tostring(root, encoding="unicode")
 
 
 def _lock_value(model, j: int) -> float:
@@ -424,7 +286,7 @@ def pinocchio_model(xml: str, where: str, gravity: np.ndarray):
 
     with tempfile.TemporaryDirectory(prefix="armrl-mjcf-") as folder:
         path = Path(folder) / "robot.xml"
-        path.write_text(_without_geometry(xml), encoding="utf-8")
+        path.write_text(without_geometry(xml), encoding="utf-8")
         try:
             model = pin.buildModelFromMJCF(str(path))
         except (RuntimeError, ValueError, IndexError) as exc:

@@ -21,7 +21,7 @@ from pinocchio.visualize import MeshcatVisualizer
 from scipy.spatial.transform import Rotation
 
 from armrl.errors import ArmrlError
-from armrl.mjcf import asset_files
+from armrl.mjcf_text import asset_files
 from armrl.robot import Robot, lock_configuration
 from armrl.viz.recorder import SceneRecorder
 
