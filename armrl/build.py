@@ -16,6 +16,7 @@ from armrl.controllers.actor_critic import ActorCritic, LearningGains
 from armrl.controllers.adp_rise import AdpRiseController
 from armrl.controllers.bellman import BellmanTerms, bellman_terms
 from armrl.controllers.feedforward import ModelFeedforward
+from armrl.controllers.friction import IdentifyingFeedforward
 from armrl.controllers.probe import Probe, ProbeConfig
 from armrl.controllers.rise import Rise, RiseGains
 from armrl.controllers.warm_start import admissible_weights
@@ -195,7 +196,7 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
         if ctrl.watchdog
         else None,
         deploy_tolerance=learning.deploy_tolerance if scenario.mode == "default" else None,
-        feedforward=ModelFeedforward(robot) if ctrl.feedforward == "model" else None,
+        feedforward=_feedforward(robot, ctrl.feedforward),
         gain_schedule=ctrl.design.schedule / ctrl.design.period if _scheduled(ctrl) else None,
         limit_brake=brake,
         setup=Setup(
@@ -208,6 +209,13 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
         ),
     )
     return controller
+
+
+def _feedforward(robot, kind: str):
+    """The model's feedforward: the URDF's friction (``model``), identified, or none."""
+    if kind == "identify":
+        return IdentifyingFeedforward(robot)
+    return ModelFeedforward(robot) if kind == "model" else None
 
 
 def _scheduled(ctrl) -> bool:

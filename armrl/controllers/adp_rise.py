@@ -182,6 +182,8 @@ class AdpRiseController:
         # [s] when the actor's input was first applied (NaN: not yet, or never)
         sc[sk.DEPLOYED_AT] = 0.0 if deploy_tolerance is None and actor else np.nan
         self._scalars = sc
+        if hasattr(feedforward, "bind"):  # friction identified from the last step's torque
+            feedforward.bind(self._joint, sc[sk.PERIOD : sk.PERIOD + 1], self._mats[sk.LAMBDA1])
         self._blend = isinstance(reference, Blend)
         nominal = reference.nominal if self._blend else reference
         # A sinusoid is evaluated inside the compiled step, unless the model's feedforward or a

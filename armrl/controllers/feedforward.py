@@ -27,10 +27,14 @@ class ModelFeedforward:
     def __call__(self, q_ref: np.ndarray, dq_ref: np.ndarray, ddq_ref: np.ndarray) -> np.ndarray:
         """The torque the reference needs by the model, ``(n,)`` [N m]."""
         rb = self.robot
-        tau = pin.rnea(rb.model, self._data, q_ref, dq_ref, ddq_ref)
+        tau = self._rigid(q_ref, dq_ref, ddq_ref)
         if self._friction:
             _add_friction(tau, rb.damping, rb.friction_coulomb, dq_ref)
         return tau
+
+    def _rigid(self, q_ref: np.ndarray, dq_ref: np.ndarray, ddq_ref: np.ndarray) -> np.ndarray:
+        """``M q̈_ref + C q̇_ref + G`` at the reference, ``(n,)`` [N m]."""
+        return pin.rnea(self.robot.model, self._data, q_ref, dq_ref, ddq_ref)
 
 
 @numba.njit(cache=True)

@@ -69,7 +69,7 @@ def read_controller(
             "model_error": lambda k, v: rd.number(k, v, nonnegative=True),
             "lambda1_max": lambda k, v: rd.number(k, v, positive=True),
             "gain_schedule": rd.boolean,
-            "feedforward": lambda k, v: rd.choice(k, v, ("none", "model")),
+            "feedforward": lambda k, v: rd.choice(k, v, ("none", "model", "identify")),
             "lambda1": lambda k, v: rd.spd(k, v, n),
             "lambda2": pos,
             "ks": pos,
