@@ -89,26 +89,79 @@ def sliding_terms(M, C, g, viscous, coulomb, q, dq, q_ref, dq_ref, ddq_ref, lam)
 
 
 @numba.njit(cache=True)
-def friction_step(M, v, hb, hf, sweeps=200, tol=1e-13):  # noqa: N803
+def _direct(M, v, hb, hf, w):  # noqa: N803
+    """Solve :func:`friction_solve`'s problem exactly on the sliding set and signs of ``w``.
+
+    The joints with ``w_j = 0`` held, the others sliding with ``sign(w_j)``: one linear solve.
+    True (and ``w`` replaced by the solution) where it meets every condition of the optimum:
+    the sliding joints keep their signs, the held ones need at most their friction.
+    """
+    n = v.size
+    mv = M @ v
+    count = 0
+    for j in range(n):
+        if w[j] != 0.0:
+            count += 1
+    idx = np.empty(count, np.int64)
+    k = 0
+    for j in range(n):
+        if w[j] != 0.0:
+            idx[k] = j
+            k += 1
+    x = np.zeros(count)
+    if count:
+        a = np.empty((count, count))
+        b = np.empty(count)
+        for r in range(count):
+            i = idx[r]
+            b[r] = mv[i] - hf[i] * np.sign(w[i])
+            for c in range(count):
+                a[r, c] = M[i, idx[c]]
+            a[r, r] += hb[i]
+        x = np.linalg.solve(a, b)
+        for r in range(count):
+            if x[r] * np.sign(w[idx[r]]) <= 0.0:
+                return False
+    new = np.zeros(n)
+    for r in range(count):
+        new[idx[r]] = x[r]
+    push = mv - M @ new  # what the held joints' friction must take
+    for j in range(n):
+        if new[j] == 0.0 and abs(push[j]) > hf[j] + 1e-12 * (abs(mv[j]) + hf[j]):
+            return False
+    w[:] = new
+    return True
+
+
+@numba.njit(cache=True)
+def friction_solve(M, v, hb, hf, w, impulse, sweeps=200, tol=1e-13):  # noqa: N803
     """The velocity after joint friction acts over one step: damping implicit, Coulomb a constraint.
 
-    ``v⁺ = argmin_w ½ (w - v)ᵀ M (w - v) + Σ_j (½ hb_j w_j² + hf_j |w_j|)``, that is
-    ``M (v⁺ - v) = -h (B v⁺ + F_c σ)`` with ``σ_j = sign(v⁺_j)`` while joint ``j`` slides and
-    ``σ_j ∈ [-1, 1]`` while it sticks (``v⁺_j = 0``): friction stops a joint whose push is below
+    ``w = argmin_w ½ (w - v)ᵀ M (w - v) + Σ_j (½ hb_j w_j² + hf_j |w_j|)``, that is
+    ``M (w - v) = -h (B w + F_c σ)`` with ``σ_j = sign(w_j)`` while joint ``j`` slides and
+    ``σ_j ∈ [-1, 1]`` while it sticks (``w_j = 0``): friction stops a joint whose push is below
     it, instead of flipping sign every step, and stiff damping stays stable for any step.
+    Coordinate descent finds which joints slide, and which way; a linear solve on that set then
+    gives the exact optimum, checked against every condition of it.
 
     Args:
         M: ``(n, n)`` mass matrix, symmetric positive definite.
-        v: ``(n,)`` velocity after the step without friction.
+        v: ``(n,)`` velocity before the friction acts.
         hb: ``h b`` ``(n,)``: step times viscous friction [N m s²/rad].
         hf: ``h f_c`` ``(n,)``: step times Coulomb friction [N m s].
-        sweeps: most sweeps of the coordinate descent (exact per joint; the problem is
-            strongly convex).
-        tol: the change in a sweep, relative to ``1 + max |w|``, at which it stops.
+        w: ``(n,)`` out: the velocity after it.
+        impulse: ``(n,)`` out: the Coulomb friction's impulse over the step, ``h F_c σ`` [N m s].
+        sweeps: most sweeps of the coordinate descent.
+        tol: the change in a sweep, relative to ``1 + max |w|``, below which it tries the
+            solve (also tried every 8 sweeps).
+
+    Returns:
+        Whether ``w`` is the optimum (False: the sweeps ran out; ``w`` is their last iterate).
     """
     n = v.size
-    w = v.copy()
-    for _ in range(sweeps):
+    w[:] = v
+    done = False
+    for sweep in range(sweeps):
         change = 0.0
         for j in range(n):
             acc = 0.0
@@ -123,6 +176,34 @@ def friction_step(M, v, hb, hf, sweeps=200, tol=1e-13):  # noqa: N803
                 new = (c + hf[j]) / (M[j, j] + hb[j])
             change = max(change, abs(new - w[j]))
             w[j] = new
-        if change <= tol * (1.0 + np.max(np.abs(w))):
-            break
+        if change <= tol * (1.0 + np.max(np.abs(w))) or sweep % 8 == 7:
+            if _direct(M, v, hb, hf, w):
+                done = True
+                break
+    impulse[:] = M @ (v - w) - hb * w
+    return done
+
+
+@numba.njit(cache=True)
+def friction_step(M, v, hb, hf, sweeps=200, tol=1e-13):  # noqa: N803
+    """The velocity after :func:`friction_solve`'s step, ``(n,)`` (its report dropped)."""
+    w = np.empty_like(v)
+    impulse = np.empty_like(v)
+    friction_solve(M, v, hb, hf, w, impulse, sweeps, tol)
     return w
+
+
+@numba.njit(cache=True)
+def stuck_drift(M, impulse, w, at_rest, h):  # noqa: N803
+    """The position the step must give back for the joints that stuck through it, ``(n,)``.
+
+    The rigid-body step moved the joints held at rest (``at_rest`` and still ``w_j = 0``) as if
+    free, by ``½ h² M⁻¹ (push)``; the friction that held them took that push as its impulse.
+    The configuration moves back by ``-½ h M⁻¹ impulse`` of those joints (``h`` [s]).
+    """
+    n = w.size
+    held = np.zeros(n)
+    for j in range(n):
+        if at_rest[j] and w[j] == 0.0:
+            held[j] = impulse[j]
+    return -0.5 * h * np.linalg.solve(M, held)

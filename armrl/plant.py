@@ -1,15 +1,18 @@
 """The plant: the true robot, its friction, and the disturbance, integrated at a fixed step.
 
-The plant is the scenario's robot with the true masses, the friction of its URDF plus the extra
-friction of ``[uncertainty]``, and the disturbance ``d(t)``:
+The plant is the scenario's robot with the true masses, its friction (the URDF's as
+``[uncertainty]`` changes it, :mod:`armrl.plant_friction`) and the disturbance ``d(t)``:
 ``q̈ = FD(q, q̇, τ - F(q̇) - d(t))`` (Pinocchio's ABA). It is integrated with classical RK4 (or
-semi-implicit Euler) at ``simulation.dt``. A plant with Coulomb friction takes its friction in
-an implicit step after each one: the damping implicitly, the Coulomb friction as a constraint
-that lets a joint stick (as MuJoCo's ``frictionloss`` does); integrated as ``f_c sign(q̇)`` it
-would flip sign every step on a light joint, by ``h f_c / m`` in velocity (0.7 rad/s on the
-xArm7's last joint at 0.1 ms). Where the URDF's joint damping is too stiff for that
-step (the xArm7 URDF damps a joint that moves 1.4e-4 kg m² with 2 N m s/rad: a 70 µs decay), the
-plant splits each step so that the explicit integrator stays stable. Only the simulator reads the
+semi-implicit Euler) at ``simulation.dt``, the damping inside the stages. A plant with dry
+friction takes it in a Strang splitting: half a step of the dry friction alone, the step, the
+other half. The dry friction alone is a constraint that lets a joint stick (as MuJoCo's
+``frictionloss`` does), solved exactly; integrated as ``f_c sign(q̇)`` it would flip sign every
+step on a light joint, by ``h f_c / m`` in velocity (0.7 rad/s on the xArm7's last joint at
+0.1 ms). With the configuration held ``M`` is constant and that flow is exact while no joint
+starts or stops, so the splitting is of second order. Where the URDF's joint damping is too
+stiff for the step (the xArm7 URDF damps a joint that moves 1.4e-4 kg m² with 2 N m s/rad: a
+70 µs decay), the plant splits each step so that the explicit integrator stays stable.
+Only the simulator reads the
 plant's model and ``d``.
 """
 
@@ -22,7 +25,8 @@ import pinocchio as pin
 import scipy.linalg
 
 from armrl import integrators as rk
-from armrl.integrators import friction_step
+from armrl.integrators import friction_solve, stuck_drift
+from armrl.plant_friction import plant_friction
 from armrl.robot import joint_ranges
 
 # RK4 and semi-implicit Euler are stable for a decay rate a with h a below 2.78 and 2; the
@@ -48,27 +52,28 @@ class Plant:
 
     def __init__(self, scenario, disturbance):
         self.robot = scenario.model.copy()  # the true model, which a payload fault changes
-        u = scenario.uncertainty
-        zero = np.zeros(scenario.n)
-        extra_v = u.viscous_friction if u.viscous_friction is not None else zero
-        extra_c = u.coulomb_friction if u.coulomb_friction is not None else zero
-        self.viscous = self.robot.damping + extra_v
-        self.coulomb = self.robot.friction_coulomb + extra_c
+        self.friction = plant_friction(self.robot, scenario.uncertainty)
+        self.viscous, self.coulomb = self.friction.viscous, self.friction.coulomb
         self._has_viscous = bool(np.any(self.viscous))
-        self._has_coulomb = bool(np.any(self.coulomb))
+        self._has_coulomb = bool(np.any(self.friction.static))
         self.disturbance = disturbance
         self._model, self._data = self.robot.model, self.robot.data
         self._grid, self._grid_start, self._grid_h = np.zeros((0, scenario.n)), 0, 0.0
         sim = scenario.simulation
         self.h = sim.dt / self.splits(sim.dt)  # [s] the integration step
         self._work = np.zeros((rk.RK4_ROWS, scenario.n))  # RK4 in place (armrl.integrators)
-        if self._has_viscous and not self._has_coulomb:  # else friction acts after each step
-            self._work[rk.VISCOUS] = self.viscous
+        self._work[rk.VISCOUS] = self.viscous
         self._work[rk.STEP, 0] = self._work_h = self.h
         self._plain_rk4 = sim.integrator == "rk4" and not self._has_coulomb
         self._stage = self._work[rk.QS], self._work[rk.VS], self._work[rk.TAU_NET]
         self._q0, self._v0 = self._work[rk.Q0], self._work[rk.V0]
         self._integrate = self.step_rk4 if sim.integrator == "rk4" else self.step_euler
+        n = scenario.n
+        self._w, self._impulse = np.zeros(n), np.zeros(n)  # the friction solver's outputs
+        self._zero = np.zeros(n)
+        self._applied = np.zeros(n)  # [N m] the dry friction of the last step (what it applied)
+        self._mass_q, self._mass = None, np.zeros((n, n))  # M at the last friction step's q
+        self.friction_steps = self.friction_unsolved = 0  # the solver's count, and its misses
 
     @staticmethod
     def version() -> str:
@@ -154,31 +159,61 @@ class Plant:
         if duration == self.h and self._plain_rk4:  # the usual case: one RK4 step
             return self.step_rk4(t, q, dq, tau, duration)
         count, h = self.substeps(duration)
-        for j in range(count):
+        if not self._has_coulomb:
+            for j in range(count):
+                q, dq = self._integrate(t + j * h, q, dq, tau, h)
+            return q, dq
+        applied = 0.0
+        for j in range(count):  # Strang splitting: half the dry friction, the step, the other half
+            dq, first = self._friction(q, dq, 0.5 * h, None)
+            at_rest = dq == 0.0
             q, dq = self._integrate(t + j * h, q, dq, tau, h)
-            if self._has_coulomb:
-                q, dq = self._friction(q, dq, h)
+            dq, second = self._friction(q, dq, 0.5 * h, at_rest)
+            if at_rest.any():
+                q = q + stuck_drift(self._mass, second, self._w, at_rest, h)
+            applied = applied + first + second
+        self._applied = applied / (count * h)
         return q, dq
 
-    def _friction(self, q, dq, h: float):
-        """Joint friction over one step of ``h`` [s], for a plant with Coulomb friction.
+    def _friction(self, q, dq, h: float, at_rest):
+        """``(q̇, impulse)``: the dry friction acting alone over ``h`` [s], for a plant that has it.
 
-        The rigid-body step ran without friction; :func:`~armrl.integrators.friction_step` then
-        takes the velocity to where the damping (implicitly) and the Coulomb friction (as a
-        constraint that lets a joint stick) put it, and the position moves by half the change
-        times ``h`` (the friction acting over the step).
+        With the configuration held (so ``M`` is constant and the Coulomb friction's flow is
+        exactly the implicit step while no joint starts or stops), the velocity goes where
+        :func:`~armrl.integrators.friction_solve` puts it: a joint whose push is below its
+        friction sticks. The level is the Stribeck curve's at the velocity the step starts from
+        (at rest: the static friction). The joints ``at_rest`` (``(n,)`` bool, or None) were at
+        rest when the whole step began: their friction held them through its first half too,
+        so it can take the whole step's push. ``impulse`` ``(n,)`` [N m s] is what it applied.
         """
-        M = pin.crba(self._model, self._data, q)  # noqa: N806
-        dq_new = friction_step(M, dq, h * self.viscous, h * self.coulomb)
-        return q + 0.5 * h * (dq_new - dq), dq_new
+        if self._mass_q is None or not np.array_equal(q, self._mass_q):
+            self._mass = pin.crba(self._model, self._data, q)
+            self._mass_q = q.copy()
+        hf = h * self.friction.level(dq)
+        if at_rest is not None:
+            hf = np.where(at_rest, 2.0 * hf, hf)
+        solved = friction_solve(self._mass, dq, self._zero, hf, self._w, self._impulse)
+        self.friction_steps += 1
+        if not solved:
+            self.friction_unsolved += 1
+        return self._w.copy(), self._impulse.copy()
+
+    def friction_report(self) -> dict:
+        """The plant's friction per joint and how its friction solver did (``summary.json``)."""
+        return {
+            **self.friction.report(),
+            "model": "set-valued" if self._has_coulomb else "viscous",
+            "armature_kg_m2": np.asarray(self._model.armature, float).tolist(),
+            "solver_steps": self.friction_steps,
+            "solver_unconverged_steps": self.friction_unsolved,
+        }
 
     def acceleration(self, q: np.ndarray, dq: np.ndarray, tau_net: np.ndarray) -> np.ndarray:
-        """``q̈`` ``(n,)`` under ``tau_net = τ - d``.
+        """``q̈`` ``(n,)`` under ``tau_net = τ - d``, with the viscous friction.
 
-        With the viscous friction, unless the plant has Coulomb friction: then all friction
-        acts after each step (:meth:`_friction`).
+        The dry friction acts between the steps (:meth:`_friction`).
         """
-        if self._has_viscous and not self._has_coulomb:
+        if self._has_viscous:
             tau_net = tau_net - self.viscous * dq
         return pin.aba(self._model, self._data, q, dq, tau_net)
 
@@ -190,8 +225,9 @@ class Plant:
         g = pin.computeGeneralizedGravity(model, data, q)
         j = self._grid_row(t, self.h)  # d(t) from the grid the integrator reads, where it has it
         d = self._grid[j] if 0 <= j < self._grid.shape[0] else self.disturbance(t)
-        return rk.sliding_terms(M, C, g, self.viscous, self.coulomb, q, dq, q_ref, dq_ref,
-                                ddq_ref, lambda1) + d  # fmt: skip
+        f = rk.sliding_terms(M, C, g, self.viscous, self._zero, q, dq, q_ref, dq_ref, ddq_ref,
+                             lambda1)  # fmt: skip
+        return f + self._applied + d
 
     def step_rk4(self, t: float, q, dq, tau, h: float):
         """One classical Runge–Kutta step of ``h`` [s] with ``tau`` held."""

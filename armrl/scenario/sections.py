@@ -172,15 +172,26 @@ def read_uncertainty(rd: Reader, value, robot: Robot) -> UncertaintySpec:
     """The ``[uncertainty]`` table (frictions also as ``*_effort_fraction``)."""
     n = robot.nv
     table = rd.table("uncertainty", value)
-    rd.effort_fractions("uncertainty", table, ("viscous_friction", "coulomb_friction"), robot)
+    frictions = ("viscous_friction", "coulomb_friction")
+    unstated = tuple(f"unstated_{k}" for k in frictions)
+    rd.effort_fractions("uncertainty", table, frictions + unstated, robot)
+
+    def vector(key, value):
+        return rd.vector(key, value, n, nonnegative=True)
+
+    def scale(key, value):
+        return rd.number(key, value, nonnegative=True)
+
     got = rd.keys(
         "uncertainty",
         table,
         {
             "mass_scale": lambda k, v: rd.number(k, v, positive=True),
             "inertia_scale": lambda k, v: rd.number(k, v, positive=True),
-            "viscous_friction": lambda k, v: rd.vector(k, v, n, nonnegative=True),
-            "coulomb_friction": lambda k, v: rd.vector(k, v, n, nonnegative=True),
+            **{k: vector for k in frictions + unstated},
+            **{f"{k}_scale": scale for k in frictions},
+            "static_friction_ratio": lambda k, v: rd.number(k, v, low=1.0),
+            "stribeck_velocity": lambda k, v: rd.number(k, v, positive=True),
         },
     )
     return UncertaintySpec(**got)

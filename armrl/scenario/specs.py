@@ -174,9 +174,24 @@ class UncertaintySpec:
         mass_scale, inertia_scale: factors on the controller's link masses and inertias.
         viscous_friction: plant damping the controller does not know, ``(n,)`` [N m s/rad].
         coulomb_friction: plant Coulomb friction the controller does not know, ``(n,)`` [N m].
+        viscous_friction_scale, coulomb_friction_scale: factors on the URDF's damping and
+            Coulomb friction in the plant (0: the plant has none, 2: twice the URDF's).
+        unstated_viscous_friction, unstated_coulomb_friction: the plant's damping
+            [N m s/rad] and Coulomb friction [N m] on the joints whose URDF states none,
+            ``(n,)`` (entries of joints that state one are not used).
+        static_friction_ratio: the plant's static (breakaway) friction over its Coulomb
+            friction, >= 1 (1: none above Coulomb).
+        stribeck_velocity: [rad/s] the speed over which the friction falls from static to
+            Coulomb, ``f_c + (f_s - f_c) exp(-(q̇ / v_s)²)``.
     """
 
     mass_scale: float = 1.0
     inertia_scale: float = 1.0
     viscous_friction: np.ndarray | None = None
     coulomb_friction: np.ndarray | None = None
+    viscous_friction_scale: float = 1.0
+    coulomb_friction_scale: float = 1.0
+    unstated_viscous_friction: np.ndarray | None = None
+    unstated_coulomb_friction: np.ndarray | None = None
+    static_friction_ratio: float = 1.0
+    stribeck_velocity: float = 0.01
