@@ -4,9 +4,12 @@ MuJoCo compiles the robot's own URDF (its visual and collision geometry left out
 off), with the bodies of fixed joints kept as bodies (``fusestatic`` off), the inertias of the
 URDF (not from geometry), the locked joints removed at their values, and the joint limits off
 unless ``simulation.joint_limits`` asks for them. The plant's damping and Coulomb friction (the
-URDF's plus ``[uncertainty]``'s) become MuJoCo's joint damping and friction loss; MuJoCo takes the
-friction loss as a soft constraint (made as stiff as it allows, :data:`FRICTION_SOLIMP`), the
-Pinocchio plant as a hard one (:func:`armrl.integrators.friction_step`).
+URDF's as ``[uncertainty]`` changes it) become MuJoCo's joint damping and friction loss, and the
+robot's armature MuJoCo's. MuJoCo takes the friction loss as a soft constraint: made as stiff as
+it allows (:data:`FRICTION_SOLIMP`, ``mujoco_friction = "stiff"``) or with MuJoCo's default
+solver settings (``"default"``); the Pinocchio plant takes it as a hard one
+(:func:`armrl.integrators.friction_solve`). MuJoCo's friction loss has one level: a static
+friction above the Coulomb friction is not in this plant (its report says so).
 Each step is MuJoCo's RK4 (or its semi-implicit Euler, for ``integrator = "euler"``) at the
 plant's step; the controller's torque is held over the period
 through the generalized applied force, minus the disturbance evaluated at each RK4 stage's time
@@ -106,6 +109,7 @@ class MujocoPlant(Plant):
         super().__init__(scenario, disturbance)  # the Pinocchio copy scores f + d
         mujoco = self._mujoco = import_mujoco()
         limits = scenario.simulation.joint_limits
+        self._stiff = scenario.simulation.mujoco_friction == "stiff"
         spec = mujoco.MjSpec.from_string(_mujoco_urdf(self.robot.xml, limits))
         spec.compiler.fusestatic = False
         spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
@@ -122,8 +126,10 @@ class MujocoPlant(Plant):
             joint = spec.joint(name)
             joint.damping = [float(self.viscous[k]), 0.0, 0.0]  # linear (no polynomial terms)
             joint.frictionloss = float(self.coulomb[k])
-            joint.solref_friction = [FRICTION_TIME_CONSTANT_STEPS * self.h, 1.0]
-            joint.solimp_friction = list(FRICTION_SOLIMP)
+            joint.armature = float(self.robot.model.armature[k])
+            if self._stiff:
+                joint.solref_friction = [FRICTION_TIME_CONSTANT_STEPS * self.h, 1.0]
+                joint.solimp_friction = list(FRICTION_SOLIMP)
             joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE if limits and np.isfinite(
                 self.robot.upper[k]) else mujoco.mjtLimited.mjLIMITED_FALSE  # fmt: skip
         try:
@@ -143,6 +149,8 @@ class MujocoPlant(Plant):
                         for name in self.robot.joint_names]  # fmt: skip
         self._qpos = np.array([m.jnt_qposadr[i] for i in self._joints])
         self._dof = np.array([m.jnt_dofadr[i] for i in self._joints])
+        self._joint_of_dof = np.full(m.nv, -1)
+        self._joint_of_dof[self._dof] = np.arange(n)
 
     def advance(self, t: float, q, dq, tau, duration: float):
         """``(q, q̇)`` after ``duration`` [s] from ``t`` [s] with ``tau`` held (zero-order hold)."""
@@ -166,7 +174,29 @@ class MujocoPlant(Plant):
         finally:
             mujoco.set_mjcb_control(None)
             m.opt.timestep = self.h
+        if self._has_coulomb:
+            self._applied = self._friction_loss()
         return d.qpos[self._qpos].copy(), d.qvel[self._dof].copy()
+
+    def _friction_loss(self) -> np.ndarray:
+        """The friction loss MuJoCo's constraint applied at the last step, ``(n,)`` [N m]."""
+        d, applied = self._d, np.zeros(self._dof.size)
+        rows = d.efc_type[: d.nefc] == self._mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF
+        joints = self._joint_of_dof[d.efc_id[: d.nefc][rows]]
+        applied[joints] = -d.efc_force[: d.nefc][rows]  # it resists: F = -(constraint force)
+        return applied
+
+    def friction_report(self) -> dict:
+        """The plant's friction per joint as MuJoCo has it (friction loss, one level)."""
+        report = super().friction_report()
+        report["static_Nm"] = report["coulomb_Nm"]  # MuJoCo's friction loss has one level
+        report["model"] = (
+            "MuJoCo frictionloss, stiffened" if self._stiff else "MuJoCo frictionloss, defaults"
+        ) if self._has_coulomb else "viscous"  # fmt: skip
+        report["solver_steps"] = report["solver_unconverged_steps"] = None  # MuJoCo's own
+        if self.friction.has_static:
+            report["note"] = "static friction above Coulomb is not modelled (one level)"
+        return report
 
     def add_payload(self, mass: float) -> None:
         """Add ``mass`` [kg] at the last joint's origin, in MuJoCo and in the scoring model."""

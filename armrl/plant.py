@@ -71,6 +71,7 @@ class Plant:
         n = scenario.n
         self._w, self._impulse = np.zeros(n), np.zeros(n)  # the friction solver's outputs
         self._zero = np.zeros(n)
+        self._held = np.zeros(n, bool)  # the joints the step does not damp (held at rest)
         self._applied = np.zeros(n)  # [N m] the dry friction of the last step (what it applied)
         self._mass_q, self._mass = None, np.zeros((n, n))  # M at the last friction step's q
         self.friction_steps = self.friction_unsolved = 0  # the solver's count, and its misses
@@ -167,10 +168,14 @@ class Plant:
         for j in range(count):  # Strang splitting: half the dry friction, the step, the other half
             dq, first = self._friction(q, dq, 0.5 * h, None)
             at_rest = dq == 0.0
+            self._damp_moving(at_rest)
+            q_start = q
             q, dq = self._integrate(t + j * h, q, dq, tau, h)
             dq, second = self._friction(q, dq, 0.5 * h, at_rest)
             if at_rest.any():
                 q = q + stuck_drift(self._mass, second, self._w, at_rest, h)
+                held = at_rest & (dq == 0.0)
+                q[held] = q_start[held]  # held through the step: where it was
             applied = applied + first + second
         self._applied = applied / (count * h)
         return q, dq
@@ -183,20 +188,30 @@ class Plant:
         :func:`~armrl.integrators.friction_solve` puts it: a joint whose push is below its
         friction sticks. The level is the Stribeck curve's at the velocity the step starts from
         (at rest: the static friction). The joints ``at_rest`` (``(n,)`` bool, or None) were at
-        rest when the whole step began: their friction held them through its first half too,
-        so it can take the whole step's push. ``impulse`` ``(n,)`` [N m s] is what it applied.
+        rest when the whole step began: their static friction held them through its first half
+        too, so it can take the whole step's push. ``impulse`` ``(n,)`` [N m s] is what it applied.
         """
         if self._mass_q is None or not np.array_equal(q, self._mass_q):
             self._mass = pin.crba(self._model, self._data, q)
             self._mass_q = q.copy()
         hf = h * self.friction.level(dq)
-        if at_rest is not None:
-            hf = np.where(at_rest, 2.0 * hf, hf)
+        if at_rest is not None:  # held: the static friction, over the whole step
+            hf = np.where(at_rest, 2.0 * h * self.friction.static, hf)
         solved = friction_solve(self._mass, dq, self._zero, hf, self._w, self._impulse)
         self.friction_steps += 1
         if not solved:
             self.friction_unsolved += 1
         return self._w.copy(), self._impulse.copy()
+
+    def _damp_moving(self, at_rest: np.ndarray) -> None:
+        """Damp only the joints that move: one at rest is held by its friction, not damped.
+
+        (A held joint that the free step let move would lose its push to the damping, which
+        the friction then would not take.)
+        """
+        if self._has_viscous and not np.array_equal(at_rest, self._held):
+            self._held = at_rest
+            self._work[rk.VISCOUS] = np.where(at_rest, 0.0, self.viscous)
 
     def friction_report(self) -> dict:
         """The plant's friction per joint and how its friction solver did (``summary.json``)."""
@@ -214,7 +229,7 @@ class Plant:
         The dry friction acts between the steps (:meth:`_friction`).
         """
         if self._has_viscous:
-            tau_net = tau_net - self.viscous * dq
+            tau_net = tau_net - self._work[rk.VISCOUS] * dq
         return pin.aba(self._model, self._data, q, dq, tau_net)
 
     def f_plus_d(self, t, q, dq, q_ref, dq_ref, ddq_ref, lambda1) -> np.ndarray:

@@ -36,6 +36,11 @@ class Robot:
         self.friction_coulomb = np.array([j.friction for j in joints])
 
     @property
+    def armature(self) -> np.ndarray:
+        """Rotor inertia on each joint ``(n,)`` [kg m² or kg] (Pinocchio's ``model.armature``)."""
+        return np.asarray(self.model.armature, float).copy()
+
+    @property
     def name(self) -> str:
         """The URDF's robot name."""
         return self.model.name
@@ -139,7 +144,10 @@ def joint_ranges(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
 
 
 def load_robot(
-    path_or_name: str | Path, lock: tuple[str, ...] | list[str] = (), package_dirs=()
+    path_or_name: str | Path,
+    lock: tuple[str, ...] | list[str] = (),
+    package_dirs=(),
+    armature=None,
 ) -> Robot:
     """Load a robot from a name, a URDF or xacro file, or URDF text.
 
@@ -152,6 +160,9 @@ def load_robot(
             e.g. ``["*finger*"]`` for a gripper that should not move.
         package_dirs: folders holding the packages that ``package://`` URIs name (besides the
             robot's own folders, ``ROS_PACKAGE_PATH`` and ``AMENT_PREFIX_PATH``).
+        armature: rotor inertia reflected through each joint's gear [kg m² or kg], one number
+            for every joint or ``(n,)`` (None: the source's, 0 for a URDF). It adds to
+            ``M(q)``'s diagonal (Pinocchio's ``model.armature``, MuJoCo's ``dof_armature``).
 
     Raises:
         RobotError: missing or malformed URDF, or a joint armrl does not support.
@@ -173,11 +184,24 @@ def load_robot(
         raise RobotError(
             f"URDF {source.label}: expected one coordinate per joint, got nq={model.nq}"
         )
+    if armature is not None:
+        model.armature[:] = _armature(armature, model.nv, source.label)
     order = [model.names[i] for i in range(1, model.njoints)]
     by_name = {j.name: j for j in joints}
     robot = Robot(model, [by_name[name] for name in order], source, xml, locked)
     _check_mass_matrix(robot)
     return robot
+
+
+def _armature(value, n: int, label: str) -> np.ndarray:
+    """The armature ``(n,)`` [kg m²] from one number or a list; refused in one line if wrong."""
+    arr = np.asarray(value, float) if not isinstance(value, bool) else np.array(np.nan)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
+        raise RobotError(f"{label}: armature must be one number >= 0 or {n} of them (one per "
+                         f"moving joint), got {value!r}")  # fmt: skip
+    return arr
 
 
 def _check_mass_matrix(robot: Robot, samples: int = 8) -> None:

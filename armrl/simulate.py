@@ -147,6 +147,7 @@ def simulate(
         "effort": plant.robot.effort,
         "engine": plant.engine,
         "engine_version": plant.version(),
+        "plant_friction": plant.friction_report() if hasattr(plant, "friction_report") else None,
     }
     summary = summarize(scenario, controller, log, run, wall0)
     step_time = None if times is None else times[:done]

@@ -191,6 +191,7 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         sensors=run.get("sensors"),
         watchdog=run.get("watchdog"),
         joint_limits=run.get("joint_limits"),
+        plant_friction=run.get("plant_friction"),
         expectations=None if checks is None else Expectations(**checks),
         wall_time_s=time.perf_counter() - wall0,
     )

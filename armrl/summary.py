@@ -191,6 +191,7 @@ class Summary:
     sensors: dict | None  # what [sensors] applied: encoders, velocity, clock, missed samples
     watchdog: dict | None  # its events (time_s, reason, action), resets, held samples
     joint_limits: dict | None  # the reference kept inside them, joints slowed, excursions
+    plant_friction: dict | None  # the plant's friction per joint, its model, its solver
     expectations: Expectations | None
     wall_time_s: float
 

@@ -38,12 +38,19 @@ SCENARIO_FILE = "scenario.toml"
 
 
 def _resolved(table: dict, source: str) -> Scenario:
+    armature = table.get("armature")
+    if armature is not None and not isinstance(armature, int | float | list):
+        Reader(source).fail("armature", f"must be a number or a list, got {armature!r}")
     try:
         robot = load_robot(
-            table["robot"], lock=table["lock"], package_dirs=table.get("package_dirs", [])
+            table["robot"],
+            lock=table["lock"],
+            package_dirs=table.get("package_dirs", []),
+            armature=armature,
         )
     except ArmrlError as exc:
-        Reader(source).fail("robot", str(exc))
+        key = "armature" if "armature" in str(exc) else "robot"
+        Reader(source).fail(key, str(exc))
     return resolve(table, source, robot)
 
 

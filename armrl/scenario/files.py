@@ -34,7 +34,9 @@ SECTIONS = (
     "faults",
     "expect",
 )
-TOP_LEVEL = ("name", "robot", "lock", "package_dirs", "duration", "seed", "mode", *SECTIONS)
+TOP_LEVEL = (
+    "name", "robot", "lock", "package_dirs", "armature", "duration", "seed", "mode", *SECTIONS
+)  # fmt: skip
 REQUIRED = ("robot", "duration", "reference", "cost", "controller", "learning")
 #: The values a caller may replace (the CLI's flags); ``engine`` is ``simulation.engine``.
 OVERRIDABLE = ("seed", "duration", "mode", "name", "robot", "engine")

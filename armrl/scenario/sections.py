@@ -28,6 +28,7 @@ def read_simulation(rd: Reader, value) -> SimulationSpec:
             "max_speed": lambda k, v: rd.number(k, v, positive=True),
             "engine": lambda k, v: rd.choice(k, v, tuple(ENGINES)),
             "joint_limits": rd.boolean,
+            "mujoco_friction": lambda k, v: rd.choice(k, v, ("stiff", "default")),
         },
     )
     spec = SimulationSpec(**got)

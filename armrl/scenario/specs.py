@@ -28,6 +28,10 @@ class SimulationSpec:
             (:mod:`armrl.engines`).
         joint_limits: MuJoCo's plant enforces the URDF's joint limits (off by default, as in
             the Pinocchio plant, which has none).
+        mujoco_friction: how MuJoCo's plant takes the dry friction: ``"stiff"``, its friction
+            loss made as stiff as MuJoCo allows (close to the Pinocchio plant's set-valued
+            friction), or ``"default"``, MuJoCo's own friction loss with its default solver
+            settings (what a MuJoCo user has). The Pinocchio plant does not read it.
     """
 
     dt: float = 0.001
@@ -37,6 +41,7 @@ class SimulationSpec:
     max_speed: float = 1e3
     engine: str = "pinocchio"
     joint_limits: bool = False
+    mujoco_friction: str = "stiff"
 
 
 @dataclass(frozen=True)
