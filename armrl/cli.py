@@ -78,6 +78,17 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def friction_line(s) -> str:
+    """The identified Coulomb friction per joint beside the plant's, on one line."""
+    found = s.friction_identified
+    true = found.get("plant_coulomb_Nm") or [None] * len(found["coulomb_Nm"])
+    parts = [
+        f"{c:.3g}" + (f" ({t:.3g})" if t is not None else "")
+        for c, t in zip(found["coulomb_Nm"], true, strict=True)
+    ]
+    return f"  identified Coulomb friction [N m] (the plant's): {', '.join(parts)}"
+
+
 def _run(args) -> int:
     from armrl.scenario import SCENARIO_FILE, load_scenario, write_scenario
     from armrl.simulate import simulate
@@ -131,6 +142,8 @@ def _run(args) -> int:
             f"  settle {tr.settle_time_s:.2f} s, RMS error {tr.rms_error_rad:.4f} rad "
             f"after settling, cost J = {s.cost_u:.4g}"
         )
+    if s.friction_identified is not None:
+        print(friction_line(s))
     print(f"  wall {s.wall_time_s:.1f} s; results in {out}/")
     if note:
         print(note)

@@ -192,9 +192,26 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         watchdog=run.get("watchdog"),
         joint_limits=run.get("joint_limits"),
         plant_friction=run.get("plant_friction"),
+        friction_identified=identified_friction(controller, run.get("plant_friction")),
         expectations=None if checks is None else Expectations(**checks),
         wall_time_s=time.perf_counter() - wall0,
     )
+
+
+def identified_friction(controller, plant: dict | None) -> dict | None:
+    """What an identifying feedforward found, beside the plant's Coulomb friction, or None."""
+    report = getattr(getattr(controller, "feedforward", None), "report", None)
+    if report is None:
+        return None
+    out = report()
+    if plant is not None:
+        found, true = np.array(out["coulomb_Nm"]), np.array(plant["coulomb_Nm"])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            error = np.where(true > 0, found / true - 1.0, np.nan)
+        out["plant_coulomb_Nm"] = _floats(true)
+        out["plant_viscous_Nms_per_rad"] = list(plant["viscous_Nms_per_rad"])
+        out["coulomb_error_fraction"] = [None if np.isnan(v) else float(v) for v in error]
+    return out
 
 
 def _track_text(tracking: Tracking) -> str:

@@ -192,6 +192,7 @@ class Summary:
     watchdog: dict | None  # its events (time_s, reason, action), resets, held samples
     joint_limits: dict | None  # the reference kept inside them, joints slowed, excursions
     plant_friction: dict | None  # the plant's friction per joint, its model, its solver
+    friction_identified: dict | None  # what feedforward = "identify" found, against the plant's
     expectations: Expectations | None
     wall_time_s: float
 

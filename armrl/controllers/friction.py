@@ -33,9 +33,9 @@ PARAMETERS = 3  # per joint: Coulomb [N m], viscous [N m s/rad], and a constant 
 # Rows of the identifier's state ``(STATE_ROWS, n)``: the last reference velocity [rad/s].
 V_REF = 0
 STATE_ROWS = 1
-# Entries of ``settings``: v_s [rad/s], the largest trace of a covariance forgetting may reach, the slowest speed a sample is used at [rad/s], the time [s]
-# identified so far (counted here), the time before which no sample is used [s], and whether a
-# previous step's data exist.
+# Entries of ``settings``: v_s [rad/s], the largest trace of a covariance forgetting may reach,
+# the slowest speed a sample is used at [rad/s], the time [s] run so far (counted here), the
+# time before which no sample is used [s], and whether a previous step's data exist.
 SMOOTHING, CAP, SLOWEST, CLOCK, START, STARTED = range(6)
 SETTINGS = 6
 SPREAD = 0.05  # the prior's spread of each joint's Coulomb friction [fraction of effort]
@@ -55,6 +55,8 @@ class IdentifyingFeedforward(ModelFeedforward):
             URDF's figures.
         smoothing: ``v_s`` of the smooth sign ``tanh(q̇ / v_s)`` [rad/s].
         memory: time constant of the forgetting [s].
+        slowest: the slowest speed a sample is used at [rad/s]: below it a joint sticks or
+            is in its Stribeck regime.
     """
 
     def __init__(
@@ -64,6 +66,7 @@ class IdentifyingFeedforward(ModelFeedforward):
         bound_fraction: float = 0.25,
         smoothing: float = 0.01,
         memory: float = 60.0,
+        slowest: float = 0.03,
     ):
         super().__init__(robot)
         n = robot.nv
@@ -87,7 +90,7 @@ class IdentifyingFeedforward(ModelFeedforward):
         self.settings = np.zeros(SETTINGS)
         self.settings[SMOOTHING], self.settings[START] = smoothing, start
         self.settings[CAP] = np.trace(self.cov[0])
-        self.settings[SLOWEST] = 0.1 * smoothing  # a joint at rest: friction is anything
+        self.settings[SLOWEST] = slowest  # [rad/s]
         self._joint, self._period, self._lambda1 = None, np.zeros(1), np.zeros((n, n))
 
     def bind(self, joint: np.ndarray, period: np.ndarray, lambda1: np.ndarray) -> None:
