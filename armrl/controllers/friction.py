@@ -3,21 +3,23 @@
 The URDF's ``<dynamics friction damping>`` is a starting guess; a real joint's friction is
 another (temperature, load, wear, a placeholder URDF). With ``feedforward = "identify"`` the
 model's feedforward ``f̂`` carries, per joint, ``f̂_F = c_j tanh(q̇_ref/v_s) + b_j q̇_ref``: the
-regressor at the reference (desired compensation: the measured velocity never feeds back through
-it) with a smooth sign, and parameters ``θ_j = (c_j, b_j)`` identified while the arm tracks.
+friction at the reference (desired compensation: the measured velocity never feeds back through
+the torque) with a smooth sign, and parameters ``(c_j, b_j)`` identified while the arm tracks.
 
-What identifies them is RISE's own estimate. ``ε̂`` converges to what ``f̂`` misses, so
-``z = ε̂ + Yθ`` is a measurement of the joint's whole friction plus what else the model misses
-(model error, disturbance), whatever ``θ`` is: a linear regression ``z ≈ Y θ + β`` per joint,
-solved by recursive least squares with exponential forgetting (``β`` a constant the fit absorbs
-and does not feed forward: gravity error, a disturbance's mean). Each step uses the previous
-step's ``ε̂`` and regressor, so the identifier needs nothing the step does not compute. Both
-parameters are kept physical by projection onto ``[0, bound]``. A gradient law driven by the
-sliding variable ``s`` alone was the first candidate: under RISE ``s`` is left with only the
-transients at velocity reversals, whose area shrinks with the square of the friction error, and
-it had not converged after 20 s.
+The data are the torque the controller applied beyond the rigid-body feedforward: what friction
+and the rest (model error, disturbance, ``M ṡ``) took. Per joint it is regressed on
+``(tanh(q̇/v_s), q̇, 1)`` at the *measured* velocity, by recursive least squares with slow
+exponential forgetting; the constant absorbs a slowly varying rest (gravity error, a
+disturbance's mean) and is not fed forward. The estimates are projected onto ``[0, bound]``.
+A sample is used only where the joint moves (a joint at rest takes any friction up to its
+level, and the Stribeck regime lies below a few hundredths of a rad/s) and after the initial
+transient. Two choices were measured against the alternatives: the regressor at the reference
+velocity, or RISE's estimate as the data, left the last wrist's Coulomb friction 20-30 % low
+(the torque lags the jump at each reversal); high-passing the data to reject the disturbance
+split that jump wherever the joint sticks through a reversal.
 
-This is the torque the controller adds, so the identified friction is what the summary reports.
+The identifier runs once per control step in one compiled call, on the buffers of the previous
+step (:meth:`IdentifyingFeedforward.bind`); what it found is reported in the summary.
 """
 
 from __future__ import annotations
