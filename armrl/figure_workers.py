@@ -63,10 +63,10 @@ class FigureWorkers:
 
     def figures(self, result, folder: Path) -> None:
         """Submit every figure of ``result`` into ``folder`` (PNG), in two halves."""
-        from armrl.plots import FIGURES
+        from armrl.plots import figure_names
 
         folder.mkdir(parents=True, exist_ok=True)
-        names = list(FIGURES)
+        names = figure_names(result)
         for half in (names[::2], names[1::2]):
             self._jobs.append(self._pool.submit(_figures, half, result, folder))
 

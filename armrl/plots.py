@@ -181,6 +181,39 @@ def dashboard(result: Result) -> Figure:
     return fig
 
 
+def friction(result: Result) -> Figure:
+    """The friction identified per joint against the plant's and the URDF's (Coulomb, viscous)."""
+    s = result.summary
+    found = s.friction_identified
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.5), layout="constrained")
+    panels = (("coulomb_Nm", "Coulomb friction [N m]"),
+              ("viscous_Nms_per_rad", "viscous friction [N m s/rad]"))  # fmt: skip
+    for ax, (key, label) in zip(axes, panels, strict=True):
+        model_key = "model_" + key
+        bars = [(found[model_key], "URDF (start)", "0.7"), (found[key], "identified", "C0")]
+        plant = s.plant_friction
+        if plant is not None:
+            bars.insert(1, (plant[key], "plant (true)", "C3"))
+        x = np.arange(len(found[key]))
+        width = 0.8 / len(bars)
+        for k, (values, name, color) in enumerate(bars):
+            ax.bar(x + (k - (len(bars) - 1) / 2) * width, values, width, label=name, color=color)
+        ax.set_xticks(x, [f"{j + 1}" for j in x])
+        ax.set_xlabel("joint")
+        ax.set_ylabel(label)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(
+        f"{s.scenario}: friction identified over {found['identified_s']:.1f} s, seed {s.seed}"
+    )
+    return fig
+
+
+def figure_names(result: Result) -> list[str]:
+    """The figures :data:`FIGURES` draws for ``result`` (``friction`` where identified)."""
+    identified = result.summary.friction_identified is not None
+    return [name for name in FIGURES if name != "friction" or identified]
+
+
 FIGURES = {
     "tracking": tracking,
     "rise_estimate": rise_estimate,
@@ -189,6 +222,7 @@ FIGURES = {
     "torque": torque,
     "bellman_error": bellman_error,
     "dashboard": dashboard,
+    "friction": friction,
 }
 
 
@@ -204,4 +238,4 @@ def save_figure(name: str, result: Result, folder: Path) -> Path:
 def save_figures(result: Result, folder: Path) -> list[Path]:
     """Draw every figure of :data:`FIGURES` into ``folder`` as PNG; return the paths."""
     folder.mkdir(parents=True, exist_ok=True)
-    return [save_figure(name, result, folder) for name in FIGURES]
+    return [save_figure(name, result, folder) for name in figure_names(result)]

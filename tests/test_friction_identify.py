@@ -1,4 +1,4 @@
-"""Friction identified online (``feedforward = "identify"``): the kernel, the scenario key, a run."""
+"""Friction identified online (``feedforward = "identify"``): kernel, scenario key, a run."""
 
 from __future__ import annotations
 
@@ -16,7 +16,8 @@ def _identify(coulomb, viscous, start_coulomb, start_viscous, seconds=20.0, spee
     """Run the identifier against a joint that tracks its reference exactly.
 
     The torque each step applied is the plant's friction at the velocity, ``c sign(q̇) + b q̇``,
-    plus a disturbance (a constant and a sinusoid of ``wave`` times the Coulomb friction): what a controller that tracks applies.
+    plus a disturbance (a constant and a sinusoid of ``wave`` times the Coulomb friction): what
+    a controller that tracks applies.
     Returns the identifier.
     """
     robot = load_robot("paper_arm")
@@ -81,9 +82,12 @@ def test_scenario_key_builds_the_identifier_and_the_summary_reports_it(tmp_path)
     path = tmp_path / "s.toml"
     path.write_text(
         'extends = "{}"\nrobot = "paper_arm"\nduration = 5.0\n'
-        "[controller]\nfeedforward = \"identify\"\n".format(
-            (__import__("pathlib").Path(__file__).parents[1] / "scenarios" / "track_friction.toml")
-            .as_posix()
+        '[controller]\nfeedforward = "identify"\n'.format(
+            (
+                __import__("pathlib").Path(__file__).parents[1]
+                / "scenarios"
+                / "track_friction.toml"
+            ).as_posix()
         )
     )
     scenario = load_scenario(path)
@@ -100,6 +104,10 @@ def test_scenario_key_builds_the_identifier_and_the_summary_reports_it(tmp_path)
     from armrl.cli import friction_line
 
     assert "identified Coulomb friction" in friction_line(result.summary)
+    from armrl.plots import figure_names, save_figures
+
+    assert "friction" in figure_names(result)
+    assert (tmp_path / "figures" / "friction.png") in save_figures(result, tmp_path / "figures")
 
 
 def test_paper_and_model_feedforward_have_no_identified_friction(tmp_path):
