@@ -37,9 +37,10 @@ V_REF = 0
 STATE_ROWS = 1
 # Entries of ``settings``: v_s [rad/s], the largest trace of a covariance forgetting may reach,
 # the slowest speed a sample is used at [rad/s], the time [s] run so far (counted here), the
-# time before which no sample is used [s], and whether a previous step's data exist.
-SMOOTHING, CAP, SLOWEST, CLOCK, START, STARTED = range(6)
-SETTINGS = 6
+# time before which no sample is used [s], whether a previous step's data exist, and the largest
+# velocity error a sample may have, relative to the reference velocity.
+SMOOTHING, CAP, SLOWEST, CLOCK, START, STARTED, SLIP = range(7)
+SETTINGS = 7
 SPREAD = 0.05  # the prior's spread of each joint's Coulomb friction [fraction of effort]
 NOISE = 0.01  # the data's noise per sample [fraction of effort]
 
@@ -59,6 +60,9 @@ class IdentifyingFeedforward(ModelFeedforward):
         memory: time constant of the forgetting [s].
         slowest: the slowest speed a sample is used at [rad/s]: below it a joint sticks or
             is in its Stribeck regime.
+        slip: the largest ``|q̇ - q̇_ref| / |q̇_ref|`` a sample may have: a joint that does not
+            move with its reference (breaking away, slipping, catching up) has a torque that is
+            mostly ``M ṡ``, not friction.
     """
 
     def __init__(
@@ -69,6 +73,7 @@ class IdentifyingFeedforward(ModelFeedforward):
         smoothing: float = 0.01,
         memory: float = 60.0,
         slowest: float = 0.03,
+        slip: float = 0.2,
     ):
         super().__init__(robot)
         n = robot.nv
@@ -93,6 +98,7 @@ class IdentifyingFeedforward(ModelFeedforward):
         self.settings[SMOOTHING], self.settings[START] = smoothing, start
         self.settings[CAP] = np.trace(self.cov[0])
         self.settings[SLOWEST] = slowest  # [rad/s]
+        self.settings[SLIP] = slip
         self._joint, self._period, self._lambda1 = None, np.zeros(1), np.zeros((n, n))
 
     def bind(self, joint: np.ndarray, period: np.ndarray, lambda1: np.ndarray) -> None:
@@ -143,7 +149,8 @@ def identify_into(tau, dq_ref, joint, lambda1, theta, cov, state, bounds, settin
     feedforward, ``z = τ - f̂ + Y(q̇_ref) θ`` (what friction and the rest took), against the
     regressor ``(tanh(q̇/v_s), q̇, 1)`` at the velocity measured then, ``q̇ = q̇_ref - s + λ1 e``.
     A joint slower than ``settings[SLOWEST]`` (at rest, its friction anything up to its level)
-    gives no sample; neither does any before ``settings[START]``.
+    or off its reference velocity by more than ``settings[SLIP]`` of it gives no sample; neither
+    does any before ``settings[START]``.
 
     Args:
         tau: the rigid-body feedforward ``(n,)`` [N m], completed here.
@@ -171,8 +178,8 @@ def identify_into(tau, dq_ref, joint, lambda1, theta, cov, state, bounds, settin
         v = v_ref - s[j]
         for b in range(n):
             v += lambda1[j, b] * e[b]
-        if abs(v) < settings[SLOWEST]:
-            continue
+        if abs(v) < settings[SLOWEST] or abs(v - v_ref) > settings[SLIP] * abs(v_ref):
+            continue  # at rest, or not moving with the reference: sticking, slipping, catching up
         y[0], y[1], y[2] = np.tanh(v / smoothing), v, 1.0
         r = joint[sk.TAU, j] - joint[sk.FEEDFORWARD, j]  # z - Y(q̇) θ
         r += theta[0, j] * (np.tanh(v_ref / smoothing) - y[0]) + theta[1, j] * (v_ref - v)

@@ -88,8 +88,9 @@ class ControllerSpec:
         joint_limits: keep the reference inside the URDF's limits and brake a joint near one
             (:mod:`armrl.joint_limits`); on by default.
         joint_limit_margin: the guard band inside each limit, a fraction of the joint's range.
-        feedforward: ``"none"`` (the paper's ``τ = ε̂ - u``) or ``"model"`` (``τ = f̂ + ε̂ - u``
-            with the model's ``f̂`` at the reference).
+        feedforward: ``"none"`` (the paper's ``τ = ε̂ - u``), ``"model"`` (``τ = f̂ + ε̂ - u``
+            with the model's ``f̂`` at the reference) or ``"identify"`` (the same, its friction
+            identified online: :mod:`armrl.controllers.friction`).
         design: the :class:`armrl.gains.GainDesign` where ``gains = "auto"``, else None.
     """
 
