@@ -96,6 +96,17 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def friction_line(s) -> str:
+    """The identified Coulomb friction per joint beside the plant's, on one line."""
+    found = s.friction_identified
+    true = found.get("plant_coulomb_Nm") or [None] * len(found["coulomb_Nm"])
+    parts = [
+        f"{c:.3g}" + (f" ({t:.3g})" if t is not None else "")
+        for c, t in zip(found["coulomb_Nm"], true, strict=True)
+    ]
+    return f"  identified Coulomb friction [N m] (the plant's): {', '.join(parts)}"
+
+
 def _run(args) -> int:
     from armrl.scenario import SCENARIO_FILE, load_scenario, write_scenario
     from armrl.simulate import simulate
@@ -143,6 +154,8 @@ def _run(args) -> int:
 
     for line in run_lines(result.summary):
         print(line)
+    if result.summary.friction_identified is not None:
+        print(friction_line(result.summary))
     print(f"  wall {result.summary.wall_time_s:.1f} s; results in {out}/")
     if note:
         print(note)

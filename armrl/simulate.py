@@ -157,6 +157,7 @@ def simulate(
         "engine": plant.engine,
         "engine_version": plant.version(),
         "balanced_inertia": getattr(plant, "balanced_inertia", None),
+        "plant_friction": plant.friction_report() if hasattr(plant, "friction_report") else None,
     }
     summary = summarize(scenario, controller, log, run, wall0)
     step_time = None if times is None else times[:done]

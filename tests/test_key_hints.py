@@ -32,7 +32,11 @@ def _known(section: str, table: dict) -> set[str]:
         ("initial", {}, {"q", "dq", "q_range", "q_range_fraction", "dq_range"}),
         ("uncertainty", {}, {"mass_scale", "inertia_scale", "viscous_friction",
          "coulomb_friction", "viscous_friction_effort_fraction",
-         "coulomb_friction_effort_fraction"}),
+         "coulomb_friction_effort_fraction", "coulomb_friction_scale", "viscous_friction_scale",
+         "unstated_coulomb_friction", "unstated_viscous_friction",
+         "unstated_coulomb_friction_effort_fraction",
+         "unstated_viscous_friction_effort_fraction", "static_friction_ratio",
+         "stribeck_velocity"}),
         ("cost", {"Q": 1.0, "R": 0.1}, {"Q", "R", "R_bandwidth", "P", "P_per_inertia"}),
     ],
 )  # fmt: skip
