@@ -191,19 +191,3 @@ def friction_step(M, v, hb, hf, sweeps=200, tol=1e-13):  # noqa: N803
     impulse = np.empty_like(v)
     friction_solve(M, v, hb, hf, w, impulse, sweeps, tol)
     return w
-
-
-@numba.njit(cache=True)
-def stuck_drift(M, impulse, w, at_rest, h):  # noqa: N803
-    """The position the step must give back for the joints that stuck through it, ``(n,)``.
-
-    The rigid-body step moved the joints held at rest (``at_rest`` and still ``w_j = 0``) as if
-    free, by ``½ h² M⁻¹ (push)``; the friction that held them took that push as its impulse.
-    The configuration moves back by ``-½ h M⁻¹ impulse`` of those joints (``h`` [s]).
-    """
-    n = w.size
-    held = np.zeros(n)
-    for j in range(n):
-        if at_rest[j] and w[j] == 0.0:
-            held[j] = impulse[j]
-    return -0.5 * h * np.linalg.solve(M, held)

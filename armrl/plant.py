@@ -3,13 +3,13 @@
 The plant is the scenario's robot with the true masses, its friction (the URDF's as
 ``[uncertainty]`` changes it, :mod:`armrl.plant_friction`) and the disturbance ``d(t)``:
 ``q̈ = FD(q, q̇, τ - F(q̇) - d(t))`` (Pinocchio's ABA). It is integrated with classical RK4 (or
-semi-implicit Euler) at ``simulation.dt``, the damping inside the stages. A plant with dry
-friction takes it in a Strang splitting: half a step of the dry friction alone, the step, the
-other half. The dry friction alone is a constraint that lets a joint stick (as MuJoCo's
-``frictionloss`` does), solved exactly; integrated as ``f_c sign(q̇)`` it would flip sign every
-step on a light joint, by ``h f_c / m`` in velocity (0.7 rad/s on the xArm7's last joint at
-0.1 ms). With the configuration held ``M`` is constant and that flow is exact while no joint
-starts or stops, so the splitting is of second order. Where the URDF's joint damping is too
+semi-implicit Euler) at ``simulation.dt``. A plant with dry friction takes a second-order
+implicit-explicit step in its place (ARS(2,2,2), :meth:`Plant.step_imex`): the rigid body
+explicit, the damping and the dry friction implicit, the dry friction as a constraint that lets a
+joint stick (as MuJoCo's ``frictionloss`` does), solved exactly; integrated as ``f_c sign(q̇)``
+it would flip sign every step on a light joint, by ``h f_c / m`` in velocity (0.7 rad/s on the
+xArm7's last joint at 0.1 ms). The step is stiffly accurate, so a light joint damped far faster
+than the step moves as its torque and friction balance. Where the URDF's joint damping is too
 stiff for the step (the xArm7 URDF damps a joint that moves 1.4e-4 kg m² with 2 N m s/rad: a
 70 µs decay), the plant splits each step so that the explicit integrator stays stable.
 Only the simulator reads the
@@ -25,13 +25,16 @@ import pinocchio as pin
 import scipy.linalg
 
 from armrl import integrators as rk
-from armrl.integrators import friction_solve, stuck_drift
+from armrl.integrators import friction_solve
 from armrl.plant_friction import plant_friction
 from armrl.robot import joint_ranges
 
 # RK4 and semi-implicit Euler are stable for a decay rate a with h a below 2.78 and 2; the
 # plant's step keeps h a below this.
 STABLE_DECAY_STEP = 1.5
+# ARS(2,2,2) (Ascher, Ruuth and Spiteri 1997): the implicit part's stage and the explicit weight.
+IMEX_GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
+IMEX_DELTA = 1.0 - 1.0 / (2.0 * IMEX_GAMMA)
 
 
 def _on_grid(t: float, h: float) -> bool:
@@ -62,7 +65,8 @@ class Plant:
         sim = scenario.simulation
         self.h = sim.dt / self.splits(sim.dt)  # [s] the integration step
         self._work = np.zeros((rk.RK4_ROWS, scenario.n))  # RK4 in place (armrl.integrators)
-        self._work[rk.VISCOUS] = self.viscous
+        if self._has_viscous and not self._has_coulomb:  # else friction_solve takes it
+            self._work[rk.VISCOUS] = self.viscous
         self._work[rk.STEP, 0] = self._work_h = self.h
         self._plain_rk4 = sim.integrator == "rk4" and not self._has_coulomb
         self._stage = self._work[rk.QS], self._work[rk.VS], self._work[rk.TAU_NET]
@@ -71,9 +75,8 @@ class Plant:
         n = scenario.n
         self._w, self._impulse = np.zeros(n), np.zeros(n)  # the friction solver's outputs
         self._zero = np.zeros(n)
-        self._held = np.zeros(n, bool)  # the joints the step does not damp (held at rest)
         self._applied = np.zeros(n)  # [N m] the dry friction of the last step (what it applied)
-        self._mass_q, self._mass = None, np.zeros((n, n))  # M at the last friction step's q
+        self._imex = sim.integrator == "rk4"  # with dry friction: step_imex in its place
         self.friction_steps = self.friction_unsolved = 0  # the solver's count, and its misses
 
     @staticmethod
@@ -160,58 +163,60 @@ class Plant:
         if duration == self.h and self._plain_rk4:  # the usual case: one RK4 step
             return self.step_rk4(t, q, dq, tau, duration)
         count, h = self.substeps(duration)
-        if not self._has_coulomb:
-            for j in range(count):
-                q, dq = self._integrate(t + j * h, q, dq, tau, h)
-            return q, dq
-        applied = 0.0
-        for j in range(count):  # Strang splitting: half the dry friction, the step, the other half
-            dq, first = self._friction(q, dq, 0.5 * h, None)
-            at_rest = dq == 0.0
-            self._damp_moving(at_rest)
-            q_start = q
-            q, dq = self._integrate(t + j * h, q, dq, tau, h)
-            dq, second = self._friction(q, dq, 0.5 * h, at_rest)
-            if at_rest.any():
-                q = q + stuck_drift(self._mass, second, self._w, at_rest, h)
-                held = at_rest & (dq == 0.0)
-                q[held] = q_start[held]  # held through the step: where it was
-            applied = applied + first + second
-        self._applied = applied / (count * h)
+        step = self.step_imex if self._has_coulomb and self._imex else self._integrate
+        for j in range(count):
+            q, dq = step(t + j * h, q, dq, tau, h)
+            if self._has_coulomb and not self._imex:  # semi-implicit Euler, then the friction
+                dq_new = self._friction(q, dq, h * self.viscous, h * self._level(dq))
+                q, dq = q + 0.5 * h * (dq_new - dq), dq_new
         return q, dq
 
-    def _friction(self, q, dq, h: float, at_rest):
-        """``(q̇, impulse)``: the dry friction acting alone over ``h`` [s], for a plant that has it.
+    def _level(self, dq: np.ndarray) -> np.ndarray:
+        """The dry friction's level [N m] for a step from ``dq``: static where a joint rests."""
+        if not self.friction.has_static:
+            return self.coulomb
+        return np.where(dq == 0.0, self.friction.static, self.friction.level(dq))
 
-        With the configuration held (so ``M`` is constant and the Coulomb friction's flow is
-        exactly the implicit step while no joint starts or stops), the velocity goes where
-        :func:`~armrl.integrators.friction_solve` puts it: a joint whose push is below its
-        friction sticks. The level is the Stribeck curve's at the velocity the step starts from
-        (at rest: the static friction). The joints ``at_rest`` (``(n,)`` bool, or None) were at
-        rest when the whole step began: their static friction held them through its first half
-        too, so it can take the whole step's push. ``impulse`` ``(n,)`` [N m s] is what it applied.
+    def _friction(self, q, v, hb, hf):
+        """The velocity ``(n,)`` after the friction problem of ``(M(q), v, hb, hf)``.
+
+        :func:`~armrl.integrators.friction_solve`: damping implicit, the dry friction a
+        constraint that lets a joint stick. The dry friction it applied, ``impulse / h`` [N m],
+        is kept for the logged ``f + d``; a step it could not solve is counted.
         """
-        if self._mass_q is None or not np.array_equal(q, self._mass_q):
-            self._mass = pin.crba(self._model, self._data, q)
-            self._mass_q = q.copy()
-        hf = h * self.friction.level(dq)
-        if at_rest is not None:  # held: the static friction, over the whole step
-            hf = np.where(at_rest, 2.0 * h * self.friction.static, hf)
-        solved = friction_solve(self._mass, dq, self._zero, hf, self._w, self._impulse)
+        M = pin.crba(self._model, self._data, q)  # noqa: N806
+        solved = friction_solve(M, v, hb, hf, self._w, self._impulse)
         self.friction_steps += 1
         if not solved:
             self.friction_unsolved += 1
-        return self._w.copy(), self._impulse.copy()
+        return self._w.copy()
 
-    def _damp_moving(self, at_rest: np.ndarray) -> None:
-        """Damp only the joints that move: one at rest is held by its friction, not damped.
+    def step_imex(self, t: float, q, dq, tau, h: float):
+        """One step of ``h`` [s] of a plant with dry friction, ``tau`` held: IMEX ARS(2,2,2).
 
-        (A held joint that the free step let move would lose its push to the damping, which
-        the friction then would not take.)
+        The rigid body explicit, the friction (damping and the dry friction's constraint)
+        implicit in two stages, each a :meth:`_friction` problem; second order, stiffly
+        accurate (its last stage is the result; a joint damped far faster than the step moves
+        at the speed where its torque and friction balance, and one whose push stays below its
+        friction does not move at all).
         """
-        if self._has_viscous and not np.array_equal(at_rest, self._held):
-            self._held = at_rest
-            self._work[rk.VISCOUS] = np.where(at_rest, 0.0, self.viscous)
+        g, dl = IMEX_GAMMA, IMEX_DELTA
+        gh = g * h
+        model, data = self._model, self._data
+        d0, d1 = self._disturbance_at(np.array([t, t + gh]))
+        hb, hf = gh * self.viscous, gh * self._level(dq)
+        a1 = pin.aba(model, data, q, dq, tau - d0).copy()
+        q2, v_known = q + gh * dq, dq + gh * a1
+        v2 = self._friction(q2, v_known, hb, hf)
+        friction2 = (v2 - v_known) / gh  # its acceleration
+        a2 = pin.aba(model, data, q2, v2, tau - d1)
+        q3 = q + h * (dl * dq + (1.0 - dl) * v2)
+        v_known = dq + h * (dl * a1 + (1.0 - dl) * a2 + (1.0 - g) * friction2)
+        if self.friction.has_static:  # the Stribeck level at the latest velocity
+            hf = gh * self._level(v2)
+        v3 = self._friction(q3, v_known, hb, hf)
+        self._applied = self._impulse / gh  # the dry friction at the step's end
+        return q3, v3
 
     def friction_report(self) -> dict:
         """The plant's friction per joint and how its friction solver did (``summary.json``)."""
@@ -224,12 +229,13 @@ class Plant:
         }
 
     def acceleration(self, q: np.ndarray, dq: np.ndarray, tau_net: np.ndarray) -> np.ndarray:
-        """``q̈`` ``(n,)`` under ``tau_net = τ - d``, with the viscous friction.
+        """``q̈`` ``(n,)`` under ``tau_net = τ - d``.
 
-        The dry friction acts between the steps (:meth:`_friction`).
+        With the viscous friction, unless the plant has dry friction: then all friction acts
+        in :meth:`_friction`.
         """
-        if self._has_viscous:
-            tau_net = tau_net - self._work[rk.VISCOUS] * dq
+        if self._has_viscous and not self._has_coulomb:
+            tau_net = tau_net - self.viscous * dq
         return pin.aba(self._model, self._data, q, dq, tau_net)
 
     def f_plus_d(self, t, q, dq, q_ref, dq_ref, ddq_ref, lambda1) -> np.ndarray:
