@@ -167,3 +167,27 @@ def _track_table() -> dict:
     import tomllib
 
     return tomllib.loads((SCENARIOS / "track.toml").read_text())
+
+
+def test_mujocos_logged_friction_is_its_constraint_force():
+    pytest.importorskip("mujoco")
+    from armrl.mujoco_plant import MujocoPlant
+
+    table = tomllib_scenario("ground_truth.toml")
+    table["robot"] = "z1"
+    table["simulation"] = {**table.get("simulation", {}), "engine": "mujoco"}
+    sc = armrl.scenario_from_dict(table, source="x", base_dir=SCENARIOS)
+    plant = MujocoPlant(sc, NoDisturbance(sc.n))
+    q, dq = sc.reference.params["offset"].copy(), np.zeros(sc.n)
+    hold = plant.robot.gravity(q)
+    for k in range(50):
+        q, dq = plant.advance(k * 1e-3, q, dq, hold + 0.2, 1e-3)
+    zero = np.zeros(sc.n)
+    f = plant.f_plus_d(0.05, q, dq, q, zero, zero, np.eye(sc.n)) - plant.robot.gravity(q)
+    np.testing.assert_allclose(f, 0.2, atol=1e-3)  # sign(q̇) of a creeping joint: ±1 N m
+
+
+def tomllib_scenario(name: str) -> dict:
+    import tomllib
+
+    return tomllib.loads((SCENARIOS / name).read_text())
