@@ -90,47 +90,58 @@ def sliding_terms(M, C, g, viscous, coulomb, q, dq, q_ref, dq_ref, ddq_ref, lam)
 
 @numba.njit(cache=True)
 def _direct(M, v, hb, hf, w):  # noqa: N803
-    """Solve :func:`friction_solve`'s problem exactly on the sliding set and signs of ``w``.
+    """Solve :func:`friction_solve`'s problem exactly, from the sliding set and signs of ``w``.
 
-    The joints with ``w_j = 0`` held, the others sliding with ``sign(w_j)``: one linear solve.
-    True (and ``w`` replaced by the solution) where it meets every condition of the optimum:
-    the sliding joints keep their signs, the held ones need at most their friction.
+    The joints held (``w_j = 0``) fixed, the others sliding their way: one linear solve. A
+    sliding joint the solve turns round is held instead, a held joint whose push exceeds its
+    friction slides (the worst first), and the solve repeats (at most ``2 n + 2`` times). True
+    (and ``w`` replaced by the solution) where every condition of the optimum holds: the
+    sliding joints keep their signs, the held ones need at most their friction.
     """
     n = v.size
     mv = M @ v
-    count = 0
-    for j in range(n):
-        if w[j] != 0.0:
-            count += 1
-    idx = np.empty(count, np.int64)
-    k = 0
-    for j in range(n):
-        if w[j] != 0.0:
-            idx[k] = j
-            k += 1
-    x = np.zeros(count)
-    if count:
-        a = np.empty((count, count))
-        b = np.empty(count)
-        for r in range(count):
-            i = idx[r]
-            b[r] = mv[i] - hf[i] * np.sign(w[i])
-            for c in range(count):
-                a[r, c] = M[i, idx[c]]
-            a[r, r] += hb[i]
-        x = np.linalg.solve(a, b)
-        for r in range(count):
-            if x[r] * np.sign(w[idx[r]]) <= 0.0:
-                return False
-    new = np.zeros(n)
-    for r in range(count):
-        new[idx[r]] = x[r]
-    push = mv - M @ new  # what the held joints' friction must take
-    for j in range(n):
-        if new[j] == 0.0 and abs(push[j]) > hf[j] + 1e-12 * (abs(mv[j]) + hf[j]):
-            return False
-    w[:] = new
-    return True
+    sign = np.sign(w)
+    for _ in range(2 * n + 2):
+        count = 0
+        for j in range(n):
+            if sign[j] != 0.0:
+                count += 1
+        idx = np.empty(count, np.int64)
+        k = 0
+        for j in range(n):
+            if sign[j] != 0.0:
+                idx[k] = j
+                k += 1
+        new = np.zeros(n)
+        if count:
+            a = np.empty((count, count))
+            b = np.empty(count)
+            for r in range(count):
+                i = idx[r]
+                b[r] = mv[i] - hf[i] * sign[i]
+                for c in range(count):
+                    a[r, c] = M[i, idx[c]]
+                a[r, r] += hb[i]
+            x = np.linalg.solve(a, b)
+            turned = False
+            for r in range(count):
+                if x[r] * sign[idx[r]] <= 0.0:
+                    sign[idx[r]] = 0.0  # it would turn round: held
+                    turned = True
+                new[idx[r]] = x[r]
+            if turned:
+                continue
+        push = mv - M @ new  # what the held joints' friction must take
+        worst, over = -1, 0.0
+        for j in range(n):
+            excess = abs(push[j]) - hf[j] - 1e-12 * (abs(mv[j]) + hf[j])
+            if sign[j] == 0.0 and excess > over:
+                worst, over = j, excess
+        if worst < 0:
+            w[:] = new
+            return True
+        sign[worst] = np.sign(push[worst])  # pushed past its friction: it slides
+    return False
 
 
 @numba.njit(cache=True)
