@@ -191,3 +191,17 @@ def tomllib_scenario(name: str) -> dict:
     import tomllib
 
     return tomllib.loads((SCENARIOS / name).read_text())
+
+
+def test_a_push_past_the_coulomb_friction_breaks_away_and_slides_at_the_damping_balance():
+    # the Strang splitting held joints pushed 10 % past their Coulomb friction (its first half
+    # step stopped what the last step's second half let through) and sent the Z1's light wrist
+    # (6e-4 kg m², damped in 0.6 ms) past the speed where torque, friction and damping balance
+    sc, plant, q, dq, hold = _z1_held()
+    push = hold + 1.1 * plant.coulomb
+    for k in range(100):
+        q, dq = plant.advance(k * 1e-3, q, dq, push, 1e-3)
+    assert np.all(dq > 0.0)  # every joint slides
+    wrist = int(np.argmin(np.diag(plant.robot.mass_matrix(q))))
+    balance = 0.1 * plant.coulomb[wrist] / plant.viscous[wrist]  # [rad/s]
+    assert dq[wrist] == pytest.approx(balance, rel=0.02)
