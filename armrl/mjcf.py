@@ -310,6 +310,7 @@ def check_agreement(robot, configs: np.ndarray) -> None:
     if order != list(robot.joint_names):
         raise RobotError(f"{where}: Pinocchio reads the joints in the order {robot.joint_names}, "
                          f"MuJoCo in {tuple(order)}")  # fmt: skip
+    model.dof_armature[:] = robot.model.armature  # the file's, or what replaced it
     data = mujoco.MjData(model)
     full = np.zeros((model.nv, model.nv))
     for q in configs:

@@ -6,9 +6,12 @@ inertias, without geometry or actuators). For a URDF, MuJoCo compiles the robot'
 kept as bodies (``fusestatic`` off), the inertias of the URDF (not from geometry), the locked
 joints removed at their values, and the joint limits off unless ``simulation.joint_limits`` asks
 for them. The plant's damping and Coulomb friction (the
-URDF's plus ``[uncertainty]``'s) become MuJoCo's joint damping and friction loss; MuJoCo takes the
-friction loss as a soft constraint (made as stiff as it allows, :data:`FRICTION_SOLIMP`), the
-Pinocchio plant as a hard one (:func:`armrl.integrators.friction_step`).
+URDF's as ``[uncertainty]`` changes it) become MuJoCo's joint damping and friction loss, and the
+robot's armature MuJoCo's. MuJoCo takes the friction loss as a soft constraint: made as stiff as
+it allows (:data:`FRICTION_SOLIMP`, ``mujoco_friction = "stiff"``) or with MuJoCo's default
+solver settings (``"default"``); the Pinocchio plant takes it as a hard one
+(:func:`armrl.integrators.friction_solve`). MuJoCo's friction loss has one level: a static
+friction above the Coulomb friction is not in this plant (its report says so).
 Each step is MuJoCo's RK4 (or its semi-implicit Euler, for ``integrator = "euler"``) at the
 plant's step; the controller's torque is held over the period
 through the generalized applied force, minus the disturbance evaluated at each RK4 stage's time
@@ -133,6 +136,7 @@ class MujocoPlant(Plant):
         super().__init__(scenario, disturbance)  # the Pinocchio copy scores f + d
         mujoco = self._mujoco = import_mujoco()
         limits = scenario.simulation.joint_limits
+        self._stiff = scenario.simulation.mujoco_friction == "stiff"
         if self.robot.source.format == "mjcf":  # the file itself, as MuJoCo reads it
             spec = dynamics_spec(mujoco, self.robot.xml, self.robot.source.label,
                                  self.robot.locked)  # fmt: skip
@@ -155,8 +159,9 @@ class MujocoPlant(Plant):
             joint.damping = [float(self.viscous[k]), 0.0, 0.0]  # linear (no polynomial terms)
             joint.frictionloss = float(self.coulomb[k])
             joint.armature = float(self.robot.model.armature[k])
-            joint.solref_friction = [FRICTION_TIME_CONSTANT_STEPS * self.h, 1.0]
-            joint.solimp_friction = list(FRICTION_SOLIMP)
+            if self._stiff:
+                joint.solref_friction = [FRICTION_TIME_CONSTANT_STEPS * self.h, 1.0]
+                joint.solimp_friction = list(FRICTION_SOLIMP)
             joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE if limits and np.isfinite(
                 self.robot.upper[k]) else mujoco.mjtLimited.mjLIMITED_FALSE  # fmt: skip
         try:
@@ -177,6 +182,8 @@ class MujocoPlant(Plant):
         self._joints = joint_ids(mujoco, m, self.robot.joint_names, self.robot.source.label)
         self._qpos = np.array([m.jnt_qposadr[i] for i in self._joints])
         self._dof = np.array([m.jnt_dofadr[i] for i in self._joints])
+        self._joint_of_dof = np.full(m.nv, -1)
+        self._joint_of_dof[self._dof] = np.arange(n)
 
     def advance(self, t: float, q, dq, tau, duration: float):
         """``(q, q̇)`` after ``duration`` [s] from ``t`` [s] with ``tau`` held (zero-order hold)."""
@@ -200,7 +207,29 @@ class MujocoPlant(Plant):
         finally:
             mujoco.set_mjcb_control(None)
             m.opt.timestep = self.h
+        if self._has_coulomb:
+            self._applied = self._friction_loss()
         return d.qpos[self._qpos].copy(), d.qvel[self._dof].copy()
+
+    def _friction_loss(self) -> np.ndarray:
+        """The friction loss MuJoCo's constraint applied at the last step, ``(n,)`` [N m]."""
+        d, applied = self._d, np.zeros(self._dof.size)
+        rows = d.efc_type[: d.nefc] == self._mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF
+        joints = self._joint_of_dof[d.efc_id[: d.nefc][rows]]
+        applied[joints] = -d.efc_force[: d.nefc][rows]  # it resists: F = -(constraint force)
+        return applied
+
+    def friction_report(self) -> dict:
+        """The plant's friction per joint as MuJoCo has it (friction loss, one level)."""
+        report = super().friction_report()
+        report["static_Nm"] = report["coulomb_Nm"]  # MuJoCo's friction loss has one level
+        report["model"] = (
+            "MuJoCo frictionloss, stiffened" if self._stiff else "MuJoCo frictionloss, defaults"
+        ) if self._has_coulomb else "viscous"  # fmt: skip
+        report["solver_steps"] = report["solver_unconverged_steps"] = None  # MuJoCo's own
+        if self.friction.has_static:
+            report["note"] = "static friction above Coulomb is not modelled (one level)"
+        return report
 
     def add_payload(self, mass: float) -> None:
         """Add ``mass`` [kg] at the last joint's origin, in MuJoCo and in the scoring model."""

@@ -1,15 +1,18 @@
 """The plant: the true robot, its friction, and the disturbance, integrated at a fixed step.
 
-The plant is the scenario's robot with the true masses, the friction of its URDF plus the extra
-friction of ``[uncertainty]``, and the disturbance ``d(t)``:
+The plant is the scenario's robot with the true masses, its friction (the URDF's as
+``[uncertainty]`` changes it, :mod:`armrl.plant_friction`) and the disturbance ``d(t)``:
 ``q̈ = FD(q, q̇, τ - F(q̇) - d(t))`` (Pinocchio's ABA). It is integrated with classical RK4 (or
-semi-implicit Euler) at ``simulation.dt``. A plant with Coulomb friction takes its friction in
-an implicit step after each one: the damping implicitly, the Coulomb friction as a constraint
-that lets a joint stick (as MuJoCo's ``frictionloss`` does); integrated as ``f_c sign(q̇)`` it
-would flip sign every step on a light joint, by ``h f_c / m`` in velocity (0.7 rad/s on the
-xArm7's last joint at 0.1 ms). Where the URDF's joint damping is too stiff for that
-step (the xArm7 URDF damps a joint that moves 1.4e-4 kg m² with 2 N m s/rad: a 70 µs decay), the
-plant splits each step so that the explicit integrator stays stable. Only the simulator reads the
+semi-implicit Euler) at ``simulation.dt``. A plant with dry friction takes a second-order
+implicit-explicit step in its place (ARS(2,2,2), :meth:`Plant.step_imex`): the rigid body
+explicit, the damping and the dry friction implicit, the dry friction as a constraint that lets a
+joint stick (as MuJoCo's ``frictionloss`` does), solved exactly; integrated as ``f_c sign(q̇)``
+it would flip sign every step on a light joint, by ``h f_c / m`` in velocity (0.7 rad/s on the
+xArm7's last joint at 0.1 ms). The step is stiffly accurate, so a light joint damped far faster
+than the step moves as its torque and friction balance. Where the URDF's joint damping is too
+stiff for the step (the xArm7 URDF damps a joint that moves 1.4e-4 kg m² with 2 N m s/rad: a
+70 µs decay), the plant splits each step so that the explicit integrator stays stable.
+Only the simulator reads the
 plant's model and ``d``.
 """
 
@@ -22,12 +25,16 @@ import pinocchio as pin
 import scipy.linalg
 
 from armrl import integrators as rk
-from armrl.integrators import friction_step
+from armrl.integrators import friction_solve
+from armrl.plant_friction import plant_friction
 from armrl.robot import joint_ranges
 
 # RK4 and semi-implicit Euler are stable for a decay rate a with h a below 2.78 and 2; the
 # plant's step keeps h a below this.
 STABLE_DECAY_STEP = 1.5
+# ARS(2,2,2) (Ascher, Ruuth and Spiteri 1997): the implicit part's stage and the explicit weight.
+IMEX_GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
+IMEX_DELTA = 1.0 - 1.0 / (2.0 * IMEX_GAMMA)
 
 
 def _on_grid(t: float, h: float) -> bool:
@@ -48,27 +55,29 @@ class Plant:
 
     def __init__(self, scenario, disturbance):
         self.robot = scenario.model.copy()  # the true model, which a payload fault changes
-        u = scenario.uncertainty
-        zero = np.zeros(scenario.n)
-        extra_v = u.viscous_friction if u.viscous_friction is not None else zero
-        extra_c = u.coulomb_friction if u.coulomb_friction is not None else zero
-        self.viscous = self.robot.damping + extra_v
-        self.coulomb = self.robot.friction_coulomb + extra_c
+        self.friction = plant_friction(self.robot, scenario.uncertainty)
+        self.viscous, self.coulomb = self.friction.viscous, self.friction.coulomb
         self._has_viscous = bool(np.any(self.viscous))
-        self._has_coulomb = bool(np.any(self.coulomb))
+        self._has_coulomb = bool(np.any(self.friction.static))
         self.disturbance = disturbance
         self._model, self._data = self.robot.model, self.robot.data
         self._grid, self._grid_start, self._grid_h = np.zeros((0, scenario.n)), 0, 0.0
         sim = scenario.simulation
         self.h = sim.dt / self.splits(sim.dt)  # [s] the integration step
         self._work = np.zeros((rk.RK4_ROWS, scenario.n))  # RK4 in place (armrl.integrators)
-        if self._has_viscous and not self._has_coulomb:  # else friction acts after each step
+        if self._has_viscous and not self._has_coulomb:  # else friction_solve takes it
             self._work[rk.VISCOUS] = self.viscous
         self._work[rk.STEP, 0] = self._work_h = self.h
         self._plain_rk4 = sim.integrator == "rk4" and not self._has_coulomb
         self._stage = self._work[rk.QS], self._work[rk.VS], self._work[rk.TAU_NET]
         self._q0, self._v0 = self._work[rk.Q0], self._work[rk.V0]
         self._integrate = self.step_rk4 if sim.integrator == "rk4" else self.step_euler
+        n = scenario.n
+        self._w, self._impulse = np.zeros(n), np.zeros(n)  # the friction solver's outputs
+        self._zero = np.zeros(n)
+        self._applied = np.zeros(n)  # [N m] the dry friction of the last step (what it applied)
+        self._imex = sim.integrator == "rk4"  # with dry friction: step_imex in its place
+        self.friction_steps = self.friction_unsolved = 0  # the solver's count, and its misses
 
     @staticmethod
     def version() -> str:
@@ -154,29 +163,76 @@ class Plant:
         if duration == self.h and self._plain_rk4:  # the usual case: one RK4 step
             return self.step_rk4(t, q, dq, tau, duration)
         count, h = self.substeps(duration)
+        step = self.step_imex if self._has_coulomb and self._imex else self._integrate
         for j in range(count):
-            q, dq = self._integrate(t + j * h, q, dq, tau, h)
-            if self._has_coulomb:
-                q, dq = self._friction(q, dq, h)
+            q, dq = step(t + j * h, q, dq, tau, h)
+            if self._has_coulomb and not self._imex:  # semi-implicit Euler, then the friction
+                dq_new = self._friction(q, dq, h * self.viscous, h * self._level(dq))
+                q, dq = q + 0.5 * h * (dq_new - dq), dq_new
         return q, dq
 
-    def _friction(self, q, dq, h: float):
-        """Joint friction over one step of ``h`` [s], for a plant with Coulomb friction.
+    def _level(self, dq: np.ndarray) -> np.ndarray:
+        """The dry friction's level [N m] for a step from ``dq``: static where a joint rests."""
+        if not self.friction.has_static:
+            return self.coulomb
+        return np.where(dq == 0.0, self.friction.static, self.friction.level(dq))
 
-        The rigid-body step ran without friction; :func:`~armrl.integrators.friction_step` then
-        takes the velocity to where the damping (implicitly) and the Coulomb friction (as a
-        constraint that lets a joint stick) put it, and the position moves by half the change
-        times ``h`` (the friction acting over the step).
+    def _friction(self, q, v, hb, hf):
+        """The velocity ``(n,)`` after the friction problem of ``(M(q), v, hb, hf)``.
+
+        :func:`~armrl.integrators.friction_solve`: damping implicit, the dry friction a
+        constraint that lets a joint stick. The dry friction it applied, ``impulse / h`` [N m],
+        is kept for the logged ``f + d``; a step it could not solve is counted.
         """
         M = pin.crba(self._model, self._data, q)  # noqa: N806
-        dq_new = friction_step(M, dq, h * self.viscous, h * self.coulomb)
-        return q + 0.5 * h * (dq_new - dq), dq_new
+        solved = friction_solve(M, v, hb, hf, self._w, self._impulse)
+        self.friction_steps += 1
+        if not solved:
+            self.friction_unsolved += 1
+        return self._w.copy()
+
+    def step_imex(self, t: float, q, dq, tau, h: float):
+        """One step of ``h`` [s] of a plant with dry friction, ``tau`` held: IMEX ARS(2,2,2).
+
+        The rigid body explicit, the friction (damping and the dry friction's constraint)
+        implicit in two stages, each a :meth:`_friction` problem; second order, stiffly
+        accurate (its last stage is the result; a joint damped far faster than the step moves
+        at the speed where its torque and friction balance, and one whose push stays below its
+        friction does not move at all).
+        """
+        g, dl = IMEX_GAMMA, IMEX_DELTA
+        gh = g * h
+        model, data = self._model, self._data
+        d0, d1 = self._disturbance_at(np.array([t, t + gh]))
+        hb, hf = gh * self.viscous, gh * self._level(dq)
+        a1 = pin.aba(model, data, q, dq, tau - d0).copy()
+        q2, v_known = q + gh * dq, dq + gh * a1
+        v2 = self._friction(q2, v_known, hb, hf)
+        friction2 = (v2 - v_known) / gh  # its acceleration
+        a2 = pin.aba(model, data, q2, v2, tau - d1)
+        q3 = q + h * (dl * dq + (1.0 - dl) * v2)
+        v_known = dq + h * (dl * a1 + (1.0 - dl) * a2 + (1.0 - g) * friction2)
+        if self.friction.has_static:  # the Stribeck level at the latest velocity
+            hf = gh * self._level(v2)
+        v3 = self._friction(q3, v_known, hb, hf)
+        self._applied = self._impulse / gh  # the dry friction at the step's end
+        return q3, v3
+
+    def friction_report(self) -> dict:
+        """The plant's friction per joint and how its friction solver did (``summary.json``)."""
+        return {
+            **self.friction.report(),
+            "model": "set-valued" if self._has_coulomb else "viscous",
+            "armature_kg_m2": np.asarray(self._model.armature, float).tolist(),
+            "solver_steps": self.friction_steps,
+            "solver_unconverged_steps": self.friction_unsolved,
+        }
 
     def acceleration(self, q: np.ndarray, dq: np.ndarray, tau_net: np.ndarray) -> np.ndarray:
         """``q̈`` ``(n,)`` under ``tau_net = τ - d``.
 
-        With the viscous friction, unless the plant has Coulomb friction: then all friction
-        acts after each step (:meth:`_friction`).
+        With the viscous friction, unless the plant has dry friction: then all friction acts
+        in :meth:`_friction`.
         """
         if self._has_viscous and not self._has_coulomb:
             tau_net = tau_net - self.viscous * dq
@@ -190,8 +246,9 @@ class Plant:
         g = pin.computeGeneralizedGravity(model, data, q)
         j = self._grid_row(t, self.h)  # d(t) from the grid the integrator reads, where it has it
         d = self._grid[j] if 0 <= j < self._grid.shape[0] else self.disturbance(t)
-        return rk.sliding_terms(M, C, g, self.viscous, self.coulomb, q, dq, q_ref, dq_ref,
-                                ddq_ref, lambda1) + d  # fmt: skip
+        f = rk.sliding_terms(M, C, g, self.viscous, self._zero, q, dq, q_ref, dq_ref, ddq_ref,
+                             lambda1)  # fmt: skip
+        return f + self._applied + d
 
     def step_rk4(self, t: float, q, dq, tau, h: float):
         """One classical Runge–Kutta step of ``h`` [s] with ``tau`` held."""

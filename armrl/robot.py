@@ -38,6 +38,11 @@ class Robot:
         self.friction_coulomb = np.array([j.friction for j in joints])
 
     @property
+    def armature(self) -> np.ndarray:
+        """Rotor inertia on each joint ``(n,)`` [kg m² or kg] (Pinocchio's ``model.armature``)."""
+        return np.asarray(self.model.armature, float).copy()
+
+    @property
     def name(self) -> str:
         """The URDF's robot name."""
         return self.model.name
@@ -171,7 +176,10 @@ def joint_ranges(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
 
 
 def load_robot(
-    path_or_name: str | Path, lock: tuple[str, ...] | list[str] = (), package_dirs=()
+    path_or_name: str | Path,
+    lock: tuple[str, ...] | list[str] = (),
+    package_dirs=(),
+    armature=None,
 ) -> Robot:
     """Load a robot from a name, a URDF, xacro or MJCF file, or URDF or MJCF text.
 
@@ -185,6 +193,9 @@ def load_robot(
             e.g. ``["*finger*"]`` for a gripper that should not move.
         package_dirs: folders holding the packages that ``package://`` URIs name (besides the
             robot's own folders, ``ROS_PACKAGE_PATH`` and ``AMENT_PREFIX_PATH``).
+        armature: rotor inertia reflected through each joint's gear [kg m² or kg], one number
+            for every joint or ``(n,)`` (None: the source's, 0 for a URDF). It adds to
+            ``M(q)``'s diagonal (Pinocchio's ``model.armature``, MuJoCo's ``dof_armature``).
 
     Raises:
         RobotError: missing or malformed URDF, or a joint armrl does not support.
@@ -213,6 +224,8 @@ def load_robot(
     joints = [by_name[name] for name in order]
     if source.format == "mjcf":  # MuJoCo's reading of the armature is the one both engines use
         model.armature = np.array([j.armature for j in joints])
+    if armature is not None:  # the scenario's (or caller's) replaces the file's
+        model.armature[:] = _armature(armature, model.nv, source.label)
     robot = Robot(model, joints, source, xml, locked)
     _check_mass_matrix(robot)
     if source.format == "mjcf":
@@ -232,6 +245,17 @@ def lock_configuration(model: pin.Model, locked: dict[str, float]) -> tuple[list
         if model.joints[jid].nq == 1:
             q_lock[model.joints[jid].idx_q] = value
     return ids, q_lock
+
+
+def _armature(value, n: int, label: str) -> np.ndarray:
+    """The armature ``(n,)`` [kg m²] from one number or a list; refused in one line if wrong."""
+    arr = np.asarray(value, float) if not isinstance(value, bool) else np.array(np.nan)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
+        raise RobotError(f"{label}: armature must be one number >= 0 or {n} of them (one per "
+                         f"moving joint), got {value!r}")  # fmt: skip
+    return arr
 
 
 def _check_mass_matrix(robot: Robot, samples: int = 8) -> None:

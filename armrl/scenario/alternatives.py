@@ -24,7 +24,15 @@ ALTERNATIVES: dict[str, tuple[tuple[tuple[str, ...], ...], ...]] = {
         (("offset",), ("offset_fraction",)),
     ),
     "disturbance": tuple(((k,), (k + _EFFORT,)) for k in ("amplitude", "offset", "low", "high")),
-    "uncertainty": tuple(((k,), (k + _EFFORT,)) for k in ("viscous_friction", "coulomb_friction")),
+    "uncertainty": tuple(
+        ((k,), (k + _EFFORT,))
+        for k in (
+            "viscous_friction",
+            "coulomb_friction",
+            "unstated_viscous_friction",
+            "unstated_coulomb_friction",
+        )
+    ),  # fmt: skip
     "cost": (
         (("R",), ("R_bandwidth",)),
         (("Q",), ("P",), ("P_per_inertia",)),

@@ -30,6 +30,10 @@ class SimulationSpec:
             the Pinocchio plant, which has none).
         balance_inertia: MuJoCo balances a link whose principal moments break the triangle
             inequality (its compiler's ``balanceinertia``; :mod:`armrl.mujoco_inertia`).
+        mujoco_friction: how MuJoCo's plant takes the dry friction: ``"stiff"``, its friction
+            loss made as stiff as MuJoCo allows (close to the Pinocchio plant's set-valued
+            friction), or ``"default"``, MuJoCo's own friction loss with its default solver
+            settings (what a MuJoCo user has). The Pinocchio plant does not read it.
     """
 
     dt: float = 0.001
@@ -40,6 +44,7 @@ class SimulationSpec:
     engine: str = "pinocchio"
     joint_limits: bool = False
     balance_inertia: bool = False
+    mujoco_friction: str = "stiff"
 
 
 @dataclass(frozen=True)
@@ -86,8 +91,9 @@ class ControllerSpec:
         joint_limits: keep the reference inside the URDF's limits and brake a joint near one
             (:mod:`armrl.joint_limits`); on by default.
         joint_limit_margin: the guard band inside each limit, a fraction of the joint's range.
-        feedforward: ``"none"`` (the paper's ``τ = ε̂ - u``) or ``"model"`` (``τ = f̂ + ε̂ - u``
-            with the model's ``f̂`` at the reference).
+        feedforward: ``"none"`` (the paper's ``τ = ε̂ - u``), ``"model"`` (``τ = f̂ + ε̂ - u``
+            with the model's ``f̂`` at the reference) or ``"identify"`` (the same, its friction
+            identified online: :mod:`armrl.controllers.friction`).
         design: the :class:`armrl.gains.GainDesign` where ``gains = "auto"``, else None.
     """
 
@@ -177,9 +183,24 @@ class UncertaintySpec:
         mass_scale, inertia_scale: factors on the controller's link masses and inertias.
         viscous_friction: plant damping the controller does not know, ``(n,)`` [N m s/rad].
         coulomb_friction: plant Coulomb friction the controller does not know, ``(n,)`` [N m].
+        viscous_friction_scale, coulomb_friction_scale: factors on the URDF's damping and
+            Coulomb friction in the plant (0: the plant has none, 2: twice the URDF's).
+        unstated_viscous_friction, unstated_coulomb_friction: the plant's damping
+            [N m s/rad] and Coulomb friction [N m] on the joints whose URDF states none,
+            ``(n,)`` (entries of joints that state one are not used).
+        static_friction_ratio: the plant's static (breakaway) friction over its Coulomb
+            friction, >= 1 (1: none above Coulomb).
+        stribeck_velocity: [rad/s] the speed over which the friction falls from static to
+            Coulomb, ``f_c + (f_s - f_c) exp(-(q̇ / v_s)²)``.
     """
 
     mass_scale: float = 1.0
     inertia_scale: float = 1.0
     viscous_friction: np.ndarray | None = None
     coulomb_friction: np.ndarray | None = None
+    viscous_friction_scale: float = 1.0
+    coulomb_friction_scale: float = 1.0
+    unstated_viscous_friction: np.ndarray | None = None
+    unstated_coulomb_friction: np.ndarray | None = None
+    static_friction_ratio: float = 1.0
+    stribeck_velocity: float = 0.01
