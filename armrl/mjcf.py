@@ -68,6 +68,8 @@ def dynamics_spec(mujoco, xml: str, where: str, locked: dict[str, float] | None 
             spec.delete(item)
     for body in spec.bodies:  # the file's gravity compensation is the controller's job here
         body.gravcomp = 0.0
+    spec.option.density = spec.option.viscosity = 0.0  # no fluid forces: neither model has them
+    spec.option.wind = np.zeros(3)
     if locked:
         _hold(mujoco, spec, locked, where)
     return spec
@@ -82,6 +84,7 @@ def _hold(mujoco, spec, locked: dict[str, float], where: str) -> None:
         body = joint.parent
         bid = model.jnt_bodyid[jid]
         pos, quat = model.body_pos[bid].copy(), model.body_quat[bid].copy()
+        value = value - model.qpos0[model.jnt_qposadr[jid]]  # from the joint's ref position
         if model.jnt_type[jid] == mujoco.mjtJoint.mjJNT_SLIDE:
             rot = np.zeros(9)
             mujoco.mju_quat2Mat(rot, quat)
@@ -135,7 +138,8 @@ def read_mjcf(source, lock: tuple[str, ...] = ()):
     joints = [_joint(mujoco, bare, j, name) for j, name in enumerate(names) if name not in locked]
     if not joints:
         raise RobotError(f"{where}: no movable joints")
-    return xml, joints, locked, bare.opt.gravity.copy()
+    gravity_off = bare.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_GRAVITY
+    return xml, joints, locked, np.zeros(3) if gravity_off else bare.opt.gravity.copy()
 
 
 def _lock_value(model, j: int) -> float:
@@ -167,6 +171,15 @@ def _check_structure(mujoco, model, names: list[str], locked: dict, where: str) 
                 f"{where}: joint '{names[j]}' has a spring (stiffness "
                 f"{model.jnt_stiffness[j]:g}); armrl's plants model no joint springs: remove it, "
                 f'or lock the joint (scenario key lock = ["{names[j]}"])'
+            )
+    bodies = model.jnt_bodyid[moving]
+    for b in np.unique(bodies):
+        if np.count_nonzero(bodies == b) > 1:
+            both = [names[j] for j in moving if model.jnt_bodyid[j] == b]
+            raise RobotError(
+                f"{where}: body '{mujoco.mj_id2name(model, obj.mjOBJ_BODY, b)}' has the joints "
+                f"{both}; armrl takes one joint per body (Pinocchio's MJCF parser merges them): "
+                "put each in a body of its own, or lock all but one"
             )
     moved_by = _joints_moving_bodies(model)
     free = {j for j in moving}
@@ -267,7 +280,7 @@ def _effort(mujoco, model, j: int) -> tuple[float, str]:
         motor = (model.actuator_gaintype[a] == mujoco.mjtGain.mjGAIN_FIXED
                  and model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_NONE)  # fmt: skip
         if motor and model.actuator_ctrllimited[a]:
-            ctrl = np.abs(model.actuator_ctrlrange[a]).max() * abs(model.actuator_gainprm[a, 0])
+            ctrl = np.abs(model.actuator_ctrlrange[a]).min() * abs(model.actuator_gainprm[a, 0])
             limits.append((gear * ctrl, f"motor '{label}' ctrlrange × gear"))
         if model.actuator_forcelimited[a]:
             force = np.abs(model.actuator_forcerange[a]).min()
@@ -327,6 +340,6 @@ def check_agreement(robot, configs: np.ndarray) -> None:
                 raise RobotError(
                     f"{where}: Pinocchio's and MuJoCo's {what} differ at q = "
                     f"{np.round(q, 3).tolist()} (entry {tuple(map(int, k))}: {mine[k]:.6g} "
-                    f"against {theirs[k]:.6g}); a body whose inertia MuJoCo takes from its "
-                    "geoms needs an <inertial>"
+                    f"against {theirs[k]:.6g}); armrl reads what both parsers read alike: "
+                    "bodies with <inertial>, one joint per body, no <frame>"
                 )

@@ -28,6 +28,15 @@ def expand(text: str, base: Path, where: str) -> str:
     if root.tag != "mujoco":
         raise RobotError(f"{where}: the root element is <{root.tag}>, expected <mujoco>")
     _inline(root, base, where, seen=())
+    worlds = root.findall("worldbody")
+    for world in worlds[1:]:  # MuJoCo merges them; Pinocchio reads the first only
+        worlds[0].extend(list(world))
+        root.remove(world)
+    for frame in root.iter("frame"):
+        raise RobotError(
+            f"{where}: a <frame> ({frame.get('name') or 'unnamed'}) is not read by Pinocchio's "
+            "MJCF parser; fold its pos/quat into the bodies it holds"
+        )
     compilers = root.findall("compiler") or [ET.SubElement(root, "compiler")]
     for compiler in compilers:
         for key in ("assetdir", "meshdir", "texturedir"):
@@ -97,7 +106,7 @@ def _inline(element: ET.Element, base: Path, where: str, seen: tuple[Path, ...])
         if included.tag != "mujoco":
             raise RobotError(f"{where}: included file {name} has root <{included.tag}>, "
                              "expected <mujoco>")  # fmt: skip
-        _inline(included, base, where, (*seen, path))
+        _inline(included, path.parent, where, (*seen, path))  # nested: from its own folder
         element.remove(child)
         for offset, grandchild in enumerate(included):
             element.insert(k + offset, grandchild)

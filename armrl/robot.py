@@ -210,6 +210,9 @@ def load_robot(
         full = None
     try:
         model = pin.buildModelFromXML(xml) if full is None else full
+        unread = [name for name in locked if not model.existJointName(name)]
+        if unread:
+            raise RobotError(f"{where}: Pinocchio's parse has no joint {unread[0]!r} to lock")
         if locked:  # held at their values, the bodies they carry merged into their parents
             model = pin.buildReducedModel(model, *lock_configuration(model, locked))
     except (RuntimeError, ValueError) as exc:

@@ -75,7 +75,8 @@ def is_urdf_text(ref: str) -> bool:
 
 def is_mjcf(text: str) -> bool:
     """Whether robot text is MJCF: its root element, past any prolog, is ``<mujoco>``."""
-    return re.match(r"\s*(<\?.*?\?>\s*|<!--.*?-->\s*)*<mujoco[\s>/]", text, re.DOTALL) is not None
+    prolog = r"\ufeff?\s*(<\?.*?\?>\s*|<!--.*?-->\s*|<!DOCTYPE[^\[>]*(\[.*?\])?\s*>\s*)*"
+    return re.match(prolog + r"<mujoco[\s>/]", text, re.DOTALL) is not None
 
 
 def split_ref(ref: str) -> tuple[str, dict[str, str]]:

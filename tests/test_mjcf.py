@@ -125,6 +125,10 @@ BAD = {
     "mesh outside": (None, "", '<asset><mesh name="m" file="../../etc/passwd.stl"/></asset>',
                      "lies outside its folder"),
     "entity": (None, "", "", "XML entities are not allowed"),
+    "frame": (None, '<frame pos="0.1 0 0"><geom size="0.01"/></frame>', "",
+              "a <frame> (unnamed) is not read"),
+    "two joints in a body": ('<joint name="j1" axis="0 0 1"/><joint name="j0" axis="0 1 0"/>',
+                             "", "", "body 'a' has the joints ['j1', 'j0']"),
 }  # fmt: skip
 
 
@@ -189,3 +193,38 @@ def test_playback_of_an_mjcf_run_draws_its_mesh_and_primitives(tmp_path):
             browser.close()
     fetched = [url for url in requests if not url.startswith(("file://", "data:", "blob:"))]
     assert requests and not fetched, fetched
+
+
+def test_a_scene_that_includes_the_arm_is_the_arm(tmp_path):
+    # as MuJoCo's model collections ship them: scene.xml includes the robot, adds a floor
+    for item in ARM.parent.iterdir():
+        target = tmp_path / item.name
+        target.symlink_to(item, target_is_directory=item.is_dir())
+    scene = tmp_path / "scene.xml"
+    floor = '<worldbody><geom name="floor" type="plane" size="2 2 0.1"/></worldbody>'
+    scene.write_text(f'<mujoco model="scene"><include file="arm.xml"/>{floor}</mujoco>')
+    robot, arm, q = armrl.load_robot(scene), armrl.load_robot(ARM), np.zeros(3)
+    assert robot.joint_names == ("yaw", "shoulder", "elbow")
+    assert np.allclose(robot.mass_matrix(q), arm.mass_matrix(q))
+
+
+def test_a_doctype_or_a_byte_order_mark_is_still_mjcf(tmp_path):
+    text = TEMPLATE.format(joint_a='<joint name="j1" axis="0 0 1"/>', tip="", extra="")
+    (tmp_path / "bom.xml").write_text("\ufeff" + text, encoding="utf-8")
+    (tmp_path / "doc.xml").write_text("<!DOCTYPE mujoco>\n" + text)
+    for name in ("bom.xml", "doc.xml"):
+        assert armrl.load_robot(tmp_path / name).source.format == "mjcf"
+
+
+def test_the_effort_of_an_asymmetric_ctrlrange_is_its_smaller_side(tmp_path):
+    extra = '<actuator><motor joint="j1" gear="10" ctrlrange="-1 5"/></actuator>'
+    assert armrl.load_robot(_mjcf(tmp_path, extra=extra)).effort[0] == 10.0
+
+
+def test_disabled_gravity_and_a_locked_joint_with_a_ref_agree_in_both_engines(tmp_path):
+    extra = '<option><flag gravity="disable"/></option>'
+    robot = armrl.load_robot(_mjcf(tmp_path, extra=extra))
+    assert np.allclose(robot.gravity(np.zeros(2)), 0.0)
+    joint = '<joint name="j1" axis="0 1 0" ref="0.4" range="-1 1"/>'
+    robot = armrl.load_robot(_mjcf(tmp_path, joint_a=joint), lock=["j1"])  # checked at load
+    assert robot.joint_names == ("j2",)
