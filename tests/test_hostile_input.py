@@ -161,6 +161,29 @@ RUN_CASES = [
         xacro("<link name=\"${'a%s'.format(1)}\"/>"),
         "uses the attribute 'format'",
     ),
+    (
+        "xacro expression reaches globals by subscripts",
+        xacro(
+            "<xacro:property name=\"g\" value=\"${python['vars'](python['type'](python['vars']("
+            "python['type'](xacro['load_yaml']))['__globals__']))['__get__'](python['vars']("
+            "python['type'](xacro['load_yaml']))['__globals__'], xacro['load_yaml'])}\"/>",
+            f"<xacro:property name=\"r\" value=\"${{python['vars'](g['os'])['system']("
+            f"'touch {PWNED}')}}\"/>",
+            '<link name="x${r}"/>',
+        ),
+        "uses the name 'python'",
+    ),  # fmt: skip
+    (
+        "xacro python namespace",
+        xacro("<link name=\"${'' if python['type'](1) else ''}\"/>"),
+        "uses the name 'python'",
+    ),  # fmt: skip
+    (
+        "xacro reads a file",
+        xacro("<link name=\"${xacro.load_yaml('/etc/hostname')}\"/>"),
+        "uses the attribute 'load_yaml'",
+    ),  # fmt: skip
+    ("xacro lambda", xacro('<link name="${(lambda: 1)()}"/>'), "which armrl does not evaluate"),
     # gain design and gains
     (
         "gains manual",
