@@ -231,6 +231,7 @@ RUN_CASES = [
     ("weight limit inf", section("controller", "watchdog_weight_limit = inf"), "must be finite"),
     ("weight limit nan", section("controller", "watchdog_weight_limit = nan"), "must be finite"),
     ("weight limit text", section("controller", 'watchdog_weight_limit = "big"'), "a number"),
+    ("weight limit huge", section("controller", "watchdog_weight_limit = 1e300"), "<= 1e+150"),
     ("limit margin half", section("controller", "joint_limit_margin = 0.5"), "must be <= 0.45"),
     ("limit margin negative", section("controller", "joint_limit_margin = -0.1"), "must be >= 0"),
     ("joint limits text", section("controller", 'joint_limits = "true"'), "true or false"),

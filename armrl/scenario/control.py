@@ -80,7 +80,7 @@ def read_controller(
             "zeta2": lambda k, v: rd.number(k, v, nonnegative=True),
             "anti_windup": rd.boolean,
             "watchdog": rd.boolean,
-            "watchdog_weight_limit": lambda k, v: rd.number(k, v, positive=True),
+            "watchdog_weight_limit": lambda k, v: rd.number(k, v, positive=True, high=1e150),
             "joint_limits": rd.boolean,
             "joint_limit_margin": lambda k, v: rd.number(k, v, nonnegative=True, high=0.45),
         },

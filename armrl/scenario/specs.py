@@ -82,7 +82,7 @@ class ControllerSpec:
         watchdog: check every step (:mod:`armrl.controllers.watchdog`): a non-finite
             measurement, learning gone wrong, a non-finite torque; on by default.
         watchdog_weight_limit: the norm of the learned weights beyond which the watchdog resets
-            the learning.
+            the learning (at most 1e150, its square a finite float).
         joint_limits: keep the reference inside the URDF's limits and brake a joint near one
             (:mod:`armrl.joint_limits`); on by default.
         joint_limit_margin: the guard band inside each limit, a fraction of the joint's range.
