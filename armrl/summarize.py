@@ -88,8 +88,10 @@ def learning_summary(scenario, controller: AdpRiseController, points: list) -> L
     finite = bool(np.all(np.isfinite(Wc)) and np.all(np.isfinite(Wa)))
     branch = assess_branch(terms, Wc, Wa) if finite else "unknown"
     weight_error = other_error = bellman = injecting = best = approximation = None
-    if finite:
+    if finite:  # Bellman terms that overflow (huge gains) are reported as not finite: None
         _, delta = terms.errors(Wc, Wa)
+        finite = bool(np.all(np.isfinite(delta)) and np.all(np.isfinite(terms.phi)))
+    if finite:
         bellman = float(np.max(np.abs(delta)))
         # the smallest Bellman error any weights of this basis reach at the check states
         fitted = terms.best_fit(0.5 * (Wc + Wa) if exact is None else exact)
@@ -315,7 +317,8 @@ def _outcome(learned: Learning, tracking: Tracking, track: str) -> str:
         if injecting is not None
         else ""
     )
+    delta = "not finite" if bellman is None else f"{bellman:.3g}"
     return (
-        f"weights do not solve the HJB at the check states (max |delta| = {bellman:.3g}); "
+        f"weights do not solve the HJB at the check states (max |delta| = {delta}); "
         f"{distances}{energy}{track}"
     )

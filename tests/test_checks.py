@@ -183,3 +183,23 @@ def test_figures_of_a_robot_with_no_effort_limit_are_drawn():
     texts = [t.get_text() for ax in plots.torque(result).axes for t in ax.texts]
     assert texts.count("no effort limit stated") == 2
     plt.close("all")
+
+
+def test_a_summary_reports_non_finite_bellman_terms_instead_of_crashing(monkeypatch):
+    from armrl import summarize
+    from armrl.build import build_controller
+
+    scenario = armrl.load_scenario(SCENARIOS / "track.toml", robot=str(PAPER_ARM))
+    controller = build_controller(scenario)
+    points = summarize.check_points(scenario, controller)
+    real = summarize.point_terms
+
+    def overflowing(*args):  # the terms of gains so large their squares overflow
+        terms = real(*args)
+        terms.phi[:] = np.inf
+        return terms
+
+    monkeypatch.setattr(summarize, "point_terms", overflowing)
+    learned = summarize.learning_summary(scenario, controller, points)
+    assert learned.max_abs_bellman_error_at_check_states is None and learned.branch == "unknown"
+    assert "max |delta| = not finite" in summarize._outcome(learned, None, "tracks")

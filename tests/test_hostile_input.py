@@ -223,6 +223,12 @@ RUN_CASES = [
         top("[[15.6, 10.6], [10.6, 10.4]]", "[[nan, 10.6], [10.6, 10.4]]"),
         "must be finite",
     ),  # fmt: skip
+    (
+        "lambda1 huge",
+        top("[[15.6, 10.6], [10.6, 10.4]]", "[[1e308, 0.0], [0.0, 1e308]]"),
+        "controller.lambda1: every entry must be within ±1e+06",
+    ),  # fmt: skip
+    ("ks huge", top("ks = [140.0, 20.0]", "ks = [1e300, 20.0]"), "controller.ks: every entry"),
     # watchdog and joint limits
     ("watchdog text", section("controller", 'watchdog = "on"'), "must be true or false"),
     ("watchdog number", section("controller", "watchdog = 1"), "must be true or false"),

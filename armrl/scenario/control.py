@@ -59,7 +59,8 @@ def read_controller(
 ) -> ControllerSpec:
     """The ``[controller]`` table; ``auto`` has what ``gains = "auto"`` designs from."""
     n = robot.nv
-    pos = lambda k, v: rd.vector(k, v, n, positive=True)  # noqa: E731
+    # a stated gain beyond 1e6 (lambda [1/s], ks, gamma1 [N m]) is not a physical one
+    pos = lambda k, v: rd.vector(k, v, n, positive=True, high=GAIN_CAP)  # noqa: E731
     got = rd.keys(
         "controller",
         value,
@@ -70,7 +71,7 @@ def read_controller(
             "lambda1_max": lambda k, v: rd.number(k, v, positive=True),
             "gain_schedule": rd.boolean,
             "feedforward": lambda k, v: rd.choice(k, v, ("none", "model")),
-            "lambda1": lambda k, v: rd.spd(k, v, n),
+            "lambda1": lambda k, v: rd.spd(k, v, n, high=GAIN_CAP),
             "lambda2": pos,
             "ks": pos,
             "gamma1": pos,
@@ -113,6 +114,8 @@ def read_controller(
     return ControllerSpec(**got)
 
 
+#: The largest entry of a stated gain (``lambda1``, ``lambda2`` [1/s], ``ks``, ``gamma1`` [N m]).
+GAIN_CAP = 1e6
 GAIN_KEYS = ("lambda1", "lambda2", "ks", "gamma1", "rise_bandwidth", "gamma1_per_inertia")
 _DESIGN_ARGS = {"gain_margin": "margin", "gain_schedule": "schedule"}
 

@@ -157,18 +157,24 @@ class Reader:
             self.fail(key, "must be finite numbers")
         return arr
 
-    def vector(self, key, value, n, *, positive=False, nonnegative=False) -> np.ndarray:
-        """An ``(n,)`` vector (a number fills it)."""
+    def vector(self, key, value, n, *, positive=False, nonnegative=False, high=None) -> np.ndarray:
+        """An ``(n,)`` vector (a number fills it), every entry at most ``high`` if given."""
         arr = self.array(key, value, (n,))
+        self._at_most(key, arr, high)
         if positive and np.any(arr <= 0):
             self.fail(key, f"every entry must be > 0, got {arr.tolist()}")
         if nonnegative and np.any(arr < 0):
             self.fail(key, f"every entry must be >= 0, got {arr.tolist()}")
         return arr
 
-    def spd(self, key, value, n) -> np.ndarray:
+    def _at_most(self, key, arr, high) -> None:
+        if high is not None and np.abs(arr).max() > high:
+            self.fail(key, f"every entry must be within ±{high:g}, got {np.abs(arr).max():g}")
+
+    def spd(self, key, value, n, *, high=None) -> np.ndarray:
         """A symmetric positive definite ``(n, n)`` matrix (a vector fills its diagonal)."""
         arr = self.array(key, value, (n, n))
+        self._at_most(key, arr, high)
         if not np.allclose(arr, arr.T, rtol=0, atol=1e-12 * max(1.0, np.abs(arr).max())):
             self.fail(key, "must be symmetric")
         lam = np.linalg.eigvalsh(arr).min()
