@@ -256,6 +256,12 @@ RUN_CASES = [
     ),  # fmt: skip
     ("duration 1e300", top("duration = 150.0", "duration = 1e300"), "lower duration"),
     (
+        "duration below a step",
+        top("duration = 150.0", "duration = 0.0004"),
+        "one controller period",
+    ),
+    ("duration 1e-300", top("duration = 150.0", "duration = 1e-300"), "one controller period"),
+    (
         "rates of a GHz",
         top("dt = 0.001", "dt = 1e-9")
         | {

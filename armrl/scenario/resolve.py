@@ -151,6 +151,12 @@ def resolve(table: dict, source: str, robot: Robot) -> Scenario:
     disturbance = read_disturbance(rd, "disturbance", got.get("disturbance", {}), robot)
     uncertainty = read_uncertainty(rd, got.get("uncertainty", {}), robot)
     duration = float(got["duration"])
+    if duration < 1.0 / simulation.controller_rate:  # [s]: not one step
+        rd.fail(
+            "duration",
+            f"must be at least one controller period, 1/{simulation.controller_rate:g} s; "
+            f"got {duration:g} s",
+        )
     sensors = read_sensors(rd, got.get("sensors", {}), simulation.controller_rate)
     coarse = coarse_encoders(sensors, robot)
     if coarse:  # every joint named, not just the first
