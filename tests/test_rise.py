@@ -43,3 +43,12 @@ def test_with_scheduled_gains_the_start_leaves_no_term_that_moves_with_q():
         gaps.append(a.estimate(s, dt, c * M) - b.estimate(s, dt, c * M))
     late = np.array(gaps[-2000:])  # over the last 2 s, M swings by ±50 %
     assert np.ptp(late, axis=0).max() <= 1e-6
+
+
+def test_the_start_offset_fades_without_overshoot_at_a_slow_rate():
+    from armrl.controllers.rise import FADE, S0, STATE_ROWS, rise_step
+
+    coeffs, state = np.ones((3, 2)), np.full((STATE_ROWS, 2), np.nan)
+    s, dt = np.array([0.2, -0.1]), 2.0 * FADE  # [s]: a controller slower than 1/FADE
+    rise_step(s, coeffs, state, dt, 1.0, np.eye(2), np.zeros(2))
+    np.testing.assert_allclose(state[S0], s * np.exp(-dt / FADE))  # decayed, not flipped sign

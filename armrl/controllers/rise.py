@@ -139,7 +139,7 @@ def rise_step(s, coeffs, state, dt, c, M, eps_hat):  # noqa: N803
     if np.isnan(s0[0]):  # the first measurement: s(0)
         s0[:] = s
         rho[:] = 0.0
-    fade = dt / FADE
+    fade = 1.0 - np.exp(-dt / FADE)  # dt / FADE for dt << FADE; at most 1 at any rate
     for j in range(n):  # the offset fades: what it leaves moves into ρ, so ε̂ is continuous
         acc = 0.0
         for i in range(n):
