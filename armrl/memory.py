@@ -12,6 +12,10 @@ from armrl.errors import ArmrlError
 
 GIB = 2**30  # [bytes]
 FLOAT = 8  # [bytes] of a float64
+#: What a run needs beyond its arrays' count: a factor on them (temporaries, the allocator's
+#: slack; 169 bytes a step measured against 148.8 counted on the paper arm) and [bytes] more
+#: for its summary, figures and files.
+MARGIN, HEADROOM = 1.25, 256 * 2**20
 
 
 def available_bytes() -> int:
@@ -76,8 +80,9 @@ def check_run(scenario, *, effective: bool = False, time_steps: bool = False, ru
     n, spec = scenario.n, scenario.sensors
     weights = int(scenario.learning.gamma0.shape[0])
     extra = (n if effective else 0) + bool(spec.jitter) + 1.125 * bool(spec.missed_samples)
-    nbytes = runs * run_bytes(steps, round(sim.controller_rate / sim.log_rate), n, weights,
-                              extra_per_step=extra + time_steps)  # fmt: skip
+    arrays = run_bytes(steps, round(sim.controller_rate / sim.log_rate), n, weights,
+                       extra_per_step=extra + time_steps)  # fmt: skip
+    nbytes = runs * (MARGIN * arrays + HEADROOM)  # [bytes], what a run near the limit needs
     many = f"{runs} runs at once" if runs > 1 else "the run"
     keys = RUN_KEYS + (" (or --workers)" if runs > 1 else "")
     require(nbytes, f"{many} ({steps:.3g} controller steps of {n} joints)", keys)

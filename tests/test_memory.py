@@ -41,3 +41,12 @@ def test_a_random_disturbance_that_does_not_fit_is_refused():
 
     with pytest.raises(ArmrlError, match="raise disturbance.hold"):
         RandomDisturbance(np.zeros(2), np.ones(2), hold=1e-12, duration=1e6, seed=0)
+
+
+def test_a_run_whose_arrays_just_fit_is_refused_for_want_of_headroom(monkeypatch):
+    scenario = armrl.load_scenario(CASE1, duration=2.0)
+    steps, weights = 2001, scenario.learning.gamma0.shape[0]
+    arrays = memory.run_bytes(steps, 10, scenario.n, weights, extra_per_step=1.0)  # step times
+    monkeypatch.setattr(memory, "available_bytes", lambda: int(1.1 * arrays))
+    with pytest.raises(ArmrlError, match="GiB of memory"):
+        memory.check_run(scenario, time_steps=True)
