@@ -91,3 +91,15 @@ def test_a_sensor_dead_from_the_start_gets_gravity_at_the_reference_start():
     effort = sc.model.effort
     assert np.allclose(tau, np.clip(controller.robot.gravity(pose), -effort, effort))
     assert not np.allclose(tau, np.clip(controller.robot.gravity(np.zeros(6)), -effort, effort))
+
+
+def test_the_gravity_holds_clip_counts_and_its_event_says_where_it_holds():
+    from armrl.controllers import step_kernel as sk
+
+    controller = armrl.build_controller(_scenario("track.toml", 1.0, robot="ur5"))
+    controller.watchdog._joint[sk.LIMIT][:] = 1.0  # [N m]: below the arm's gravity torque
+    q = np.full(6, np.nan)
+    for k in range(60):  # 60 ms: past the 50 ms hold
+        tau = controller.step(k * T, q, np.zeros(6))
+    assert np.abs(tau).max() == 1.0 and controller.clipped_steps > 0
+    assert "the reference's start for joints never read" in controller.watchdog.events[-1]["action"]

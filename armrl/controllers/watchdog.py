@@ -70,6 +70,7 @@ class Watchdog:
         self._held_since: float | None = None  # [s] since when the measurement is held
         self._held_at_step = -1.0  # the controller's step count when the hold began
         self._on_gravity = False  # the held torque is the model's gravity torque
+        self._gravity_clipped = False  # and the effort limits clipped it
 
     def attach(self, controller, joint: np.ndarray, scalars: np.ndarray) -> None:
         """Turn the checks of ``controller``'s compiled step on; keep its starting weights.
@@ -111,10 +112,17 @@ class Watchdog:
         event["samples"] = event.get("samples", 1) + 1
         if t - self._held_since >= self.hold and not self._on_gravity:
             self._on_gravity = True
-            event["action"] += (f"; after {self.hold:g} s, the model's gravity torque at the "
-                                "last good configuration")  # fmt: skip
+            unread = not np.all(np.isfinite(self._guard[safety.Q_GOOD]))
+            event["action"] += (f"; after {self.hold:g} s, the model's gravity torque at each "
+                                "joint's last finite reading"
+                                + (" (the reference's start for joints never read)" if unread
+                                   else ""))  # fmt: skip
             limit = self._joint[sk.LIMIT]
-            last[:] = np.clip(self._controller.robot.gravity(self.pose()), -limit, limit)
+            gravity = self._controller.robot.gravity(self.pose())
+            last[:] = np.clip(gravity, -limit, limit)
+            self._gravity_clipped = bool(np.any(last != gravity))
+        if self._on_gravity and self._gravity_clipped:  # every clip counts
+            self._scalars[sk.CLIPPED] += 1
         return last.copy()
 
     def pose(self) -> np.ndarray:
