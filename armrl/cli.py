@@ -14,7 +14,7 @@ import threading
 from pathlib import Path
 
 from armrl.engines import ENGINES
-from armrl.errors import ArmrlError
+from armrl.errors import ArmrlError, WorkerFailure
 from armrl.robot import load_robot
 from armrl.run_folder import check_out, write_folder
 from armrl.scenario import scenario_robot
@@ -284,6 +284,9 @@ def main(argv: list[str] | None = None) -> int:
     except ArmrlError as exc:
         print(f"armrl: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except WorkerFailure as exc:
+        print(f"armrl: error: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("armrl: interrupted", file=sys.stderr)
         return 130

@@ -14,6 +14,13 @@ class ArmrlError(Exception):
         return super().__str__().replace("\r", "\\r").replace("\n", "\\n")
 
 
+class WorkerFailure(Exception):
+    """A sweep's worker failed, not for the input: its one-line message names it (exit 1)."""
+
+    def __str__(self) -> str:
+        return super().__str__().replace("\r", "\\r").replace("\n", "\\n")
+
+
 class RobotError(ArmrlError):
     """A URDF that cannot be used: missing, malformed, or with an unsupported joint."""
 

@@ -9,7 +9,8 @@ Seeds run in a local process pool, or on a Dask distributed cluster when a sched
 given. The scenario is read and resolved here, on the client; each worker gets its tables
 (``extends`` merged, overrides applied) with the robot as its URDF text (a xacro compiled), so a
 worker needs none of the client's files and runs from any folder. A sweep plays nothing back, so
-no mesh is sent. A worker's refusal comes back as a :class:`WorkerError` naming the worker.
+no mesh is sent. A worker's refusal comes back as a :class:`WorkerError` naming the worker
+(exit 2), any other failure of it as a :class:`armrl.errors.WorkerFailure` (exit 1).
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from armrl.errors import ArmrlError
+from armrl.errors import ArmrlError, WorkerFailure
 from armrl.memory import check_run
 from armrl.summarize import scenario_hash
 from armrl.summary import Summary
@@ -90,6 +91,7 @@ def run_seed(table: dict, source: str, seed: int) -> Summary:
 
     Raises:
         WorkerError: the worker refused the scenario or the run (its memory, its engines).
+        WorkerFailure: any other exception of the worker, with its message.
     """
     from armrl.scenario import scenario_from_dict
     from armrl.simulate import simulate
@@ -99,6 +101,10 @@ def run_seed(table: dict, source: str, seed: int) -> Summary:
         return simulate(scenario, progress=False).summary
     except ArmrlError as exc:
         raise WorkerError(f"worker {_where()}, seed {seed}: {exc}") from None
+    except Exception as exc:  # the worker's own failure, named as the worker's
+        raise WorkerFailure(
+            f"worker {_where()}, seed {seed}: {type(exc).__name__}: {exc}"
+        ) from None
 
 
 def _row(summary: Summary) -> dict:

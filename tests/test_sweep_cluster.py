@@ -89,3 +89,17 @@ def test_a_workers_refusal_names_the_worker_and_crosses_processes():
     message = str(info.value)
     assert message.startswith("worker ") and "seed 3" in message and "learning.kc" in message
     assert str(pickle.loads(pickle.dumps(info.value))) == message
+
+
+def test_any_failure_of_a_worker_is_named_as_the_workers(monkeypatch):
+    import importlib
+
+    from armrl.errors import WorkerFailure
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("the worker's own failure")
+
+    monkeypatch.setattr(importlib.import_module("armrl.simulate"), "simulate", broken)
+    table = worker_table(load_scenario(SCENARIOS / "paper_case1.toml", duration=0.3))
+    with pytest.raises(WorkerFailure, match=r"^worker .*, seed 3: RuntimeError: the worker's own"):
+        run_seed(table, "scenarios/paper_case1.toml", 3)
