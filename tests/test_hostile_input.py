@@ -99,7 +99,8 @@ RUN_CASES = [
     (
         "cutoff above Nyquist",
         section("sensors", 'velocity = "filtered"', "velocity_cutoff = 1e308"),
-        "below half the controller rate",
+        'below half the controller rate (500 Hz), got 1e+308 Hz; lower it ("auto" chooses one at '
+        "or below",
     ),  # fmt: skip
     ("jitter half", section("sensors", "jitter = 0.5"), "sensors.jitter: must be <= 0.49"),
     ("jitter negative", section("sensors", "jitter = -0.1"), "must be >= 0"),

@@ -136,7 +136,7 @@ def read_sensors(rd: Reader, value, controller_rate: float) -> SensorSpec:
         rd.fail(
             "sensors.velocity_cutoff",
             f"must be below half the controller rate ({0.5 * controller_rate:g} Hz), "
-            f'got {spec.velocity_cutoff:g} Hz; lower it ("auto" chooses one below '
+            f'got {spec.velocity_cutoff:g} Hz; lower it ("auto" chooses one at or below '
             f"{widest_cutoff(controller_rate):g} Hz) or raise simulation.controller_rate",
         )
     return spec
