@@ -88,6 +88,8 @@ def check(text: str, where: str, known=lambda name: False, *, extension: bool = 
     except (SyntaxError, ValueError):
         return
     nodes = list(ast.walk(tree))
+    plain = {id(n.value) for n in nodes if isinstance(n, ast.Attribute) and n.attr in NAMES}
+    nodes = [n for n in nodes if id(n) not in plain or n.id != "math"]  # math.NAME's math
     order = [n for n in nodes if isinstance(n, ast.Attribute)]  # attributes named first
     order += [n for n in nodes if isinstance(n, ast.Name)] + nodes
     for node in order:

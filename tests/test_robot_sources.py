@@ -106,3 +106,16 @@ def test_a_xacro_that_cannot_be_compiled_is_one_line(tmp_path, robot, problem):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and problem in lines[0], proc.stderr
     assert not out.exists()
+
+
+def test_the_xacro_allowlist_keeps_what_description_packages_write():
+    from armrl.xacro_sandbox import ExpressionRefused, check
+
+    props = {"m", "l", "prefix", "xs"}.__contains__
+    for text in ("m * l * l / 12", "math.pi / 2 + sin(0.1)", "prefix + 'link'", "xs[1 + 1]",
+                 "-l if m > 1 else radians(90)", "int(max(m, 2)) % 3"):  # fmt: skip
+        check(text, "${...}", props)
+    check("arg('x') * 2", "$(eval ...)", extension=True)
+    for text in ("math.os", "xs.real", "python['type'](1)", "xs['__class__']", "sorted(xs)"):
+        with pytest.raises(ExpressionRefused):
+            check(text, "${...}", props)
