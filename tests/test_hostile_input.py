@@ -99,7 +99,8 @@ RUN_CASES = [
     (
         "cutoff above Nyquist",
         section("sensors", 'velocity = "filtered"', "velocity_cutoff = 1e308"),
-        "below half the controller rate",
+        'below half the controller rate (500 Hz), got 1e+308 Hz; lower it ("auto" chooses one at '
+        "or below",
     ),  # fmt: skip
     ("jitter half", section("sensors", "jitter = 0.5"), "sensors.jitter: must be <= 0.49"),
     ("jitter negative", section("sensors", "jitter = -0.1"), "must be >= 0"),
@@ -161,6 +162,29 @@ RUN_CASES = [
         xacro("<link name=\"${'a%s'.format(1)}\"/>"),
         "uses the attribute 'format'",
     ),
+    (
+        "xacro expression reaches globals by subscripts",
+        xacro(
+            "<xacro:property name=\"g\" value=\"${python['vars'](python['type'](python['vars']("
+            "python['type'](xacro['load_yaml']))['__globals__']))['__get__'](python['vars']("
+            "python['type'](xacro['load_yaml']))['__globals__'], xacro['load_yaml'])}\"/>",
+            f"<xacro:property name=\"r\" value=\"${{python['vars'](g['os'])['system']("
+            f"'touch {PWNED}')}}\"/>",
+            '<link name="x${r}"/>',
+        ),
+        "uses the name 'python'",
+    ),  # fmt: skip
+    (
+        "xacro python namespace",
+        xacro("<link name=\"${'' if python['type'](1) else ''}\"/>"),
+        "uses the name 'python'",
+    ),  # fmt: skip
+    (
+        "xacro reads a file",
+        xacro("<link name=\"${xacro.load_yaml('/etc/hostname')}\"/>"),
+        "uses the attribute 'load_yaml'",
+    ),  # fmt: skip
+    ("xacro lambda", xacro('<link name="${(lambda: 1)()}"/>'), "which armrl does not evaluate"),
     # gain design and gains
     (
         "gains manual",
@@ -200,6 +224,12 @@ RUN_CASES = [
         top("[[15.6, 10.6], [10.6, 10.4]]", "[[nan, 10.6], [10.6, 10.4]]"),
         "must be finite",
     ),  # fmt: skip
+    (
+        "lambda1 huge",
+        top("[[15.6, 10.6], [10.6, 10.4]]", "[[1e308, 0.0], [0.0, 1e308]]"),
+        "controller.lambda1: every entry must be within ±1e+06",
+    ),  # fmt: skip
+    ("ks huge", top("ks = [140.0, 20.0]", "ks = [1e300, 20.0]"), "controller.ks: every entry"),
     # watchdog and joint limits
     ("watchdog text", section("controller", 'watchdog = "on"'), "must be true or false"),
     ("watchdog number", section("controller", "watchdog = 1"), "must be true or false"),
@@ -208,6 +238,7 @@ RUN_CASES = [
     ("weight limit inf", section("controller", "watchdog_weight_limit = inf"), "must be finite"),
     ("weight limit nan", section("controller", "watchdog_weight_limit = nan"), "must be finite"),
     ("weight limit text", section("controller", 'watchdog_weight_limit = "big"'), "a number"),
+    ("weight limit huge", section("controller", "watchdog_weight_limit = 1e300"), "<= 1e+150"),
     ("limit margin half", section("controller", "joint_limit_margin = 0.5"), "must be <= 0.45"),
     ("limit margin negative", section("controller", "joint_limit_margin = -0.1"), "must be >= 0"),
     ("joint limits text", section("controller", 'joint_limits = "true"'), "true or false"),
@@ -225,6 +256,12 @@ RUN_CASES = [
         "GiB of memory, more than the",
     ),  # fmt: skip
     ("duration 1e300", top("duration = 150.0", "duration = 1e300"), "lower duration"),
+    (
+        "duration below a step",
+        top("duration = 150.0", "duration = 0.0004"),
+        "one controller period",
+    ),
+    ("duration 1e-300", top("duration = 150.0", "duration = 1e-300"), "one controller period"),
     (
         "rates of a GHz",
         top("dt = 0.001", "dt = 1e-9")
