@@ -228,3 +228,14 @@ def test_disabled_gravity_and_a_locked_joint_with_a_ref_agree_in_both_engines(tm
     joint = '<joint name="j1" axis="0 1 0" ref="0.4" range="-1 1"/>'
     robot = armrl.load_robot(_mjcf(tmp_path, joint_a=joint), lock=["j1"])  # checked at load
     assert robot.joint_names == ("j2",)
+
+
+def test_playback_draws_the_visual_geoms_not_the_collision_ones(tmp_path):
+    from armrl.viz.playback import visual_model
+
+    tip = ('<geom name="look" type="box" size="0.1 0.02 0.02" contype="0" conaffinity="0"/>'
+           '<geom name="hit" type="capsule" size="0.02 0.1"/>')  # fmt: skip
+    names = [
+        g.name for g in visual_model(armrl.load_robot(_mjcf(tmp_path, tip=tip))).geometryObjects
+    ]
+    assert names == ["look"]

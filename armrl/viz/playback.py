@@ -89,7 +89,7 @@ def _mjcf_visual_model(robot: Robot) -> pin.GeometryModel:
             raise PlaybackUnavailable(f"{tag} {name} of {robot.source.label} not found ({file})")
     with tempfile.TemporaryDirectory(prefix="armrl-mjcf-") as folder:
         path = str(Path(folder) / "robot.xml")
-        Path(path).write_text(robot.xml, encoding="utf-8")
+        Path(path).write_text(_visual_mjcf(robot.xml), encoding="utf-8")
         try:
             full = pin.buildModelFromMJCF(path)
             geometry = pin.buildGeomFromMJCF(full, path, pin.GeometryType.VISUAL)
@@ -102,6 +102,25 @@ def _mjcf_visual_model(robot: Robot) -> pin.GeometryModel:
                 f"the visual geometry of {robot.source.label} cannot be loaded ({first})"
             ) from exc
     return geometry
+
+
+def _visual_mjcf(xml: str) -> str:
+    """The MJCF without its collision geoms, where it marks visual ones (contype = conaffinity = 0).
+
+    A file that marks none is drawn whole.
+    """
+    import mujoco
+
+    spec = mujoco.MjSpec.from_string(xml)
+    model = spec.compile()
+    colliding = (model.geom_contype != 0) | (model.geom_conaffinity != 0)
+    geoms = list(spec.geoms)  # in the compiled model's order
+    if colliding.all() or not colliding.any() or len(geoms) != model.ngeom:
+        return xml
+    for geom, collides in zip(geoms, colliding, strict=True):
+        if collides:
+            spec.delete(geom)
+    return spec.to_xml()
 
 
 def _check_meshes(robot: Robot) -> None:
