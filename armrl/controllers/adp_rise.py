@@ -17,7 +17,6 @@ from armrl.controllers.bellman import BellmanTerms
 from armrl.controllers.learning_kernel import factor_norms
 from armrl.controllers.probe import Probe
 from armrl.controllers.rise import Rise
-from armrl.controllers.safety_kernel import BAD_MEASUREMENT, SATURATED
 from armrl.reference import Blend, Reference, Sinusoid, anchor_at_start, reference_into
 from armrl.robot import Robot
 
@@ -314,8 +313,8 @@ class AdpRiseController:
         if self._in_python:
             self._before_step(t, q, dq, M, C)
         code = sk.control_step(t, q, dq, M, C, *self._buffers)
-        if code > SATURATED:  # only with a watchdog: it acts
-            if code == BAD_MEASUREMENT:
+        if code > guard_rows.SATURATED:  # only with a watchdog: it acts
+            if code == guard_rows.BAD_MEASUREMENT:
                 return self.watchdog.held_torque(t)
             self.watchdog.act(code, t, q, dq, M)
         self.last = self._record
