@@ -1,15 +1,20 @@
 """armrl: sliding-variable RISE with an online actor–critic, for any robot described by a URDF."""
 
-from armrl.basis import PolynomialBasis
-from armrl.build import build_controller, initial_state, scenario_disturbance, scenario_reference
-from armrl.errors import ArmrlError, RobotError, ScenarioError
-from armrl.gains import GainDesign, design_gains
-from armrl.ground_truth import ExactCost, exact_cost
-from armrl.results import Result
-from armrl.robot import Robot, load_robot
+from armrl.control.basis import PolynomialBasis
+from armrl.control.gains import GainDesign, design_gains
+from armrl.control.ground_truth import ExactCost, exact_cost
+from armrl.core.errors import ArmrlError, RobotError, ScenarioError
+from armrl.results.result import Result
+from armrl.results.summary import Summary
+from armrl.robot.model import Robot, load_robot
 from armrl.scenario import Scenario, load_scenario, scenario_from_dict
-from armrl.simulate import simulate
-from armrl.summary import Summary
+from armrl.sim.build import (
+    build_controller,
+    initial_state,
+    scenario_disturbance,
+    scenario_reference,
+)
+from armrl.sim.simulate import simulate
 
 __version__ = "0.1.0"
 

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from armrl.robot_source import example_robot_data_share
-from armrl.summary import Summary
-from armrl.sweep import parse_seeds, sweep
+from armrl.commands.sweep import parse_seeds, sweep
+from armrl.results.summary import Summary
+from armrl.robot.source import example_robot_data_share
 
 #: The arms the README's tables cover: names, or URDFs under example-robot-data's robots/.
 ARMS = {

@@ -13,8 +13,8 @@ import argparse
 import json
 from pathlib import Path
 
-from armrl.summary import Summary
-from armrl.sweep import parse_seeds, sweep
+from armrl.commands.sweep import parse_seeds, sweep
+from armrl.results.summary import Summary
 
 HERE = Path(__file__).parent
 

@@ -45,7 +45,7 @@ def paper_runs():
 def run_cli(*args, cwd=None, timeout=300) -> subprocess.CompletedProcess:
     """Run ``armrl ARGS`` as a user would, in a fresh process; capture its output."""
     return subprocess.run(
-        [sys.executable, "-m", "armrl.cli", *map(str, args)],
+        [sys.executable, "-m", "armrl.commands.cli", *map(str, args)],
         capture_output=True,
         text=True,
         cwd=cwd,

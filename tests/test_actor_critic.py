@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from armrl.controllers import ActorCritic, LearningGains
+from armrl.control import ActorCritic, LearningGains
 
 
 def _problem(rng, K=7, N=5, n=2):

@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import armrl
-from armrl.errors import ScenarioError
+from armrl.core.errors import ScenarioError
 
 BASE = (
     (SCENARIOS / "paper_case1.toml").read_text().replace('"../robots/paper_arm.urdf"', '"arm.urdf"')

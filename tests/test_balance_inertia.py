@@ -4,8 +4,8 @@ import pytest
 from conftest import PAPER_ARM, SCENARIOS
 
 import armrl
-from armrl.engines import make_plant
-from armrl.errors import ArmrlError, ScenarioError
+from armrl.core.errors import ArmrlError, ScenarioError
+from armrl.plant.engines import make_plant
 
 pytest.importorskip("mujoco")
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import armrl
-from armrl.basis import CustomBasis, InertiaBasis, PaperBasis, QuadraticBasis, make_point
+from armrl.control.basis import CustomBasis, InertiaBasis, PaperBasis, QuadraticBasis, make_point
 
 
 def _lambda1(n, rng):

@@ -5,9 +5,9 @@ import pytest
 from conftest import SCENARIOS
 
 import armrl
-from armrl.basis import InertiaBasis, PaperBasis, make_point
-from armrl.controllers import assess_branch, bellman_terms
-from armrl.controllers.learning_kernel import bellman_errors
+from armrl.control import assess_branch, bellman_terms
+from armrl.control.basis import InertiaBasis, PaperBasis, make_point
+from armrl.control.learning_kernel import bellman_errors
 
 EXACT_31 = np.array([2, -4, 3, 2.5, 1, 1, 1, 0.5])
 

@@ -9,12 +9,12 @@ import pytest
 from conftest import PAPER_ARM, SCENARIOS, run_cli
 
 import armrl
-from armrl import plots
-from armrl.basis import InertiaBasis, PolynomialBasis
-from armrl.ground_truth import exact_cost, ground_truth_P, weights_in_basis
-from armrl.printout import run_lines
-from armrl.results import table1
-from armrl.summarize import reached
+from armrl.control.basis import InertiaBasis, PolynomialBasis
+from armrl.control.ground_truth import exact_cost, ground_truth_P, weights_in_basis
+from armrl.results import plots
+from armrl.results.printout import run_lines
+from armrl.results.result import table1
+from armrl.sim.summarize import reached
 
 INERTIA_TERMS = ["e1^2", "e1*e2", "e2^2", "s1^2*M11", "s1*s2*M12", "s2^2*M22"]
 
@@ -68,7 +68,7 @@ def test_the_inertia_basis_written_as_terms_gets_its_exact_weights(rng):
     robot = armrl.load_robot(PAPER_ARM)
     P = np.array([[2.0, -0.5], [-0.5, 1.0]])  # noqa: N806
     points = [
-        armrl.basis.make_point(robot, rng.uniform(-1, 1, 8), np.zeros(2), np.eye(2))
+        armrl.control.basis.make_point(robot, rng.uniform(-1, 1, 8), np.zeros(2), np.eye(2))
         for _ in range(40)
     ]
     found = weights_in_basis(PolynomialBasis(INERTIA_TERMS, 2), points, P)
@@ -186,8 +186,8 @@ def test_figures_of_a_robot_with_no_effort_limit_are_drawn():
 
 
 def test_a_summary_reports_non_finite_bellman_terms_instead_of_crashing(monkeypatch):
-    from armrl import summarize
-    from armrl.build import build_controller
+    from armrl.sim import summarize
+    from armrl.sim.build import build_controller
 
     scenario = armrl.load_scenario(SCENARIOS / "track.toml", robot=str(PAPER_ARM))
     controller = build_controller(scenario)

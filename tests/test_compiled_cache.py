@@ -1,6 +1,6 @@
 """The compiled controller step is not run stale after a kernel it inlines changes."""
 
-from armrl.controllers import step_kernel
+from armrl.control import step_kernel
 
 
 def test_a_changed_dependency_flushes_the_cached_step(monkeypatch):

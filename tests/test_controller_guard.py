@@ -7,8 +7,8 @@ import pytest
 from conftest import SCENARIOS
 
 import armrl
-from armrl.controllers.rise import RHO, RHO_BEFORE
-from armrl.reference import make_reference, reference_into
+from armrl.control.reference import make_reference, reference_into
+from armrl.control.rise import RHO, RHO_BEFORE
 
 T = 0.001  # [s]
 
@@ -94,7 +94,7 @@ def test_a_sensor_dead_from_the_start_gets_gravity_at_the_reference_start():
 
 
 def test_the_gravity_holds_clip_counts_and_its_event_says_where_it_holds():
-    from armrl.controllers import step_kernel as sk
+    from armrl.control import step_kernel as sk
 
     controller = armrl.build_controller(_scenario("track.toml", 1.0, robot="ur5"))
     controller.watchdog._joint[sk.LIMIT][:] = 1.0  # [N m]: below the arm's gravity torque

@@ -57,5 +57,5 @@ def test_every_declared_dependency_is_used():
     used = set().union(*(_distributions(m) for m in _imported_modules()))
     unused = core - used - set(DATA_ONLY)
     assert not unused, f"declared in pyproject.toml but never imported: {sorted(unused)}"
-    robot_module = (ROOT / "armrl" / "robot.py").read_text()
+    robot_module = (ROOT / "armrl" / "robot" / "model.py").read_text()
     assert all(marker in robot_module for marker in DATA_ONLY.values())

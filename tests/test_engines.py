@@ -70,7 +70,7 @@ def test_missing_mujoco_is_one_line_and_nothing_is_written(tmp_path):
 
     env = {**os.environ, "PYTHONPATH": str(tmp_path / "site")}
     proc = subprocess.run(
-        [sys.executable, "-m", "armrl.cli", "run", str(SCENARIOS / "paper_case1.toml"),
+        [sys.executable, "-m", "armrl.commands.cli", "run", str(SCENARIOS / "paper_case1.toml"),
          "--engine", "mujoco", "--out", str(out)],
         capture_output=True, text=True, env=env, timeout=120,
     )  # fmt: skip

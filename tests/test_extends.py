@@ -5,7 +5,7 @@ import pytest
 from conftest import SCENARIOS
 
 import armrl
-from armrl.errors import ScenarioError
+from armrl.core.errors import ScenarioError
 from armrl.scenario.alternatives import ALTERNATIVES
 from armrl.scenario.files import parse_file
 

@@ -8,8 +8,8 @@ import pytest
 from conftest import SCENARIOS, run_cli
 
 import armrl
-from armrl.compare import CONTROLLERS, compare, run_controller
-from armrl.faults import FaultSpec
+from armrl.commands.compare import CONTROLLERS, compare, run_controller
+from armrl.plant.faults import FaultSpec
 
 FAULTS = sorted((SCENARIOS / "faults").glob("*.toml"))
 

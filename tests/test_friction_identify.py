@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from armrl.controllers import step_kernel as sk
-from armrl.controllers.friction import IdentifyingFeedforward
-from armrl.robot import load_robot
+from armrl.control import step_kernel as sk
+from armrl.control.friction import IdentifyingFeedforward
+from armrl.robot.model import load_robot
 
 PERIOD = 1e-3  # [s]
 
@@ -75,9 +75,9 @@ def test_unbound_it_is_the_urdf_friction_at_the_reference():
 
 
 def test_scenario_key_builds_the_identifier_and_the_summary_reports_it(tmp_path):
-    from armrl.build import build_controller
     from armrl.scenario import load_scenario
-    from armrl.simulate import simulate
+    from armrl.sim.build import build_controller
+    from armrl.sim.simulate import simulate
 
     path = tmp_path / "s.toml"
     path.write_text(
@@ -101,18 +101,18 @@ def test_scenario_key_builds_the_identifier_and_the_summary_reports_it(tmp_path)
     assert len(found["coulomb_error_fraction"]) == 2
     assert found["identified_s"] > 0.0
     assert found["coulomb_Nm"] != found["model_coulomb_Nm"]  # it moved off the URDF's
-    from armrl.cli import friction_line
+    from armrl.commands.cli import friction_line
 
     assert "identified Coulomb friction" in friction_line(result.summary)
-    from armrl.plots import figure_names, save_figures
+    from armrl.results.plots import figure_names, save_figures
 
     assert "friction" in figure_names(result)
     assert (tmp_path / "figures" / "friction.png") in save_figures(result, tmp_path / "figures")
 
 
 def test_paper_and_model_feedforward_have_no_identified_friction(tmp_path):
-    from armrl.build import build_controller
     from armrl.scenario import load_scenario
+    from armrl.sim.build import build_controller
 
     scenario = load_scenario(
         __import__("pathlib").Path(__file__).parents[1] / "scenarios" / "paper_case1.toml"

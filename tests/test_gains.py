@@ -5,9 +5,9 @@ import pytest
 from conftest import SCENARIOS
 
 import armrl
-from armrl.gains import design_gains, loop_radius
-from armrl.reference import make_reference
-from armrl.robot import joint_ranges
+from armrl.control.gains import design_gains, loop_radius
+from armrl.control.reference import make_reference
+from armrl.robot.model import joint_ranges
 from armrl.scenario import controller_robot
 
 

@@ -5,8 +5,8 @@ import pytest
 from conftest import SCENARIOS
 
 import armrl
-from armrl.errors import ArmrlError
-from armrl.robot_source import example_robot_data_share
+from armrl.core.errors import ArmrlError
+from armrl.robot.source import example_robot_data_share
 
 
 def test_exact_cost_reproduces_the_papers_q():

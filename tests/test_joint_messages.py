@@ -7,7 +7,7 @@ from conftest import SCENARIOS
 from test_units import lift_variant
 
 import armrl
-from armrl.errors import RobotError, ScenarioError
+from armrl.core.errors import RobotError, ScenarioError
 
 
 def _track(path, **keys):

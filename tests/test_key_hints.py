@@ -6,7 +6,7 @@ import pytest
 from conftest import SCENARIOS
 
 import armrl
-from armrl.errors import ScenarioError
+from armrl.core.errors import ScenarioError
 
 TRACK = armrl.scenario.files.parse_file(SCENARIOS / "track.toml", {"robot": "paper_arm"})
 

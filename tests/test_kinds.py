@@ -5,8 +5,8 @@ import pytest
 from conftest import SCENARIOS, run_cli
 
 import armrl
-from armrl.disturbance import DISTURBANCES, make_disturbance
-from armrl.errors import ScenarioError
+from armrl.core.errors import ScenarioError
+from armrl.plant.disturbance import DISTURBANCES, make_disturbance
 from armrl.scenario.files import parse_file
 
 

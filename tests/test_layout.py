@@ -1,6 +1,9 @@
-"""The package's layout: no import cycles, small modules, one simulation loop."""
+"""The package's layout: folders by stage, checked layers, small modules."""
 
 import ast
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -8,6 +11,8 @@ from conftest import ROOT
 
 PACKAGE = ROOT / "armrl"
 MAX_LINES = 400
+MAX_ENTRIES = 10
+LINT_IMPORTS = Path(sys.executable).with_name("lint-imports")
 
 
 def _module(path: Path) -> str:
@@ -16,57 +21,59 @@ def _module(path: Path) -> str:
 
 
 MODULES = {_module(p): p for p in sorted(PACKAGE.rglob("*.py"))}
+FOLDERS = sorted(p.parent for p in PACKAGE.rglob("__init__.py") if p.parent != PACKAGE)
 
 
-def _imports(path: Path) -> set[str]:
-    """The armrl modules a file imports, at any depth (imports inside functions count)."""
-    found = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-        if isinstance(node, ast.Import):
-            names = [alias.name for alias in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            # `from armrl.x import y` imports armrl.x.y where that is a module, else armrl.x
-            names = [
-                f"{node.module}.{a.name}" if f"{node.module}.{a.name}" in MODULES else node.module
-                for a in node.names
-            ]
-        else:
-            continue
-        found.update(n for n in names if n in MODULES)
-    return found
+def _lint(root: Path) -> subprocess.CompletedProcess:
+    """``lint-imports`` on the package at ``root``, with the contracts of its pyproject.toml."""
+    env = {**os.environ, "PYTHONPATH": str(root)}
+    return subprocess.run(
+        [str(LINT_IMPORTS), "--config", str(root / "pyproject.toml"), "--no-cache"],
+        cwd=root,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
 
 
-def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
-    """One import cycle of ``graph``, as the modules along it, or None."""
-    state: dict[str, int] = {}  # 1 visiting, 2 done
-    stack: list[str] = []
-
-    def visit(node):
-        state[node] = 1
-        stack.append(node)
-        for nxt in sorted(graph[node]):
-            if state.get(nxt) == 1:
-                return [*stack[stack.index(nxt) :], nxt]
-            if nxt not in state and (found := visit(nxt)):
-                return found
-        stack.pop()
-        state[node] = 2
-        return None
-
-    for node in sorted(graph):
-        if node not in state and (found := visit(node)):
-            return found
-    return None
+def test_the_layers_hold():
+    run = _lint(ROOT)
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "0 broken" in run.stdout
 
 
-def test_the_package_has_no_import_cycle():
-    graph = {name: _imports(path) - {name} for name, path in MODULES.items()}
-    assert _cycle(graph) is None, " -> ".join(_cycle(graph))
+def test_an_upward_import_breaks_the_layers(tmp_path):
+    # the same tool on a two-layer package whose lower layer imports the upper one
+    package = tmp_path / "pkg"
+    for name in ("top", "low"):
+        (package / name).mkdir(parents=True)
+        (package / name / "__init__.py").write_text("")
+    (package / "__init__.py").write_text("")
+    (package / "low" / "part.py").write_text("import pkg.top\n")
+    (tmp_path / "pyproject.toml").write_text(
+        '[tool.importlinter]\nroot_package = "pkg"\n\n[[tool.importlinter.contracts]]\n'
+        'name = "layers"\ntype = "layers"\nlayers = ["pkg.top", "pkg.low"]\n'
+    )
+    run = _lint(tmp_path)
+    assert run.returncode != 0
+    assert "pkg.low.part -> pkg.top" in run.stdout
 
 
-def test_the_cycle_check_finds_a_cycle():
-    assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
-    assert _cycle({"a": {"b"}, "b": set()}) is None
+def test_the_top_level_is_a_few_folders():
+    entries = sorted(
+        p.name for p in PACKAGE.iterdir() if p.name not in ("__init__.py", "__pycache__")
+    )
+    assert len(entries) <= MAX_ENTRIES, entries
+
+
+@pytest.mark.parametrize("folder", FOLDERS, ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_each_folder_says_its_job_and_its_imports(folder):
+    doc = ast.get_docstring(ast.parse((folder / "__init__.py").read_text(encoding="utf-8")))
+    assert doc, f"{folder}/__init__.py has no docstring"
+    head = doc.split("\n\n")[:3]
+    assert any("May import:" in part for part in head), folder
+    assert any("Must not import:" in part for part in head), folder
 
 
 @pytest.mark.parametrize("name", sorted(MODULES))
@@ -76,7 +83,7 @@ def test_no_module_is_over_400_lines(name):
 
 
 def test_one_loop_steps_plant_and_controller():
-    # every command runs through armrl.simulate: only its loop advances a plant
+    # every command runs through armrl.sim.simulate: only its loop advances a plant
     advancing = sorted(
         name
         for name, path in MODULES.items()
@@ -87,7 +94,7 @@ def test_one_loop_steps_plant_and_controller():
             for node in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
         )
     )
-    assert advancing == ["armrl.simulate"]
+    assert advancing == ["armrl.sim.simulate"]
     scripts = [ROOT / "scenarios" / "paper_cases.py", ROOT / "scenarios" / "arms.py"]
     for path in scripts:  # the scripts sweep; they do not loop over seeds themselves
-        assert "from armrl.sweep import" in path.read_text(encoding="utf-8"), path
+        assert "from armrl.commands.sweep import" in path.read_text(encoding="utf-8"), path

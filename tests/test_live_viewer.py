@@ -59,7 +59,7 @@ LOOPBACK = {"0100007F", "00000000000000000000000001000000"}  # 127.0.0.1, ::1
 
 def test_play_listens_on_loopback_only_and_sigterm_leaves_no_process(run_dir):
     proc = subprocess.Popen(
-        [sys.executable, "-m", "armrl.cli", "play", str(run_dir), "--loop"],
+        [sys.executable, "-m", "armrl.commands.cli", "play", str(run_dir), "--loop"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

@@ -7,8 +7,8 @@ import pytest
 from conftest import SCENARIOS
 
 import armrl
-from armrl import memory
-from armrl.errors import ArmrlError
+from armrl.core import memory
+from armrl.core.errors import ArmrlError
 
 CASE1 = SCENARIOS / "paper_case1.toml"
 
@@ -27,7 +27,7 @@ def test_a_run_that_does_not_fit_is_refused_before_allocating(monkeypatch):
     scenario = armrl.load_scenario(CASE1, duration=2.0)
     monkeypatch.setattr(memory, "available_bytes", lambda: 1000)
     allocated = []
-    module = importlib.import_module("armrl.simulate")
+    module = importlib.import_module("armrl.sim.simulate")
     monkeypatch.setattr(module, "RunLog", lambda *a, **k: allocated.append(a))
     with pytest.raises(ArmrlError, match=r"the run \(2e\+03 controller steps of 2 joints\) needs "
                        r"about .* GiB .* lower duration, simulation.controller_rate or "
@@ -37,7 +37,7 @@ def test_a_run_that_does_not_fit_is_refused_before_allocating(monkeypatch):
 
 
 def test_a_random_disturbance_that_does_not_fit_is_refused():
-    from armrl.disturbance import RandomDisturbance
+    from armrl.plant.disturbance import RandomDisturbance
 
     with pytest.raises(ArmrlError, match="raise disturbance.hold"):
         RandomDisturbance(np.zeros(2), np.ones(2), hold=1e-12, duration=1e6, seed=0)

@@ -7,10 +7,10 @@ import pytest
 from conftest import PAPER_ARM, SCENARIOS
 
 import armrl
-from armrl.engines import make_plant
-from armrl.errors import ScenarioError
+from armrl.core.errors import ScenarioError
+from armrl.plant.engines import make_plant
 
-simulate_module = importlib.import_module("armrl.simulate")  # the module, not armrl.simulate()
+simulate_module = importlib.import_module("armrl.sim.simulate")  # the module, not armrl.simulate()
 
 
 def _tables(robot):
@@ -79,8 +79,8 @@ def test_initial_state_and_reference_are_simulates(scenario, run):
     np.testing.assert_array_equal(result.dq[0], dq0)
     assert np.ptp(q0) > 0  # drawn, not a default
     reference = armrl.scenario_reference(scenario)
-    armrl.reference.anchor_at_start(reference, 0.0, q0, dq0)  # as the controller anchors it
-    assert isinstance(reference, armrl.reference.Blend)  # the blended start is reproduced
+    armrl.control.reference.anchor_at_start(reference, 0.0, q0, dq0)  # as the controller anchors it
+    assert isinstance(reference, armrl.control.reference.Blend)  # the blended start is reproduced
     q_ref = np.array([reference(t)[0] for t in result.t])
     np.testing.assert_array_equal(result.q_ref, q_ref)
 

@@ -7,14 +7,14 @@ import pytest
 from conftest import SCENARIOS
 
 import armrl
-from armrl.disturbance import make_disturbance
-from armrl.engines import make_plant
+from armrl.plant.disturbance import make_disturbance
+from armrl.plant.engines import make_plant
 from armrl.scenario.files import parse_file
 
 
 def test_a_joint_mujoco_s_model_lacks_is_named_not_indexed_as_minus_one(monkeypatch):
     mujoco = pytest.importorskip("mujoco")
-    mujoco_plant = importlib.import_module("armrl.mujoco_plant")
+    mujoco_plant = importlib.import_module("armrl.plant.mujoco_plant")
     table = parse_file(SCENARIOS / "paper_case1.toml", {"duration": 0.1})
     table["simulation"] = {**table["simulation"], "engine": "mujoco"}
     sc = armrl.scenario_from_dict(table)
@@ -38,7 +38,7 @@ def test_a_joint_mujoco_s_model_lacks_is_named_not_indexed_as_minus_one(monkeypa
 def test_an_excursion_past_a_limit_between_log_samples_is_reported(monkeypatch):
     sc = armrl.load_scenario(SCENARIOS / "paper_case1.toml", duration=0.1)
     assert round(sc.simulation.controller_rate / sc.simulation.log_rate) == 10
-    simulate_module = importlib.import_module("armrl.simulate")
+    simulate_module = importlib.import_module("armrl.sim.simulate")
     out_by = 0.05  # [rad] past joint 1's upper limit, for one controller step
     calls = []
 

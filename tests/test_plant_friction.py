@@ -7,9 +7,9 @@ import pytest
 from conftest import SCENARIOS
 
 import armrl
-from armrl.disturbance import NoDisturbance
-from armrl.errors import ScenarioError
-from armrl.plant import Plant
+from armrl.core.errors import ScenarioError
+from armrl.plant.disturbance import NoDisturbance
+from armrl.plant.pinocchio_plant import Plant
 from armrl.scenario import UncertaintySpec
 
 
@@ -50,8 +50,8 @@ def _kkt_residual(M, v, hf, w):  # noqa: N803
 
 def test_the_friction_solver_reaches_the_optimum_on_the_panda():
     # 200 sweeps of coordinate descent left up to 5e-5 rad/s on the Panda's coupled joints
-    from armrl.integrators import friction_step
-    from armrl.robot import joint_ranges
+    from armrl.plant.integrators import friction_step
+    from armrl.robot.model import joint_ranges
 
     robot = armrl.load_robot("panda", lock=["*finger*"])
     lo, hi = joint_ranges(robot)
@@ -149,7 +149,7 @@ def test_armature_is_in_both_models_and_the_gain_design():
 
 def test_mujoco_has_the_armature_and_either_friction_model():
     pytest.importorskip("mujoco")
-    from armrl.mujoco_plant import MujocoPlant
+    from armrl.plant.mujoco_plant import MujocoPlant
 
     table = {**_track_table(), "armature": 0.1, "robot": "z1"}
     for choice, model in (("stiff", "stiffened"), ("default", "defaults")):
@@ -171,7 +171,7 @@ def _track_table() -> dict:
 
 def test_mujocos_logged_friction_is_its_constraint_force():
     pytest.importorskip("mujoco")
-    from armrl.mujoco_plant import MujocoPlant
+    from armrl.plant.mujoco_plant import MujocoPlant
 
     table = tomllib_scenario("ground_truth.toml")
     table["robot"] = "z1"

@@ -5,7 +5,7 @@ import pytest
 from conftest import SCENARIOS
 
 import armrl
-from armrl.basis import (
+from armrl.control.basis import (
     InertiaBasis,
     PaperBasis,
     PolynomialBasis,
@@ -13,7 +13,7 @@ from armrl.basis import (
     make_point,
     monomials,
 )
-from armrl.basis.polynomial import TermError
+from armrl.control.basis.polynomial import TermError
 
 PAPER_TERMS = ["e1^2", "e1*e2", "e2^2", "s1^2", "s1^2*cos(q2)", "s1*s2", "s1*s2*cos(q2)", "s2^2"]
 

@@ -7,10 +7,10 @@ import pytest
 from conftest import SCENARIOS, run_cli
 
 import armrl
-from armrl.gains import design_gains
-from armrl.joint_limits import LimitBrake, keep_inside
-from armrl.reference import Sinusoid
-from armrl.sensors import (
+from armrl.control.gains import design_gains
+from armrl.control.joint_limits import LimitBrake, keep_inside
+from armrl.control.reference import Sinusoid
+from armrl.plant.sensors import (
     Encoder,
     SensorSpec,
     VelocityEstimator,
@@ -71,8 +71,8 @@ def test_the_gain_design_keeps_the_loop_contracting_with_the_velocity_filter():
 
 
 def test_auto_cut_offs_are_per_joint_narrower_where_the_noise_would_not_fit():
-    from armrl.cutoffs import noise_over
-    from armrl.sensors import CUTOFFS, encoder_resolution, velocity_noise
+    from armrl.plant.sensors import CUTOFFS, encoder_resolution, velocity_noise
+    from armrl.scenario.cutoffs import noise_over
 
     base = armrl.load_scenario(SCENARIOS / "track_real_loop.toml", robot="panda")
     cutoff = np.array(base.sensors.velocity_cutoff)
@@ -97,8 +97,8 @@ def test_per_joint_filters_follow_a_ramp():
 
 def test_the_plant_advances_over_an_interval_off_its_grid():
     sc = armrl.load_scenario(SCENARIOS / "ground_truth.toml", robot="paper_arm", duration=1.0)
-    from armrl.disturbance import make_disturbance
-    from armrl.engines import make_plant
+    from armrl.plant.disturbance import make_disturbance
+    from armrl.plant.engines import make_plant
 
     plant = make_plant(sc, make_disturbance(sc.disturbance, 2, 1.0, 0))
     q, dq, tau = np.array([0.3, -0.2]), np.array([0.1, 0.4]), np.array([5.0, -2.0])

@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 from conftest import SCENARIOS
 
-from armrl.disturbance import RandomDisturbance, SinusoidalDisturbance
-from armrl.reference import Sinusoid, Step
+from armrl.control.reference import Sinusoid, Step
+from armrl.plant.disturbance import RandomDisturbance, SinusoidalDisturbance
 
 
 def test_sinusoid_derivatives_and_exosystem(rng):
@@ -50,7 +50,7 @@ def test_sinusoidal_disturbance_bounds_and_batch():
 
 
 def test_a_blended_reference_starts_at_the_robot_and_joins_the_nominal():
-    from armrl.reference import Blend, Sinusoid
+    from armrl.control.reference import Blend, Sinusoid
 
     nominal = Sinusoid(np.array([1.0, 2.0]), np.array([1.0, 2.0]), np.zeros(2), np.zeros(2))
     blend = Blend(nominal, 2.0)
@@ -70,7 +70,7 @@ def test_a_blended_reference_starts_at_the_robot_and_joins_the_nominal():
 
 
 def test_a_sum_of_disturbances_adds_values_and_bounds():
-    from armrl.disturbance import RandomDisturbance, SinusoidalDisturbance, SumDisturbance
+    from armrl.plant.disturbance import RandomDisturbance, SinusoidalDisturbance, SumDisturbance
 
     a = SinusoidalDisturbance(np.array([1.0, 2.0]), np.ones(2), np.zeros(2), np.zeros(2))
     b = RandomDisturbance(np.array([-1.0, 0.0]), np.array([1.0, 3.0]), 0.5, 5.0, 3)

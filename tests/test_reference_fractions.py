@@ -3,8 +3,8 @@
 import numpy as np
 from conftest import PAPER_ARM
 
-from armrl.reference import make_reference, read_reference
-from armrl.robot import load_robot
+from armrl.control.reference import make_reference, read_reference
+from armrl.robot.model import load_robot
 from armrl.scenario.reader import Reader
 
 

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from armrl.controllers import Rise, RiseGains, gain_condition
+from armrl.control import Rise, RiseGains, gain_condition
 
 PAPER = RiseGains(
     ks=np.array([140.0, 20.0]), lambda2=np.array([60.0, 35.0]), gamma1=np.array([5.0, 5.0])
@@ -46,7 +46,7 @@ def test_with_scheduled_gains_the_start_leaves_no_term_that_moves_with_q():
 
 
 def test_the_start_offset_fades_without_overshoot_at_a_slow_rate():
-    from armrl.controllers.rise import FADE, S0, STATE_ROWS, rise_step
+    from armrl.control.rise import FADE, S0, STATE_ROWS, rise_step
 
     coeffs, state = np.ones((3, 2)), np.full((STATE_ROWS, 2), np.nan)
     s, dt = np.array([0.2, -0.1]), 2.0 * FADE  # [s]: a controller slower than 1/FADE

@@ -3,7 +3,7 @@ import pytest
 from conftest import PAPER_ARM, paper_dynamics
 
 import armrl
-from armrl.errors import RobotError
+from armrl.core.errors import RobotError
 
 
 def test_paper_arm_matches_eq_28(rng):

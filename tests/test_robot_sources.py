@@ -8,7 +8,7 @@ import pytest
 from conftest import PAPER_ARM, ROOT, SCENARIOS, run_cli
 
 import armrl
-from armrl.errors import RobotError
+from armrl.core.errors import RobotError
 from armrl.viz.playback import PlaybackUnavailable, visual_model
 
 PACKAGE = ROOT / "tests" / "robots" / "two_link_description"
@@ -109,7 +109,7 @@ def test_a_xacro_that_cannot_be_compiled_is_one_line(tmp_path, robot, problem):
 
 
 def test_the_xacro_allowlist_keeps_what_description_packages_write():
-    from armrl.xacro_sandbox import ExpressionRefused, check
+    from armrl.robot.xacro_sandbox import ExpressionRefused, check
 
     props = {"m", "l", "prefix", "xs"}.__contains__
     for text in ("m * l * l / 12", "math.pi / 2 + sin(0.1)", "prefix + 'link'", "xs[1 + 1]",

@@ -63,7 +63,7 @@ def test_the_hash_follows_the_robot_s_contents_not_its_place(tmp_path):
     (tmp_path / "heavier.urdf").write_text(
         urdf.replace('<mass value="1.25"/>', '<mass value="1.3"/>')
     )
-    from armrl.summarize import scenario_hash
+    from armrl.sim.summarize import scenario_hash
 
     base = SCENARIOS / "paper_case1.toml"
     here = scenario_hash(armrl.load_scenario(base))

@@ -5,7 +5,7 @@ import pytest
 from conftest import SCENARIOS
 
 import armrl
-from armrl.errors import ScenarioError
+from armrl.core.errors import ScenarioError
 
 
 @pytest.mark.parametrize("case", [1, 2, 3])

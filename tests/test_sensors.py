@@ -7,7 +7,7 @@ import pytest
 from conftest import SCENARIOS, run_cli
 
 import armrl
-from armrl.sensors import (
+from armrl.plant.sensors import (
     NYQUIST_MARGIN,
     Sensors,
     SensorSpec,

@@ -11,7 +11,7 @@ import pytest
 from conftest import SCENARIOS, run_cli
 
 import armrl
-from armrl.errors import ArmrlError, ScenarioError
+from armrl.core.errors import ArmrlError, ScenarioError
 from armrl.scenario import UncertaintySpec
 
 CASE1 = SCENARIOS / "paper_case1.toml"
@@ -80,8 +80,8 @@ def test_controller_in_a_users_own_loop():
 
 def test_stiff_joint_damping_splits_the_plant_step():
     """The xArm7's URDF damps joints far faster than 1 ms: the plant integrates in smaller steps."""
-    from armrl.disturbance import make_disturbance
-    from armrl.plant import STABLE_DECAY_STEP, Plant
+    from armrl.plant.disturbance import make_disturbance
+    from armrl.plant.pinocchio_plant import STABLE_DECAY_STEP, Plant
 
     def plant(robot):
         sc = armrl.load_scenario(SCENARIOS / "ground_truth.toml", robot=robot, duration=0.2)
@@ -172,7 +172,7 @@ def test_bad_controllers_are_refused_before_the_run(controller, needle):
 
 
 def test_a_basis_without_names_is_refused_when_built():
-    from armrl.basis import PaperBasis
+    from armrl.control.basis import PaperBasis
 
     class Nameless:
         size = 8
@@ -204,7 +204,7 @@ def test_a_user_basis_prints_no_library_warning(tmp_path):
     script = tmp_path / "user.py"
     script.write_text(
         "import numpy as np, tomllib, armrl\n"
-        "from armrl.basis import CustomBasis\n"
+        "from armrl.control.basis import CustomBasis\n"
         f"data = tomllib.loads(open({str(CASE1)!r}).read())\n"
         "data['robot'] = 'paper_arm'\n"
         "data['duration'] = 0.05\n"
@@ -225,7 +225,7 @@ def test_a_user_basis_prints_no_library_warning(tmp_path):
 
 
 def test_coulomb_friction_lets_a_joint_stick_and_slides_as_sign_friction():
-    from armrl.integrators import friction_step
+    from armrl.plant.integrators import friction_step
 
     M = np.array([[2.0, 0.01], [0.01, 1e-4]])  # noqa: N806  (SPD; a light second joint)
     h, fc = 1e-3, np.array([0.5, 1.0])
@@ -248,8 +248,8 @@ def test_the_z1_s_friction_no_longer_chatters_the_plant():
     sc = armrl.load_scenario(SCENARIOS / "ground_truth.toml", robot="z1", duration=0.2)
     sc = dataclasses.replace(sc, initial=dataclasses.replace(sc.initial, on_reference=False,
                              q=sc.reference.params["offset"], dq=np.zeros(sc.n)))  # fmt: skip
-    from armrl.disturbance import NoDisturbance
-    from armrl.plant import Plant
+    from armrl.plant.disturbance import NoDisturbance
+    from armrl.plant.pinocchio_plant import Plant
 
     plant = Plant(sc, NoDisturbance(sc.n))
     q, dq = sc.reference.params["offset"].copy(), np.zeros(sc.n)

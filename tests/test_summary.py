@@ -8,7 +8,7 @@ import pytest
 from conftest import ROOT, SCENARIOS
 
 import armrl
-from armrl.summary import Summary, Tracking, summary_keys
+from armrl.results.summary import Summary, Tracking, summary_keys
 
 README = (ROOT / "README.md").read_text(encoding="utf-8")
 

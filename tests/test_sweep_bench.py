@@ -7,9 +7,9 @@ import time
 import pytest
 from conftest import SCENARIOS, run_cli
 
-from armrl.bench import deadline, format_deadline, format_table, measure
+from armrl.commands.bench import deadline, format_deadline, format_table, measure
+from armrl.commands.sweep import sweep
 from armrl.scenario import load_scenario
-from armrl.sweep import sweep
 
 CASE1 = SCENARIOS / "paper_case1.toml"
 
@@ -120,7 +120,7 @@ def test_sweep_over_diverging_seeds_completes_and_counts_them(tmp_path):
 
 
 def test_bench_sizes_the_disturbance_to_what_it_runs(monkeypatch):
-    from armrl.disturbance import DISTURBANCES, RandomDisturbance
+    from armrl.plant.disturbance import DISTURBANCES, RandomDisturbance
 
     sizes = []
 

@@ -11,8 +11,8 @@ import time
 import pytest
 from conftest import ROOT, SCENARIOS, run_cli
 
+from armrl.commands.sweep import WorkerError, run_seed, worker_table
 from armrl.scenario import load_scenario
-from armrl.sweep import WorkerError, run_seed, worker_table
 
 pytest.importorskip("distributed")
 
@@ -94,12 +94,12 @@ def test_a_workers_refusal_names_the_worker_and_crosses_processes():
 def test_any_failure_of_a_worker_is_named_as_the_workers(monkeypatch):
     import importlib
 
-    from armrl.errors import WorkerFailure
+    from armrl.core.errors import WorkerFailure
 
     def broken(*args, **kwargs):
         raise RuntimeError("the worker's own failure")
 
-    monkeypatch.setattr(importlib.import_module("armrl.simulate"), "simulate", broken)
+    monkeypatch.setattr(importlib.import_module("armrl.sim.simulate"), "simulate", broken)
     table = worker_table(load_scenario(SCENARIOS / "paper_case1.toml", duration=0.3))
     with pytest.raises(WorkerFailure, match=r"^worker .*, seed 3: RuntimeError: the worker's own"):
         run_seed(table, "scenarios/paper_case1.toml", 3)

@@ -5,12 +5,12 @@ import pytest
 from conftest import LIFT_ARM, SCENARIOS
 
 import armrl
-from armrl.compare import table
-from armrl.controllers import RiseGains, gain_condition
-from armrl.controllers import safety_kernel as safety
-from armrl.controllers import step_kernel as sk
-from armrl.tracking import tracking_metrics
-from armrl.units import SETTLE_BAND_M, SETTLE_BAND_RAD
+from armrl.commands.compare import table
+from armrl.control import RiseGains, gain_condition
+from armrl.control import safety_kernel as safety
+from armrl.control import step_kernel as sk
+from armrl.results.tracking import tracking_metrics
+from armrl.robot.units import SETTLE_BAND_M, SETTLE_BAND_RAD
 
 
 def test_robot_units_follow_each_joint_type():

@@ -1,25 +1,33 @@
-"""Scenarios: what to simulate, read from TOML (or a dict) in two steps.
+"""Scenarios: what to simulate, read from TOML (or a dict), and resolved against the robot.
+
+Owns the file's tables, their checks and the resolved scenario; it reads the specs of every
+stage below it (references, bases, gains, disturbances, faults, sensors, engines, tracking
+windows) and designs what ``"auto"`` asks for (gains, cut-offs).
+May import: plant, control, results, viz, robot, core.
+Must not import: sim, commands.
+
+Scenarios: what to simulate, read from TOML (or a dict) in two steps.
 
 1. **Parse** (:mod:`armrl.scenario.files`): the file's tables, ``extends`` merged, overrides
    applied, the top level checked; no robot needed.
 2. **Resolve** (:mod:`armrl.scenario.resolve`): every section checked and resolved against the
    robot, which is loaded once, here, and kept in ``scenario.model``.
 
-A bad value raises :class:`~armrl.errors.ScenarioError` naming the file, the key and the value.
+A bad value raises :class:`~armrl.core.errors.ScenarioError` naming the file, the key and the value.
 The references, disturbances and bases a scenario names by ``kind`` are the classes of the
-registries :data:`armrl.reference.REFERENCES`, :data:`armrl.disturbance.DISTURBANCES` and
-:data:`armrl.basis.BASES`.
+registries :data:`armrl.control.reference.REFERENCES`, :data:`armrl.plant.disturbance.DISTURBANCES`
+and :data:`armrl.control.basis.BASES`.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from armrl.disturbance import DisturbanceSpec
-from armrl.errors import ArmrlError
-from armrl.faults import FaultSpec
-from armrl.reference import ReferenceSpec
-from armrl.robot import Robot, load_robot
+from armrl.control.reference import ReferenceSpec
+from armrl.core.errors import ArmrlError
+from armrl.plant.disturbance import DisturbanceSpec
+from armrl.plant.faults import FaultSpec
+from armrl.robot.model import Robot, load_robot
 from armrl.scenario.control import scaled
 from armrl.scenario.files import MODES, parse_dict, parse_file, scenario_toml
 from armrl.scenario.reader import Reader
@@ -75,7 +83,7 @@ def scenario_from_dict(
 
     Args:
         data: the scenario's tables and keys (values may be arrays, callables, basis objects).
-            ``robot`` may be a loaded :class:`~armrl.robot.Robot`: it is used as it is (its
+            ``robot`` may be a loaded :class:`~armrl.robot.model.Robot`: it is used as it is (its
             joints locked as it was loaded, so ``lock`` is left out), and the tables keep its
             URDF (its file, or its text) and locked joints, so that the scenario written beside
             the results loads the same robot.

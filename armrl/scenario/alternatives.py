@@ -11,7 +11,7 @@ with its own name, as the readers refuse the file read.
 
 from __future__ import annotations
 
-from armrl.errors import ScenarioError
+from armrl.core.errors import ScenarioError
 
 _EFFORT = "_effort_fraction"
 

@@ -7,17 +7,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from armrl.basis import BASES, BasisSpec, check_basis, make_basis
-from armrl.cutoffs import with_cutoffs
-from armrl.disturbance import make_disturbance
-from armrl.errors import ArmrlError
-from armrl.gains import design_gains
-from armrl.ground_truth import exact_cost
-from armrl.reference import ReferenceSpec, make_reference
-from armrl.robot import Robot
+from armrl.control.basis import BASES, BasisSpec, check_basis, make_basis
+from armrl.control.gains import design_gains
+from armrl.control.ground_truth import exact_cost
+from armrl.control.reference import ReferenceSpec, make_reference
+from armrl.core.errors import ArmrlError
+from armrl.plant.disturbance import make_disturbance
+from armrl.plant.sensors import encoder_resolution, velocity_transfers
+from armrl.robot.model import Robot
+from armrl.scenario.cutoffs import with_cutoffs
 from armrl.scenario.reader import Reader
 from armrl.scenario.specs import ControllerSpec, InitialSpec, LearningSpec, UncertaintySpec
-from armrl.sensors import encoder_resolution, velocity_transfers
 
 
 def read_cost(rd: Reader, value, robot: Robot, controller: ControllerSpec, reference):
@@ -121,7 +121,7 @@ _DESIGN_ARGS = {"gain_margin": "margin", "gain_schedule": "schedule"}
 
 
 def _design(rd: Reader, robot: Robot, reference: ReferenceSpec, auto: dict, got, options):
-    """Gains from :func:`armrl.gains.design_gains` for the controller's model of ``robot``."""
+    """Gains from :func:`~armrl.control.gains.design_gains` for the controller's ``robot``."""
     n = robot.nv
     disturbance = make_disturbance(auto["disturbance"], n, auto["horizon"], 0)
     z1, z2 = disturbance.joint_bounds() if hasattr(disturbance, "joint_bounds") else (None, None)

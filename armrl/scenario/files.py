@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from armrl.errors import ScenarioError
-from armrl.robot_source import is_urdf_text
+from armrl.core.errors import ScenarioError
+from armrl.robot.source import is_urdf_text
 from armrl.scenario.alternatives import check_forms, merge
 from armrl.scenario.reader import Reader
 

@@ -1,7 +1,7 @@
 """Checked reads of scenario values: each failure names the source, the key path and the value.
 
-Every reader raises :class:`~armrl.errors.ScenarioError`; the kinds of a registry
-(:mod:`armrl.kinds`) read their tables with one.
+Every reader raises :class:`~armrl.core.errors.ScenarioError`; the kinds of a registry
+(:mod:`armrl.core.kinds`) read their tables with one.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from armrl.errors import ScenarioError
+from armrl.core.errors import ScenarioError
 
 
 class Table(dict):
@@ -217,7 +217,7 @@ class Reader:
         """Replace ``KEY_effort_fraction`` by ``KEY = fraction × effort`` per joint, in place.
 
         Where a joint states no effort limit, the fraction is of its largest gravity torque
-        (:meth:`armrl.robot.Robot.effort_scale`).
+        (:meth:`armrl.robot.model.Robot.effort_scale`).
         """
         for key in keys:
             name = f"{key}_effort_fraction"

@@ -5,7 +5,7 @@
 effort limits turned into numbers, per-inertia gains and ``R_bandwidth`` into matrices, ``P`` into
 ``Q``, ``gains = "auto"`` into designed gains. The objects a seed drives (initial state, weights,
 random disturbance, extrapolation states) are built later, from the scenario and its ``seed``
-(:mod:`armrl.seeds`).
+(:mod:`armrl.core.seeds`).
 """
 
 from __future__ import annotations
@@ -15,11 +15,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from armrl.basis import BasisSpec
-from armrl.disturbance import DisturbanceSpec, read_disturbance
-from armrl.faults import FaultSpec
-from armrl.reference import ReferenceSpec, read_reference
-from armrl.robot import Robot
+from armrl.control.basis import BasisSpec
+from armrl.control.reference import ReferenceSpec, read_reference
+from armrl.plant.disturbance import DisturbanceSpec, read_disturbance
+from armrl.plant.faults import FaultSpec
+from armrl.plant.sensors import DEFAULT_CUTOFF, SensorSpec, coarse_encoders, widest_cutoff
+from armrl.robot.model import Robot
 from armrl.scenario.control import read_controller, read_cost, read_learning, scaled, start_range
 from armrl.scenario.files import parse_dict
 from armrl.scenario.reader import Reader
@@ -40,7 +41,6 @@ from armrl.scenario.specs import (
     SimulationSpec,
     UncertaintySpec,
 )
-from armrl.sensors import DEFAULT_CUTOFF, SensorSpec, coarse_encoders, widest_cutoff
 
 
 @dataclass(frozen=True)

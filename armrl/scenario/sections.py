@@ -5,14 +5,14 @@ Simulation, initial state, uncertainty, probe, sensors, faults and expectations.
 
 from __future__ import annotations
 
-from armrl.engines import ENGINES, check_engine
-from armrl.errors import ArmrlError
-from armrl.faults import FaultSpec
-from armrl.robot import Robot, joint_ranges
+from armrl.core.errors import ArmrlError
+from armrl.plant.engines import ENGINES, check_engine
+from armrl.plant.faults import FaultSpec
+from armrl.plant.sensors import FILTERS, VELOCITY_SOURCES, SensorSpec, widest_cutoff
+from armrl.results.tracking import SCALARS, WINDOWS
+from armrl.robot.model import Robot, joint_ranges
 from armrl.scenario.reader import Reader
 from armrl.scenario.specs import InitialSpec, ProbeSpec, SimulationSpec, UncertaintySpec
-from armrl.sensors import FILTERS, VELOCITY_SOURCES, SensorSpec, widest_cutoff
-from armrl.tracking import SCALARS, WINDOWS
 
 
 def read_simulation(rd: Reader, value) -> SimulationSpec:

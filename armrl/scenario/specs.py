@@ -2,7 +2,7 @@
 
 Every value here is checked and resolved against the robot (fractions of joint ranges, per-inertia
 gains, ``P → Q``, ``gains = "auto"``). The reference and disturbance specs live with their kinds
-(:class:`armrl.reference.ReferenceSpec`, :class:`armrl.disturbance.DisturbanceSpec`).
+(:class:`armrl.control.reference.ReferenceSpec`, :class:`armrl.plant.disturbance.DisturbanceSpec`).
 """
 
 from __future__ import annotations
@@ -25,11 +25,11 @@ class SimulationSpec:
             controller's.
         max_speed: a joint-velocity norm above this [rad/s or m/s] counts as divergence.
         engine: the plant's physics engine, ``"pinocchio"`` or ``"mujoco"``
-            (:mod:`armrl.engines`).
+            (:mod:`armrl.plant.engines`).
         joint_limits: MuJoCo's plant enforces the URDF's joint limits (off by default, as in
             the Pinocchio plant, which has none).
         balance_inertia: MuJoCo balances a link whose principal moments break the triangle
-            inequality (its compiler's ``balanceinertia``; :mod:`armrl.mujoco_inertia`).
+            inequality (its compiler's ``balanceinertia``; :mod:`armrl.plant.mujoco_inertia`).
         mujoco_friction: how MuJoCo's plant takes the dry friction: ``"stiff"``, its friction
             loss made as stiff as MuJoCo allows (close to the Pinocchio plant's set-valued
             friction), or ``"default"``, MuJoCo's own friction loss with its default solver
@@ -84,17 +84,17 @@ class ControllerSpec:
         anti_windup: clip the torque at the model's effort limits and hold RISE's integral on
             the joints that saturate (the default; the paper's cases turn it off: the paper's
             arm has no torque limits).
-        watchdog: check every step (:mod:`armrl.controllers.watchdog`): a non-finite
+        watchdog: check every step (:mod:`armrl.control.watchdog`): a non-finite
             measurement, learning gone wrong, a non-finite torque; on by default.
         watchdog_weight_limit: the norm of the learned weights beyond which the watchdog resets
             the learning (at most 1e150, its square a finite float).
         joint_limits: keep the reference inside the URDF's limits and brake a joint near one
-            (:mod:`armrl.joint_limits`); on by default.
+            (:mod:`armrl.control.joint_limits`); on by default.
         joint_limit_margin: the guard band inside each limit, a fraction of the joint's range.
         feedforward: ``"none"`` (the paper's ``τ = ε̂ - u``), ``"model"`` (``τ = f̂ + ε̂ - u``
             with the model's ``f̂`` at the reference) or ``"identify"`` (the same, its friction
-            identified online: :mod:`armrl.controllers.friction`).
-        design: the :class:`armrl.gains.GainDesign` where ``gains = "auto"``, else None.
+            identified online: :mod:`armrl.control.friction`).
+        design: the :class:`armrl.control.gains.GainDesign` where ``gains = "auto"``, else None.
     """
 
     lambda1: np.ndarray
@@ -117,8 +117,8 @@ class LearningSpec:
     """Basis and actor–critic options.
 
     Attributes:
-        basis: a :class:`armrl.basis.BasisSpec` (a kind of :data:`armrl.basis.BASES`), or a
-            basis object.
+        basis: a :class:`armrl.control.basis.BasisSpec` (a kind of
+            :data:`armrl.control.basis.BASES`), or a basis object.
         kc, nu, ka1, ka2: gains of the laws (21)–(24).
         gamma0: ``Γ(0)`` ``(N, N)``, symmetric positive definite.
         phi1: covariance resetting threshold on ``λmin(Γ)``.

@@ -1,1 +1,7 @@
-"""Playback of runs in Meshcat: a self-contained HTML file, or a live viewer on 127.0.0.1."""
+"""Playback of runs in Meshcat: a self-contained HTML file, or a live viewer on 127.0.0.1.
+
+May import: robot, core.
+Must not import: plant, control, results, scenario, sim, commands.
+
+Playback of runs in Meshcat: a self-contained HTML file, or a live viewer on 127.0.0.1.
+"""

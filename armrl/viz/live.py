@@ -17,8 +17,8 @@ import time
 import meshcat
 import numpy as np
 
-from armrl.errors import ArmrlError
-from armrl.robot import Robot
+from armrl.core.errors import ArmrlError
+from armrl.robot.model import Robot
 from armrl.viz.playback import FPS, Frames, build_scene, resample, visual_model
 
 

@@ -20,9 +20,9 @@ from meshcat.animation import Animation, AnimationClip, AnimationTrack
 from pinocchio.visualize import MeshcatVisualizer
 from scipy.spatial.transform import Rotation
 
-from armrl.errors import ArmrlError
-from armrl.mjcf_text import asset_files
-from armrl.robot import Robot, lock_configuration
+from armrl.core.errors import ArmrlError
+from armrl.robot.mjcf_text import asset_files
+from armrl.robot.model import Robot, lock_configuration
 from armrl.viz.recorder import SceneRecorder
 
 FPS = 30  # frames per second of simulated time
@@ -82,7 +82,7 @@ def visual_model(robot: Robot) -> pin.GeometryModel:
 def _mjcf_visual_model(robot: Robot) -> pin.GeometryModel:
     """The visual geometry of an MJCF robot (its meshes and MuJoCo's primitive shapes).
 
-    The file's asset folders were checked when it was loaded (:func:`armrl.mjcf.expand`).
+    The file's asset folders were checked when it was loaded (:func:`armrl.robot.mjcf.expand`).
     """
     for tag, name, _, file in asset_files(ET.fromstring(robot.xml), Path.cwd()):
         if not file.is_file():

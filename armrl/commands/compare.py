@@ -1,0 +1,184 @@
+"""Baselines on the same scenario: does the learning help?
+
+Four controllers run through the same :func:`armrl.simulate` loop, on the same plant, seed,
+initial state, reference, disturbance and faults:
+
+- ``adp_rise``: the paper's controller (RISE plus the learned actor), as in ``armrl run``;
+- ``rise_only``: the same with the actor's input switched off (RISE and the probe);
+- ``pd``: ``τ = (Ks + I) s``, RISE's proportional term alone;
+- ``computed_torque``: ``τ = M̂ (q̈_ref + λ1 ė) + Ĉ (q̇_ref + λ1 e) + Ĝ + (Ks + I) s``, the
+  controller's nominal model (no friction, no disturbance) with the same feedback.
+
+All four are scored with one cost, ``cost_u_eff = ∫ ½ (xᵀ Q x + u_effᵀ R u_eff) dt``, where
+``u_eff = f + d - τ`` is the input the nominal error system (9) actually receives (for the
+paper's controller with a perfect RISE estimate, ``u_eff = u``; ``summary.json``'s ``cost_u``
+scores the commanded ``u`` instead).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from armrl.control.reference import anchor_at_start, make_reference
+from armrl.results.tracking import SETTLE_THRESHOLD
+from armrl.scenario import Scenario, controller_robot
+from armrl.sim.build import build_controller
+from armrl.sim.simulate import simulate
+
+CONTROLLERS = ("adp_rise", "rise_only", "pd", "computed_torque")
+
+
+class PD:
+    """``τ = (Ks + I) s``: RISE's proportional term alone, on the measured state.
+
+    With designed gains that are scheduled (``c M(q) / T``), the same schedule, from the
+    controller's model.
+    """
+
+    def __init__(self, scenario: Scenario):
+        self.reference = make_reference(scenario.reference)
+        self.lambda1 = scenario.controller.lambda1
+        self.model = controller_robot(scenario)
+        design = scenario.controller.design
+        self._schedule = design if design is not None and design.schedule is not None else None
+        self._gain = scenario.controller.ks + 1.0
+
+    def feedback(self, q: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """``(Ks + I) s`` ``(n,)`` [N m] at ``q``."""
+        if self._schedule is None:
+            return self._gain * s
+        return self._schedule.k(self.model.mass_matrix(q)) @ s
+
+    def sliding(self, t: float, q: np.ndarray, dq: np.ndarray):
+        """``(q_ref, q̇_ref, q̈_ref, e, ė)`` at ``t`` [s]."""
+        anchor_at_start(self.reference, t, q, dq)
+        q_ref, dq_ref, ddq_ref = self.reference(t)
+        return q_ref, dq_ref, ddq_ref, q_ref - q, dq_ref - dq
+
+    def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Torque ``(n,)`` [N m]."""
+        *_, e, de = self.sliding(t, q, dq)
+        return self.feedback(q, de + self.lambda1 @ e)
+
+
+class ComputedTorque(PD):
+    """The controller's nominal model fed forward, plus the feedback of :class:`PD`."""
+
+    def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Torque ``(n,)`` [N m]."""
+        _, dq_ref, ddq_ref, e, de = self.sliding(t, q, dq)
+        lam, model = self.lambda1, self.model
+        f_hat = (
+            model.mass_matrix(q) @ (ddq_ref + lam @ de)
+            + model.coriolis_matrix(q, dq) @ (dq_ref + lam @ e)
+            + model.gravity(q)
+        )
+        return f_hat + self.feedback(q, de + lam @ e)
+
+
+def make_controller(scenario: Scenario, kind: str):
+    """The controller ``kind`` (one of :data:`CONTROLLERS`) for ``scenario``."""
+    if kind in ("adp_rise", "rise_only"):
+        return build_controller(scenario, actor=(kind == "adp_rise"))
+    return {"pd": PD, "computed_torque": ComputedTorque}[kind](scenario)
+
+
+@dataclass
+class BaselineRun:
+    """One controller's run: the figures of ``compare.json`` and its error norm ``(T,)``."""
+
+    row: dict
+    t: np.ndarray
+    error_norm: np.ndarray
+
+
+def run_controller(scenario: Scenario, kind: str) -> BaselineRun:
+    """Simulate ``scenario`` under controller ``kind`` (one of :data:`CONTROLLERS`)."""
+    result = simulate(
+        scenario, controller=make_controller(scenario, kind), progress=False, effective_cost=True
+    )
+    s, tr = result.summary, result.summary.tracking
+    row = {
+        "controller": kind,
+        "status": s.status,
+        "cost_u_eff": s.cost_u_eff,
+        "rms_error_rad": tr.rms_error_rad,
+        "settle_time_s": tr.settle_time_s,
+        "max_abs_error_last_half_rad": tr.max_abs_error_last_half_rad,
+        "max_abs_error_after_5s_rad": tr.max_abs_error_after_5s_rad,
+        "peak_torque_Nm": s.peak_torque_Nm,
+        "faults": s.to_dict()["faults"],
+        "joint_names": s.joint_names,
+        "joint_units": s.joint_units,  # {"position", "effort", ...}: (n,) each joint's unit
+        "settle_band": tr.settle_band,
+        "effort_Nm": s.effort_Nm,
+    }
+    return BaselineRun(row, result.t, np.linalg.norm(result.e, axis=1))
+
+
+def compare(scenario: Scenario, kinds=CONTROLLERS) -> list[BaselineRun]:
+    """Run every controller of ``kinds`` on ``scenario``."""
+    return [run_controller(scenario, kind) for kind in kinds]
+
+
+def _worst_cell(row: dict, key: str, unit: str, scale_key: str) -> str:
+    """The joint furthest out (``value / row[scale_key]``) with its unit and name, or ``–``."""
+    value = row.get(key)
+    if value is None:
+        return "–"
+    if not isinstance(value, list):
+        return f"{value:.4g}"
+    values = np.asarray(value, float)
+    scale = np.asarray(row.get(scale_key) or np.ones(values.size), float)
+    scale = np.where(np.isfinite(scale) & (scale > 0), scale, 1.0)
+    j = int(np.argmax(values / scale))
+    names = row.get("joint_names") or [f"joint {i + 1}" for i in range(values.size)]
+    units = (row.get("joint_units") or {}).get(unit) or ["rad" if unit == "position" else "N m"]
+    return f"{values[j]:.4g} {units[j % len(units)]} ({names[j]})"
+
+
+def table(rows: list[dict]) -> str:
+    """The rows as a plain-text table.
+
+    Where a figure is per joint it shows the joint furthest out (the error against its settle
+    band, the torque against its effort limit), with its unit (rad or m, N m or N) and name.
+    """
+    header = ("controller", "status", "cost J_eff", "max |e| last half", "peak |τ|")
+    cells = [
+        (
+            r["controller"],
+            r["status"],
+            format(r["cost_u_eff"], ".5g") if r["cost_u_eff"] is not None else "–",
+            _worst_cell(r, "max_abs_error_last_half_rad", "position", "settle_band"),
+            _worst_cell(r, "peak_torque_Nm", "effort", "effort_Nm"),
+        )
+        for r in rows
+    ]
+    widths = [max(len(c[i]) for c in [header, *cells]) for i in range(len(header))]
+    lines = []
+    for c in [header, *cells]:
+        left = [f"{c[i]:{widths[i]}s}" for i in range(2)]
+        right = [f"{c[i]:>{widths[i]}s}" for i in range(2, len(header))]
+        lines.append(" ".join(left + right))
+    return "\n".join(lines)
+
+
+def error_figure(runs: list[BaselineRun], title: str):
+    """Tracking-error norm of each controller over time, on a log scale."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(9, 4.5), layout="constrained")
+    for i, run in enumerate(runs):
+        ax.semilogy(run.t, run.error_norm + 1e-12, lw=1, color=f"C{i}", label=run.row["controller"])
+    ax.axhline(SETTLE_THRESHOLD, color="grey", ls=":", lw=1)
+    units = (runs[0].row.get("joint_units") or {}).get("position") or ["rad"]
+    unit = " and ".join(dict.fromkeys(units))  # the norm's: rad, m, or both for a mixed arm
+    title = f"{title}: tracking error by controller"
+    ax.set(xlabel="time [s]", ylabel=f"|e| [{unit}]", title=title)
+    ax.legend(fontsize=8)
+    return fig

@@ -1,0 +1,34 @@
+"""The controller: sliding variable, RISE, online actor–critic, and what it is designed from.
+
+Owns the controller and its compiled step (``step_kernel``, ``learning_kernel``), the watchdog,
+the probe and warm start, the bases ψ (:mod:`armrl.control.basis`), the gains and their design,
+the reference and its exosystem, the joint limits and the exact value to check learning against.
+It sees only ``t, q, q̇`` and the robot's model.
+May import: robot, core.
+Must not import: plant, results, viz, scenario, sim, commands.
+
+The controller and its parts: RISE, the actor–critic learner, the probe, the warm start.
+"""
+
+from armrl.control.actor_critic import ActorCritic, LearningGains, assess_branch
+from armrl.control.adp_rise import AdpRiseController, StepRecord
+from armrl.control.bellman import BellmanTerms, bellman_terms
+from armrl.control.probe import Probe, ProbeConfig
+from armrl.control.rise import Rise, RiseGains, gain_condition
+from armrl.control.warm_start import admissible_weights
+
+__all__ = [
+    "ActorCritic",
+    "AdpRiseController",
+    "BellmanTerms",
+    "LearningGains",
+    "Probe",
+    "ProbeConfig",
+    "Rise",
+    "RiseGains",
+    "StepRecord",
+    "admissible_weights",
+    "assess_branch",
+    "bellman_terms",
+    "gain_condition",
+]

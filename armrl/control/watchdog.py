@@ -1,0 +1,232 @@
+"""The controller's watchdog: a finite torque within the effort limits, whatever goes wrong inside.
+
+In every step of :class:`~armrl.control.adp_rise.AdpRiseController` the watchdog checks
+(within the step's compiled call, :mod:`armrl.control.safety_kernel`; it acts in Python only
+where something is wrong):
+
+- **the measurement**: a non-finite ``q`` or ``q̇`` never enters the controller's state; the last
+  torque sent is held, and the next finite sample carries on. A measurement that stays
+  non-finite for ``hold`` seconds (a dead sensor) gets the model's gravity torque at the last
+  good configuration instead, for as long as it lasts: each joint's last finite reading, and
+  for a joint never read finite the reference's position at the first sample;
+- **the learning**: critic and actor weights that are not finite, or whose norm exceeds
+  ``weight_limit``, or an actor that asks for more than a joint's effort limit (a policy no
+  actuator can follow: the learning has gone wrong), are restored with ``Γ ← Γ(0)``: the first
+  time to a copy kept one to two ``snapshot`` periods before (the weights are copied every
+  ``snapshot`` seconds while they pass the check), after that to the controller's starting
+  weights. This step's torque is RISE's alone (the feedforward and ``ε̂``), and so is every
+  step until the weights pass the deployment test again (where the controller has one). After
+  ``max_resets`` resets the learning is frozen at the starting weights and RISE acts alone for
+  the rest of the run;
+- **RISE**: a torque that is still not finite restores RISE's state of the sample before and
+  holds the last torque;
+- **the effort limits**: the torque, the joint-limit brake included, is clipped to ``limit``
+  (the URDF's effort limits, unless the scenario turns the clip off: the paper's cases, whose arm
+  has none) whatever path produced it, RISE's integral held on the clipped joints; every clip is
+  counted in the controller's ``clipped_steps``.
+
+Each intervention is an event (``time_s``, ``reason``, ``action``); a run with any event ends
+with ``status = "degraded"``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from armrl.control import safety_kernel as safety
+from armrl.control import step_kernel as sk
+from armrl.control.reference import Blend, reference_into
+
+#: The default bound on the norm of the critic and actor weights together.
+WEIGHT_LIMIT = 1e8
+
+
+class Watchdog:
+    """The checks of one controller; ``events`` says what it did, and when.
+
+    Args:
+        limit: where the torque is clipped ``(n,)`` [N m or N] (``inf``: nowhere).
+        effort: the URDF's effort limits ``(n,)`` [N m or N] (``inf``: none stated), which the
+            actor's input must stay within; None: ``limit``.
+        weight_limit: largest norm of ``(Ŵc, Ŵa)`` taken as sound.
+        max_resets: resets of the learning after which it is frozen.
+        snapshot: [s] between the copies of sound weights.
+        hold: [s] a non-finite measurement is held before gravity compensation takes over.
+    """
+
+    def __init__(self, limit: np.ndarray, weight_limit: float = WEIGHT_LIMIT, max_resets: int = 3,
+                 snapshot: float = 1.0, effort: np.ndarray | None = None,
+                 hold: float = 0.05):  # fmt: skip
+        self.limit = np.asarray(limit, float)
+        self.effort = self.limit if effort is None else np.asarray(effort, float)
+        self.weight_limit = weight_limit
+        self.max_resets = max_resets
+        self.snapshot = snapshot  # [s]
+        self.hold = hold  # [s]
+        self.events: list[dict] = []
+        self.held_samples = 0
+        self.learning_resets = 0
+        self.frozen_at: float | None = None  # [s]
+        self._held_since: float | None = None  # [s] since when the measurement is held
+        self._held_at_step = -1.0  # the controller's step count when the hold began
+        self._on_gravity = False  # the held torque is the model's gravity torque
+        self._gravity_clipped = False  # and the effort limits clipped it
+
+    def attach(self, controller, joint: np.ndarray, scalars: np.ndarray) -> None:
+        """Turn the checks of ``controller``'s compiled step on; keep its starting weights.
+
+        ``joint`` and ``scalars`` are its step's buffers. Its torque limit becomes the
+        lower of its own and ``limit``: one clip, RISE's integral held on the clipped joints and
+        the step counted, whatever path the torque took.
+        """
+        self._controller = controller
+        self._joint, self._scalars, self._guard = joint, scalars, joint[sk.GUARD :]
+        guard = self._guard
+        self._start = controller.learner.weights[:2].copy()
+        self._copies = [(0.0, self._start.copy()), (0.0, self._start.copy())]  # older, newer
+        np.minimum(joint[sk.LIMIT], self.limit, out=joint[sk.LIMIT])
+        guard[safety.EFFORT] = self.effort
+        scalars[sk.WATCH], scalars[sk.CHECK_LEARNING] = 1.0, 1.0
+        scalars[sk.WEIGHT_LIMIT2] = self.weight_limit**2
+        scalars[sk.NEXT_COPY] = self.snapshot
+
+    @property
+    def clipped_steps(self) -> int:
+        """Steps whose torque was clipped (the controller's count: one clip, every path)."""
+        return self._controller.clipped_steps
+
+    def held_torque(self, t: float) -> np.ndarray:
+        """The torque ``(n,)`` [N m] for a sample whose measurement is not finite.
+
+        The last torque sent, or after ``hold`` seconds the model's gravity torque at
+        :meth:`pose`; one event for each hold.
+        """
+        self.held_samples += 1
+        steps = self._scalars[sk.STEPS]  # it moves only with a step that used its sample
+        last = self._guard[safety.LAST_TAU]
+        if self._held_since is None or steps != self._held_at_step:
+            self._held_since, self._held_at_step, self._on_gravity = t, steps, False
+            self._event(t, "the measurement is not finite", "held the last torque")
+            return last.copy()
+        event = self.events[-1]
+        event["samples"] = event.get("samples", 1) + 1
+        if t - self._held_since >= self.hold and not self._on_gravity:
+            self._on_gravity = True
+            unread = not np.all(np.isfinite(self._guard[safety.Q_GOOD]))
+            event["action"] += (f"; after {self.hold:g} s, the model's gravity torque at each "
+                                "joint's last finite reading"
+                                + (" (the reference's start for joints never read)" if unread
+                                   else ""))  # fmt: skip
+            limit = self._joint[sk.LIMIT]
+            gravity = self._controller.robot.gravity(self.pose())
+            last[:] = np.clip(gravity, -limit, limit)
+            self._gravity_clipped = bool(np.any(last != gravity))
+        if self._on_gravity and self._gravity_clipped:  # every clip counts
+            self._scalars[sk.CLIPPED] += 1
+        return last.copy()
+
+    def pose(self) -> np.ndarray:
+        """The configuration of the gravity hold ``(n,)``: each joint's last finite reading.
+
+        A joint that has never read finite has been so since the first sample, and so has the
+        hold: it takes the reference's position at that sample (where a run starts the arm).
+        """
+        q = self._guard[safety.Q_GOOD].copy()
+        unread = ~np.isfinite(q)
+        if unread.any():
+            reference = self._controller.reference
+            nominal = reference.nominal if isinstance(reference, Blend) else reference
+            start = np.zeros((3, q.size))
+            reference_into(nominal, self._held_since, start)
+            q[unread] = start[0, unread]
+        return q
+
+    def act(self, code: int, t: float, q: np.ndarray, dq: np.ndarray, M: np.ndarray) -> None:  # noqa: N803
+        """Act on what the step found (a code of ``safety_kernel``); ``joint[TAU]`` in place."""
+        if code >= safety.SNAPSHOT:  # a sound step: the older copy moves up
+            older = self._copies[0]
+            np.copyto(older[1], self._controller.learner.weights[:2])
+            self._copies = [self._copies[1], (float(t), older[1])]
+            self._scalars[sk.NEXT_COPY] = t + self.snapshot
+            return
+        joint, scalars, guard = self._joint, self._scalars, self._guard
+        state = self._controller.rise.state
+        if code != safety.TORQUE_NOT_FINITE:
+            u = joint[sk.U_ACTOR]
+            j = int(np.argmax(np.abs(u) / self.effort))
+            if code == safety.ACTOR_PAST_EFFORT:  # in the joint's own unit: N m, or N for a lift
+                robot = self._controller.robot
+                unit = robot.units[j].effort
+                reason = (f"the actor asks {abs(u[j]):.4g} {unit} of joint "
+                          f"'{robot.joint_names[j]}', past its effort limit "
+                          f"{self.effort[j]:.4g} {unit}")  # fmt: skip
+            else:
+                reason = {
+                    safety.WEIGHTS_NOT_FINITE: "the learned weights are not finite",
+                    safety.WEIGHTS_TOO_LARGE: "the learned weights' norm exceeds "
+                    f"{self.weight_limit:g}",
+                }[code]
+            self._reset_learning(t, scalars, reason)
+            joint[sk.TAU] = joint[sk.EPS_HAT]  # RISE alone: f̂ + ε̂
+            joint[sk.U_ACTOR] = 0.0
+            joint[sk.U] = 0.0
+            scalars[sk.DELTA] = np.nan
+            code = sk.settle_torque(t, q, dq, M, joint, state, scalars) % safety.SNAPSHOT
+        if code == safety.TORQUE_NOT_FINITE:
+            np.copyto(state, guard[safety.RISE_SAVED :])
+            joint[sk.TAU] = guard[safety.LAST_TAU]
+            self._event(t, "the torque is not finite", "RISE restored to the sample before; "
+                        "held the last torque")  # fmt: skip
+
+    def _reset_learning(self, t: float, scalars: np.ndarray, reason: str) -> None:
+        ctrl = self._controller
+        lc = ctrl.learner
+        first = self.learning_resets == 0
+        when, kept = self._copies[0] if first else (0.0, self._start)
+        lc.weights[:2] = kept
+        lc.reset_covariance()
+        ctrl.close_deployment()
+        self.learning_resets += 1
+        restored = f"their copy of t = {when:.3f} s" if first else "the starting weights"
+        if self.learning_resets >= self.max_resets:
+            scalars[sk.LEARN] = 0.0
+            scalars[sk.ACTOR] = 0.0
+            scalars[sk.CHECK_LEARNING] = 0.0
+            self.frozen_at = t
+            action = (f"learning reset {self.learning_resets} times: frozen at the starting "
+                      "weights, RISE alone from now on")  # fmt: skip
+        else:
+            action = f"weights restored to {restored}, Gamma to Gamma(0)" + (
+                "; RISE alone until they pass the deployment test again"
+                if np.isfinite(scalars[sk.DEPLOY_TOLERANCE])
+                else ""
+            )
+        self._event(t, reason, action)
+
+    def _event(self, t: float, reason: str, action: str) -> None:
+        self.events.append({"time_s": float(t), "reason": reason, "action": action})
+
+    @property
+    def degraded(self) -> bool:
+        """Whether the watchdog had to act (clipping at the effort limits aside)."""
+        return bool(self.events)
+
+    def message(self) -> str:
+        """One line: the first event (and how many more)."""
+        if not self.events:
+            return ""
+        first = self.events[0]
+        more = f" (+{len(self.events) - 1} more)" if len(self.events) > 1 else ""
+        return f"at t = {first['time_s']:.3f} s: {first['reason']}; {first['action']}{more}"
+
+    def report(self) -> dict:
+        """For the summary."""
+        return {
+            "events": self.events[:50],
+            "event_count": len(self.events),
+            "held_samples": self.held_samples,
+            "learning_resets": self.learning_resets,
+            "learning_frozen_at_s": self.frozen_at,
+            "clipped_steps": self.clipped_steps,
+            "weight_limit": self.weight_limit,
+        }

@@ -1,0 +1,7 @@
+"""The shared vocabulary: the user's errors, the registries of kinds, the random streams.
+
+Owns :class:`~armrl.core.errors.ArmrlError` and its kinds, the registries a scenario's ``kind``
+names, every random draw's stream, and the memory check made before a run allocates.
+May import: nothing of armrl.
+Must not import: any folder.
+"""

@@ -1,0 +1,78 @@
+"""Registries of the kinds a scenario names by ``kind``: references, disturbances and bases.
+
+A kind is one class. It states its name as ``kind``, reads its own scenario table with
+``read(rd, where, table, robot) -> params`` (checked values, ``rd`` a
+:class:`armrl.scenario.reader.Reader`, ``where`` the table's key path, ``robot`` the model the
+values are resolved against), and is built by ``build(params, context)`` where it needs more than
+its params (by default ``cls(**params)``): for a disturbance the context is a
+:class:`RunContext`, for a basis the controller's robot model. Registering it makes the name
+valid in scenario files::
+
+    @DISTURBANCES.register
+    class Ramp:
+        kind = "ramp"
+        ...
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class RunContext:
+    """What a kind may need to build its object for one run.
+
+    Attributes:
+        n: number of joints.
+        duration: simulated time [s].
+        seed: the run's seed (draw from :func:`armrl.core.seeds.rng` with a stream of your own).
+    """
+
+    n: int
+    duration: float
+    seed: int
+
+
+class NoParameters:
+    """Base of a kind whose table has no keys of its own (``read`` refuses any)."""
+
+    @classmethod
+    def read(cls, rd, where: str, table: dict, robot) -> dict:
+        """No keys."""
+        rd.keys(where, table, {})
+        return {}
+
+
+class Registry:
+    """The classes of one family (``what``, e.g. ``"disturbance"``), by their ``kind``."""
+
+    def __init__(self, what: str):
+        self.what = what
+        self._classes: dict[str, type] = {}
+
+    def register(self, cls: type) -> type:
+        """Add ``cls`` under ``cls.kind`` (usable as a class decorator); returns ``cls``."""
+        kind = getattr(cls, "kind", None)
+        if not isinstance(kind, str) or not kind:
+            raise TypeError(f"a {self.what} kind needs a class attribute kind = '<name>'")
+        if not callable(getattr(cls, "read", None)):
+            raise TypeError(f"{self.what} kind '{kind}' needs a classmethod read(rd, where, ...)")
+        self._classes[kind] = cls
+        return cls
+
+    def names(self) -> tuple[str, ...]:
+        """The registered kinds, in the order they were registered."""
+        return tuple(self._classes)
+
+    def __contains__(self, kind: str) -> bool:
+        return kind in self._classes
+
+    def __getitem__(self, kind: str) -> type:
+        return self._classes[kind]
+
+    def build(self, kind: str, params: dict, context):
+        """The object of ``kind`` built from its ``params`` (and ``context``, where it asks)."""
+        cls = self._classes[kind]
+        build = getattr(cls, "build", None)
+        return build(params, context) if build is not None else cls(**params)

@@ -1,1 +1,0 @@
-../../robots/paper_arm.urdf

@@ -1,0 +1,303 @@
+"""External disturbances ``d(t)`` acting on the plant (the controller never sees them).
+
+Each disturbance gives ``d(t)`` ``(n,)`` [N m] and the bounds ``ζ1 ≥ |d|`` and ``ζ2 ≥ |ḋ|`` that the
+RISE gain condition (27) is checked against (per joint, ``joint_bounds()``, where it can). A kind
+is one class registered in :data:`DISTURBANCES` (see :mod:`armrl.core.kinds`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from armrl.core.kinds import NoParameters, Registry, RunContext
+from armrl.core.memory import FLOAT, require
+from armrl.core.seeds import PART_OFFSET, Stream, rng
+
+#: The disturbance kinds a scenario can name (``[disturbance] kind``).
+DISTURBANCES = Registry("disturbance")
+
+
+def _vectors(rd, where: str, table: dict, robot, keys, fractions=()) -> dict:
+    """Read the ``(n,)`` vectors ``keys`` of a table (``KEY_effort_fraction`` for ``fractions``)."""
+    rd.effort_fractions(where, table, fractions, robot)
+    return rd.keys(where, table, {k: lambda k, v: rd.vector(k, v, robot.nv) for k in keys})
+
+
+@DISTURBANCES.register
+@dataclass(frozen=True)
+class SinusoidalDisturbance:
+    """``d = amplitude ⊙ sin(frequency ⊙ t + phase) + offset``, per joint.
+
+    Units: amplitude and offset [N m], frequency [rad/s], phase [rad].
+    """
+
+    amplitude: np.ndarray
+    frequency: np.ndarray
+    phase: np.ndarray
+    offset: np.ndarray
+
+    kind = "sinusoid"
+
+    @classmethod
+    def read(cls, rd, where: str, table: dict, robot) -> dict:
+        """Amplitude (required), frequency (1), phase and offset (0), each ``(n,)``.
+
+        Amplitude and offset may be given as ``*_effort_fraction``.
+        """
+        keys = ("amplitude", "frequency", "phase", "offset")
+        got = _vectors(rd, where, table, robot, keys, ("amplitude", "offset"))
+        if "amplitude" not in got:
+            rd.fail(f"{where}.amplitude", "is required for a sinusoid")
+        n = robot.nv
+        got.setdefault("frequency", np.ones(n))
+        got.setdefault("phase", np.zeros(n))
+        got.setdefault("offset", np.zeros(n))
+        return got
+
+    def __call__(self, t: float) -> np.ndarray:
+        """``d(t)``, ``(n,)`` [N m]."""
+        return self.amplitude * np.sin(self.frequency * t + self.phase) + self.offset
+
+    def at(self, times: np.ndarray) -> np.ndarray:
+        """``d`` at several times ``(m,)`` [s], ``(m, n)``."""
+        return (
+            self.amplitude * np.sin(np.multiply.outer(times, self.frequency) + self.phase)
+            + self.offset
+        )
+
+    def joint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(ζ1, ζ2)`` per joint, ``(n,)`` each: bounds on ``|d_j|`` [N m], ``|ḋ_j|`` [N m/s]."""
+        a = np.abs(self.amplitude)
+        return a + np.abs(self.offset), a * np.abs(self.frequency)
+
+    def joint_rate_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds on ``|ḋ_j|`` [N m/s] and ``|d̈_j|`` [N m/s²] per joint, ``(n,)`` each."""
+        a, w = np.abs(self.amplitude), np.abs(self.frequency)
+        return a * w, a * w * w
+
+    def bounds(self) -> tuple[float, float]:
+        """``(ζ1, ζ2)``: bounds on ``|d|`` [N m] and ``|ḋ|`` [N m/s] over the joints."""
+        z1, z2 = self.joint_bounds()
+        return float(np.max(z1)), float(np.max(z2))
+
+
+@DISTURBANCES.register
+class RandomDisturbance:
+    """Uniform random levels in ``[low, high]`` redrawn every ``hold`` seconds, joined smoothly.
+
+    The paper's ``d = 10 rand(1)`` is a uniform draw in ``[0, 10]``. A fresh draw at every step
+    would have an unbounded derivative, which RISE does not allow (its Assumption 3), so here each
+    joint draws a new level every ``hold`` [s] and passes from one level to the next along a
+    raised cosine: ``d`` stays in ``[low, high]``, takes uniform values at the draw times, and
+    ``|ḋ| ≤ π (high - low) / (2 hold)``.
+    """
+
+    kind = "random"
+
+    def __init__(self, low: np.ndarray, high: np.ndarray, hold: float, duration: float, seed: int):
+        self.low = np.asarray(low, float)
+        self.high = np.asarray(high, float)
+        self.hold = float(hold)
+        count = int(np.ceil(max(duration, 0.0) / self.hold)) + 2
+        require(FLOAT * count * self.low.size, f"a random disturbance ({count:.3g} levels)",
+                "duration, or raise disturbance.hold")  # fmt: skip
+        gen = rng(seed, Stream.DISTURBANCE)
+        self._levels = gen.uniform(self.low, self.high, size=(count, self.low.size))
+
+    @classmethod
+    def read(cls, rd, where: str, table: dict, robot) -> dict:
+        """``low``, ``high`` (or their ``_effort_fraction``) and ``hold`` [s], all required."""
+        hold = table.pop("hold", None)
+        got = _vectors(rd, where, table, robot, ("low", "high"), ("low", "high"))
+        if hold is not None:
+            got["hold"] = rd.number(f"{where}.hold", hold, positive=True)
+        for key in ("low", "high", "hold"):
+            if key not in got:
+                rd.fail(f"{where}.{key}", "is required for a random disturbance")
+        if np.any(got["low"] > got["high"]):
+            rd.fail(f"{where}.low", f"must not exceed high; got {got['low'].tolist()}")
+        return got
+
+    @classmethod
+    def build(cls, params: dict, run: RunContext) -> RandomDisturbance:
+        """Levels for the whole run, drawn from the run's seed."""
+        return cls(**params, duration=run.duration, seed=run.seed)
+
+    def __call__(self, t: float) -> np.ndarray:
+        """``d(t)``, ``(n,)`` [N m]."""
+        return self.at(np.array([t]))[0]
+
+    def at(self, times: np.ndarray) -> np.ndarray:
+        """``d`` at several times ``(m,)`` [s], ``(m, n)``."""
+        k = np.minimum((times // self.hold).astype(int), self._levels.shape[0] - 2)
+        frac = np.clip(times / self.hold - k, 0.0, 1.0)
+        blend = (0.5 * (1.0 - np.cos(np.pi * frac)))[:, None]
+        return self._levels[k] + blend * (self._levels[k + 1] - self._levels[k])
+
+    def joint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(ζ1, ζ2)`` per joint, ``(n,)`` each: bounds on ``|d_j|`` [N m], ``|ḋ_j|`` [N m/s]."""
+        zeta1 = np.maximum(np.abs(self.low), np.abs(self.high))
+        return zeta1, np.pi * (self.high - self.low) / (2.0 * self.hold)
+
+    def joint_rate_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds on ``|ḋ_j|`` [N m/s] and ``|d̈_j|`` [N m/s²] per joint, ``(n,)`` each."""
+        span = self.high - self.low
+        return np.pi * span / (2.0 * self.hold), np.pi**2 * span / (2.0 * self.hold**2)
+
+    def bounds(self) -> tuple[float, float]:
+        """``(ζ1, ζ2)``: bounds on ``|d|`` [N m] and ``|ḋ|`` [N m/s] over the joints."""
+        z1, z2 = self.joint_bounds()
+        return float(np.max(z1)), float(np.max(z2))
+
+
+@DISTURBANCES.register
+@dataclass(frozen=True)
+class CustomDisturbance:
+    """A user's ``d(t)``; ``zeta1``/``zeta2`` are the bounds it promises (None: not known)."""
+
+    function: Callable[[float], np.ndarray]
+    zeta1: float | None = None
+    zeta2: float | None = None
+
+    kind = "custom"
+
+    @classmethod
+    def read(cls, rd, where: str, table: dict, robot) -> dict:
+        """``function`` (required), a callable ``t -> d`` from a scenario dict."""
+        got = rd.keys(where, table, {"function": rd.function})
+        if "function" not in got:
+            rd.fail(f"{where}.function", "is required for a custom disturbance")
+        return got
+
+    def __call__(self, t: float) -> np.ndarray:
+        """``d(t)``, ``(n,)`` [N m]."""
+        return np.asarray(self.function(t), float)
+
+    def bounds(self) -> tuple[float | None, float | None]:
+        """The bounds given by the user."""
+        return self.zeta1, self.zeta2
+
+
+@DISTURBANCES.register
+@dataclass(frozen=True)
+class NoDisturbance(NoParameters):
+    """``d = 0``."""
+
+    n: int
+
+    kind = "none"
+
+    @classmethod
+    def build(cls, params: dict, run: RunContext) -> NoDisturbance:
+        """Zeros on the run's joints."""
+        return cls(run.n)
+
+    def __call__(self, t: float) -> np.ndarray:
+        """Zeros ``(n,)``."""
+        return np.zeros(self.n)
+
+    def bounds(self) -> tuple[float, float]:
+        """``(0, 0)``."""
+        return 0.0, 0.0
+
+    def joint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Zero per joint."""
+        return np.zeros(self.n), np.zeros(self.n)
+
+    joint_rate_bounds = joint_bounds
+
+
+@DISTURBANCES.register
+@dataclass(frozen=True)
+class SumDisturbance:
+    """The sum of several disturbances (e.g. a sinusoid and random levels); bounds add up."""
+
+    parts: tuple
+
+    kind = "sum"
+
+    @classmethod
+    def read(cls, rd, where: str, table: dict, robot) -> dict:
+        """``parts``: a list of disturbance tables (``[[disturbance.parts]]``)."""
+        parts = table.pop("parts", None)
+        if not isinstance(parts, list) or not parts:
+            rd.fail(f"{where}.parts", "a sum needs a list of disturbance tables ([[...parts]])")
+        rd.leftovers(where, table, ("kind", "parts"))
+        return {
+            "parts": tuple(
+                read_disturbance(rd, f"{where}.parts[{k}]", part, robot)
+                for k, part in enumerate(parts)
+            )
+        }
+
+    @classmethod
+    def build(cls, params: dict, run: RunContext) -> SumDisturbance:
+        """Each part built for the run, a random part drawing from its own seed."""
+        return cls(
+            tuple(
+                make_disturbance(part, run.n, run.duration, run.seed + PART_OFFSET * k)
+                for k, part in enumerate(params["parts"])
+            )
+        )
+
+    def __call__(self, t: float) -> np.ndarray:
+        """``d(t)``, ``(n,)`` [N m]."""
+        return sum(part(t) for part in self.parts)
+
+    def at(self, times: np.ndarray) -> np.ndarray:
+        """``d`` at several times ``(m,)`` [s], ``(m, n)``."""
+        return sum(
+            part.at(times) if hasattr(part, "at") else np.array([part(t) for t in times])
+            for part in self.parts
+        )
+
+    def _added(self, name: str) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The parts' ``name()`` bounds added per joint (None where a part states none)."""
+        bounds = [getattr(p, name)() if hasattr(p, name) else (None, None) for p in self.parts]
+        if any(b[0] is None or b[1] is None for b in bounds):
+            return None, None
+        return sum(b[0] for b in bounds), sum(b[1] for b in bounds)
+
+    def joint_bounds(self) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The parts' bounds on ``|d_j|`` and ``|ḋ_j|`` added per joint."""
+        return self._added("joint_bounds")
+
+    def joint_rate_bounds(self) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The parts' bounds on ``|ḋ_j|`` and ``|d̈_j|`` added per joint."""
+        return self._added("joint_rate_bounds")
+
+    def bounds(self) -> tuple[float | None, float | None]:
+        """``(ζ1, ζ2)`` over the joints (None where a part states none)."""
+        z1, z2 = self.joint_bounds()
+        return (None, None) if z1 is None else (float(np.max(z1)), float(np.max(z2)))
+
+
+Disturbance = (
+    SinusoidalDisturbance | RandomDisturbance | CustomDisturbance | NoDisturbance | SumDisturbance
+)
+
+
+@dataclass(frozen=True)
+class DisturbanceSpec:
+    """A disturbance as a scenario states it: its ``kind`` and checked ``params``.
+
+    Its class is built from the params; for a sum, ``params["parts"]`` holds the parts' specs.
+    """
+
+    kind: str = "none"
+    params: dict = field(default_factory=dict)
+
+
+def read_disturbance(rd, where: str, value, robot) -> DisturbanceSpec:
+    """The :class:`DisturbanceSpec` of a scenario table ``value`` (kind ``none`` by default)."""
+    table = rd.table(where, value)
+    kind = rd.choice(f"{where}.kind", table.pop("kind", "none"), DISTURBANCES.names())
+    return DisturbanceSpec(kind, DISTURBANCES[kind].read(rd, where, table, robot))
+
+
+def make_disturbance(spec: DisturbanceSpec, n: int, duration: float, seed: int) -> Disturbance:
+    """The disturbance of a spec for one run of ``duration`` [s] (random draws from ``seed``)."""
+    return DISTURBANCES.build(spec.kind, spec.params, RunContext(n, duration, seed))

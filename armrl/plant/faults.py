@@ -1,0 +1,132 @@
+"""Faults injected between the plant and the controller, and in the plant itself.
+
+Sensor noise on the measured ``q`` and ``q̇`` (Gaussian, seeded), a delay of whole controller
+samples on the torque, saturation at the URDF's effort limits, a payload added to the last
+link at a given time, and a NaN injected once: into one joint's position reading, or into one of
+the controller's critic weights (a corrupted memory). The controller sees only the corrupted
+measurements; it is not told.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from armrl.core.seeds import Stream, rng
+
+
+@dataclass(frozen=True)
+class FaultSpec:
+    """What goes wrong in a run.
+
+    Attributes:
+        sensor_noise_q: standard deviation of the noise on each measured ``q_j`` [rad or m].
+        sensor_noise_dq: standard deviation on each measured ``q̇_j`` [rad/s or m/s].
+        torque_saturation: clip the applied torque to the URDF's effort limits.
+        payload_mass: mass added to the last link, at its joint's origin [kg].
+        payload_time: when the payload is added [s].
+        actuator_delay_steps: controller samples between computing a torque and applying it.
+        nan_measurement_time: [s] the first sample at or after it reads NaN for one joint's
+            position (the joint drawn from the run's seed); None: never.
+        nan_weight_time: [s] at the first sample at or after it, one of the controller's critic
+            weights (drawn) becomes NaN; None: never.
+    """
+
+    sensor_noise_q: float = 0.0
+    sensor_noise_dq: float = 0.0
+    torque_saturation: bool = False
+    payload_mass: float = 0.0
+    payload_time: float = 0.0
+    actuator_delay_steps: int = 0
+    nan_measurement_time: float | None = None
+    nan_weight_time: float | None = None
+
+    @property
+    def any(self) -> bool:
+        """Whether any fault is configured."""
+        return bool(
+            self.sensor_noise_q
+            or self.sensor_noise_dq
+            or self.torque_saturation
+            or self.payload_mass
+            or self.actuator_delay_steps
+            or self.nan_measurement_time is not None
+            or self.nan_weight_time is not None
+        )
+
+
+class Faults:
+    """The faults of one run, applied step by step by the simulator."""
+
+    def __init__(self, spec: FaultSpec, plant, seed: int, period: float):
+        self.spec = spec
+        self.plant = plant
+        self.period = period  # [s]
+        n = plant.robot.nv
+        self._rng = rng(seed, Stream.SENSOR_NOISE)
+        self._queue = deque([np.zeros(n)] * spec.actuator_delay_steps)
+        self._limit = plant.robot.effort
+        self._payload_due = spec.payload_mass > 0
+        self.saturated_steps = 0
+        draw = rng(seed, Stream.FAULT_INJECTION)
+        self._nan_joint = int(draw.integers(n))
+        self._nan_weight = int(draw.integers(1 << 30))  # taken modulo the basis size
+        self._nan_q_due = spec.nan_measurement_time is not None
+        self._nan_w_due = spec.nan_weight_time is not None
+        self.injected: list[dict] = []  # what was injected, and when
+
+    def measure(self, t: float, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """What the sensors report at ``t`` [s] for the true ``(q, q̇)``."""
+        s = self.spec
+        if self._nan_q_due and t >= s.nan_measurement_time - 1e-9:
+            self._nan_q_due = False
+            q = q.copy()
+            q[self._nan_joint] = np.nan
+            self.injected.append(
+                {"time_s": t, "what": f"NaN in joint {self._nan_joint + 1}'s position"}
+            )
+        if s.sensor_noise_q:
+            q = q + self._rng.normal(0.0, s.sensor_noise_q, q.shape)
+        if s.sensor_noise_dq:
+            dq = dq + self._rng.normal(0.0, s.sensor_noise_dq, dq.shape)
+        return q, dq
+
+    def corrupt(self, t: float, controller) -> None:
+        """At ``nan_weight_time``, set one critic weight of ``controller`` to NaN (once)."""
+        if not (self._nan_w_due and t >= self.spec.nan_weight_time - 1e-9):
+            return
+        self._nan_w_due = False
+        learner = getattr(controller, "learner", None)
+        if learner is None:
+            return
+        j = self._nan_weight % learner.Wc.size
+        learner.Wc[j] = np.nan
+        self.injected.append({"time_s": t, "what": f"NaN in critic weight {j}"})
+
+    def actuate(self, t: float, tau: np.ndarray) -> np.ndarray:
+        """The torque the actuators apply at ``t`` [s] when the controller asks for ``tau``."""
+        if self._payload_due and t >= self.spec.payload_time:
+            self.plant.add_payload(self.spec.payload_mass)
+            self._payload_due = False
+        if self.spec.actuator_delay_steps:
+            self._queue.append(tau)
+            tau = self._queue.popleft()
+        if self.spec.torque_saturation:
+            clipped = np.clip(tau, -self._limit, self._limit)
+            self.saturated_steps += bool(np.any(clipped != tau))
+            tau = clipped
+        return tau
+
+    def report(self, controller_clipped_steps: int = 0) -> dict:
+        """The faults and how long the torque saturated [s], for the summary.
+
+        ``saturation_time_s`` counts the steps the actuators clipped the torque, and those in
+        which the controller clipped it itself (anti-windup).
+        """
+        return {
+            **{k: getattr(self.spec, k) for k in FaultSpec.__dataclass_fields__},
+            "saturation_time_s": (self.saturated_steps + controller_clipped_steps) * self.period,
+            "injected": self.injected,
+        }

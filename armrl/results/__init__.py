@@ -1,0 +1,8 @@
+"""What a run produces: the logged arrays, the typed summary, tracking, files and figures.
+
+Owns :class:`~armrl.results.result.Result`, :class:`~armrl.results.summary.Summary`, the
+tracking figures and ``[expect]`` checks, safe writing, the run folder, the printout and the
+matplotlib figures. Plain data: it knows no controller, plant or scenario.
+May import: robot, core.
+Must not import: plant, control, viz, scenario, sim, commands.
+"""

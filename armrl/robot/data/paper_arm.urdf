@@ -1,0 +1,1 @@
+../../../robots/paper_arm.urdf

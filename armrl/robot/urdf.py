@@ -1,0 +1,231 @@
+"""URDF files: where a robot's file is, and what Pinocchio's parser does not check or do.
+
+Pinocchio builds the model (:func:`armrl.robot.model.load_robot`); before that, this module refuses
+what armrl cannot use (XML entities, joint types other than fixed-base chains, negative masses,
+inertia tensors that are not positive semi-definite), reads each joint's limits and friction,
+turns continuous joints into revolute ones with unbounded limits (one angle per joint, where
+Pinocchio would use ``(cos, sin)``), and finds the value each locked joint is held at.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+
+import numpy as np
+
+from armrl.core.errors import RobotError
+from armrl.robot.source import RobotSource
+
+SUPPORTED_JOINTS = ("revolute", "continuous", "prismatic", "fixed")
+DEGREES_LIKE = 4.0 * np.pi  # [rad] a revolute limit beyond two turns reads as degrees ...
+UNBOUNDED_MARK = 1e3  # [rad] ... up to this; larger ones mark "no limit" (1e16 in some URDFs)
+
+
+@dataclass(frozen=True)
+class JointInfo:
+    """One actuated joint: its name, type and limits (``inf`` where the file gives none)."""
+
+    name: str
+    kind: str
+    lower: float  # [rad] or [m]
+    upper: float  # [rad] or [m]
+    effort: float  # [N m] or [N]
+    velocity: float  # [rad/s] or [m/s]
+    damping: float  # [N m s/rad] or [N s/m]
+    friction: float  # [N m] or [N]
+    armature: float = 0.0  # rotor inertia [kg m²] or [kg]
+    effort_source: str = "URDF <limit effort>"  # where ``effort`` came from
+
+
+def lock_value(joint: ET.Element, where: str) -> float:
+    """Where a locked joint is held: at 0, or at the limit nearest to 0 [rad or m]."""
+    name = joint.get("name", "?")
+    limit = joint.find("limit")
+    if limit is None or joint.get("type") == "continuous":
+        return 0.0
+    try:
+        lo, hi = float(limit.get("lower", "-inf")), float(limit.get("upper", "inf"))
+    except ValueError as exc:
+        raise RobotError(f"{where}: joint '{name}': its limits are not numbers") from exc
+    return min(max(0.0, lo), hi)
+
+
+def parse_urdf(
+    source: RobotSource, lock: tuple[str, ...] = ()
+) -> tuple[str, list[JointInfo], dict[str, float]]:
+    """Read the URDF, check it, and return Pinocchio-ready XML, the joints and the locked ones.
+
+    Continuous joints become revolute joints with infinite limits, so that each has one
+    coordinate (``nq == nv``). Movable joints whose names match a pattern of ``lock``
+    (``fnmatch``) are returned as ``{name: value}`` (:func:`lock_value`), for Pinocchio's
+    reduced model, and not in the joint list.
+    """
+    where = f"URDF {source.label}"
+    raw = source.text.encode("utf-8")
+    if b"<!ENTITY" in raw:
+        raise RobotError(f"{where}: XML entities are not allowed in a URDF; expand them by hand")
+    try:
+        root = ET.fromstring(raw)
+    except ET.ParseError as exc:
+        raise RobotError(f"{where}: not well-formed XML ({exc})") from exc
+    if root.tag != "robot":
+        raise RobotError(f"{where}: the root element is <{root.tag}>, expected <robot>")
+    links = {link.get("name") for link in root.findall("link")}
+    if not links:
+        raise RobotError(f"{where}: no <link> elements")
+    for link in root.findall("link"):
+        _check_inertial(where, link)
+    problems = [p for j in root.findall("joint") if (p := _limit_problem(j))]
+    if problems:  # every joint whose limits are wrong, not the first only
+        raise RobotError(f"{where}: " + "; ".join(problems))
+    joints: list[JointInfo] = []
+    locked: dict[str, float] = {}
+    for joint in root.findall("joint"):
+        name = joint.get("name", "?")
+        kind = joint.get("type", "")
+        if kind not in SUPPORTED_JOINTS:
+            raise RobotError(
+                f"{where}: joint '{name}' has type '{kind}'; armrl supports fixed-base chains of "
+                f"{', '.join(SUPPORTED_JOINTS)} joints"
+            )
+        for tag in ("parent", "child"):
+            el = joint.find(tag)
+            link = el.get("link") if el is not None else None
+            if link not in links:
+                raise RobotError(f"{where}: joint '{name}' names {tag} link '{link}', not defined")
+        if kind == "fixed":
+            continue
+        locking = any(fnmatch.fnmatchcase(name, pattern) for pattern in lock)
+        mimic = joint.find("mimic")
+        if mimic is not None and not locking:
+            raise RobotError(
+                f"{where}: joint '{name}' mimics joint '{mimic.get('joint')}'; armrl does not "
+                f'model coupled joints: lock it (scenario key lock = ["{name}"], or '
+                f'load_robot(..., lock=["{name}"]))'
+            )
+        if locking:
+            if name in links:  # a joint named as a link: Pinocchio's reduced model cannot tell
+                # their frames apart (stack-of-tasks/pinocchio#2313); the locked one is renamed
+                name = f"{name} (locked joint)"
+                joint.set("name", name)
+            locked[name] = lock_value(joint, where)
+            if kind == "continuous":
+                joint.set("type", "revolute")
+                joint.append(ET.Element("limit", lower="-1e30", upper="1e30", effort="inf",
+                                        velocity="inf"))  # fmt: skip
+            continue
+        limit = joint.find("limit")
+        dyn = joint.find("dynamics")
+
+        def attr(el, key, default, joint_name=name):
+            try:
+                return float(el.get(key, default)) if el is not None else float(default)
+            except ValueError as exc:
+                raise RobotError(
+                    f"{where}: joint '{joint_name}': {key}='{el.get(key)}' is not a number"
+                ) from exc
+
+        lower, upper = attr(limit, "lower", "-inf"), attr(limit, "upper", "inf")
+        if kind == "continuous":
+            lower, upper = -np.inf, np.inf
+            joint.set("type", "revolute")
+            if limit is None:
+                limit = ET.SubElement(joint, "limit", effort="inf", velocity="inf")
+            limit.set("lower", "-1e30")
+            limit.set("upper", "1e30")
+        joints.append(
+            JointInfo(
+                name=name,
+                kind=kind,
+                lower=lower,
+                upper=upper,
+                effort=attr(limit, "effort", "inf"),
+                velocity=attr(limit, "velocity", "inf"),
+                damping=attr(dyn, "damping", 0.0),
+                friction=attr(dyn, "friction", 0.0),
+            )
+        )
+    if not joints:
+        raise RobotError(f"{where}: no movable joints")
+    return ET.tostring(root, encoding="unicode"), joints, locked
+
+
+def _check_inertial(where: str, link: ET.Element) -> None:
+    inertial = link.find("inertial")
+    if inertial is None:
+        return
+    name = link.get("name")
+    mass = inertial.find("mass")
+    try:
+        m = float(mass.get("value")) if mass is not None else 0.0
+        inertia = inertial.find("inertia")
+        keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+        i = {k: float(inertia.get(k, 0.0)) for k in keys} if inertia is not None else None
+    except (TypeError, ValueError) as exc:
+        raise RobotError(f"{where}: link '{name}': inertial values are not numbers") from exc
+    if m < 0.0:  # zero is fine: frames, flanges and welded bases carry none (as in Pinocchio)
+        raise RobotError(f"{where}: link '{name}' has mass {m:g}; a mass must be >= 0")
+    if i is not None:
+        inertia_matrix = np.array(
+            [
+                [i["ixx"], i["ixy"], i["ixz"]],
+                [i["ixy"], i["iyy"], i["iyz"]],
+                [i["ixz"], i["iyz"], i["izz"]],
+            ]
+        )
+        if np.linalg.eigvalsh(inertia_matrix).min() < 0.0:
+            raise RobotError(
+                f"{where}: link '{name}' has an inertia tensor that is not positive semi-definite"
+            )
+
+
+def _limit_problem(joint: ET.Element) -> str | None:
+    """What urdfdom would refuse without naming the cause, or limits in degrees; None if fine.
+
+    A revolute or prismatic joint needs a ``<limit>`` and every ``<limit>`` an ``effort`` and a
+    ``velocity`` (urdfdom's rule; Pinocchio then reports only "not a valid URDF model"). A
+    revolute limit beyond two turns (:data:`DEGREES_LIKE`) but below :data:`UNBOUNDED_MARK` is
+    taken for degrees: URDF angles are radians.
+    """
+    name, kind = joint.get("name", "?"), joint.get("type", "")
+    if kind not in ("revolute", "prismatic", "continuous"):
+        return None
+    limit = joint.find("limit")
+    unit = "N" if kind == "prismatic" else "N m"
+    if limit is None:
+        if kind == "continuous":
+            return None
+        return (
+            f"joint '{name}' ({kind}) has no <limit>; a {kind} joint needs "
+            f'<limit lower=".." upper=".." effort=".." velocity=".."/> (effort in {unit})'
+        )
+    missing = [key for key in ("effort", "velocity") if limit.get(key) is None]
+    if missing:
+        what = " and ".join(missing)
+        return (
+            f"joint '{name}': its limit has no {what}; URDF requires "
+            + ("it" if len(missing) == 1 else "them")
+            + ": add "
+            + " ".join(f'{key}=".."' for key in missing)
+            + " to its <limit>"
+            + (
+                f' (effort in {unit}; effort="0" where it is not known)'
+                if "effort" in missing
+                else ""
+            )
+        )
+    if kind != "revolute":
+        return None
+    try:
+        lo, hi = (float(limit.get(k, "0")) for k in ("lower", "upper"))
+    except ValueError:
+        return None  # said where the limits are read
+    if DEGREES_LIKE < max(abs(lo), abs(hi)) < UNBOUNDED_MARK:
+        return (
+            f"joint '{name}' has limits [{lo:g}, {hi:g}], more than two turns: they look like "
+            f"degrees; URDF angles are in radians ([{np.radians(lo):.4g}, "
+            f"{np.radians(hi):.4g}] rad), or make the joint continuous"
+        )
+    return None

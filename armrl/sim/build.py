@@ -1,0 +1,264 @@
+"""From a validated scenario to the objects of a run: reference, disturbance, basis, controller.
+
+Most of what a seed drives is drawn here, each from its own stream (:mod:`armrl.core.seeds`): the
+initial state, the initial weights, the extrapolation states and the states at which the learned
+branch is checked.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from armrl.control.actor_critic import ActorCritic, LearningGains
+from armrl.control.adp_rise import AdpRiseController
+from armrl.control.basis import Point, make_basis, make_point
+from armrl.control.bellman import BellmanTerms, bellman_terms
+from armrl.control.feedforward import ModelFeedforward
+from armrl.control.friction import IdentifyingFeedforward
+from armrl.control.joint_limits import LimitBrake, keep_inside
+from armrl.control.probe import Probe, ProbeConfig
+from armrl.control.reference import (
+    Blend,
+    CustomReference,
+    Reference,
+    make_reference,
+    sample_reference_states,
+)
+from armrl.control.rise import Rise, RiseGains
+from armrl.control.warm_start import admissible_weights
+from armrl.control.watchdog import Watchdog
+from armrl.core.seeds import Stream, rng
+from armrl.plant.disturbance import Disturbance, make_disturbance
+from armrl.robot.model import Robot
+from armrl.scenario import Scenario, controller_robot
+
+
+def initial_state(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """``(q(0), q̇(0))``, each ``(n,)``: where :func:`armrl.simulate` starts the plant.
+
+    In [rad or m] and [rad/s or m/s]: the scenario's, or uniform draws in its ranges from the
+    run's seed; on the reference at ``t = 0`` for ``q = "reference"``.
+    """
+    gen = rng(scenario.seed, Stream.INITIAL_STATE)
+    init, n = scenario.initial, scenario.n
+    if init.on_reference:
+        q_ref, dq_ref, _ = make_reference(scenario.reference)(0.0)
+        return np.array(q_ref, float), np.array(dq_ref, float)
+    q = init.q if init.q is not None else gen.uniform(*init.q_range, size=n)
+    dq = init.dq if init.dq is not None else gen.uniform(*init.dq_range, size=n)
+    return np.array(q, float), np.array(dq, float)
+
+
+def scenario_disturbance(scenario: Scenario) -> Disturbance:
+    """The disturbance :func:`armrl.simulate` applies to the plant: ``d(t)`` ``(n,)`` [N m or N].
+
+    Drawn, where random, from the run's seed for its ``steps · period`` [s]: a new object each
+    call, equal to the last for the same scenario and seed.
+    """
+    duration = scenario.steps * scenario.period
+    return make_disturbance(scenario.disturbance, scenario.n, duration, scenario.seed)
+
+
+def scenario_reference(scenario: Scenario, robot: Robot | None = None) -> Reference:
+    """The reference the scenario's controller follows, and :func:`armrl.simulate` scores against.
+
+    ``reference(t) -> (q_ref, q̇_ref, q̈_ref)``, each ``(n,)``: the scenario's, held inside the
+    URDF's limits where ``controller.joint_limits`` asks
+    (:func:`armrl.control.joint_limits.keep_inside`). With ``blend > 0`` it is a
+    :class:`armrl.control.reference.Blend`, which is the nominal reference until
+    ``reference.anchor(t, q, dq)`` starts it at a measured state (the controller does so at its
+    first step).
+
+    Args:
+        scenario: the resolved scenario.
+        robot: the controller's model whose limits hold it (by default
+            :func:`armrl.scenario.controller_robot`'s; its limits are the URDF's).
+    """
+    return _followed(scenario, robot or controller_robot(scenario))[0]
+
+
+def _followed(scenario: Scenario, robot: Robot) -> tuple[Reference, list[int]]:
+    """The reference the controller follows, and the joints whose reference is held inside."""
+    reference = make_reference(scenario.reference)
+    ctrl = scenario.controller
+    if not ctrl.joint_limits:
+        return reference, []
+    return keep_inside(reference, robot.lower, robot.upper, ctrl.joint_limit_margin,
+                       scenario.duration)  # fmt: skip
+
+
+def sample_points(
+    scenario: Scenario, robot: Robot, reference: Reference, count: int, gen: np.random.Generator
+) -> list[Point]:
+    """``count`` augmented states near the reference, errors uniform in the extrapolation range."""
+    n = scenario.n
+    e_half, s_half = scenario.learning.extrapolation_range
+    if isinstance(reference, Blend):  # the learning samples the nominal reference
+        reference = reference.nominal
+    q_ref, dq_ref, ddq_ref = sample_reference_states(reference, scenario.duration, count, gen)
+    if isinstance(reference, CustomReference) and reference.exosystem is None:
+        accel = ddq_ref
+    else:
+        accel = reference.accel(q_ref, dq_ref)
+    e = gen.uniform(-e_half, e_half, size=(count, n))
+    s = gen.uniform(-s_half, s_half, size=(count, n))
+    lam = scenario.controller.lambda1
+    return [
+        make_point(robot, np.concatenate([e[k], s[k], q_ref[k], dq_ref[k]]), accel[k], lam)
+        for k in range(count)
+    ]
+
+
+def point_terms(scenario: Scenario, robot: Robot, basis, points: list[Point]) -> BellmanTerms:
+    """Bellman terms of ``points`` with the scenario's cost."""
+    return bellman_terms(
+        basis, points, scenario.controller.lambda1, scenario.Q, np.linalg.inv(scenario.R)
+    )
+
+
+@dataclass(frozen=True)
+class Setup:
+    """What building the controller decided, for the summary.
+
+    Attributes:
+        initial_critic_weights, initial_actor_weights: as drawn (or given), ``(N,)``.
+        start_critic_weights, start_actor_weights: what learning started from, ``(N,)``.
+        warm_start: description of the admissible warm start, or None (paper mode).
+        extrapolation_points: number of fixed extrapolation states used.
+    """
+
+    initial_critic_weights: np.ndarray
+    initial_actor_weights: np.ndarray
+    start_critic_weights: np.ndarray
+    start_actor_weights: np.ndarray
+    warm_start: dict | None
+    extrapolation_points: int
+
+
+def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseController:
+    """The scenario's controller, ready for ``step(t, q, dq)``; ``controller.setup`` says how.
+
+    In ``mode = "paper"`` the learning uses the measured state only, from the drawn weights. In the
+    default mode it also evaluates the Bellman error at fixed extrapolation states, uses the
+    measured state only inside the extrapolation range, and starts both weight vectors from the
+    weights closest to their draws whose policy is the admissible ``u0 = -k0 s``
+    (:func:`armrl.control.warm_start.admissible_weights`).
+    """
+    robot = controller_robot(scenario)
+    n = scenario.n
+    learning, ctrl = scenario.learning, scenario.controller
+    reference, held = _followed(scenario, robot)
+    brake = None
+    if ctrl.joint_limits:
+        margin = ctrl.joint_limit_margin
+        schedule = ctrl.design.schedule / ctrl.design.period if _scheduled(ctrl) else None
+        names = [robot.joint_names[j] for j in held]
+        brake = LimitBrake(robot.lower, robot.upper, margin, ctrl.ks + 1.0, schedule, names)
+    basis = make_basis(learning.basis, robot)
+    N = basis.size  # noqa: N806
+
+    # States sampled near the reference: the extrapolation states of the default mode, and
+    # where the basis is measured for normalisation and the warm start fitted.
+    count = learning.extrapolation_points or 30
+    samples = point_terms(
+        scenario,
+        robot,
+        basis,
+        sample_points(scenario, robot, reference, count, rng(scenario.seed, Stream.EXTRAPOLATION)),
+    )
+    scale = None
+    if learning.normalize:  # to unit RMS over the sampled states
+        rms = np.sqrt(np.mean(samples.values**2, axis=0))
+        scale = 1.0 / np.where(rms > 0, rms, 1.0)
+
+    gen = rng(scenario.seed, Stream.WEIGHTS)
+    if learning.initial_weights is not None:
+        wc0 = learning.initial_weights.copy()
+        wa0 = learning.initial_weights.copy()
+    else:
+        wc0 = gen.uniform(*learning.initial_weight_range, size=N)
+        wa0 = gen.uniform(*learning.initial_weight_range, size=N)
+
+    extrapolation, warm = None, None
+    wc, wa = wc0, wa0
+    if scenario.mode == "default":
+        if learning.extrapolation_points:
+            extrapolation = samples
+        k0 = learning.warm_start_gain
+        wc, res_c = admissible_weights(samples, scenario.R, wc0, k0, scale)
+        wa, res_a = admissible_weights(samples, scenario.R, wa0, k0, scale)
+        gain = f"{k0:g}" if np.ndim(k0) == 0 else "diag(" + ", ".join(f"{g:.3g}" for g in k0) + ")"
+        warm = {
+            "policy": f"u0 = -{gain} s",
+            "what": "initial critic and actor weights replaced by the weights closest to their "
+            "random draws whose policy is u0 (weights of functions of e alone are kept)",
+            "fit_residual": max(res_c, res_a),
+        }
+
+    gains = LearningGains(
+        kc=learning.kc,
+        nu=learning.nu,
+        ka1=learning.ka1,
+        ka2=learning.ka2,
+        gamma0=learning.gamma0,
+        phi1=learning.phi1,
+        extrapolation_weight=learning.extrapolation_weight,
+        projection_margin=learning.projection_margin if scenario.mode == "default" else 0.0,
+        reset_keep=learning.reset_keep,
+    )
+    sim = scenario.simulation
+    probe = None
+    if scenario.probe.amplitude > 0 and scenario.probe.frequencies:
+        p = scenario.probe
+        probe = Probe(ProbeConfig(p.amplitude, p.frequencies, p.until), n, scenario.seed)
+    controller = AdpRiseController(
+        robot=robot,
+        reference=reference,
+        lambda1=ctrl.lambda1,
+        rise=Rise(RiseGains(ctrl.ks, ctrl.lambda2, ctrl.gamma1)),
+        Q=scenario.Q,
+        R=scenario.R,
+        basis=basis,
+        learner=ActorCritic(gains, wc, wa, scale),
+        period=1.0 / sim.controller_rate,
+        probe=probe,
+        extrapolation=extrapolation,
+        actor=actor,
+        trust_region=learning.extrapolation_range if scenario.mode == "default" else None,
+        batch=learning.extrapolation_batch,
+        torque_limit=robot.effort if ctrl.anti_windup else None,
+        watchdog=Watchdog(
+            robot.effort if ctrl.anti_windup else np.full(n, np.inf),
+            ctrl.watchdog_weight_limit,
+            effort=robot.effort,
+        )
+        if ctrl.watchdog
+        else None,
+        deploy_tolerance=learning.deploy_tolerance if scenario.mode == "default" else None,
+        feedforward=_feedforward(robot, ctrl.feedforward),
+        gain_schedule=ctrl.design.schedule / ctrl.design.period if _scheduled(ctrl) else None,
+        limit_brake=brake,
+        setup=Setup(
+            initial_critic_weights=wc0,
+            initial_actor_weights=wa0,
+            start_critic_weights=wc.copy(),
+            start_actor_weights=wa.copy(),
+            warm_start=warm,
+            extrapolation_points=0 if extrapolation is None else extrapolation.r.size,
+        ),
+    )
+    return controller
+
+
+def _feedforward(robot, kind: str):
+    """The model's feedforward: the URDF's friction (``model``), identified, or none."""
+    if kind == "identify":
+        return IdentifyingFeedforward(robot)
+    return ModelFeedforward(robot) if kind == "model" else None
+
+
+def _scheduled(ctrl) -> bool:
+    """Whether the designed RISE gain is scheduled with the configuration."""
+    return ctrl.design is not None and ctrl.design.schedule is not None
