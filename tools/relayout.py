@@ -111,7 +111,8 @@ The run: a resolved scenario built into objects, one loop, and the run's summary
 Owns :func:`~armrl.sim.simulate.simulate` (the only loop that steps a plant, for every command),
 :mod:`~armrl.sim.build` (reference, disturbance, basis, controller from a scenario) and
 :mod:`~armrl.sim.summarize` with the checks against the plant. It joins the controller and the
-plant; they never meet elsewhere.
+plant; they never meet elsewhere. Each stage hands the next a plain, documented object, and only
+this loop holds both the controller and the plant's true model and disturbance.
 May import: scenario, plant, control, results, viz, robot, core.
 Must not import: commands.""",
     "scenario": """\
@@ -119,7 +120,8 @@ Scenarios: what to simulate, read from TOML (or a dict), and resolved against th
 
 Owns the file's tables, their checks and the resolved scenario; it reads the specs of every
 stage below it (references, bases, gains, disturbances, faults, sensors, engines, tracking
-windows) and designs what ``"auto"`` asks for (gains, cut-offs).
+windows) and designs what ``"auto"`` asks for (gains, cut-offs): that is why it sits above the
+plant and the controller, and below the loop that runs what it resolved.
 May import: plant, control, results, viz, robot, core.
 Must not import: sim, commands.""",
     "plant": """\
@@ -136,7 +138,8 @@ The controller: sliding variable, RISE, online actor–critic, and what it is de
 Owns the controller and its compiled step (``step_kernel``, ``learning_kernel``), the watchdog,
 the probe and warm start, the bases ψ (:mod:`armrl.control.basis`), the gains and their design,
 the reference and its exosystem, the joint limits and the exact value to check learning against.
-It sees only ``t, q, q̇`` and the robot's model.
+It sees only ``t, q, q̇`` and the robot's model, so the same controller object drives a
+simulated plant and a real robot's loop (``step(t, q, dq) -> τ``).
 May import: robot, core.
 Must not import: plant, results, viz, scenario, sim, commands.""",
     "results": """\
@@ -144,7 +147,8 @@ What a run produces: the logged arrays, the typed summary, tracking, files and f
 
 Owns :class:`~armrl.results.result.Result`, :class:`~armrl.results.summary.Summary`, the
 tracking figures and ``[expect]`` checks, safe writing, the run folder, the printout and the
-matplotlib figures. Plain data: it knows no controller, plant or scenario.
+matplotlib figures. Plain data: it knows no controller, plant or scenario, so a run folder is
+read, compared and drawn without building either.
 May import: robot, core.
 Must not import: plant, control, viz, scenario, sim, commands.""",
     "viz": """\
@@ -163,7 +167,8 @@ Must not import: any other folder.""",
 The shared vocabulary: the user's errors, the registries of kinds, the random streams.
 
 Owns :class:`~armrl.core.errors.ArmrlError` and its kinds, the registries a scenario's ``kind``
-names, every random draw's stream, and the memory check made before a run allocates.
+names, every random draw's stream, and the memory check made before a run allocates. At the
+bottom, so that every layer can raise a user's error and draw from its own stream.
 May import: nothing of armrl.
 Must not import: any folder.""",
 }
@@ -511,12 +516,23 @@ def new_path(name: str, moves: dict[str, str]) -> str:
     return name
 
 
-def with_docstring_head(text: str, head: str) -> str:
-    """A package's __init__.py text with ``head`` as the first lines of its docstring."""
+#: folders whose old docstring's first line the new head says again (it is dropped)
+RESTATED = {"control", "viz"}
+
+
+def with_docstring_head(text: str, head: str, restated: bool = False) -> str:
+    """A package's __init__.py text with ``head`` as the first lines of its docstring.
+
+    With ``restated`` the old docstring's summary line is dropped (the head says it again).
+    """
     match = re.match(r'(\s*)"""(.*?)"""', text, re.S)
     if not match:
         return f'"""{head}\n"""\n\n{text}'
     old = match.group(2).strip("\n")
+    if restated:
+        old = old.partition("\n")[2].strip("\n")
+        if not old:
+            return f'"""{head}\n"""' + text[match.end() :]
     return f'"""{head}\n\n{old}\n"""' + text[match.end() :]
 
 
@@ -666,7 +682,8 @@ def apply(root: Path, moves: dict[str, str]) -> None:
     for folder, head in {**FOLDERS, **SUBFOLDERS}.items():
         init = package / folder / "__init__.py"
         if init.exists():
-            init.write_text(with_docstring_head(init.read_text(encoding="utf-8"), head))
+            text = init.read_text(encoding="utf-8")
+            init.write_text(with_docstring_head(text, head, folder in RESTATED))
         else:
             init.parent.mkdir(parents=True, exist_ok=True)
             init.write_text(f'"""{head}\n"""\n', encoding="utf-8")

@@ -3,11 +3,10 @@
 Owns the controller and its compiled step (``step_kernel``, ``learning_kernel``), the watchdog,
 the probe and warm start, the bases ψ (:mod:`armrl.control.basis`), the gains and their design,
 the reference and its exosystem, the joint limits and the exact value to check learning against.
-It sees only ``t, q, q̇`` and the robot's model.
+It sees only ``t, q, q̇`` and the robot's model, so the same controller object drives a
+simulated plant and a real robot's loop (``step(t, q, dq) -> τ``).
 May import: robot, core.
 Must not import: plant, results, viz, scenario, sim, commands.
-
-The controller and its parts: RISE, the actor–critic learner, the probe, the warm start.
 """
 
 from armrl.control.actor_critic import ActorCritic, LearningGains, assess_branch

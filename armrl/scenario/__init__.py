@@ -2,7 +2,8 @@
 
 Owns the file's tables, their checks and the resolved scenario; it reads the specs of every
 stage below it (references, bases, gains, disturbances, faults, sensors, engines, tracking
-windows) and designs what ``"auto"`` asks for (gains, cut-offs).
+windows) and designs what ``"auto"`` asks for (gains, cut-offs): that is why it sits above the
+plant and the controller, and below the loop that runs what it resolved.
 May import: plant, control, results, viz, robot, core.
 Must not import: sim, commands.
 
