@@ -97,7 +97,7 @@ def test_the_gravity_holds_clip_counts_and_its_event_says_where_it_holds():
     from armrl.control import step_kernel as sk
 
     controller = armrl.build_controller(_scenario("track.toml", 1.0, robot="ur5"))
-    controller.watchdog._joint[sk.LIMIT][:] = 1.0  # [N m]: below the arm's gravity torque
+    controller.watchdog._joint[sk.Joint.LIMIT][:] = 1.0  # [N m]: below the arm's gravity torque
     q = np.full(6, np.nan)
     for k in range(60):  # 60 ms: past the 50 ms hold
         tau = controller.step(k * T, q, np.zeros(6))

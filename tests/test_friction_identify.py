@@ -34,9 +34,11 @@ def _identify(coulomb, viscous, start_coulomb, start_viscous, seconds=20.0, spee
         dq = speed * np.cos(frequency * t)
         q, ddq = np.zeros(n), np.zeros(n)
         rigid = ff._rigid(q, dq, ddq)
-        joint[sk.FEEDFORWARD] = ff(q, dq, ddq)
+        joint[sk.Joint.FEEDFORWARD] = ff(q, dq, ddq)
         d = np.asarray(coulomb) * (0.3 + wave * np.sin(2.7 * t))
-        joint[sk.TAU] = rigid + np.asarray(coulomb) * np.sign(dq) + np.asarray(viscous) * dq + d
+        joint[sk.Joint.TAU] = (
+            rigid + np.asarray(coulomb) * np.sign(dq) + np.asarray(viscous) * dq + d
+        )
     return ff
 
 

@@ -123,7 +123,7 @@ def test_watchdog_names_the_joint_and_its_unit(lift_run):
     scenario = lift_run[0]
     ctrl = armrl.build_controller(scenario)
     joint = ctrl._joint
-    joint[sk.U_ACTOR] = [0.0, 1e4, 0.0]  # [N] on the lift, past its 60 N
+    joint[sk.Joint.U_ACTOR] = [0.0, 1e4, 0.0]  # [N] on the lift, past its 60 N
     q = np.clip(np.zeros(3), ctrl.robot.lower, ctrl.robot.upper)
     ctrl.watchdog.act(safety.ACTOR_PAST_EFFORT, 0.1, q, np.zeros(3), ctrl.robot.mass_matrix(q))
     reason = ctrl.watchdog.events[-1]["reason"]

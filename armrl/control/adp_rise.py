@@ -18,6 +18,7 @@ from armrl.control.learning_kernel import factor_norms
 from armrl.control.probe import Probe
 from armrl.control.reference import Blend, Reference, Sinusoid, anchor_at_start, reference_into
 from armrl.control.rise import Rise
+from armrl.control.step_kernel import Joint, Mat, PerState, Scalar
 from armrl.robot.model import Robot
 
 
@@ -41,15 +42,15 @@ class StepRecord:
     __slots__ = ("e", "s", "q_ref", "eps_hat", "u_actor", "u", "tau", "_scalars")
 
     def __init__(self, joint: np.ndarray, scalars: np.ndarray):
-        self.e, self.s, self.q_ref = joint[sk.E], joint[sk.S], joint[sk.Q_REF]
-        self.eps_hat, self.u_actor = joint[sk.EPS_HAT], joint[sk.U_ACTOR]
-        self.u, self.tau = joint[sk.U], joint[sk.TAU]
+        self.e, self.s, self.q_ref = joint[Joint.E], joint[Joint.S], joint[Joint.Q_REF]
+        self.eps_hat, self.u_actor = joint[Joint.EPS_HAT], joint[Joint.U_ACTOR]
+        self.u, self.tau = joint[Joint.U], joint[Joint.TAU]
         self._scalars = scalars
 
     @property
     def delta(self) -> float:
         """Bellman error at the measured state."""
-        return float(self._scalars[sk.DELTA])
+        return float(self._scalars[Scalar.DELTA])
 
 
 class AdpRiseController:
@@ -157,13 +158,14 @@ class AdpRiseController:
 
         # The buffers of the compiled step (armrl.control.step_kernel names their rows).
         self._joint = np.zeros((sk.JOINT_ROWS, n))
-        self._joint[sk.LIMIT] = np.inf if torque_limit is None else torque_limit
-        self._reference_rows = self._joint[: sk.FEEDFORWARD]  # Q_REF, DQ_REF, DDQ_REF
-        self._tau = self._joint[sk.TAU]
+        self._joint[Joint.LIMIT] = np.inf if torque_limit is None else torque_limit
+        self._reference_rows = self._joint[: Joint.FEEDFORWARD]  # Q_REF, DQ_REF, DDQ_REF
+        self._tau = self._joint[Joint.TAU]
         self._reference_views = tuple(self._reference_rows)
+        self._feedforward_row = self._joint[Joint.FEEDFORWARD]  # a view, written each step
         self._mats = np.zeros((2, n, n))
-        self._mats[sk.LAMBDA1] = lambda1
-        self._mats[sk.R_FACTOR] = np.linalg.cholesky(self.R_inv)
+        self._mats[Mat.LAMBDA1] = lambda1
+        self._mats[Mat.R_FACTOR] = np.linalg.cholesky(self.R_inv)
         self._Q = np.ascontiguousarray(Q, float)
         freqs = np.zeros(0) if probe is None else probe.frequencies
         phases = np.zeros((n, 0)) if probe is None else probe.phases
@@ -173,20 +175,22 @@ class AdpRiseController:
         self._external = code == EXTERNAL
         half = trust_region if trust_region is not None else (np.inf, np.inf)
         sc = np.zeros(sk.SCALARS)
-        sc[sk.PERIOD], sc[sk.HALF_E], sc[sk.HALF_S] = period, half[0], half[1]
-        sc[sk.NOMINAL], sc[sk.T_LAST] = period, np.nan
-        sc[sk.DEPLOY_TOLERANCE] = np.inf if deploy_tolerance is None else deploy_tolerance
-        sc[sk.ACTOR], sc[sk.LEARN] = float(actor), float(learn)
-        sc[sk.SCHEDULE] = 0.0 if gain_schedule is None else gain_schedule
+        sc[Scalar.PERIOD], sc[Scalar.HALF_E], sc[Scalar.HALF_S] = period, half[0], half[1]
+        sc[Scalar.NOMINAL], sc[Scalar.T_LAST] = period, np.nan
+        sc[Scalar.DEPLOY_TOLERANCE] = np.inf if deploy_tolerance is None else deploy_tolerance
+        sc[Scalar.ACTOR], sc[Scalar.LEARN] = float(actor), float(learn)
+        sc[Scalar.SCHEDULE] = 0.0 if gain_schedule is None else gain_schedule
         on = probe is not None and probe.config.amplitude != 0.0
-        sc[sk.PROBE_AMPLITUDE] = probe.config.amplitude if on else 0.0
-        sc[sk.PROBE_UNTIL] = probe.config.until if on else -np.inf
-        sc[sk.BASIS], sc[sk.WEIGHTED] = code, weighted
+        sc[Scalar.PROBE_AMPLITUDE] = probe.config.amplitude if on else 0.0
+        sc[Scalar.PROBE_UNTIL] = probe.config.until if on else -np.inf
+        sc[Scalar.BASIS], sc[Scalar.WEIGHTED] = code, weighted
         # [s] when the actor's input was first applied (NaN: not yet, or never)
-        sc[sk.DEPLOYED_AT] = 0.0 if deploy_tolerance is None and actor else np.nan
+        sc[Scalar.DEPLOYED_AT] = 0.0 if deploy_tolerance is None and actor else np.nan
         self._scalars = sc
         if hasattr(feedforward, "bind"):  # friction identified from the last step's torque
-            feedforward.bind(self._joint, sc[sk.PERIOD : sk.PERIOD + 1], self._mats[sk.LAMBDA1])
+            feedforward.bind(
+                self._joint, sc[Scalar.PERIOD : Scalar.PERIOD + 1], self._mats[Mat.LAMBDA1]
+            )
         self._blend = isinstance(reference, Blend)
         nominal = reference.nominal if self._blend else reference
         # A sinusoid is evaluated inside the compiled step, unless the model's feedforward or a
@@ -195,10 +199,10 @@ class AdpRiseController:
             isinstance(nominal, Sinusoid) and feedforward is None and not self._external
         )
         if self._compiled_reference:
-            sc[sk.SINUSOID] = 1.0
-            sc[sk.BLEND_START] = np.nan
+            sc[Scalar.SINUSOID] = 1.0
+            sc[Scalar.BLEND_START] = np.nan
             rows = (nominal.amplitude, nominal.frequency, nominal.phase, nominal.offset)
-            self._joint[sk.AMPLITUDE : sk.OFFSET + 1] = rows
+            self._joint[Joint.AMPLITUDE : Joint.OFFSET + 1] = rows
         self._g = np.zeros((N, n))
         self._rate = np.zeros(N)
         # Row 0 holds the measured state, rows 1.. the fixed extrapolation states.
@@ -206,27 +210,27 @@ class AdpRiseController:
         self._Ft = np.zeros((k + 1, n, N))  # the factors of G, transposed
         self._pa = np.zeros((k + 1, N))
         self._per_state = np.zeros((5, k + 1))
-        self._per_state[sk.W_CRITIC] = 1.0
-        self._per_state[sk.W_ACTOR] = 1.0
+        self._per_state[PerState.W_CRITIC] = 1.0
+        self._per_state[PerState.W_ACTOR] = 1.0
         if extrapolation is not None:
             self._phi[1:], self._pa[1:] = extrapolation.phi, extrapolation.pa
             self._Ft[1:] = extrapolation.F.transpose(0, 2, 1)
-            self._per_state[sk.R_COST, 1:] = extrapolation.r
-            self._per_state[sk.PB, 1:] = extrapolation.pb
-            self._per_state[sk.W_CRITIC, 1:] = learner.gains.extrapolation_weight / b
-            self._per_state[sk.W_ACTOR] = self._per_state[sk.W_CRITIC]
-            self._per_state[sk.W_ACTOR, 0] = 0.0
-        factor_norms(self._Ft, learner.scale, self._per_state[sk.NORM])  # row 0: at each step
+            self._per_state[PerState.R_COST, 1:] = extrapolation.r
+            self._per_state[PerState.PB, 1:] = extrapolation.pb
+            self._per_state[PerState.W_CRITIC, 1:] = learner.gains.extrapolation_weight / b
+            self._per_state[PerState.W_ACTOR] = self._per_state[PerState.W_CRITIC]
+            self._per_state[PerState.W_ACTOR, 0] = 0.0
+        factor_norms(self._Ft, learner.scale, self._per_state[PerState.NORM])  # row 0: at each step
         self.last: StepRecord | None = None
         self._record = StepRecord(self._joint, self._scalars)
         lc = self.learner
         # the brake's and the watchdog's rows (armrl.control.safety_kernel names them)
-        self._guard = self._joint[sk.GUARD :]
+        self._guard = self._joint[Joint.GUARD :]
         self._guard[guard_rows.EFFORT] = np.inf
         self._guard[guard_rows.Q_GOOD] = np.nan
         if limit_brake is not None:
             limit_brake.attach(self._guard[: guard_rows.BRAKE_ROWS])
-            sc[sk.BRAKE_ON], sc[sk.BRAKE_SCHEDULE] = 1.0, limit_brake.schedule
+            sc[Scalar.BRAKE_ON], sc[Scalar.BRAKE_SCHEDULE] = 1.0, limit_brake.schedule
         # every array control_step takes after (t, q, dq, M, C), in its order
         self._buffers = (
             self._joint, self._mats, self._Q, self._probe, self._scalars, rise.coeffs,
@@ -234,7 +238,7 @@ class AdpRiseController:
             self._per_state, self._windows, self._turn, lc.weights, lc.gammas, lc.law, lc.stats,
         )  # fmt: skip
         self.limit_brake = limit_brake
-        self._own_limit = self._joint[sk.LIMIT].copy()
+        self._own_limit = self._joint[Joint.LIMIT].copy()
         self.watchdog = watchdog
         self._in_python = self._python_work()
 
@@ -248,8 +252,8 @@ class AdpRiseController:
         """Attach ``watchdog`` (its checks on in the compiled step), or with None detach it."""
         self._watchdog = watchdog
         if watchdog is None:
-            self._scalars[sk.WATCH] = self._scalars[sk.CHECK_LEARNING] = 0.0
-            self._joint[sk.LIMIT] = self._own_limit
+            self._scalars[Scalar.WATCH] = self._scalars[Scalar.CHECK_LEARNING] = 0.0
+            self._joint[Joint.LIMIT] = self._own_limit
         else:
             watchdog.attach(self, self._joint, self._scalars)
 
@@ -266,12 +270,12 @@ class AdpRiseController:
     @property
     def clipped_steps(self) -> int:
         """Steps whose torque the limit clipped."""
-        return int(self._scalars[sk.CLIPPED])
+        return int(self._scalars[Scalar.CLIPPED])
 
     @property
     def deployed_at(self) -> float | None:
         """[s] when the actor's input was first applied; None: not yet, or never."""
-        t = float(self._scalars[sk.DEPLOYED_AT])
+        t = float(self._scalars[Scalar.DEPLOYED_AT])
         return None if np.isnan(t) else t
 
     def nonfinite(self) -> str | None:
@@ -298,7 +302,7 @@ class AdpRiseController:
     def reset(self) -> None:
         """Restart RISE (its ``s(0)`` and integral) and the clock; the learned weights are kept."""
         self.rise.reset()
-        self._scalars[sk.T_LAST] = np.nan
+        self._scalars[Scalar.T_LAST] = np.nan
 
     def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Torque ``τ`` ``(n,)`` [N m] for the measured ``q``, ``q̇`` at time ``t`` [s].
@@ -330,7 +334,7 @@ class AdpRiseController:
         if not self._compiled_reference:
             reference_into(self.reference, t, self._reference_rows)
         if self.feedforward is not None:
-            self._joint[sk.FEEDFORWARD] = self.feedforward(*self._reference_views)
+            self._feedforward_row[:] = self.feedforward(*self._reference_views)
         if self._external and finite:
             self._basis_in_python(q, dq, M, C)
 
@@ -346,9 +350,12 @@ class AdpRiseController:
         reference = self.reference
         anchor_at_start(reference, t, q, dq)
         if self._compiled_reference:
-            self._joint[sk.BLEND_Q], self._joint[sk.BLEND_V] = reference.dq0, reference.dv0
-            self._scalars[sk.BLEND_START] = reference.t0
-            self._scalars[sk.BLEND_DURATION] = reference.duration
+            self._joint[Joint.BLEND_Q], self._joint[Joint.BLEND_V] = (
+                reference.dq0,
+                reference.dv0,
+            )
+            self._scalars[Scalar.BLEND_START] = reference.t0
+            self._scalars[Scalar.BLEND_DURATION] = reference.duration
 
     def _basis_in_python(self, q, dq, M, C) -> None:  # noqa: N803
         """``∂ψ/∂s`` and ``dψ/dt`` at the measured state of a basis the step cannot compile."""

@@ -27,8 +27,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from armrl.control import step_kernel as sk
 from armrl.control.feedforward import ModelFeedforward
+from armrl.control.step_kernel import Joint
 from armrl.robot.model import Robot
 
 PARAMETERS = 3  # per joint: Coulomb [N m], viscous [N m s/rad], and a constant [N m]
@@ -170,7 +170,7 @@ def identify_into(tau, dq_ref, joint, lambda1, theta, cov, state, bounds, settin
     smoothing = settings[SMOOTHING]
     forget = 1.0 - period / memory
     use = settings[STARTED] != 0.0 and settings[CLOCK] >= settings[START]
-    e, s = joint[sk.E], joint[sk.S]
+    e, s = joint[Joint.E], joint[Joint.S]
     y = np.zeros(m)
     py = np.zeros(m)
     for j in range(n if use else 0):
@@ -181,7 +181,7 @@ def identify_into(tau, dq_ref, joint, lambda1, theta, cov, state, bounds, settin
         if abs(v) < settings[SLOWEST] or abs(v - v_ref) > settings[SLIP] * abs(v_ref):
             continue  # at rest, or not moving with the reference: sticking, slipping, catching up
         y[0], y[1], y[2] = np.tanh(v / smoothing), v, 1.0
-        r = joint[sk.TAU, j] - joint[sk.FEEDFORWARD, j]  # z - Y(q̇) θ
+        r = joint[Joint.TAU, j] - joint[Joint.FEEDFORWARD, j]  # z - Y(q̇) θ
         r += theta[0, j] * (np.tanh(v_ref / smoothing) - y[0]) + theta[1, j] * (v_ref - v)
         r -= theta[2, j]
         p = cov[j]

@@ -10,6 +10,7 @@ the arithmetic.
 from __future__ import annotations
 
 import hashlib
+from enum import IntEnum
 from pathlib import Path
 
 import numba
@@ -37,28 +38,55 @@ from armrl.control.safety_kernel import (
     settle,
 )
 
-# Rows of the per-joint array ``joint`` ``(JOINT_ROWS, n)``: inputs first, then what a step
-# computed (read by ``controller.last``).
-Q_REF, DQ_REF, DDQ_REF, FEEDFORWARD, LIMIT = 0, 1, 2, 3, 4
-E, S, EPS_HAT, U_ACTOR, U, TAU = 5, 6, 7, 8, 9, 10
-AMPLITUDE, FREQUENCY, PHASE, OFFSET, BLEND_Q, BLEND_V = 11, 12, 13, 14, 15, 16  # a sinusoid's
-GUARD = 17  # from here, the brake's and the watchdog's rows (``safety_kernel`` names them)
-JOINT_ROWS = GUARD + GUARD_ROWS
-# Rows of ``mats`` ``(2, n, n)``: λ1 and a factor ``Rf`` of ``R⁻¹ = Rf Rfᵀ``.
-LAMBDA1, R_FACTOR = 0, 1
-# Entries of ``scalars``: settings, then what the steps so far did.
-PERIOD, HALF_E, HALF_S, DEPLOY_TOLERANCE, ACTOR, LEARN, SCHEDULE = range(7)
-PROBE_AMPLITUDE, PROBE_UNTIL, BASIS, WEIGHTED = range(7, 11)
-SINUSOID, BLEND_START, BLEND_DURATION = range(11, 14)
-DELTA, CLIPPED, DEPLOYED_AT, STEPS = range(14, 18)
-# The clock: the last sample's time [s] (NaN: none yet) and the nominal period [s] (``PERIOD``
-# is the step the laws advance by); the watchdog's settings (on, checking the learning, the
-# squared weight limit, when its next copy of the weights is due [s]); the brake's (on, ``c``).
-T_LAST, NOMINAL, WATCH, CHECK_LEARNING, WEIGHT_LIMIT2, NEXT_COPY = range(18, 24)
-BRAKE_ON, BRAKE_SCHEDULE = 24, 25
-SCALARS = 26
-# Rows of the per-state array ``per_state`` ``(5, K)``.
-R_COST, W_CRITIC, W_ACTOR, PB, NORM = 0, 1, 2, 3, 4
+
+class Joint(IntEnum):
+    """Rows of the per-joint array ``joint`` ``(JOINT_ROWS, n)``: inputs, then a step's outputs.
+
+    ``E`` … ``TAU`` are read by ``controller.last``; ``AMPLITUDE`` … ``BLEND_V`` are a sinusoidal
+    reference's and its blended start; from ``GUARD`` on, the brake's and the watchdog's rows
+    (:mod:`~armrl.control.safety_kernel` names them). Numba reads a member as the constant it is:
+    the compiled step is the same as with bare ints.
+    """
+
+    Q_REF, DQ_REF, DDQ_REF, FEEDFORWARD, LIMIT = 0, 1, 2, 3, 4
+    E, S, EPS_HAT, U_ACTOR, U, TAU = 5, 6, 7, 8, 9, 10
+    AMPLITUDE, FREQUENCY, PHASE, OFFSET, BLEND_Q, BLEND_V = 11, 12, 13, 14, 15, 16
+    GUARD = 17
+
+
+JOINT_ROWS = Joint.GUARD + GUARD_ROWS
+
+
+class Mat(IntEnum):
+    """Rows of ``mats`` ``(2, n, n)``: ``λ1`` and a factor ``Rf`` of ``R⁻¹ = Rf Rfᵀ``."""
+
+    LAMBDA1, R_FACTOR = 0, 1
+
+
+class Scalar(IntEnum):
+    """Entries of ``scalars`` ``(SCALARS,)``: settings, then what the steps so far did.
+
+    The clock: ``T_LAST`` the last sample's time [s] (NaN: none yet), ``NOMINAL`` the nominal
+    period [s] (``PERIOD`` is the step the laws advance by); the watchdog's settings (on, checking
+    the learning, the squared weight limit, when its next copy of the weights is due [s]); the
+    brake's (on, ``c``).
+    """
+
+    PERIOD, HALF_E, HALF_S, DEPLOY_TOLERANCE, ACTOR, LEARN, SCHEDULE = range(7)
+    PROBE_AMPLITUDE, PROBE_UNTIL, BASIS, WEIGHTED = range(7, 11)
+    SINUSOID, BLEND_START, BLEND_DURATION = range(11, 14)
+    DELTA, CLIPPED, DEPLOYED_AT, STEPS = range(14, 18)
+    T_LAST, NOMINAL, WATCH, CHECK_LEARNING, WEIGHT_LIMIT2, NEXT_COPY = range(18, 24)
+    BRAKE_ON, BRAKE_SCHEDULE = 24, 25
+
+
+SCALARS = len(Scalar)
+
+
+class PerState(IntEnum):
+    """Rows of the per-state array ``per_state`` ``(5, K)``."""
+
+    R_COST, W_CRITIC, W_ACTOR, PB, NORM = 0, 1, 2, 3, 4
 
 
 @numba.njit(cache=True)
@@ -103,7 +131,7 @@ def _measured_row(g, rate, M_inv, mats, Q, e, s, Wa, phi, Ft, pa, per_state, ins
     region (``inside``), else 0. The projection terms are ``pa_0 = D R⁻¹ s``, ``pb_0 = sᵀ R⁻¹ s``.
     """
     N, n = g.shape  # noqa: N806
-    rf = mats[R_FACTOR]
+    rf = mats[Mat.R_FACTOR]
     D = np.zeros((N, n))  # noqa: N806
     for i in range(N):
         for b in range(n):
@@ -125,13 +153,13 @@ def _measured_row(g, rate, M_inv, mats, Q, e, s, Wa, phi, Ft, pa, per_state, ins
         for j in range(m):
             xj = e[j] if j < n else s[j - n]
             acc += xi * Q[i, j] * xj
-    per_state[R_COST, 0] = 0.5 * acc
-    per_state[W_CRITIC, 0] = 1.0 if inside else 0.0
+    per_state[PerState.R_COST, 0] = 0.5 * acc
+    per_state[PerState.W_CRITIC, 0] = 1.0 if inside else 0.0
     rs = np.zeros(n)  # Rfᵀ s
     for a in range(n):
         for b in range(n):
             rs[a] += rf[b, a] * s[b]
-    per_state[PB, 0] = np.dot(rs, rs)
+    per_state[PerState.PB, 0] = np.dot(rs, rs)
     fw = np.zeros(n)  # F_0ᵀ Ŵa
     pa[0, :] = 0.0
     for a in range(n):
@@ -150,13 +178,13 @@ def control_step(  # noqa: D417  (arguments described in groups)
     t, q, dq, M, C, joint, mats, Q, probe, scalars, coeffs, state,  # noqa: N803
     g, rate, pairs, phi, Ft, pa, per_state, windows, turn, weights, gammas, gains, stats,  # noqa: N803
 ):  # fmt: skip
-    """One controller step at time ``t`` [s]; the torque is left in ``joint[TAU]``.
+    """One controller step at time ``t`` [s]; the torque is left in ``joint[Joint.TAU]``.
 
     The laws advance by the time since the last sample where it lies within ``(0, 10 T]``,
     else by the period ``T``. The torque is ``ε̂ - u``, the joint-limit brake added, clipped to
-    ``joint[LIMIT]`` with RISE's integral held on the clipped joints. With the watchdog on
-    (``scalars[WATCH]``), a non-finite measurement ends the step before anything changes, and
-    learning gone wrong or a non-finite torque before the torque is settled.
+    ``joint[Joint.LIMIT]`` with RISE's integral held on the clipped joints. With the watchdog on
+    (``scalars[Scalar.WATCH]``), a non-finite measurement ends the step before anything changes,
+    and learning gone wrong or a non-finite torque before the torque is settled.
 
     Returns:
         a code of :mod:`armrl.control.safety_kernel`: ``SOUND`` or ``SATURATED`` (plus
@@ -167,18 +195,17 @@ def control_step(  # noqa: D417  (arguments described in groups)
         t: time [s].
         q, dq: measured joint state ``(n,)``.
         M, C: the controller model's mass and Coriolis matrices at ``(q, q̇)``, ``(n, n)``.
-        joint: per-joint rows (``Q_REF`` … ``BLEND_V``, then the brake's and the watchdog's
-            from ``GUARD``), ``(JOINT_ROWS, n)``; the reference
-            rows are computed here for a sinusoid (``scalars[SINUSOID]``, its parameters in
-            the rows ``AMPLITUDE`` …, a blend in ``BLEND_Q``, ``BLEND_V``) and filled by the
-            caller otherwise, as is ``FEEDFORWARD`` where used.
+        joint: per-joint rows (:class:`Joint`), ``(JOINT_ROWS, n)``; the reference rows are
+            computed here for a sinusoid (``scalars[Scalar.SINUSOID]``, its parameters in the
+            rows ``Joint.AMPLITUDE`` …, a blend in ``Joint.BLEND_Q``, ``Joint.BLEND_V``) and
+            filled by the caller otherwise, as is ``Joint.FEEDFORWARD`` where used.
         mats: ``(2, n, n)``: ``λ1``, ``Rf``.
         Q: cost weight ``(2n, 2n)``.
         probe: ``(1 + n, m)``: the probe's frequencies [rad/s], then each joint's phases [rad].
-        scalars: settings and counters (``PERIOD`` … ``STEPS``).
+        scalars: settings and counters (:class:`Scalar`).
         coeffs, state: RISE's gains and state, ``(3, n)`` each.
         g, rate: ``∂ψ/∂s`` ``(N, n)`` and ``dψ/dt`` ``(N,)`` at the measured state: computed
-            here for a compiled basis (``scalars[BASIS]``), given by the caller otherwise.
+            here for a compiled basis (``scalars[Scalar.BASIS]``), given by the caller otherwise.
         pairs: ``(2, N)`` indices into ``x = [e, s]`` of a pair basis.
         phi, Ft, pa, per_state: the Bellman terms (``Ft`` the factors of ``G`` transposed,
             ``(K, n, N)``) of row 0 (the measured state, written here) and of the
@@ -189,26 +216,33 @@ def control_step(  # noqa: D417  (arguments described in groups)
             last worst error are counted in ``stats``).
     """
     n = q.size
-    watch = scalars[WATCH] != 0.0
-    guard = joint[GUARD:]
+    watch = scalars[Scalar.WATCH] != 0.0
+    guard = joint[Joint.GUARD :]
     if watch and not measurement(q, dq, guard, state):
         return BAD_MEASUREMENT
-    dt = nominal = scalars[NOMINAL]
-    elapsed = t - scalars[T_LAST]  # NaN before the first sample
+    dt = nominal = scalars[Scalar.NOMINAL]
+    elapsed = t - scalars[Scalar.T_LAST]  # NaN before the first sample
     if 0.0 < elapsed <= 10.0 * nominal and abs(elapsed - nominal) > 1e-9 * nominal:
         dt = elapsed
-    scalars[PERIOD] = dt
-    scalars[T_LAST] = t
-    if scalars[SINUSOID] != 0.0:  # the reference is computed here (else: by the caller)
-        ref = joint[Q_REF : DDQ_REF + 1]
-        sinusoid_into(t, joint[AMPLITUDE], joint[FREQUENCY], joint[PHASE], joint[OFFSET], ref)
-        t0, span = scalars[BLEND_START], scalars[BLEND_DURATION]
+    scalars[Scalar.PERIOD] = dt
+    scalars[Scalar.T_LAST] = t
+    if scalars[Scalar.SINUSOID] != 0.0:  # the reference is computed here (else: by the caller)
+        ref = joint[Joint.Q_REF : Joint.DDQ_REF + 1]
+        sinusoid_into(
+            t,
+            joint[Joint.AMPLITUDE],
+            joint[Joint.FREQUENCY],
+            joint[Joint.PHASE],
+            joint[Joint.OFFSET],
+            ref,
+        )
+        t0, span = scalars[Scalar.BLEND_START], scalars[Scalar.BLEND_DURATION]
         if not np.isnan(t0) and t - t0 < span:
-            blend_into(t, t0, span, joint[BLEND_Q], joint[BLEND_V], ref)
-    q_ref, dq_ref = joint[Q_REF], joint[DQ_REF]
-    e, s, eps_hat = joint[E], joint[S], joint[EPS_HAT]
-    u_actor, u, tau = joint[U_ACTOR], joint[U], joint[TAU]
-    lam = mats[LAMBDA1]
+            blend_into(t, t0, span, joint[Joint.BLEND_Q], joint[Joint.BLEND_V], ref)
+    q_ref, dq_ref = joint[Joint.Q_REF], joint[Joint.DQ_REF]
+    e, s, eps_hat = joint[Joint.E], joint[Joint.S], joint[Joint.EPS_HAT]
+    u_actor, u, tau = joint[Joint.U_ACTOR], joint[Joint.U], joint[Joint.TAU]
+    lam = mats[Mat.LAMBDA1]
     lam_e = np.zeros(n)
     for i in range(n):
         e[i] = q_ref[i] - q[i]
@@ -217,7 +251,7 @@ def control_step(  # noqa: D417  (arguments described in groups)
             lam_e[i] += lam[i, j] * e[j]
         s[i] = dq_ref[i] - dq[i] + lam_e[i]
     M_inv = _inverse(M)  # noqa: N806
-    rise_step(s, coeffs, state, scalars[PERIOD], scalars[SCHEDULE], M, eps_hat)
+    rise_step(s, coeffs, state, scalars[Scalar.PERIOD], scalars[Scalar.SCHEDULE], M, eps_hat)
 
     de = s - lam_e  # ė along the nominal system, and ṡ without input: -M⁻¹ C s
     cs = np.zeros(n)
@@ -228,33 +262,33 @@ def control_step(  # noqa: D417  (arguments described in groups)
     for i in range(n):
         for j in range(n):
             ds[i] -= M_inv[i, j] * cs[j]
-    kind = scalars[BASIS]
+    kind = scalars[Scalar.BASIS]
     if kind == PAPER:
         paper_terms(e, s, q, dq, de, ds, g, rate)
     elif kind == PAIRS:
-        pair_terms(e, s, de, ds, M, C, pairs, scalars[WEIGHTED] != 0.0, g, rate)
+        pair_terms(e, s, de, ds, M, C, pairs, scalars[Scalar.WEIGHTED] != 0.0, g, rate)
     # EXTERNAL: g and rate were filled by the caller
     inside = True
     for i in range(n):
-        if abs(e[i]) > scalars[HALF_E] or abs(s[i]) > scalars[HALF_S]:
+        if abs(e[i]) > scalars[Scalar.HALF_E] or abs(s[i]) > scalars[Scalar.HALF_S]:
             inside = False
     Wc, Wa = weights[0], weights[1]  # noqa: N806
     u_actor[:] = _measured_row(g, rate, M_inv, mats, Q, e, s, Wa, phi, Ft, pa, per_state, inside)
     if gains[2] > 0.0:  # ka1: the actor's gradient term, whose matrix these norms bound
-        factor_norms(Ft[:1], weights[2], per_state[NORM, :1])
+        factor_norms(Ft[:1], weights[2], per_state[PerState.NORM, :1])
     if per_state.shape[1] == 1:  # no extrapolation: the actor's term uses the measured state
-        per_state[W_ACTOR, 0] = per_state[W_CRITIC, 0]
-    if scalars[ACTOR] == 0.0:
+        per_state[PerState.W_ACTOR, 0] = per_state[PerState.W_CRITIC, 0]
+    if scalars[Scalar.ACTOR] == 0.0:
         u_actor[:] = 0.0
 
-    window = int(scalars[STEPS]) % windows.shape[0]
+    window = int(scalars[Scalar.STEPS]) % windows.shape[0]
     rows = windows[window]
-    scalars[STEPS] += 1.0
-    r, pb = per_state[R_COST], per_state[PB]
-    if scalars[LEARN] != 0.0:
+    scalars[Scalar.STEPS] += 1.0
+    r, pb = per_state[PerState.R_COST], per_state[PerState.PB]
+    if scalars[Scalar.LEARN] != 0.0:
         delta0, reset, worst = learn_step(
-            phi, Ft, r, per_state[W_CRITIC], per_state[W_ACTOR], rows, pa, pb, per_state[NORM],
-            weights, gammas, gains, scalars[PERIOD],
+            phi, Ft, r, per_state[PerState.W_CRITIC], per_state[PerState.W_ACTOR], rows, pa, pb,
+            per_state[PerState.NORM], weights, gammas, gains, scalars[Scalar.PERIOD],
         )  # fmt: skip
         stats[0] += 1.0 if reset else 0.0
     else:  # frozen weights: the same errors, without the step
@@ -263,28 +297,30 @@ def control_step(  # noqa: D417  (arguments described in groups)
         worst = 0.0
         for k in range(1, rows.size):
             worst = max(worst, abs(delta[k]) / max(rest[k], 1e-300))
-    scalars[DELTA] = delta0
+    scalars[Scalar.DELTA] = delta0
     stats[1] = worst
     turn[window] = worst
-    if scalars[DEPLOY_TOLERANCE] < np.inf and scalars[ACTOR] != 0.0:
-        if np.max(turn) > scalars[DEPLOY_TOLERANCE]:
+    if scalars[Scalar.DEPLOY_TOLERANCE] < np.inf and scalars[Scalar.ACTOR] != 0.0:
+        if np.max(turn) > scalars[Scalar.DEPLOY_TOLERANCE]:
             u_actor[:] = 0.0
-        elif np.isnan(scalars[DEPLOYED_AT]):
-            scalars[DEPLOYED_AT] = t
+        elif np.isnan(scalars[Scalar.DEPLOYED_AT]):
+            scalars[Scalar.DEPLOYED_AT] = t
 
     u[:] = u_actor
-    amplitude = scalars[PROBE_AMPLITUDE]
-    if t < scalars[PROBE_UNTIL] and probe.shape[1] > 0 and amplitude != 0.0:
+    amplitude = scalars[Scalar.PROBE_AMPLITUDE]
+    if t < scalars[Scalar.PROBE_UNTIL] and probe.shape[1] > 0 and amplitude != 0.0:
         for j in range(n):
             acc = 0.0
             for k in range(probe.shape[1]):
                 acc += np.sin(probe[0, k] * t + probe[1 + j, k]) * amplitude
             u[j] += acc
     for j in range(n):  # with feedforward the estimate of f + d is f̂ + ε̂ (else the row is 0)
-        eps_hat[j] += joint[FEEDFORWARD, j]
+        eps_hat[j] += joint[Joint.FEEDFORWARD, j]
         tau[j] = eps_hat[j] - u[j]
-    if watch and scalars[CHECK_LEARNING] != 0.0:
-        code = learning_code(weights[0], weights[1], u_actor, guard[EFFORT], scalars[WEIGHT_LIMIT2])
+    if watch and scalars[Scalar.CHECK_LEARNING] != 0.0:
+        code = learning_code(
+            weights[0], weights[1], u_actor, guard[EFFORT], scalars[Scalar.WEIGHT_LIMIT2]
+        )
         if code != SOUND:
             return code
     return settle_torque(t, q, dq, M, joint, state, scalars)
@@ -292,15 +328,15 @@ def control_step(  # noqa: D417  (arguments described in groups)
 
 @numba.njit(cache=True)
 def settle_torque(t, q, dq, M, joint, state, scalars):  # noqa: N803
-    """The brake added to ``joint[TAU]``, then the clip (see :func:`control_step`); its code."""
-    tau, guard = joint[TAU], joint[GUARD:]
-    if scalars[BRAKE_ON] != 0.0:
-        brake(q, dq, M, tau, guard[:BRAKE_ROWS], scalars[BRAKE_SCHEDULE])
-    watch = scalars[WATCH] != 0.0
-    code = settle(tau, joint[LIMIT], state, guard, watch)
+    """The brake added to ``joint[Joint.TAU]``, then the clip (:func:`control_step`); its code."""
+    tau, guard = joint[Joint.TAU], joint[Joint.GUARD :]
+    if scalars[Scalar.BRAKE_ON] != 0.0:
+        brake(q, dq, M, tau, guard[:BRAKE_ROWS], scalars[Scalar.BRAKE_SCHEDULE])
+    watch = scalars[Scalar.WATCH] != 0.0
+    code = settle(tau, joint[Joint.LIMIT], state, guard, watch)
     if code == SATURATED:
-        scalars[CLIPPED] += 1.0
-    if watch and code <= SATURATED and t >= scalars[NEXT_COPY]:
+        scalars[Scalar.CLIPPED] += 1.0
+    if watch and code <= SATURATED and t >= scalars[Scalar.NEXT_COPY]:
         code += SNAPSHOT
     return code
 

@@ -36,6 +36,7 @@ import numpy as np
 from armrl.control import safety_kernel as safety
 from armrl.control import step_kernel as sk
 from armrl.control.reference import Blend, reference_into
+from armrl.control.step_kernel import Joint, Scalar
 
 #: The default bound on the norm of the critic and actor weights together.
 WEIGHT_LIMIT = 1e8
@@ -80,15 +81,15 @@ class Watchdog:
         the step counted, whatever path the torque took.
         """
         self._controller = controller
-        self._joint, self._scalars, self._guard = joint, scalars, joint[sk.GUARD :]
+        self._joint, self._scalars, self._guard = joint, scalars, joint[Joint.GUARD :]
         guard = self._guard
         self._start = controller.learner.weights[:2].copy()
         self._copies = [(0.0, self._start.copy()), (0.0, self._start.copy())]  # older, newer
-        np.minimum(joint[sk.LIMIT], self.limit, out=joint[sk.LIMIT])
+        np.minimum(joint[Joint.LIMIT], self.limit, out=joint[Joint.LIMIT])
         guard[safety.EFFORT] = self.effort
-        scalars[sk.WATCH], scalars[sk.CHECK_LEARNING] = 1.0, 1.0
-        scalars[sk.WEIGHT_LIMIT2] = self.weight_limit**2
-        scalars[sk.NEXT_COPY] = self.snapshot
+        scalars[Scalar.WATCH], scalars[Scalar.CHECK_LEARNING] = 1.0, 1.0
+        scalars[Scalar.WEIGHT_LIMIT2] = self.weight_limit**2
+        scalars[Scalar.NEXT_COPY] = self.snapshot
 
     @property
     def clipped_steps(self) -> int:
@@ -102,7 +103,7 @@ class Watchdog:
         :meth:`pose`; one event for each hold.
         """
         self.held_samples += 1
-        steps = self._scalars[sk.STEPS]  # it moves only with a step that used its sample
+        steps = self._scalars[Scalar.STEPS]  # it moves only with a step that used its sample
         last = self._guard[safety.LAST_TAU]
         if self._held_since is None or steps != self._held_at_step:
             self._held_since, self._held_at_step, self._on_gravity = t, steps, False
@@ -117,12 +118,12 @@ class Watchdog:
                                 "joint's last finite reading"
                                 + (" (the reference's start for joints never read)" if unread
                                    else ""))  # fmt: skip
-            limit = self._joint[sk.LIMIT]
+            limit = self._joint[Joint.LIMIT]
             gravity = self._controller.robot.gravity(self.pose())
             last[:] = np.clip(gravity, -limit, limit)
             self._gravity_clipped = bool(np.any(last != gravity))
         if self._on_gravity and self._gravity_clipped:  # every clip counts
-            self._scalars[sk.CLIPPED] += 1
+            self._scalars[Scalar.CLIPPED] += 1
         return last.copy()
 
     def pose(self) -> np.ndarray:
@@ -147,12 +148,12 @@ class Watchdog:
             older = self._copies[0]
             np.copyto(older[1], self._controller.learner.weights[:2])
             self._copies = [self._copies[1], (float(t), older[1])]
-            self._scalars[sk.NEXT_COPY] = t + self.snapshot
+            self._scalars[Scalar.NEXT_COPY] = t + self.snapshot
             return
         joint, scalars, guard = self._joint, self._scalars, self._guard
         state = self._controller.rise.state
         if code != safety.TORQUE_NOT_FINITE:
-            u = joint[sk.U_ACTOR]
+            u = joint[Joint.U_ACTOR]
             j = int(np.argmax(np.abs(u) / self.effort))
             if code == safety.ACTOR_PAST_EFFORT:  # in the joint's own unit: N m, or N for a lift
                 robot = self._controller.robot
@@ -167,14 +168,14 @@ class Watchdog:
                     f"{self.weight_limit:g}",
                 }[code]
             self._reset_learning(t, scalars, reason)
-            joint[sk.TAU] = joint[sk.EPS_HAT]  # RISE alone: f̂ + ε̂
-            joint[sk.U_ACTOR] = 0.0
-            joint[sk.U] = 0.0
-            scalars[sk.DELTA] = np.nan
+            joint[Joint.TAU] = joint[Joint.EPS_HAT]  # RISE alone: f̂ + ε̂
+            joint[Joint.U_ACTOR] = 0.0
+            joint[Joint.U] = 0.0
+            scalars[Scalar.DELTA] = np.nan
             code = sk.settle_torque(t, q, dq, M, joint, state, scalars) % safety.SNAPSHOT
         if code == safety.TORQUE_NOT_FINITE:
             np.copyto(state, guard[safety.RISE_SAVED :])
-            joint[sk.TAU] = guard[safety.LAST_TAU]
+            joint[Joint.TAU] = guard[safety.LAST_TAU]
             self._event(t, "the torque is not finite", "RISE restored to the sample before; "
                         "held the last torque")  # fmt: skip
 
@@ -189,16 +190,16 @@ class Watchdog:
         self.learning_resets += 1
         restored = f"their copy of t = {when:.3f} s" if first else "the starting weights"
         if self.learning_resets >= self.max_resets:
-            scalars[sk.LEARN] = 0.0
-            scalars[sk.ACTOR] = 0.0
-            scalars[sk.CHECK_LEARNING] = 0.0
+            scalars[Scalar.LEARN] = 0.0
+            scalars[Scalar.ACTOR] = 0.0
+            scalars[Scalar.CHECK_LEARNING] = 0.0
             self.frozen_at = t
             action = (f"learning reset {self.learning_resets} times: frozen at the starting "
                       "weights, RISE alone from now on")  # fmt: skip
         else:
             action = f"weights restored to {restored}, Gamma to Gamma(0)" + (
                 "; RISE alone until they pass the deployment test again"
-                if np.isfinite(scalars[sk.DEPLOY_TOLERANCE])
+                if np.isfinite(scalars[Scalar.DEPLOY_TOLERANCE])
                 else ""
             )
         self._event(t, reason, action)
