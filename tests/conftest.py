@@ -1,5 +1,10 @@
+import contextlib
+import io
+import os
+import signal
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -50,4 +55,45 @@ def run_cli(*args, cwd=None, timeout=300) -> subprocess.CompletedProcess:
         text=True,
         cwd=cwd,
         timeout=timeout,
+    )
+
+
+def cli_in_process(*args, cwd=None) -> subprocess.CompletedProcess:
+    """Run ``armrl ARGS`` in this process (``main(argv)``): what :func:`run_cli` returns, sooner.
+
+    The exit code, stdout and stderr are the command's: argparse's exits (``SystemExit``) give
+    theirs, and warnings reach stderr under a fresh interpreter's filters. An exception that
+    ``main`` lets escape (where the command would print a traceback) is raised here, failing the
+    test. The working folder and the SIGTERM handler ``main`` installs are restored afterwards.
+    For the many refusals of bad input; ``test_cli.py`` checks the same in a fresh process.
+    """
+    from armrl.commands.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    here, handler = Path.cwd(), signal.getsignal(signal.SIGTERM)
+    try:
+        if cwd is not None:
+            os.chdir(cwd)
+        with (
+            contextlib.redirect_stdout(out),
+            contextlib.redirect_stderr(err),
+            warnings.catch_warnings(),
+        ):
+            warnings.resetwarnings()  # Python's own defaults, not pytest's
+            for category in (DeprecationWarning, PendingDeprecationWarning, ImportWarning):
+                warnings.simplefilter("ignore", category)
+            warnings.simplefilter("ignore", ResourceWarning)
+            try:
+                code = main([str(a) for a in args])
+            except SystemExit as exc:  # as the interpreter turns it into an exit code
+                if exc.code is None or isinstance(exc.code, int):
+                    code = exc.code or 0
+                else:
+                    print(exc.code, file=sys.stderr)
+                    code = 1
+    finally:
+        os.chdir(here)
+        signal.signal(signal.SIGTERM, handler)
+    return subprocess.CompletedProcess(
+        ["armrl", *map(str, args)], code, out.getvalue(), err.getvalue()
     )

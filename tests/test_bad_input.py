@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import PAPER_ARM, SCENARIOS, run_cli
+from conftest import PAPER_ARM, SCENARIOS, cli_in_process
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -322,7 +322,7 @@ FLAG_CASES = [
 
 
 def _armrl(args, cwd):
-    return run_cli(*args, cwd=cwd, timeout=120)
+    return cli_in_process(*args, cwd=cwd)
 
 
 def _check_one_line(proc, needle, out):

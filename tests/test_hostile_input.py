@@ -7,7 +7,7 @@ keys, durations and rates that no memory holds, NaN, infinities and wrong types.
 import json
 
 import pytest
-from conftest import SCENARIOS, run_cli
+from conftest import SCENARIOS, cli_in_process
 from test_bad_input import BASE, URDF, _check_one_line, auto_case, basis_case, scenario_case
 
 #: Marks a case's code: were it run, this file would exist afterwards.
@@ -300,7 +300,7 @@ def test_hostile_scenario(tmp_path, name, files, needle):
     for fname, text in {"arm.urdf": URDF, "s.toml": BASE, **files}.items():
         (tmp_path / fname).write_text(text)
     out = tmp_path / "out"
-    proc = run_cli("run", "s.toml", "--out", out, cwd=tmp_path, timeout=180)
+    proc = cli_in_process("run", "s.toml", "--out", out, cwd=tmp_path)
     _check_one_line(proc, needle, out)
     assert not (tmp_path / PWNED).exists(), "the input ran code"
 
@@ -310,13 +310,13 @@ def test_hostile_flags(tmp_path, flags, needle):
     (tmp_path / "arm.urdf").write_text(URDF)
     (tmp_path / "s.toml").write_text(BASE)
     out = tmp_path / "out"
-    proc = run_cli("run", "s.toml", "--out", out, *flags, cwd=tmp_path, timeout=180)
+    proc = cli_in_process("run", "s.toml", "--out", out, *flags, cwd=tmp_path)
     _check_one_line(proc, needle, out)
 
 
 def test_a_sweep_that_cannot_fit_writes_nothing(tmp_path):
     out = tmp_path / "sweep"
-    proc = run_cli("sweep", SCENARIOS / "paper_case1.toml", "--seeds", "0:4", "--out", out,
+    proc = cli_in_process("sweep", SCENARIOS / "paper_case1.toml", "--seeds", "0:4", "--out", out,
                    "--duration", "1e6", "--workers", "2")  # fmt: skip
     _check_one_line(proc, "2 runs at once", out)
 
@@ -332,7 +332,7 @@ def mesh_run(tmp_path_factory):
     (folder / "pkg" / "arm.urdf").write_text(URDF)
     scenario = BASE.replace('"arm.urdf"', '"pkg/arm.urdf"')
     (folder / "s.toml").write_text(scenario)
-    proc = run_cli("run", "s.toml", "--out", "run", "--duration", "0.2", "--no-figures",
+    proc = cli_in_process("run", "s.toml", "--out", "run", "--duration", "0.2", "--no-figures",
                    "--no-html", cwd=folder)  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert json.loads((folder / "run" / "summary.json").read_text())["robot"].endswith("arm.urdf")
@@ -355,7 +355,7 @@ def test_hostile_mesh_uri_in_play(mesh_run, name, uri, needle):
     urdf = URDF.replace(SPHERE, f'<geometry><mesh filename="{uri}"/></geometry>', 1)
     assert urdf != URDF
     (mesh_run / "pkg" / "arm.urdf").write_text(urdf)
-    proc = run_cli("play", "run", "--speed", "100", cwd=mesh_run)
+    proc = cli_in_process("play", "run", "--speed", "100", cwd=mesh_run)
     assert proc.returncode == 2, (proc.stdout, proc.stderr)
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0] and "Traceback" not in proc.stderr, lines
