@@ -17,13 +17,14 @@ from __future__ import annotations
 
 import fnmatch
 import tempfile
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
 
 from armrl.errors import RobotError
 from armrl.mjcf_text import check_inertia, expand, without_geometry
-from armrl.urdf import JointInfo
+from armrl.urdf import DEGREES_LIKE, UNBOUNDED_MARK, JointInfo
 
 #: ``M(q)`` and ``G(q)`` of Pinocchio's parse and MuJoCo's must agree to this, relative.
 AGREEMENT_RTOL = 1e-8
@@ -135,7 +136,9 @@ def read_mjcf(source, lock: tuple[str, ...] = ()):
     locked = {name: _lock_value(bare, j) for j, name in enumerate(names)
               if any(fnmatch.fnmatchcase(name, p) for p in lock)}  # fmt: skip
     _check_structure(mujoco, bare, names, locked, where)
-    joints = [_joint(mujoco, bare, j, name) for j, name in enumerate(names) if name not in locked]
+    radian = any(c.get("angle") == "radian" for c in ET.fromstring(xml).iter("compiler"))
+    joints = [_joint(mujoco, bare, j, name, where if radian else None)
+              for j, name in enumerate(names) if name not in locked]  # fmt: skip
     if not joints:
         raise RobotError(f"{where}: no movable joints")
     gravity_off = bare.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_GRAVITY
@@ -228,9 +231,10 @@ def _check_structure(mujoco, model, names: list[str], locked: dict, where: str) 
             tendon = model.actuator_trnid[a, 0]
             refuse(f"actuator '{label}' (through a tendon)", tendon_joints(tendon))
         elif kind != mujoco.mjtTrn.mjTRN_JOINT and free:
+            through = mujoco.mjtTrn(kind).name.removeprefix("mjTRN_").lower()
             raise RobotError(
-                f"{where}: actuator '{label}' does not drive a joint (transmission {kind}); "
-                "armrl applies joint torques: remove it"
+                f"{where}: actuator '{label}' drives a {through}, not a joint; armrl applies "
+                'joint torques: remove it, or give it a joint transmission (joint="...")'
             )
 
 
@@ -243,11 +247,23 @@ def _joints_moving_bodies(model) -> list[set[int]]:
     return moved
 
 
-def _joint(mujoco, model, j: int, name: str) -> JointInfo:
-    """A joint of the compiled (unlocked) model as armrl takes it."""
+def _joint(mujoco, model, j: int, name: str, radian_file: str | None) -> JointInfo:
+    """A joint of the compiled (unlocked) model as armrl takes it.
+
+    ``radian_file``: the file's label where its ``<compiler angle="radian">``: a hinge range
+    beyond two turns there is taken for degrees and refused.
+    """
     slide = model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE
     limited = bool(model.jnt_limited[j])
     lower, upper = model.jnt_range[j] if limited else (-np.inf, np.inf)
+    if radian_file and not slide and DEGREES_LIKE < max(abs(lower), abs(upper)) < UNBOUNDED_MARK:
+        raise RobotError(
+            f"{radian_file}: joint '{name}' has range [{lower:g}, {upper:g}] rad, more than two "
+            'turns: the numbers look like degrees in a file whose <compiler angle="radian">; '
+            "write them "
+            f"in radians ([{np.radians(lower):.4g}, {np.radians(upper):.4g}]) or set "
+            'angle="degree" (MuJoCo\'s default)'
+        )
     dof = model.jnt_dofadr[j]
     effort, source = _effort(mujoco, model, j)
     return JointInfo(

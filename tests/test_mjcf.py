@@ -127,6 +127,10 @@ BAD = {
     "entity": (None, "", "", "XML entities are not allowed"),
     "frame": (None, '<frame pos="0.1 0 0"><geom size="0.01"/></frame>', "",
               "a <frame> (unnamed) is not read"),
+    "radian range in degrees": ('<joint name="j1" axis="0 0 1" range="-170 170"/>', "", "",
+                                "joint 'j1' has range [-170, 170] rad, more than two turns"),
+    "actuator on a site": (None, '<site name="s"/>', '<actuator><motor name="m" site="s" '
+                           'gear="0 0 0 0 0 1"/></actuator>', "actuator 'm' drives a site, not"),
     "two joints in a body": ('<joint name="j1" axis="0 0 1"/><joint name="j0" axis="0 1 0"/>',
                              "", "", "body 'a' has the joints ['j1', 'j0']"),
 }  # fmt: skip
