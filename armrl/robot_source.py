@@ -75,8 +75,18 @@ def is_urdf_text(ref: str) -> bool:
 
 def is_mjcf(text: str) -> bool:
     """Whether robot text is MJCF: its root element, past any prolog, is ``<mujoco>``."""
-    prolog = r"\ufeff?\s*(<\?.*?\?>\s*|<!--.*?-->\s*|<!DOCTYPE[^\[>]*(\[.*?\])?\s*>\s*)*"
-    return re.match(prolog + r"<mujoco[\s>/]", text, re.DOTALL) is not None
+    return _MJCF_ROOT.match(text) is not None
+
+
+#: A prolog (declarations, comments, a DOCTYPE) and then ``<mujoco``. Each item of the prolog
+#: ends at its first terminator and the repetition is possessive, so a long prolog that is not
+#: followed by ``<mujoco`` fails in one pass instead of backtracking through every way of
+#: splitting its comments.
+_MJCF_ROOT = re.compile(
+    r"\ufeff?\s*(?:<\?(?:(?!\?>).)*\?>\s*|<!--(?:(?!-->).)*-->\s*"
+    r"|<!DOCTYPE[^\[>]*(?:\[[^\]]*\])?\s*>\s*)*+<mujoco[\s>/]",
+    re.DOTALL,
+)
 
 
 def split_ref(ref: str) -> tuple[str, dict[str, str]]:

@@ -243,3 +243,21 @@ def test_playback_draws_the_visual_geoms_not_the_collision_ones(tmp_path):
         g.name for g in visual_model(armrl.load_robot(_mjcf(tmp_path, tip=tip))).geometryObjects
     ]
     assert names == ["look"]
+
+
+@pytest.mark.parametrize(
+    ("text", "mjcf"),
+    [
+        ("<mujoco/>", True),
+        ('\ufeff<?xml version="1.0"?>\n<!-- a -- b -->\n<!DOCTYPE m [<!ENTITY x "1">]>\n'
+         '<mujoco model="a">', True),
+        ("<?xml?><!--c--><!--d--><mujoco>", True),
+        ("<!-- <mujoco> -->\n<robot name='r'/>", False),  # a root named in a comment
+        ("<mujocox/>", False),
+        ("<!-- one --><!-- two -->" * 40 + "<robot name='r'/>", False),  # a long prolog
+    ],
+)  # fmt: skip
+def test_mjcf_text_is_told_from_urdf_text_by_its_root_past_the_prolog(text, mjcf):
+    from armrl.robot_source import is_mjcf
+
+    assert is_mjcf(text) is mjcf
