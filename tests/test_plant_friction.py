@@ -205,3 +205,19 @@ def test_a_push_past_the_coulomb_friction_breaks_away_and_slides_at_the_damping_
     wrist = int(np.argmin(np.diag(plant.robot.mass_matrix(q))))
     balance = 0.1 * plant.coulomb[wrist] / plant.viscous[wrist]  # [rad/s]
     assert dq[wrist] == pytest.approx(balance, rel=0.02)
+
+
+def test_on_geared_joints_the_controller_tracks_friction_it_does_not_know():
+    # track_friction_geared.toml on the Z1, whose wrist links alone move 1e-4 kg m²: the
+    # plant's friction twice the URDF's, static friction 1.5x Coulomb; with the armature the
+    # controller tracks within the bar on every joint, inside the effort limits
+    sc = armrl.load_scenario(SCENARIOS / "track_friction_geared.toml", robot="z1", duration=12.0)
+    np.testing.assert_allclose(sc.model.model.armature, 0.1)
+    result = armrl.simulate(sc, progress=False)
+    summary = result.summary
+    late = np.abs(result.e[result.t >= 10.0]).max(axis=0)
+    assert summary.status == "ok" and summary.clipped_steps == 0
+    assert late.max() <= 0.005, late
+    assert max(summary.peak_torque_over_effort) <= 1.0
+    friction = summary.to_dict()["plant_friction"]
+    assert min(friction["static_Nm"]) > min(friction["coulomb_Nm"]) > 0.0  # the plant's own
