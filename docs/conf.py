@@ -1,0 +1,77 @@
+"""Sphinx configuration of armrl's documentation (``sphinx-build -W -n -b html docs OUT``).
+
+Offline by construction: the theme (furo) ships its assets, MathJax is served from the site's own
+``_static/mathjax`` (sphinx-mathjax-offline), and no extension fetches an inventory. Internal
+module paths are named only in ``_ext/armrl_docs.py``.
+"""
+
+import sys
+from pathlib import Path
+
+DOCS = Path(__file__).resolve().parent
+sys.path.insert(0, str(DOCS / "_ext"))
+sys.path.insert(0, str(DOCS.parent))  # armrl from this tree, whatever is installed
+
+project = "armrl"
+author = "the armrl authors"
+copyright = "the armrl authors, BSD-3-Clause"  # noqa: A001 - Sphinx's name
+
+extensions = [
+    "myst_nb",
+    "sphinx.ext.autodoc",
+    "sphinx.ext.napoleon",
+    "sphinx.ext.mathjax",
+    "sphinx-mathjax-offline",
+    "sphinxarg.ext",
+    "armrl_docs",
+]
+
+html_theme = "furo"
+html_title = "armrl"
+html_static_path = ["_static"]
+exclude_patterns = [
+    "_build",
+    "jupyter_execute",
+    "**/.ipynb_checkpoints",
+    "reference/generated",
+    "examples",
+]
+templates_path = []
+
+# warnings as errors (-W) with every cross-reference checked
+nitpicky = True
+nitpick_ignore_regex = [
+    # outside armrl, with no inventory offline: NumPy, the standard library, Pinocchio, Meshcat
+    ("py:class", r"(np|numpy|numpy\.typing|npt)\..*"),
+    ("py:class", r"(pathlib\.)?Path|os\.PathLike|collections\.abc\..*|typing\..*"),
+    ("py:class", r"(pin|pinocchio|meshcat|mujoco|matplotlib)\..*"),
+    ("py:class", r"(callable|optional|iterable|sequence|array-like|array_like)"),
+    ("py:class", r"(dataclasses\..*|Exception|ValueError|TypeError|dict|list|tuple|float|int)"),
+    ("py:exc", r"(ValueError|TypeError|FileNotFoundError|OSError)"),
+]
+
+# autodoc: Google-style docstrings, the signature's types in the description
+autodoc_member_order = "bysource"
+autodoc_typehints = "description"
+autodoc_typehints_format = "short"
+autodoc_preserve_defaults = True
+napoleon_google_docstring = True
+napoleon_numpy_docstring = False
+napoleon_use_ivar = True
+
+# MyST and executed pages (myst-nb): executed at build time, cached between builds
+myst_enable_extensions = ["colon_fence", "dollarmath", "amsmath", "deflist"]
+myst_heading_anchors = 3
+nb_execution_mode = "cache"
+nb_execution_cache_path = str(DOCS / "_build" / ".jupyter_cache")
+nb_execution_timeout = 600
+nb_execution_raise_on_error = True
+nb_execution_show_tb = True
+nb_merge_streams = True
+nb_kernel_rgx_aliases = {".*": "python3"}
+
+# internal module paths named in the prose: one place, docs/_ext/armrl_docs.py
+import armrl_docs  # noqa: E402
+
+myst_enable_extensions.append("substitution")
+myst_substitutions = dict(armrl_docs.MENTIONS)
