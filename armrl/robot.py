@@ -93,7 +93,7 @@ class Robot:
 
     @property
     def effort_not_stated(self) -> tuple[str, ...]:
-        """The joints whose URDF effort is 0, read as "not stated" (no limit): by name."""
+        """The names of the joints whose URDF effort is 0, read as "not stated" (no limit)."""
         return tuple(j.name for j in self.joints if not j.effort > 0)
 
     def notes(self) -> list[str]:

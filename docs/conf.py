@@ -57,7 +57,7 @@ autodoc_typehints_format = "short"
 autodoc_preserve_defaults = True
 napoleon_google_docstring = True
 napoleon_numpy_docstring = False
-napoleon_use_ivar = True
+napoleon_use_ivar = False
 
 # MyST and executed pages (myst-nb): executed at build time, cached between builds
 myst_enable_extensions = ["colon_fence", "dollarmath", "amsmath", "deflist"]

@@ -92,7 +92,7 @@ class Scenario:
 
     @property
     def steps(self) -> int:
-        """The number of controller samples of a run: ``duration / period``, rounded down."""
+        """The number of controller samples of a run (``duration / period``, rounded down)."""
         return int(np.floor(self.duration / self.period + 1e-9))
 
     def with_overrides(self, **overrides) -> Scenario:

@@ -447,17 +447,18 @@ def api_reference() -> str:
     """The MyST text of the API page: an autodoc entry for every name in ``armrl.__all__``."""
     import armrl
 
-    out = []
+    out = ["```{eval-rst}"]
     for name in sorted(armrl.__all__, key=str.lower):
         if name == "__version__":
-            out += ["```{py:data} armrl.__version__", f"armrl's version, ``{armrl.__version__}``.",
-                    "```", ""]  # fmt: skip
+            out += [".. py:data:: armrl.__version__", "",
+                    f"   armrl's version, ``{armrl.__version__}``.", ""]  # fmt: skip
             continue
         obj = getattr(armrl, name)
-        directive = "autoclass" if isinstance(obj, type) else "autofunction"
-        options = ":members:\n:show-inheritance:\n" if directive == "autoclass" else ""
-        out += [f"```{{{directive}}} armrl.{name}", options.rstrip("\n"), "```", ""]
-    return "\n".join(line for line in out if line is not None)
+        if isinstance(obj, type):
+            out += [f".. autoclass:: armrl.{name}", "   :members:", "   :show-inheritance:", ""]
+        else:
+            out += [f".. autofunction:: armrl.{name}", ""]
+    return "\n".join([*out, "```", ""])
 
 
 def cli_reference() -> str:
@@ -507,10 +508,15 @@ def missing_reference(app, env, node, contnode):
 
     import armrl
 
-    target = node.get("reftarget", "")
-    if node.get("refdomain") != "py" or not target.startswith(("armrl.", "~armrl.")):
+    target = node.get("reftarget", "").lstrip("~")
+    if node.get("refdomain") != "py":
         return None
-    target = target.lstrip("~")
+    if not target.startswith("armrl."):
+        # a short name in an armrl docstring (``TermError``, ``SERIES``): an internal object
+        context = node.get("py:module") or ""
+        if context.startswith("armrl") and "." not in target and _internal(target):
+            return nodes.literal(target, contnode.astext())
+        return None
     name = target.rsplit(".", 1)[-1]
     if name in armrl.__all__ and target != f"armrl.{name}":
         domain = env.get_domain("py")
@@ -520,6 +526,22 @@ def missing_reference(app, env, node, contnode):
     if len(parts) >= 3 and parts[1] in armrl.__all__:  # armrl.Class.attribute, not documented
         return None
     return nodes.literal(target, contnode.astext())
+
+
+def _internal(name: str) -> bool:
+    """Whether ``name`` is defined in a module of armrl, or is an attribute of a public class."""
+    import sys
+
+    import armrl
+
+    if any(
+        hasattr(getattr(armrl, n), name)
+        for n in armrl.__all__
+        if isinstance(getattr(armrl, n), type)
+    ):
+        return True
+    modules = [m for k, m in sys.modules.items() if k.startswith("armrl") and m is not None]
+    return any(name in vars(m) for m in modules)
 
 
 def setup(app):
