@@ -1,4 +1,4 @@
-"""The typed summary: its keys are the README's, and it goes to JSON and back unchanged."""
+"""The typed summary: its keys are the documentation's, and it goes to JSON and back unchanged."""
 
 import dataclasses
 import json
@@ -10,21 +10,22 @@ from conftest import ROOT, SCENARIOS
 import armrl
 from armrl.summary import Summary, Tracking, summary_keys
 
-README = (ROOT / "README.md").read_text(encoding="utf-8")
+# the run folder's page of the documentation (moved there from the README)
+SUMMARY_PAGE = (ROOT / "docs" / "reference" / "summary.md").read_text(encoding="utf-8")
 
 
 def _between(start: str, end: str) -> str:
-    return README[README.index(start) : README.index(end)]
+    return SUMMARY_PAGE[SUMMARY_PAGE.index(start) : SUMMARY_PAGE.index(end)]
 
 
-def test_the_readme_lists_every_summary_key_in_order():
+def test_the_docs_list_every_summary_key_in_order():
     listed = re.findall(
         r"`([^`]+)`", _between("<!-- summary keys -->", "<!-- end summary keys -->")
     )
     assert listed == list(summary_keys())
 
 
-def test_the_readme_describes_every_tracking_key():
+def test_the_docs_describe_every_tracking_key():
     bullet = _between("- `tracking` —", "- `scenario.toml` —")
     described = set(re.findall(r"`([^`]+)`", bullet))
     assert {f.name for f in dataclasses.fields(Tracking)} <= described

@@ -1,0 +1,116 @@
+"""The built documentation site: clean under -W -n, complete, and offline in Chromium.
+
+The site is ``$ARMRL_DOCS_SITE`` where that is set (``.ci/run`` builds it first), else it is
+built here into a temporary folder with the README's command.
+"""
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from browser import CHROMIUM, FLAGS, require_chromium
+from conftest import ROOT
+
+import armrl
+
+pytestmark = pytest.mark.slow
+
+
+def _require_sphinx():
+    try:
+        import myst_nb  # noqa: F401
+        import sphinx  # noqa: F401
+    except ImportError:
+        if os.environ.get("CI"):
+            pytest.fail("the docs extra is not installed: pip install -e '.[docs]'")
+        pytest.skip("the docs extra is not installed (pip install -e '.[docs]')")
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory) -> Path:
+    given = os.environ.get("ARMRL_DOCS_SITE")
+    if given:
+        return Path(given).resolve()
+    _require_sphinx()
+    out = tmp_path_factory.mktemp("site")
+    build = [sys.executable, "-m", "sphinx", "-W", "-n", "--keep-going", "-b", "html",
+             str(ROOT / "docs"), str(out)]  # fmt: skip
+    done = subprocess.run(build, cwd=ROOT, capture_output=True, text=True, timeout=1800)
+    assert done.returncode == 0, (done.stdout + done.stderr)[-4000:]
+    return out
+
+
+def _help(*command: str) -> str:
+    return subprocess.run([sys.executable, "-m", "armrl.cli", *command, "--help"], cwd=ROOT,
+                          capture_output=True, text=True, check=True).stdout  # fmt: skip
+
+
+def _flags(text: str) -> set[str]:
+    return set(re.findall(r"(?<![\w-])--[a-z][a-z-]*", text)) - {"--help"}
+
+
+def test_the_cli_reference_has_exactly_armrls_commands_and_flags(site):
+    commands = re.search(r"\{([a-z,]+)\}", _help())[1].split(",")
+    page = (site / "reference" / "cli.html").read_text(encoding="utf-8")
+    page = page[page.index("<article") : page.index("</article>")]  # the page, not the theme
+    sections = re.findall(r'<section id="armrl-([a-z]+)">', page)
+    assert sections == commands
+    assert _flags(page) == _flags(_help()) | set().union(*(_flags(_help(c)) for c in commands))
+    for command in commands:  # each command's flags in its own section
+        part = page.split(f'<section id="armrl-{command}">', 1)[1]
+        assert _flags(_help(command)) <= _flags(part), command
+
+
+def test_every_public_name_is_documented_in_the_site(site):
+    page = (site / "reference" / "api.html").read_text(encoding="utf-8")
+    for name in armrl.__all__:
+        assert f'id="armrl.{name}"' in page, name
+
+
+def test_the_tutorials_ran_and_drew_their_figures(site):
+    for name in ("paper", "limits", "engines"):
+        page = (site / "tutorials" / f"{name}.html").read_text(encoding="utf-8")
+        assert re.search(r'<img [^>]*src="\.\./_images/[0-9a-f]+\.png"', page), name
+    paper = (site / "tutorials" / "paper.html").read_text(encoding="utf-8")
+    assert "ok stabilizing" in paper
+
+
+def test_the_site_renders_offline_in_chromium(site):
+    require_chromium()
+    from playwright.sync_api import sync_playwright
+
+    requests = []
+    with sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        page = browser.new_page(viewport={"width": 1200, "height": 900})
+        page.on("request", lambda request: requests.append(request.url))
+
+        def visit(path: str, query: str = ""):
+            page.goto((site / path).as_uri() + query)
+            page.wait_for_load_state("load")
+
+        visit("index.html")
+        assert page.title().startswith("armrl")
+        assert page.locator("img").first.evaluate("img => img.naturalWidth") > 0
+        visit("tutorials/paper.html")
+        widths = page.locator("img").evaluate_all("imgs => imgs.map(i => i.naturalWidth)")
+        assert len(widths) >= 1 and min(widths) > 0  # the figure the page's code drew
+        visit("reference/api.html", "#armrl.simulate")
+        assert page.locator('[id="armrl.simulate"]').is_visible()
+        visit("reference/scenario.html")
+        assert page.locator("table tbody tr").count() > 150
+        visit("concepts/method.html")  # MathJax, served from the site
+        page.wait_for_function("() => document.querySelectorAll('mjx-container').length > 10",
+                               timeout=30_000)  # fmt: skip
+        visit("search.html", "?q=encoder")
+        page.wait_for_function(
+            "() => document.querySelectorAll('#search-results li, ul.search li').length > 0",
+            timeout=30_000,
+        )
+        browser.close()
+    outside = [url for url in requests if not url.startswith(site.as_uri())]
+    assert not outside, outside
+    assert len(requests) > 20
