@@ -13,6 +13,7 @@ from armrl.errors import ScenarioError
 
 sys.path.insert(0, str(ROOT / "docs" / "_ext"))
 import armrl_docs  # noqa: E402
+import scenario_reference as ref  # noqa: E402
 
 DOCS = ROOT / "docs"
 
@@ -27,17 +28,17 @@ def _hint(tables: dict) -> set[str]:
 
 def _accepted_by_the_readers(robot) -> dict[str, set[str]]:
     """Each table's keys, asked of the readers through ``scenario_from_dict`` alone."""
-    base = armrl_docs._Readers().base
+    base = ref._Readers().base
     out = {}
-    for name, path, content in armrl_docs.tables():
+    for name, path, content in ref.tables():
         if not path:
             keys = _hint({**base, "robot": robot, "lock": [], "frobnicate": 1}) | {"extends"}
         elif path == "learning.basis.monomials":
             table = {"monomials": {**content, "frobnicate": 1}}
-            keys = _hint({**armrl_docs._place(base, "learning.basis", table), "robot": robot,
+            keys = _hint({**ref._place(base, "learning.basis", table), "robot": robot,
                           "lock": []})  # fmt: skip
         else:
-            tables = armrl_docs._place(base, path, {**content, "frobnicate": 1})
+            tables = ref._place(base, path, {**content, "frobnicate": 1})
             keys = _hint({**tables, "robot": robot, "lock": []})
             keys |= {"kind"} if path == "learning.basis" else set()
         out[name] = keys
@@ -61,11 +62,11 @@ def _listed(reference: str) -> dict[str, set[str]]:
 
 @pytest.fixture(scope="module")
 def reference() -> str:
-    return armrl_docs.scenario_reference()
+    return ref.scenario_reference()
 
 
 def test_the_scenario_reference_lists_exactly_the_keys_the_readers_accept(reference):
-    robot = armrl.load_robot(armrl_docs.ROBOT)
+    robot = armrl.load_robot(ref.ROBOT)
     accepted = _accepted_by_the_readers(robot)
     listed = _listed(reference)
     assert set(listed) == set(accepted)
@@ -85,16 +86,16 @@ def test_a_key_a_reader_accepts_without_a_description_stops_the_reference(monkey
 
     monkeypatch.setattr(resolve, "read_probe", read_probe)
     with pytest.raises(RuntimeError, match="probe: ramp_rate has no description"):
-        armrl_docs.scenario_reference()
+        ref.scenario_reference()
 
 
 def test_a_description_of_a_key_no_reader_accepts_stops_the_reference(monkeypatch, tmp_path):
-    text = armrl_docs.KEYS_FILE.read_text(encoding="utf-8")
+    text = ref.KEYS_FILE.read_text(encoding="utf-8")
     stale = tmp_path / "keys.toml"
     stale.write_text(text.replace("[probe]\n", '[probe]\nsweep = { doc = "gone" }\n'), "utf-8")
-    monkeypatch.setattr(armrl_docs, "KEYS_FILE", stale)
+    monkeypatch.setattr(ref, "KEYS_FILE", stale)
     with pytest.raises(RuntimeError, match="probe: sweep is described but no reader accepts it"):
-        armrl_docs.scenario_reference()
+        ref.scenario_reference()
 
 
 def test_the_reference_gives_types_limits_and_units(reference):
