@@ -6,6 +6,7 @@ built here into a temporary folder with the README's command.
 
 import os
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -15,6 +16,9 @@ from browser import CHROMIUM, FLAGS, require_chromium
 from conftest import ROOT
 
 import armrl
+
+sys.path.insert(0, str(ROOT / "docs" / "_ext"))
+import armrl_docs  # noqa: E402
 
 pytestmark = pytest.mark.slow
 
@@ -43,9 +47,16 @@ def site(tmp_path_factory) -> Path:
     return out
 
 
+def _armrl() -> list[str]:
+    """The ``armrl`` command beside this Python, else its module run by this Python."""
+    found = shutil.which("armrl", path=os.pathsep.join([str(Path(sys.executable).parent),
+                                                        os.environ.get("PATH", "")]))  # fmt: skip
+    return [found] if found else [sys.executable, "-m", armrl_docs.INTERNAL["cli"]]
+
+
 def _help(*command: str) -> str:
-    return subprocess.run([sys.executable, "-m", "armrl.cli", *command, "--help"], cwd=ROOT,
-                          capture_output=True, text=True, check=True).stdout  # fmt: skip
+    return subprocess.run([*_armrl(), *command, "--help"], cwd=ROOT, capture_output=True,
+                          text=True, check=True).stdout  # fmt: skip
 
 
 def _flags(text: str) -> set[str]:
