@@ -26,9 +26,10 @@ def _hint(tables: dict) -> set[str]:
     return {k for k in known.split(", ") if k}
 
 
-def _accepted_by_the_readers(robot) -> dict[str, set[str]]:
+def _accepted_by_the_readers() -> dict[str, set[str]]:
     """Each table's keys, asked of the readers through ``scenario_from_dict`` alone."""
-    base = ref._Readers().base
+    readers = ref._Readers()
+    base, robot = readers.base, readers.robot
     out = {}
     for name, path, content in ref.tables():
         if not path:
@@ -66,8 +67,7 @@ def reference() -> str:
 
 
 def test_the_scenario_reference_lists_exactly_the_keys_the_readers_accept(reference):
-    robot = armrl.load_robot(ref.ROBOT)
-    accepted = _accepted_by_the_readers(robot)
+    accepted = _accepted_by_the_readers()
     listed = _listed(reference)
     assert set(listed) == set(accepted)
     for name, keys in accepted.items():
@@ -152,3 +152,29 @@ def test_the_docs_extra_is_used_whole():
     }
     assert declared == set(used)
     assert all(used.values()), [k for k, v in used.items() if not v]
+
+
+QUICK_START = [
+    "python3 -m venv .venv && .venv/bin/pip install -e . && .venv/bin/armrl run "
+    "scenarios/paper_case1.toml --out runs/paper_case1",
+    "python3 -m venv .venv && .venv/bin/pip install -e '.[test]' && "
+    ".venv/bin/python -m pytest -n 2",
+]
+
+
+def test_the_readme_fits_two_screens_and_keeps_its_quick_start():
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert len(readme.splitlines()) <= 200
+    block = re.search(r"## Quick start\n\n```bash\n(.*?)```", readme, re.S)[1]
+    assert block.splitlines() == QUICK_START
+    assert "pip install -e '.[docs]'" in readme and "sphinx-build -W -n" in readme
+
+
+def test_every_picture_of_the_readme_and_the_docs_is_a_file_here():
+    pages = [ROOT / "README.md", *(p for p in DOCS.rglob("*.md") if "_build" not in p.parts)]
+    pictures = 0
+    for page in pages:
+        for target in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", page.read_text(encoding="utf-8")):
+            assert (page.parent / target).is_file(), (page, target)
+            pictures += 1
+    assert pictures >= 2

@@ -18,7 +18,7 @@ import tomllib
 from armrl_docs import DOCS, module
 
 KEYS_FILE = DOCS / "reference" / "scenario_keys.toml"
-ROBOT = "ur5"  # six joints, so n, 2n and N read apart in the shapes
+ROBOT = "panda"  # seven joints (its fingers locked), so n, 2n and N read apart in the shapes
 BASE_SCENARIO = DOCS.parent / "scenarios" / "track.toml"
 HAND_GAINS = {"lambda1": 5.0, "lambda2": 10.0, "ks": 10.0, "gamma1": 10.0}  # no design: fast
 
@@ -135,8 +135,8 @@ class _Readers:
         files, resolve = module("files"), module("resolve")
         self.files, self.resolve = files, resolve
         self.recorder = recording_reader(module("reader").Reader)
-        self.robot = armrl.load_robot(ROBOT)
         base = files.parse_file(BASE_SCENARIO, {"duration": 1.0})
+        self.robot = armrl.load_robot(ROBOT, lock=base["lock"])
         controller = {k: v for k, v in base["controller"].items() if k == "feedforward"}
         self.base = {**base, "controller": {**controller, **HAND_GAINS}}
         scenario = self._resolve(self.base)
@@ -173,8 +173,9 @@ class _Readers:
     def table_keys(self, path: str, content: dict) -> set[str]:
         """The keys the readers accept in the table at ``path``, with ``content`` in it."""
         keys = self._hint(_place(self.base, path, {**content, "frobnicate": 1}))
-        for key in sorted(keys):
-            self._probe(_place(self.base, path, {**content, key: PROBE}))
+        for key in sorted(keys):  # the keys read outside ``Reader.keys``, one by one
+            if f"{path}.{key}" not in self.recorder.log:
+                self._probe(_place(self.base, path, {**content, key: PROBE}))
         return keys
 
     def top_keys(self) -> set[str]:
