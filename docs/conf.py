@@ -38,16 +38,15 @@ exclude_patterns = [
 ]
 templates_path = []
 
-# warnings as errors (-W) with every cross-reference checked
+# warnings as errors (-W) with every cross-reference checked; the only targets left unresolved
+# are the types of NumPy, the standard library and Pinocchio in signatures, which have no
+# inventory offline (intersphinx would fetch one)
 nitpicky = True
-nitpick_ignore_regex = [
-    # outside armrl, with no inventory offline: NumPy, the standard library, Pinocchio, Meshcat
-    ("py:class", r"(np|numpy|numpy\.typing|npt)\..*"),
-    ("py:class", r"(pathlib\.)?Path|os\.PathLike|collections\.abc\..*|typing\..*"),
-    ("py:class", r"(pin|pinocchio|meshcat|mujoco|matplotlib)\..*"),
-    ("py:class", r"(callable|optional|iterable|sequence|array-like|array_like)"),
-    ("py:class", r"(dataclasses\..*|Exception|ValueError|TypeError|dict|list|tuple|float|int)"),
-    ("py:exc", r"(ValueError|TypeError|FileNotFoundError|OSError)"),
+nitpick_ignore = [
+    ("py:class", "numpy.ndarray"),
+    ("py:class", "pathlib.Path"),
+    ("py:class", "collections.abc.Callable"),
+    ("py:class", "pin.Model"),
 ]
 
 # autodoc: Google-style docstrings, the signature's types in the description
