@@ -40,11 +40,12 @@ def site(tmp_path_factory) -> Path:
         return Path(given).resolve()
     _require_sphinx()
     out = tmp_path_factory.mktemp("site")
-    build = [sys.executable, "-m", "sphinx", "-W", "-n", "--keep-going", "-b", "html",
-             str(ROOT / "docs"), str(out)]  # fmt: skip
+    cache = f"nb_execution_cache_path={out.parent / 'jupyter_cache'}"  # one per pytest worker
+    build = [sys.executable, "-m", "sphinx", "-W", "-n", "--keep-going", "-b", "html", "-D", cache,
+             str(ROOT / "docs"), str(out / "html")]  # fmt: skip
     done = subprocess.run(build, cwd=ROOT, capture_output=True, text=True, timeout=1800)
     assert done.returncode == 0, (done.stdout + done.stderr)[-4000:]
-    return out
+    return out / "html"
 
 
 def _armrl() -> list[str]:
