@@ -5,6 +5,7 @@ Offline by construction: the theme (furo) ships its assets, MathJax is served fr
 module paths are named only in ``_ext/armrl_docs.py``.
 """
 
+import os
 import sys
 from pathlib import Path
 
@@ -68,6 +69,11 @@ nb_execution_raise_on_error = True
 nb_execution_show_tb = True
 nb_merge_streams = True
 nb_kernel_rgx_aliases = {".*": "python3"}
+# the tutorials' kernel: this Python's ipykernel, its start-up notice (that the kernel talks to
+# this build over local TCP) not printed among the build's messages
+os.environ["JUPYTER_PATH"] = os.pathsep.join(
+    [str(DOCS / "_ext" / "jupyter"), *filter(None, [os.environ.get("JUPYTER_PATH")])]
+)
 
 # internal module paths named in the prose: one place, docs/_ext/armrl_docs.py
 import armrl_docs  # noqa: E402
