@@ -90,6 +90,7 @@ def test_the_tutorials_ran_and_drew_their_figures(site):
     assert "ok stabilizing" in paper
 
 
+@pytest.mark.browser
 def test_the_site_renders_offline_in_chromium(site):
     require_chromium()
     from playwright.sync_api import sync_playwright
