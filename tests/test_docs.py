@@ -9,7 +9,7 @@ import pytest
 from conftest import ROOT
 
 import armrl
-from armrl.errors import ScenarioError
+from armrl import ScenarioError
 
 sys.path.insert(0, str(ROOT / "docs" / "_ext"))
 import armrl_docs  # noqa: E402

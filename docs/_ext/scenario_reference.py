@@ -153,7 +153,7 @@ class _Readers:
             self.resolve.Reader, self.files.Reader = saved
 
     def _hint(self, tables) -> set[str]:
-        from armrl.errors import ScenarioError
+        from armrl import ScenarioError
 
         try:
             self._resolve(tables)
