@@ -30,6 +30,7 @@ extensions = [
 html_theme = "furo"
 html_title = "armrl"
 html_static_path = ["_static"]
+html_show_search_summary = False  # no snippet fetches (a file:// page cannot make them)
 exclude_patterns = [
     "_build",
     "jupyter_execute",
@@ -59,11 +60,11 @@ napoleon_google_docstring = True
 napoleon_numpy_docstring = False
 napoleon_use_ivar = False
 
-# MyST and executed pages (myst-nb): executed at build time, cached between builds
+# MyST and executed pages (myst-nb): every build runs the tutorials afresh (a cache keyed on
+# their code would show old outputs after a change to armrl); their runs are short
 myst_enable_extensions = ["colon_fence", "dollarmath", "amsmath", "deflist"]
 myst_heading_anchors = 3
-nb_execution_mode = "cache"
-nb_execution_cache_path = str(DOCS / "_build" / ".jupyter_cache")
+nb_execution_mode = "force"
 nb_execution_timeout = 600
 nb_execution_raise_on_error = True
 nb_execution_show_tb = True

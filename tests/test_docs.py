@@ -1,10 +1,12 @@
 """The documentation cannot drift: its scenario reference, API entries and Python blocks."""
 
+import os
 import re
 import subprocess
 import sys
 import tomllib
 
+import numpy as np
 import pytest
 from conftest import ROOT
 
@@ -178,3 +180,77 @@ def test_every_picture_of_the_readme_and_the_docs_is_a_file_here():
             assert (page.parent / target).is_file(), (page, target)
             pictures += 1
     assert pictures >= 2
+
+
+def _docutils_nodes():
+    try:
+        from docutils import nodes
+    except ImportError:
+        if os.environ.get("CI"):
+            pytest.fail("the docs extra is not installed: pip install -e '.[docs]'")
+        pytest.skip("the docs extra is not installed (pip install -e '.[docs]')")
+    return nodes
+
+
+def _resolve(target: str):
+    """What the docs' ``missing-reference`` handler makes of an unresolved ``target``."""
+    nodes = _docutils_nodes()
+    node = nodes.Element("", refdomain="py", reftarget=target, reftype="func", refdoc="page")
+    return armrl_docs.missing_reference(None, None, node, nodes.literal("", target))
+
+
+def test_an_existing_internal_armrl_target_is_shown_as_code():
+    internal = armrl_docs.INTERNAL["specs"]
+    shown = _resolve(f"{internal}.SimulationSpec")
+    assert shown is not None and shown.astext() == f"{internal}.SimulationSpec"
+    assert _resolve(armrl_docs.INTERNAL["sensors"]) is not None  # a module
+
+
+@pytest.mark.parametrize(
+    "target", ["armrl.simulat", "armrl.no_such_module.Name", "armrl.scenario.specs.NoSuchSpec"]
+)
+def test_a_misspelt_armrl_target_is_left_to_sphinx_to_report(target):
+    assert _resolve(target) is None  # under -n, Sphinx warns about it (and -W fails the build)
+
+
+def test_the_gain_design_defaults_in_the_reference_are_design_gains_own(monkeypatch):
+    original = armrl.design_gains
+
+    def design_gains(*args, margin=3.0, model_error=0.15, lambda1_max=12.0, schedule=False, **kw):
+        return original(*args, margin=margin, model_error=model_error, lambda1_max=lambda1_max,
+                        schedule=schedule, **kw)  # fmt: skip
+
+    monkeypatch.setattr(armrl, "design_gains", design_gains)
+    rows = {re.match(r"^\| `([^`]+)` \|", line)[1]: line.split(" | ")[4]
+            for line in ref.scenario_reference().splitlines()
+            if re.match(r"^\| `(gain_margin|model_error|lambda1_max|gain_schedule)` \|", line)}  # fmt: skip
+    assert rows == {"gain_margin": "3", "model_error": "0.15", "lambda1_max": "12",
+                    "gain_schedule": "false"}  # fmt: skip
+
+
+def test_the_hand_written_defaults_are_what_the_readers_do():
+    """A default the code states only inside a reader is written by hand: the readers agree."""
+    keys = tomllib.loads(ref.KEYS_FILE.read_text(encoding="utf-8"))
+    readers = ref._Readers()
+    tables = {k: v for k, v in readers.base.items() if k not in ("seed", "mode", "armature")}
+    tables |= {"robot": readers.robot, "lock": [],
+               "reference": {"kind": "sinusoid", "amplitude": 0.1, "frequency": 1.0},
+               "disturbance": {"kind": "sinusoid", "amplitude": 1.0}}  # fmt: skip
+    scenario = armrl.scenario_from_dict(tables)
+    reference, disturbance = scenario.reference.params, scenario.disturbance.params
+    resolved = {
+        ("top level", "seed"): scenario.seed,
+        ("top level", "mode"): f'"{scenario.mode}"',
+        ("reference.sinusoid", "phase"): reference["phase"],
+        ("reference.sinusoid", "offset"): reference["offset"],
+        ("reference", "blend"): scenario.reference.blend,
+        ("disturbance.sinusoid", "frequency"): disturbance["frequency"],
+        ("disturbance.sinusoid", "phase"): disturbance["phase"],
+        ("disturbance.sinusoid", "offset"): disturbance["offset"],
+    }
+    for (table, key), value in resolved.items():
+        written = keys[table][key]["default"]
+        if isinstance(value, str):
+            assert written == value, (table, key)
+        else:
+            assert np.all(np.asarray(value) == float(written)), (table, key, value, written)

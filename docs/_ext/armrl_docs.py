@@ -21,6 +21,7 @@ INTERNAL = {
     "resolve": "armrl.scenario.resolve",  # resolve(): every section's reader
     "reader": "armrl.scenario.reader",  # Reader, the typed reads
     "specs": "armrl.scenario.specs",  # the sections' dataclasses (defaults)
+    "control": "armrl.scenario.control",  # _DESIGN_ARGS: the controller keys of design_gains
     "sensors": "armrl.sensors",  # SensorSpec
     "faults": "armrl.faults",  # FaultSpec
     "reference": "armrl.reference",  # REFERENCES
@@ -166,8 +167,9 @@ def write_pages(app=None) -> None:
 def missing_reference(app, env, node, contnode):
     """Resolve ``armrl.<internal path>.Name`` to the public ``armrl.Name`` where there is one.
 
-    Other internal paths (modules the API reference does not document) are shown as code,
-    without a link; anything else is left to Sphinx (and nitpicky reports it).
+    Other internal paths that name an existing object (modules the API reference does not
+    document) are shown as code, without a link; anything else, a misspelt name among them, is
+    left to Sphinx (and nitpicky reports it).
     """
     from docutils import nodes
 
@@ -190,7 +192,29 @@ def missing_reference(app, env, node, contnode):
     parts = target.split(".")
     if len(parts) >= 3 and parts[1] in armrl.__all__:  # armrl.Class.attribute, not documented
         return None
+    if not exists(target):  # a misspelt or stale name: Sphinx reports it (nitpicky)
+        return None
     return nodes.literal(target, contnode.astext())
+
+
+def exists(target: str) -> bool:
+    """Whether ``target`` (``armrl.module.Name.attribute``) names an object armrl has.
+
+    The longest importable module prefix is imported, the rest is looked up attribute by
+    attribute.
+    """
+    parts = target.split(".")
+    for cut in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:cut]))
+        except ImportError:
+            continue
+        for part in parts[cut:]:
+            if not hasattr(obj, part):
+                return False
+            obj = getattr(obj, part)
+        return True
+    return False
 
 
 def _internal(name: str) -> bool:

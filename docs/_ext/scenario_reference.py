@@ -12,6 +12,7 @@ description of a key no reader accepts, stops the build. Internal module paths c
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import re
 import tomllib
 
@@ -277,7 +278,18 @@ def _spec_defaults() -> dict[str, dict]:
             for f in dataclasses.fields(cls)
             if f.default is not dataclasses.MISSING and f.default is not None
         }
+    out["controller"].update(_design_defaults())
     return out
+
+
+def _design_defaults() -> dict:
+    """The ``gains = "auto"`` options' defaults: those of :func:`armrl.design_gains`."""
+    import armrl
+
+    control = module("control")
+    parameters = inspect.signature(armrl.design_gains).parameters
+    return {key: parameters[control._DESIGN_ARGS.get(key, key)].default
+            for key in ("gain_margin", "model_error", "lambda1_max", "gain_schedule")}  # fmt: skip
 
 
 def _show(value) -> str:
