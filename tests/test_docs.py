@@ -221,9 +221,9 @@ def test_the_gain_design_defaults_in_the_reference_are_design_gains_own(monkeypa
                         schedule=schedule, **kw)  # fmt: skip
 
     monkeypatch.setattr(armrl, "design_gains", design_gains)
-    rows = {re.match(r"^\| `([^`]+)` \|", line)[1]: line.split(" | ")[4]
-            for line in ref.scenario_reference().splitlines()
-            if re.match(r"^\| `(gain_margin|model_error|lambda1_max|gain_schedule)` \|", line)}  # fmt: skip
+    design = r"^\| `(gain_margin|model_error|lambda1_max|gain_schedule)` \|"
+    lines = ref.scenario_reference().splitlines()
+    rows = {re.match(design, x)[1]: x.split(" | ")[4] for x in lines if re.match(design, x)}
     assert rows == {"gain_margin": "3", "model_error": "0.15", "lambda1_max": "12",
                     "gain_schedule": "false"}  # fmt: skip
 
