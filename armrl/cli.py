@@ -81,7 +81,9 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--engine", choices=ENGINE_NAMES, help="the plant's physics engine")
     bench = sub.add_parser("bench", help="time the controller step and the simulation")
     bench.add_argument("--steps", type=int, default=3000, help="controller steps timed per case")
-    bench.add_argument("--engine", choices=ENGINE_NAMES, default="pinocchio", help="the plant's")
+    bench.add_argument(
+        "--engine", choices=ENGINE_NAMES, default="pinocchio", help="the plant's physics engine"
+    )
     bench.add_argument(
         "--run-seconds", type=float, default=10.0, help="simulated time of each full run [s]"
     )

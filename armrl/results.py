@@ -1,7 +1,7 @@
 """Run results: the logged time series, the run's summary, and how they are written to disk.
 
-``summary.json`` keys are a contract (see the README and :mod:`armrl.summary`); ``result.npz``
-holds the time series at the log rate, each ``(T, ·)`` with ``T`` samples.
+``summary.json`` keys are a contract (see docs/reference/summary.md and :mod:`armrl.summary`);
+``result.npz`` holds the time series at the log rate, each ``(T, ·)`` with ``T`` samples.
 """
 
 from __future__ import annotations

@@ -1,9 +1,10 @@
 """The summary of a run, typed: what ran, what it reached, how well it tracked and learned.
 
 :class:`Summary` and its parts are frozen dataclasses; :meth:`Summary.to_dict` gives the layout
-of ``summary.json`` (a contract: the README lists its keys) and :meth:`Summary.from_dict` reads
-it back. In the file the learning figures sit at the top level, ``null`` for a controller that
-does not learn; in Python they are ``summary.learning`` (None for such a controller).
+of ``summary.json`` (a contract: docs/reference/summary.md lists its keys) and
+:meth:`Summary.from_dict` reads it back. In the file the learning figures sit at the top level,
+``null`` for a controller that does not learn; in Python they are ``summary.learning`` (None for
+such a controller).
 """
 
 from __future__ import annotations

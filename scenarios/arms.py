@@ -18,7 +18,8 @@ from armrl.robot_source import example_robot_data_share
 from armrl.summary import Summary
 from armrl.sweep import parse_seeds, sweep
 
-#: The arms the README's tables cover: names, or URDFs under example-robot-data's robots/.
+#: The arms the docs' tables cover (docs/concepts/gains.md, docs/concepts/real-loop.md): names,
+#: or URDFs under example-robot-data's robots/.
 ARMS = {
     "paper_arm": "paper_arm",
     "ur5": "ur5",

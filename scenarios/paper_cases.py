@@ -54,7 +54,9 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", default="runs/paper_cases", help="one sweep folder per case")
     parser.add_argument("--json", help="also write the rows to this file")
-    parser.add_argument("--engine", default="pinocchio", help="the plant's: pinocchio, mujoco")
+    parser.add_argument(
+        "--engine", default="pinocchio", help="the plant's physics engine: pinocchio, mujoco"
+    )
     args = parser.parse_args()
     seeds = parse_seeds(args.seeds)
     modes = ("default", "paper") if args.mode == "both" else (args.mode,)

@@ -127,6 +127,21 @@ def _python_blocks():
         yield pytest.param(example.read_text(encoding="utf-8"), id=str(example.relative_to(DOCS)))
 
 
+def _toml_blocks():
+    """Every ```toml block of the pages."""
+    for page in sorted(DOCS.rglob("*.md")):
+        if "_build" in page.parts:
+            continue
+        text = page.read_text(encoding="utf-8")
+        for k, block in enumerate(re.findall(r"^```toml\n(.*?)^```$", text, re.S | re.M)):
+            yield pytest.param(block, id=f"{page.relative_to(DOCS)}[{k}]")
+
+
+@pytest.mark.parametrize("block", list(_toml_blocks()))
+def test_every_toml_block_in_the_docs_is_valid_toml(block):
+    tomllib.loads(block)
+
+
 @pytest.mark.parametrize("code", list(_python_blocks()))
 def test_every_python_block_in_the_docs_runs(code):
     done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
@@ -254,3 +269,14 @@ def test_the_hand_written_defaults_are_what_the_readers_do():
             assert written == value, (table, key)
         else:
             assert np.all(np.asarray(value) == float(written)), (table, key, value, written)
+
+
+def test_every_engine_flag_of_the_cli_says_what_it_chooses():
+    import argparse
+
+    parser = armrl_docs.cli_parser()
+    commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    helps = {name: next(a.help for a in sub._actions if "--engine" in a.option_strings)
+             for name, sub in commands.choices.items()
+             if any("--engine" in a.option_strings for a in sub._actions)}  # fmt: skip
+    assert "bench" in helps and set(helps.values()) == {"the plant's physics engine"}, helps

@@ -1,9 +1,10 @@
 """The built documentation site: clean under -W -n, complete, and offline in Chromium.
 
 The site is ``$ARMRL_DOCS_SITE`` where that is set (``.ci/run`` builds it first), else it is
-built here into a temporary folder with the README's command.
+built here with the README's command into ``docs/_build/test-site``, once a test session.
 """
 
+import fcntl
 import os
 import re
 import shutil
@@ -33,18 +34,35 @@ def _require_sphinx():
         pytest.skip("the docs extra is not installed (pip install -e '.[docs]')")
 
 
+#: Where the tests build the site when none is given: one build a test session, whatever the
+#: number of pytest workers (the first to take the lock builds, the others wait and read it).
+TEST_SITE = ROOT / "docs" / "_build" / "test-site"
+
+
 @pytest.fixture(scope="module")
-def site(tmp_path_factory) -> Path:
+def site() -> Path:
     given = os.environ.get("ARMRL_DOCS_SITE")
     if given:
         return Path(given).resolve()
     _require_sphinx()
-    out = tmp_path_factory.mktemp("site")
-    cache = f"nb_execution_cache_path={out.parent / 'jupyter_cache'}"  # one per pytest worker
-    build = [sys.executable, "-m", "sphinx", "-W", "-n", "--keep-going", "-b", "html", "-D", cache,
-             str(ROOT / "docs"), str(out / "html")]  # fmt: skip
-    done = subprocess.run(build, cwd=ROOT, capture_output=True, text=True, timeout=1800)
-    assert done.returncode == 0, (done.stdout + done.stderr)[-4000:]
+    return build_once(TEST_SITE, os.environ.get("PYTEST_XDIST_TESTRUNUID") or str(os.getpid()))
+
+
+def build_once(out: Path, session: str) -> Path:
+    """``out/html``, built with the README's command unless this ``session`` has built it."""
+    out.mkdir(parents=True, exist_ok=True)
+    built = out / "built-by"
+    with open(out / "lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes
+        if built.exists() and built.read_text() == session:
+            return out / "html"
+        built.unlink(missing_ok=True)
+        shutil.rmtree(out / "html", ignore_errors=True)
+        build = [sys.executable, "-m", "sphinx", "-W", "-n", "--keep-going", "-b", "html",
+                 str(ROOT / "docs"), str(out / "html")]  # fmt: skip
+        done = subprocess.run(build, cwd=ROOT, capture_output=True, text=True, timeout=1800)
+        assert done.returncode == 0, (done.stdout + done.stderr)[-4000:]
+        built.write_text(session)
     return out / "html"
 
 
@@ -127,3 +145,19 @@ def test_the_site_renders_offline_in_chromium(site):
     outside = [url for url in requests if not url.startswith(site.as_uri())]
     assert not outside, outside
     assert len(requests) > 20
+
+
+def test_the_site_is_built_once_a_session_whatever_the_workers(tmp_path, monkeypatch):
+    builds = []
+
+    def run(command, **kwargs):
+        builds.append(command)
+        Path(command[-1]).mkdir(parents=True)
+        return subprocess.CompletedProcess(command, 0, "", "")
+
+    monkeypatch.setattr(subprocess, "run", run)
+    for _worker in range(2):  # two workers of one session
+        assert build_once(tmp_path, "session-1") == tmp_path / "html"
+    assert len(builds) == 1
+    build_once(tmp_path, "session-2")  # the next session builds afresh
+    assert len(builds) == 2

@@ -3,7 +3,7 @@
 import numpy as np
 
 import armrl
-from armrl.sensors import VelocityEstimator
+from armrl.sensors import VelocityEstimator  # an internal module, not the public API
 
 scenario = armrl.load_scenario("scenarios/paper_case1.toml", seed=3, duration=0.5)
 result = armrl.simulate(scenario)
