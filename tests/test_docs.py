@@ -280,3 +280,10 @@ def test_every_engine_flag_of_the_cli_says_what_it_chooses():
              for name, sub in commands.choices.items()
              if any("--engine" in a.option_strings for a in sub._actions)}  # fmt: skip
     assert "bench" in helps and set(helps.values()) == {"the plant's physics engine"}, helps
+
+
+def test_every_build_runs_the_tutorials_and_fetches_no_search_snippets():
+    conf = {"__file__": str(DOCS / "conf.py")}
+    exec((DOCS / "conf.py").read_text(encoding="utf-8"), conf)  # noqa: S102 - our own conf
+    assert conf["nb_execution_mode"] == "force"  # a cache keyed on the code keeps old outputs
+    assert conf["html_show_search_summary"] is False  # file:// pages cannot fetch snippets
