@@ -1,0 +1,289 @@
+"""The documentation cannot drift: its scenario reference, API entries and Python blocks."""
+
+import os
+import re
+import subprocess
+import sys
+import tomllib
+
+import numpy as np
+import pytest
+from conftest import ROOT
+
+import armrl
+from armrl import ScenarioError
+
+sys.path.insert(0, str(ROOT / "docs" / "_ext"))
+import armrl_docs  # noqa: E402
+import scenario_reference as ref  # noqa: E402
+
+DOCS = ROOT / "docs"
+
+
+def _hint(tables: dict) -> set[str]:
+    """The keys the readers name for an unknown key in ``tables`` (their own key set)."""
+    with pytest.raises(ScenarioError, match="frobnicate: unknown key") as err:
+        armrl.scenario_from_dict(tables)
+    known = re.search("known keys here are: (.*)$", str(err.value))[1]
+    return {k for k in known.split(", ") if k}
+
+
+def _accepted_by_the_readers() -> dict[str, set[str]]:
+    """Each table's keys, asked of the readers through ``scenario_from_dict`` alone."""
+    readers = ref._Readers()
+    base, robot = readers.base, readers.robot
+    out = {}
+    for name, path, content in ref.tables():
+        if not path:
+            keys = _hint({**base, "robot": robot, "lock": [], "frobnicate": 1}) | {"extends"}
+        elif path == "learning.basis.monomials":
+            table = {"monomials": {**content, "frobnicate": 1}}
+            keys = _hint({**ref._place(base, "learning.basis", table), "robot": robot,
+                          "lock": []})  # fmt: skip
+        else:
+            tables = ref._place(base, path, {**content, "frobnicate": 1})
+            keys = _hint({**tables, "robot": robot, "lock": []})
+            keys |= {"kind"} if path == "learning.basis" else set()
+        out[name] = keys
+    return out
+
+
+def _listed(reference: str) -> dict[str, set[str]]:
+    """The keys of each table of the generated reference, by the table's heading."""
+    out, current = {}, None
+    for line in reference.splitlines():
+        heading = re.match(r"^## (.*)$", line)
+        if heading:
+            current = heading[1].replace("`", "").replace("[", "").replace("]", "")
+            current = "top level" if current == "Top level" else current
+            out[current] = set()
+        key = re.match(r"^\| `([^`]+)` \|", line)
+        if key and current is not None:
+            out[current].add(key[1])
+    return out
+
+
+@pytest.fixture(scope="module")
+def reference() -> str:
+    return ref.scenario_reference()
+
+
+def test_the_scenario_reference_lists_exactly_the_keys_the_readers_accept(reference):
+    accepted = _accepted_by_the_readers()
+    listed = _listed(reference)
+    assert set(listed) == set(accepted)
+    for name, keys in accepted.items():
+        assert listed[name] == keys, name
+    assert len(accepted) >= 20 and sum(map(len, accepted.values())) > 150
+
+
+def test_a_key_a_reader_accepts_without_a_description_stops_the_reference(monkeypatch):
+    resolve = armrl_docs.module("resolve")
+    original = resolve.read_probe
+
+    def read_probe(rd, value):  # the probe's reader, with a key more
+        table = rd.table("probe", value)
+        table.pop("ramp_rate", None)
+        return original(rd, table)
+
+    monkeypatch.setattr(resolve, "read_probe", read_probe)
+    with pytest.raises(RuntimeError, match="probe: ramp_rate has no description"):
+        ref.scenario_reference()
+
+
+def test_a_description_of_a_key_no_reader_accepts_stops_the_reference(monkeypatch, tmp_path):
+    text = ref.KEYS_FILE.read_text(encoding="utf-8")
+    stale = tmp_path / "keys.toml"
+    stale.write_text(text.replace("[probe]\n", '[probe]\nsweep = { doc = "gone" }\n'), "utf-8")
+    monkeypatch.setattr(ref, "KEYS_FILE", stale)
+    with pytest.raises(RuntimeError, match="probe: sweep is described but no reader accepts it"):
+        ref.scenario_reference()
+
+
+def test_the_reference_gives_types_limits_and_units(reference):
+    rows = {re.match(r"^\| `([^`]+)` \|", line)[1]: line for line in reference.splitlines()
+            if re.match(r"^\| `(dt|encoder_counts|velocity_filter_order)` \|", line)}  # fmt: skip
+    assert "| number | > 0 | s | 0.001 |" in rows["dt"]
+    assert "| integer | ≥ 1, ≤ 4 |" in rows["velocity_filter_order"]
+    assert "counts/rev" in rows["encoder_counts"]
+
+
+def test_every_public_name_has_an_api_entry():
+    entries = armrl_docs.api_reference()
+    for name in armrl.__all__:
+        directive = "py:data" if name == "__version__" else r"auto(class|function)"
+        assert re.search(rf"^\.\. {directive}:: armrl\.{re.escape(name)}$", entries, re.M), name
+
+
+def _python_blocks():
+    """Every plain ```python block of the pages, and every example file they include."""
+    for page in sorted(DOCS.rglob("*.md")):
+        if "_build" in page.parts:
+            continue
+        text = page.read_text(encoding="utf-8")
+        for k, block in enumerate(re.findall(r"^```python\n(.*?)^```$", text, re.S | re.M)):
+            yield pytest.param(block, id=f"{page.relative_to(DOCS)}[{k}]")
+    for example in sorted((DOCS / "examples").glob("*.py")):
+        yield pytest.param(example.read_text(encoding="utf-8"), id=str(example.relative_to(DOCS)))
+
+
+def _toml_blocks():
+    """Every ```toml block of the pages."""
+    for page in sorted(DOCS.rglob("*.md")):
+        if "_build" in page.parts:
+            continue
+        text = page.read_text(encoding="utf-8")
+        for k, block in enumerate(re.findall(r"^```toml\n(.*?)^```$", text, re.S | re.M)):
+            yield pytest.param(block, id=f"{page.relative_to(DOCS)}[{k}]")
+
+
+@pytest.mark.parametrize("block", list(_toml_blocks()))
+def test_every_toml_block_in_the_docs_is_valid_toml(block):
+    tomllib.loads(block)
+
+
+@pytest.mark.parametrize("code", list(_python_blocks()))
+def test_every_python_block_in_the_docs_runs(code):
+    done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                          timeout=600)  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]
+
+
+def test_the_docs_extra_is_used_whole():
+    """Every dependency of the docs extra is used by the build (and nothing else is needed)."""
+    extra = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"]
+    declared = {re.split(r"[<>=\[]", r, maxsplit=1)[0] for r in extra["docs"]}
+    conf = (DOCS / "conf.py").read_text(encoding="utf-8")
+    ext = (DOCS / "_ext" / "armrl_docs.py").read_text(encoding="utf-8")
+    pages = "".join(p.read_text(encoding="utf-8") for p in DOCS.rglob("*.md"))
+    used = {
+        "sphinx": '"sphinx.ext.autodoc"' in conf,
+        "docutils": "from docutils import nodes" in ext,
+        "furo": 'html_theme = "furo"' in conf,
+        "myst-parser": "myst_enable_extensions" in conf,
+        "myst-nb": '"myst_nb"' in conf and "file_format: mystnb" in pages,
+        "ipykernel": "name: python3" in pages,  # the kernel the tutorials run in
+        "sphinx-argparse": '"sphinxarg.ext"' in conf and "{argparse}" in armrl_docs.cli_reference(),
+        "sphinx-mathjax-offline": '"sphinx-mathjax-offline"' in conf and "$$" in pages,
+        "dask": "from dask.distributed import" in pages,
+    }
+    assert declared == set(used)
+    assert all(used.values()), [k for k, v in used.items() if not v]
+
+
+QUICK_START = [
+    "python3 -m venv .venv && .venv/bin/pip install -e . && .venv/bin/armrl run "
+    "scenarios/paper_case1.toml --out runs/paper_case1",
+    "python3 -m venv .venv && .venv/bin/pip install -e '.[test]' && "
+    ".venv/bin/python -m pytest -n 2",
+]
+
+
+def test_the_readme_fits_two_screens_and_keeps_its_quick_start():
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert len(readme.splitlines()) <= 200
+    block = re.search(r"## Quick start\n\n```bash\n(.*?)```", readme, re.S)[1]
+    assert block.splitlines() == QUICK_START
+    assert "pip install -e '.[docs]'" in readme and "sphinx-build -W -n" in readme
+
+
+def test_every_picture_of_the_readme_and_the_docs_is_a_file_here():
+    pages = [ROOT / "README.md", *(p for p in DOCS.rglob("*.md") if "_build" not in p.parts)]
+    pictures = 0
+    for page in pages:
+        for target in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", page.read_text(encoding="utf-8")):
+            assert (page.parent / target).is_file(), (page, target)
+            pictures += 1
+    assert pictures >= 2
+
+
+def _docutils_nodes():
+    try:
+        from docutils import nodes
+    except ImportError:
+        if os.environ.get("CI"):
+            pytest.fail("the docs extra is not installed: pip install -e '.[docs]'")
+        pytest.skip("the docs extra is not installed (pip install -e '.[docs]')")
+    return nodes
+
+
+def _resolve(target: str):
+    """What the docs' ``missing-reference`` handler makes of an unresolved ``target``."""
+    nodes = _docutils_nodes()
+    node = nodes.Element("", refdomain="py", reftarget=target, reftype="func", refdoc="page")
+    return armrl_docs.missing_reference(None, None, node, nodes.literal("", target))
+
+
+def test_an_existing_internal_armrl_target_is_shown_as_code():
+    internal = armrl_docs.INTERNAL["specs"]
+    shown = _resolve(f"{internal}.SimulationSpec")
+    assert shown is not None and shown.astext() == f"{internal}.SimulationSpec"
+    assert _resolve(armrl_docs.INTERNAL["sensors"]) is not None  # a module
+
+
+@pytest.mark.parametrize(
+    "target", ["armrl.simulat", "armrl.no_such_module.Name", "armrl.scenario.specs.NoSuchSpec"]
+)
+def test_a_misspelt_armrl_target_is_left_to_sphinx_to_report(target):
+    assert _resolve(target) is None  # under -n, Sphinx warns about it (and -W fails the build)
+
+
+def test_the_gain_design_defaults_in_the_reference_are_design_gains_own(monkeypatch):
+    original = armrl.design_gains
+
+    def design_gains(*args, margin=3.0, model_error=0.15, lambda1_max=12.0, schedule=False, **kw):
+        return original(*args, margin=margin, model_error=model_error, lambda1_max=lambda1_max,
+                        schedule=schedule, **kw)  # fmt: skip
+
+    monkeypatch.setattr(armrl, "design_gains", design_gains)
+    design = r"^\| `(gain_margin|model_error|lambda1_max|gain_schedule)` \|"
+    lines = ref.scenario_reference().splitlines()
+    rows = {re.match(design, x)[1]: x.split(" | ")[4] for x in lines if re.match(design, x)}
+    assert rows == {"gain_margin": "3", "model_error": "0.15", "lambda1_max": "12",
+                    "gain_schedule": "false"}  # fmt: skip
+
+
+def test_the_hand_written_defaults_are_what_the_readers_do():
+    """A default the code states only inside a reader is written by hand: the readers agree."""
+    keys = tomllib.loads(ref.KEYS_FILE.read_text(encoding="utf-8"))
+    readers = ref._Readers()
+    tables = {k: v for k, v in readers.base.items() if k not in ("seed", "mode", "armature")}
+    tables |= {"robot": readers.robot, "lock": [],
+               "reference": {"kind": "sinusoid", "amplitude": 0.1, "frequency": 1.0},
+               "disturbance": {"kind": "sinusoid", "amplitude": 1.0}}  # fmt: skip
+    scenario = armrl.scenario_from_dict(tables)
+    reference, disturbance = scenario.reference.params, scenario.disturbance.params
+    resolved = {
+        ("top level", "seed"): scenario.seed,
+        ("top level", "mode"): f'"{scenario.mode}"',
+        ("reference.sinusoid", "phase"): reference["phase"],
+        ("reference.sinusoid", "offset"): reference["offset"],
+        ("reference", "blend"): scenario.reference.blend,
+        ("disturbance.sinusoid", "frequency"): disturbance["frequency"],
+        ("disturbance.sinusoid", "phase"): disturbance["phase"],
+        ("disturbance.sinusoid", "offset"): disturbance["offset"],
+    }
+    for (table, key), value in resolved.items():
+        written = keys[table][key]["default"]
+        if isinstance(value, str):
+            assert written == value, (table, key)
+        else:
+            assert np.all(np.asarray(value) == float(written)), (table, key, value, written)
+
+
+def test_every_engine_flag_of_the_cli_says_what_it_chooses():
+    import argparse
+
+    parser = armrl_docs.cli_parser()
+    commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    helps = {name: next(a.help for a in sub._actions if "--engine" in a.option_strings)
+             for name, sub in commands.choices.items()
+             if any("--engine" in a.option_strings for a in sub._actions)}  # fmt: skip
+    assert "bench" in helps and set(helps.values()) == {"the plant's physics engine"}, helps
+
+
+def test_every_build_runs_the_tutorials_and_fetches_no_search_snippets():
+    conf = {"__file__": str(DOCS / "conf.py")}
+    exec((DOCS / "conf.py").read_text(encoding="utf-8"), conf)  # noqa: S102 - our own conf
+    assert conf["nb_execution_mode"] == "force"  # a cache keyed on the code keeps old outputs
+    assert conf["html_show_search_summary"] is False  # file:// pages cannot fetch snippets
