@@ -7,7 +7,7 @@ plant and the controller, and below the loop that runs what it resolved.
 May import: plant, control, results, viz, robot, core.
 Must not import: sim, commands.
 
-Scenarios: what to simulate, read from TOML (or a dict) in two steps.
+It works in two steps.
 
 1. **Parse** (:mod:`armrl.scenario.files`): the file's tables, ``extends`` merged, overrides
    applied, the top level checked; no robot needed.

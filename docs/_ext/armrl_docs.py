@@ -72,11 +72,13 @@ armrl/
   commands/   the command line, baselines (compare), sweeps, benchmarks, figure workers
 ```
 
-A run flows down the stages: scenario → robot → reference and controller → the loop on the plant
-→ result, summary → run folder, figures, playback. Imports go the other way only: each folder
-imports only the layers below it (commands → sim → scenario → plant | control | results | viz →
-robot → core), which `lint-imports` checks in the test suite (the contracts are in
-`pyproject.toml`). Each folder's `__init__.py` says what it owns and what it may import. A test
+A run flows through the stages: scenario → robot → reference and controller → the loop on the
+plant → result, summary → run folder, figures, playback. Each folder imports only the layers
+below it in the chain commands → sim → scenario → plant | control | results | viz → robot →
+core; `scenario/` sits above the controller and the plant because it reads their specs and
+designs what `"auto"` asks for, and only `sim/` brings the controller and the plant together.
+`lint-imports` checks these layers, two forbidden imports and that no folder's modules import
+each other in a cycle, in the test suite (the contracts are in `pyproject.toml`). Each folder's `__init__.py` says what it owns and what it may import. A test
 checks that no module is over 400 lines and that only `armrl/sim/simulate.py` steps a plant.
 
 """

@@ -6,7 +6,7 @@ import armrl
 from armrl.plant.sensors import VelocityEstimator  # an internal module, not the public API
 
 scenario = armrl.load_scenario("scenarios/paper_case1.toml", seed=3, duration=0.5)
-result = armrl.sim.simulate(scenario)
+result = armrl.simulate(scenario)
 print(result.summary.learning.max_weight_error, result.summary.learning.branch)
 errors = result.e  # (T, n) tracking error [rad]; result.Wc (T, N) critic weights; ...
 
@@ -44,9 +44,9 @@ class Damper:  # any object with step(t, q, dq) -> tau is a controller
         return -50.0 * dq
 
 
-armrl.sim.simulate(scenario, controller=Damper())  # tracking, torque and cost; no learning keys
+armrl.simulate(scenario, controller=Damper())  # tracking, torque and cost; no learning keys
 
 robot.mass_matrix(q), robot.coriolis_matrix(q, dq), robot.gravity(q), robot.friction(dq)
 track = armrl.load_scenario("scenarios/track.toml", duration=0.5)  # any arm: scales with it
 scenario = armrl.scenario_from_dict({**track.table, "robot": robot, "lock": []})
-print(armrl.sim.simulate(scenario).summary.status)
+print(armrl.simulate(scenario).summary.status)
