@@ -78,8 +78,9 @@ below it in the chain commands → sim → scenario → plant | control | result
 core; `scenario/` sits above the controller and the plant because it reads their specs and
 designs what `"auto"` asks for, and only `sim/` brings the controller and the plant together.
 `lint-imports` checks these layers, two forbidden imports and that no folder's modules import
-each other in a cycle, in the test suite (the contracts are in `pyproject.toml`). Each folder's `__init__.py` says what it owns and what it may import. A test
-checks that no module is over 400 lines and that only `armrl/sim/simulate.py` steps a plant.
+each other in a cycle, in the test suite (the contracts are in `pyproject.toml`). Each folder's
+`__init__.py` says what it owns and what it may import. A test checks that no module is over 400
+lines and that only `armrl/sim/simulate.py` steps a plant.
 
 """
 
