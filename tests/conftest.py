@@ -1,9 +1,8 @@
-import contextlib
-import io
 import os
 import signal
 import subprocess
 import sys
+import tempfile
 import warnings
 from pathlib import Path
 
@@ -58,42 +57,64 @@ def run_cli(*args, cwd=None, timeout=300) -> subprocess.CompletedProcess:
     )
 
 
-def cli_in_process(*args, cwd=None) -> subprocess.CompletedProcess:
+def cli_in_process(*args, cwd=None, timeout=300) -> subprocess.CompletedProcess:
     """Run ``armrl ARGS`` in this process (``main(argv)``): what :func:`run_cli` returns, sooner.
 
     The exit code, stdout and stderr are the command's: argparse's exits (``SystemExit``) give
-    theirs, and warnings reach stderr under a fresh interpreter's filters. An exception that
-    ``main`` lets escape (where the command would print a traceback) is raised here, failing the
-    test. The working folder and the SIGTERM handler ``main`` installs are restored afterwards.
-    For the many refusals of bad input; ``test_cli.py`` checks the same in a fresh process.
+    theirs, and warnings reach stderr under a fresh interpreter's filters. Output is captured at
+    the file descriptors, so what a process the command forks (the figure workers) writes is
+    caught too. An exception that ``main`` lets escape (where the command would print a
+    traceback) is raised here, failing the test, as is a command still running after
+    ``timeout`` [s]. The working folder and the signal handlers are restored afterwards. For the
+    many refusals of bad input; ``test_cli.py`` checks the same in a fresh process.
     """
     from armrl.commands.cli import main
 
-    out, err = io.StringIO(), io.StringIO()
-    here, handler = Path.cwd(), signal.getsignal(signal.SIGTERM)
-    try:
-        if cwd is not None:
-            os.chdir(cwd)
-        with (
-            contextlib.redirect_stdout(out),
-            contextlib.redirect_stderr(err),
-            warnings.catch_warnings(),
-        ):
-            warnings.resetwarnings()  # Python's own defaults, not pytest's
-            for category in (DeprecationWarning, PendingDeprecationWarning, ImportWarning):
-                warnings.simplefilter("ignore", category)
-            warnings.simplefilter("ignore", ResourceWarning)
-            try:
-                code = main([str(a) for a in args])
-            except SystemExit as exc:  # as the interpreter turns it into an exit code
-                if exc.code is None or isinstance(exc.code, int):
-                    code = exc.code or 0
-                else:
-                    print(exc.code, file=sys.stderr)
-                    code = 1
-    finally:
-        os.chdir(here)
-        signal.signal(signal.SIGTERM, handler)
-    return subprocess.CompletedProcess(
-        ["armrl", *map(str, args)], code, out.getvalue(), err.getvalue()
-    )
+    def too_long(*_):
+        raise TimeoutError(f"armrl {' '.join(map(str, args))} ran over {timeout} s")
+
+    here = Path.cwd()
+    handlers = {sig: signal.getsignal(sig) for sig in (signal.SIGTERM, signal.SIGALRM)}
+    streams = sys.stdout, sys.stderr
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        for stream in streams:
+            stream.flush()
+        saved = os.dup(1), os.dup(2)
+        os.dup2(out.fileno(), 1)
+        os.dup2(err.fileno(), 2)
+        sys.stdout, sys.stderr = (open(fd, "w", buffering=1, encoding="utf-8", closefd=False)
+                                  for fd in (1, 2))  # fmt: skip
+        signal.signal(signal.SIGALRM, too_long)
+        signal.alarm(timeout)
+        try:
+            if cwd is not None:
+                os.chdir(cwd)
+            with warnings.catch_warnings():
+                warnings.resetwarnings()  # Python's own defaults, not pytest's
+                for category in (DeprecationWarning, PendingDeprecationWarning, ImportWarning):
+                    warnings.simplefilter("ignore", category)
+                warnings.simplefilter("ignore", ResourceWarning)
+                try:
+                    code = main([str(a) for a in args])
+                except SystemExit as exc:  # as the interpreter turns it into an exit code
+                    if exc.code is None or isinstance(exc.code, int):
+                        code = exc.code or 0
+                    else:
+                        print(exc.code, file=sys.stderr)
+                        code = 1
+        finally:
+            signal.alarm(0)
+            sys.stdout.flush()
+            sys.stderr.flush()
+            sys.stdout, sys.stderr = streams
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            for fd in saved:
+                os.close(fd)
+            os.chdir(here)
+            for sig, handler in handlers.items():
+                signal.signal(sig, handler)
+        out.seek(0)
+        err.seek(0)
+        stdout, stderr = (f.read().decode("utf-8", errors="replace") for f in (out, err))
+    return subprocess.CompletedProcess(["armrl", *map(str, args)], code, stdout, stderr)
