@@ -139,7 +139,7 @@ def test_the_two_costs_have_two_names():
 
 
 def test_on_track_the_paper_s_controller_tracks_best_of_the_four():
-    """Issue 10's compare bar on one arm (the README has every arm)."""
+    """The compare figures' targets on one arm (the docs' results have every arm)."""
     scenario = armrl.load_scenario(SCENARIOS / "track.toml", robot="ur5")
     rows = {run.row["controller"]: run.row for run in compare(scenario)}
     late = {kind: max(r["max_abs_error_last_half_rad"]) for kind, r in rows.items()}

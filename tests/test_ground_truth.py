@@ -72,7 +72,7 @@ def _example(path):
     return str(example_robot_data_share() / "example-robot-data" / "robots" / path)
 
 
-# Beyond the issue's panda and ur5: light wrists whose couplings M_ij are 1e-4 of the shoulder's
+# Beyond the Panda and the UR5: light wrists whose couplings M_ij are 1e-4 of the shoulder's
 # (ur3, kinova, so100), Coulomb friction (z1), joint damping too stiff for the 1 ms step (xarm7),
 # a 2-DOF arm of 1e-3 kg m² (double pendulum), a manipulator named "finger" (finger_edu: the
 # lock patterns must not take its joints).
@@ -99,7 +99,7 @@ def test_ground_truth_learns_the_exact_weights(robot):
 
 @pytest.mark.parametrize("robot", ["ur5", "z1"])
 def test_ground_truth_tracks_within_a_milliradian(robot):
-    """Issue 10's bar on two arms, one with friction (the README has all thirteen)."""
+    """The tracking targets on two arms, one with friction (the docs' results have all thirteen)."""
     s = armrl.simulate(
         armrl.load_scenario(SCENARIOS / "ground_truth.toml", robot=robot), progress=False
     ).summary.to_dict()
