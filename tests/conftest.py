@@ -1,3 +1,4 @@
+import importlib
 import os
 import signal
 import subprocess
@@ -44,6 +45,16 @@ def paper_runs():
         return cache[case]
 
     return get
+
+
+def require_docs_extra(module: str):
+    """``module`` of the ``[docs]`` extra, imported; skip without it (fail under ``CI=true``)."""
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        if os.environ.get("CI"):
+            pytest.fail("the docs extra is not installed: pip install -e '.[docs]'")
+        pytest.skip("the docs extra is not installed (pip install -e '.[docs]')")
 
 
 def run_cli(*args, cwd=None, timeout=300) -> subprocess.CompletedProcess:

@@ -1,6 +1,5 @@
 """The documentation cannot drift: its scenario reference, API entries and Python blocks."""
 
-import os
 import re
 import subprocess
 import sys
@@ -8,7 +7,7 @@ import tomllib
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from conftest import ROOT, require_docs_extra
 
 import armrl
 from armrl import ScenarioError
@@ -115,29 +114,25 @@ def test_every_public_name_has_an_api_entry():
         assert re.search(rf"^\.\. {directive}:: armrl\.{re.escape(name)}$", entries, re.M), name
 
 
-def _python_blocks():
-    """Every plain ```python block of the pages, and every example file they include."""
+def _blocks(language: str):
+    """Every plain ```LANGUAGE block of the pages."""
     for page in sorted(DOCS.rglob("*.md")):
         if "_build" in page.parts:
             continue
         text = page.read_text(encoding="utf-8")
-        for k, block in enumerate(re.findall(r"^```python\n(.*?)^```$", text, re.S | re.M)):
+        pattern = rf"^```{language}\n(.*?)^```$"
+        for k, block in enumerate(re.findall(pattern, text, re.S | re.M)):
             yield pytest.param(block, id=f"{page.relative_to(DOCS)}[{k}]")
+
+
+def _python_blocks():
+    """Every plain ```python block of the pages, and every example file they include."""
+    yield from _blocks("python")
     for example in sorted((DOCS / "examples").glob("*.py")):
         yield pytest.param(example.read_text(encoding="utf-8"), id=str(example.relative_to(DOCS)))
 
 
-def _toml_blocks():
-    """Every ```toml block of the pages."""
-    for page in sorted(DOCS.rglob("*.md")):
-        if "_build" in page.parts:
-            continue
-        text = page.read_text(encoding="utf-8")
-        for k, block in enumerate(re.findall(r"^```toml\n(.*?)^```$", text, re.S | re.M)):
-            yield pytest.param(block, id=f"{page.relative_to(DOCS)}[{k}]")
-
-
-@pytest.mark.parametrize("block", list(_toml_blocks()))
+@pytest.mark.parametrize("block", list(_blocks("toml")))
 def test_every_toml_block_in_the_docs_is_valid_toml(block):
     tomllib.loads(block)
 
@@ -197,19 +192,9 @@ def test_every_picture_of_the_readme_and_the_docs_is_a_file_here():
     assert pictures >= 2
 
 
-def _docutils_nodes():
-    try:
-        from docutils import nodes
-    except ImportError:
-        if os.environ.get("CI"):
-            pytest.fail("the docs extra is not installed: pip install -e '.[docs]'")
-        pytest.skip("the docs extra is not installed (pip install -e '.[docs]')")
-    return nodes
-
-
 def _resolve(target: str):
     """What the docs' ``missing-reference`` handler makes of an unresolved ``target``."""
-    nodes = _docutils_nodes()
+    nodes = require_docs_extra("docutils.nodes")
     node = nodes.Element("", refdomain="py", reftarget=target, reftype="func", refdoc="page")
     return armrl_docs.missing_reference(None, None, node, nodes.literal("", target))
 

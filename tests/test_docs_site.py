@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 from browser import CHROMIUM, FLAGS, require_chromium
-from conftest import ROOT
+from conftest import ROOT, require_docs_extra
 
 import armrl
 
@@ -22,16 +22,6 @@ sys.path.insert(0, str(ROOT / "docs" / "_ext"))
 import armrl_docs  # noqa: E402
 
 pytestmark = pytest.mark.slow
-
-
-def _require_sphinx():
-    try:
-        import myst_nb  # noqa: F401
-        import sphinx  # noqa: F401
-    except ImportError:
-        if os.environ.get("CI"):
-            pytest.fail("the docs extra is not installed: pip install -e '.[docs]'")
-        pytest.skip("the docs extra is not installed (pip install -e '.[docs]')")
 
 
 #: Where the tests build the site when none is given: one build a test session, whatever the
@@ -44,7 +34,8 @@ def site() -> Path:
     given = os.environ.get("ARMRL_DOCS_SITE")
     if given:
         return Path(given).resolve()
-    _require_sphinx()
+    for module in ("myst_nb", "sphinx"):
+        require_docs_extra(module)
     return build_once(TEST_SITE, os.environ.get("PYTEST_XDIST_TESTRUNUID") or str(os.getpid()))
 
 
