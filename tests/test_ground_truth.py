@@ -1,5 +1,7 @@
 """The closed-form ground truth, and the robot-relative keys of ground_truth.toml."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from conftest import SCENARIOS
@@ -29,6 +31,21 @@ def test_structural_zeros_of_the_mass_matrix_leave_the_basis():
     robot = armrl.load_robot("ur5")
     basis = armrl.exact_cost(robot, 1.0, 4.0, 0.5).basis
     assert basis.size == 41 and "s5 s6 M56" not in basis.names  # M56 = 0 at every q
+
+
+def test_a_wrist_50000_times_lighter_than_the_base_is_learnt_exactly():
+    # the roll moves 1e-6 kg m², the yaw 0.056: the extrapolation states span each joint's s by
+    # its inertia (extrapolation_balance); with one half-width for all, the roll's weights moved
+    # the Bellman error by 2e-5 of the others', and the learning diverged (0.89 from W*, the
+    # watchdog resetting it)
+    sc = armrl.load_scenario(
+        SCENARIOS / "ground_truth.toml",
+        robot=Path(__file__).parent / "robots/light_wrist.xml",
+        duration=20.0,
+    )
+    summary = armrl.simulate(sc, progress=False).summary
+    assert summary.status == "ok", summary.message
+    assert summary.learning.max_weight_error <= 1e-6
 
 
 def test_locked_joints_are_fixed():

@@ -17,7 +17,13 @@ from armrl.plant.sensors import encoder_resolution, velocity_transfers
 from armrl.robot.model import Robot
 from armrl.scenario.cutoffs import with_cutoffs
 from armrl.scenario.reader import Reader
-from armrl.scenario.specs import ControllerSpec, InitialSpec, LearningSpec, UncertaintySpec
+from armrl.scenario.specs import (
+    BALANCES,
+    ControllerSpec,
+    InitialSpec,
+    LearningSpec,
+    UncertaintySpec,
+)
 
 
 def read_cost(rd: Reader, value, robot: Robot, controller: ControllerSpec, reference):
@@ -236,6 +242,7 @@ def read_learning(rd: Reader, value, robot: Robot, reference) -> LearningSpec:
             ),
             "extrapolation_batch": lambda k, v: rd.integer(k, v, low=1, high=100_000),
             "extrapolation_range": lambda k, v: tuple(rd.vector(k, v, 2, positive=True).tolist()),
+            "extrapolation_balance": lambda k, v: rd.choice(k, v, BALANCES),
             "extrapolation_weight": lambda k, v: rd.number(k, v, positive=True),
             "warm_start_gain": lambda k, v: rd.number(k, v, positive=True),
             "warm_start_bandwidth": lambda k, v: rd.number(k, v, positive=True),

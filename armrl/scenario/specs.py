@@ -112,6 +112,10 @@ class ControllerSpec:
     design: Any = None
 
 
+#: How the extrapolation states' ``s`` is spread over the joints (:class:`LearningSpec`).
+BALANCES = ("inertia", "none")
+
+
 @dataclass(frozen=True)
 class LearningSpec:
     """Basis and actor–critic options.
@@ -129,6 +133,10 @@ class LearningSpec:
             in a file: ``max(30, 4 N)``.
         extrapolation_batch: how many of them each step uses, in turn.
         extrapolation_range: half-widths ``(e [rad], s [rad/s])`` of the sampled errors.
+        extrapolation_balance: ``"inertia"``: each joint's ``s`` half-width is the stated one
+            times ``sqrt(m_max / m_j)`` (``m_j`` the mean ``M_jj`` over the sampled reference
+            states), so every joint's ``½ M_jj s_j²`` spans the same energy and every weight
+            shows in the Bellman error; ``"none"``: the stated half-width on every joint.
         extrapolation_weight: total weight of the extrapolation states in the critic law.
         warm_start_gain: ``k0`` of the admissible initial policy ``u0 = -k0 s`` (default mode)
             [N m s/rad], a number or one per joint ``(n,)``; a scenario may give
@@ -157,6 +165,7 @@ class LearningSpec:
     extrapolation_points: int = 30
     extrapolation_batch: int = 30
     extrapolation_range: tuple[float, float] = (0.5, 1.0)
+    extrapolation_balance: str = "inertia"
     extrapolation_weight: float = 1.0
     warm_start_gain: float | np.ndarray = 1.0
     check_points: int = 200

@@ -92,7 +92,13 @@ def _followed(scenario: Scenario, robot: Robot) -> tuple[Reference, list[int]]:
 def sample_points(
     scenario: Scenario, robot: Robot, reference: Reference, count: int, gen: np.random.Generator
 ) -> list[Point]:
-    """``count`` augmented states near the reference, errors uniform in the extrapolation range."""
+    """``count`` augmented states near the reference, errors uniform in the extrapolation range.
+
+    With ``extrapolation_balance = "inertia"`` a lighter joint's ``s`` spans a wider range, to
+    the same kinetic energy ``½ M_jj s_j²`` as the heaviest joint's: on an arm whose wrist is a
+    million times lighter than its shoulder the wrist's weights would otherwise move the
+    Bellman error by a millionth of the others' and stay unlearnt.
+    """
     n = scenario.n
     e_half, s_half = scenario.learning.extrapolation_range
     if isinstance(reference, Blend):  # the learning samples the nominal reference
@@ -102,6 +108,10 @@ def sample_points(
         accel = ddq_ref
     else:
         accel = reference.accel(q_ref, dq_ref)
+    s_half = np.full(n, s_half)  # [rad/s] (or [m/s]) per joint
+    if scenario.learning.extrapolation_balance == "inertia":
+        m = np.mean([np.diag(robot.mass_matrix(q)) for q in q_ref], axis=0)  # (n,)
+        s_half *= np.sqrt(m.max() / m)
     e = gen.uniform(-e_half, e_half, size=(count, n))
     s = gen.uniform(-s_half, s_half, size=(count, n))
     lam = scenario.controller.lambda1
