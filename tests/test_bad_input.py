@@ -354,6 +354,35 @@ def test_bad_flags(tmp_path, args, needle):
     _check_one_line(_armrl(args, tmp_path), needle, out)
 
 
+STIFF_WRIST = """<mujoco model="stiff_wrist">
+  <worldbody>
+    <body name="upper_arm">
+      <inertial pos="0.15 0 0" mass="1.5" diaginertia="0.001 0.0125 0.0125"/>
+      <joint name="shoulder" axis="0 1 0" range="-2 2" damping="0.1"/>
+      <body name="hand" pos="0.3 0 0">
+        <inertial pos="0 0 0" mass="1e-6" diaginertia="1e-9 2e-9 2e-9"/>
+        <joint name="roll" axis="1 0 0" range="-3 3" damping="0.1"/>
+      </body>
+    </body>
+  </worldbody>
+  <actuator><motor joint="shoulder" ctrlrange="-20 20"/><motor joint="roll" ctrlrange="-2 2"/>
+  </actuator>
+</mujoco>
+"""
+
+
+@pytest.mark.parametrize("engine", ["pinocchio", "mujoco"])
+def test_damping_too_stiff_to_integrate_is_refused_naming_the_joint(tmp_path, engine):
+    # 0.1 N m s/rad on 1e-9 kg m² decays in 1e-8 s: 66 667 integration steps per 1 ms step,
+    # where the run would otherwise crawl for hours without a word
+    (tmp_path / "arm.xml").write_text(STIFF_WRIST)
+    out = tmp_path / "out"
+    args = ["run", str(SCENARIOS / "ground_truth.toml"), "--robot", "arm.xml", "--engine", engine]
+    proc = _armrl([*args, "--duration", "1", "--out", str(out)], tmp_path)
+    _check_one_line(proc, "plant: joint 'roll' has damping 0.1 N m s/rad on 1e-09 kg m^2", out)
+    assert "give the joint armature" in proc.stderr
+
+
 def test_mesh_outside_the_package_folders_is_refused(tmp_path):
     (tmp_path / "pkg").mkdir()
     urdf = URDF.replace(

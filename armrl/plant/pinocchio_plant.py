@@ -24,6 +24,7 @@ import numpy as np
 import pinocchio as pin
 import scipy.linalg
 
+from armrl.core.errors import ArmrlError
 from armrl.plant import integrators as rk
 from armrl.plant.friction import plant_friction
 from armrl.plant.integrators import friction_solve
@@ -32,6 +33,9 @@ from armrl.robot.model import joint_ranges
 # RK4 and semi-implicit Euler are stable for a decay rate a with h a below 2.78 and 2; the
 # plant's step keeps h a below this.
 STABLE_DECAY_STEP = 1.5
+# Beyond this many integration steps per simulation step a run crawls (each is ~30 µs): the
+# plant refuses the model and says which joint's damping asks for it.
+MAX_SPLITS = 1000
 # ARS(2,2,2) (Ascher, Ruuth and Spiteri 1997): the implicit part's stage and the explicit weight.
 IMEX_GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
 IMEX_DELTA = 1.0 - 1.0 / (2.0 * IMEX_GAMMA)
@@ -63,7 +67,10 @@ class Plant:
         self._model, self._data = self.robot.model, self.robot.data
         self._grid, self._grid_start, self._grid_h = np.zeros((0, scenario.n)), 0, 0.0
         sim = scenario.simulation
-        self.h = sim.dt / self.splits(sim.dt)  # [s] the integration step
+        splits = self.splits(sim.dt)
+        if splits > MAX_SPLITS:
+            raise ArmrlError(self._too_stiff(sim.dt, splits))
+        self.h = sim.dt / splits  # [s] the integration step
         self._work = np.zeros((rk.RK4_ROWS, scenario.n))  # RK4 in place (armrl.plant.integrators)
         if self._has_viscous and not self._has_coulomb:  # else friction_solve takes it
             self._work[rk.VISCOUS] = self.viscous
@@ -139,6 +146,20 @@ class Plant:
         return max(
             float(scipy.linalg.eigh(np.diag(self.viscous), robot.mass_matrix(q))[0][-1])
             for q in configs
+        )
+
+    def _too_stiff(self, dt: float, splits: int) -> str:
+        """One line naming the joint whose damping needs ``splits`` steps per ``dt`` [s]."""
+        robot = self.robot
+        q = 0.5 * np.add(*joint_ranges(robot))
+        m = 1.0 / np.diag(robot.mass_matrix_inverse(q))  # (n,) what each joint moves alone
+        j = int(np.argmax(self.viscous / m))
+        u = robot.units[j]
+        return (
+            f"plant: joint '{robot.joint_names[j]}' has damping {self.viscous[j]:.3g} {u.damping} "
+            f"on {m[j]:.3g} {u.inertia}, a decay the plant would need {splits} integration "
+            f"steps per {dt:g} s step to follow (at most {MAX_SPLITS}); give the joint "
+            "armature (its rotor's inertia through the gear) or less damping"
         )
 
     def splits(self, dt: float) -> int:

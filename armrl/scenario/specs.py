@@ -136,7 +136,9 @@ class LearningSpec:
         extrapolation_balance: ``"inertia"``: each joint's ``s`` half-width is the stated one
             times ``sqrt(m_max / m_j)`` (``m_j`` the mean ``M_jj`` over the sampled reference
             states), so every joint's ``½ M_jj s_j²`` spans the same energy and every weight
-            shows in the Bellman error; ``"none"``: the stated half-width on every joint.
+            shows in the Bellman error; the check states are drawn the same way, the measured
+            state's trust region is not spread. ``"none"``: the stated half-width on every
+            joint.
         extrapolation_weight: total weight of the extrapolation states in the critic law.
         warm_start_gain: ``k0`` of the admissible initial policy ``u0 = -k0 s`` (default mode)
             [N m s/rad], a number or one per joint ``(n,)``; a scenario may give

@@ -110,7 +110,8 @@ def sample_points(
         accel = reference.accel(q_ref, dq_ref)
     s_half = np.full(n, s_half)  # [rad/s] (or [m/s]) per joint
     if scenario.learning.extrapolation_balance == "inertia":
-        m = np.mean([np.diag(robot.mass_matrix(q)) for q in q_ref], axis=0)  # (n,)
+        # (n,) [kg m²] ([kg] for a prismatic joint): what the basis terms s_j² M_jj scale with
+        m = np.mean([np.diag(robot.mass_matrix(q)) for q in q_ref], axis=0)
         s_half *= np.sqrt(m.max() / m)
     e = gen.uniform(-e_half, e_half, size=(count, n))
     s = gen.uniform(-s_half, s_half, size=(count, n))
@@ -152,8 +153,9 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
 
     In ``mode = "paper"`` the learning uses the measured state only, from the drawn weights. In the
     default mode it also evaluates the Bellman error at fixed extrapolation states, uses the
-    measured state only inside the extrapolation range, and starts both weight vectors from the
-    weights closest to their draws whose policy is the admissible ``u0 = -k0 s``
+    measured state only inside the stated extrapolation range (on every joint; the spread of
+    ``extrapolation_balance`` widens the sampled states, not this), and starts both weight
+    vectors from the weights closest to their draws whose policy is the admissible ``u0 = -k0 s``
     (:func:`armrl.control.warm_start.admissible_weights`).
     """
     robot = controller_robot(scenario)

@@ -1,5 +1,5 @@
 <!-- A 3-DOF arm for armrl's tests whose last joint (a roll at the hand, 1e-6 kg m^2 about its
-     axis, no armature) is 56 000 times lighter than its first: the learning must still find
+     axis, no armature) is over 50 000 times lighter than its first: the learning must still find
      the wrist's weights. -->
 <mujoco model="light_wrist">
   <compiler angle="radian"/>
