@@ -22,9 +22,17 @@ What the controller knows decides them:
   ``ζ1``, ``ζ2`` bound what RISE must estimate, ``ε``, and its rate (the stated disturbance
   bounds, plus the share of the model's ``f̂`` along the reference that the model may miss: all
   of it without feedforward, ``model_error`` of it with, plus the URDF's Coulomb friction), and
-  ``ζ̇``, ``ζ̈`` bound the first and second derivatives of ``ε``. The paper leaves ζ1, ζ2 open;
-  read with the rates, (27) says the sign term outpaces the rate of what it estimates, which in
-  the sampled loop is what holds the error under a fast-changing disturbance.
+  ``ζ̇``, ``ζ̈`` bound the first and second derivatives of the disturbance. The paper leaves
+  ζ1, ζ2 open; read with the disturbance's rates, (27) says the sign term outpaces the rate of
+  the disturbance, which in the sampled loop is what holds the error under a fast-changing one.
+  The model's share enters through ``ζ2`` only: its rates follow the reference's jerk and snap,
+  which a jerk-limited move steps and pulses, and a sign gain sized to them (a hundred times
+  the one a smooth motion gets) makes the sampled loop's relay, ``ρ`` stepping ``±Γ1 T`` each
+  sample, ring at 125–170 Hz long after the move has ended.
+- **The reference's own time scale.** The reference is read where it shows every value it takes:
+  over one common period of a sinusoid's joints, :data:`~armrl.control.reference.PER_PERIOD`
+  samples a period; once for a step; every controller period over the run for any other
+  (:func:`~armrl.control.reference.sample_times`). So the gains do not depend on the run's length.
 - **The effort limits.** The torque the reference needs (``f̂``, model error and disturbance
   included) must fit each joint's effort limit; where it does not, no gains can help and the
   design says so.
@@ -38,6 +46,7 @@ import numpy as np
 import scipy.linalg
 
 from armrl.control.effort_check import check_effort
+from armrl.control.reference import sample_times
 from armrl.robot.model import Robot, joint_ranges
 
 GAMMA1_MARGIN = 1.5  # γ1 over the right-hand side of (27)
@@ -63,7 +72,8 @@ class JointGains:
         fast_pole: the sliding loop's slowest fast pole over the workspace [1/s].
         lambda1, lambda2: [1/s].
         zeta1, zeta2: the bounds (27) is met for [N m], [N m/s].
-        rate, rate2: the bounds on the rate of ``ε`` and of that rate [N m/s], [N m/s²].
+        rate, rate2: the bounds on the disturbance's rate and on that rate's own [N m/s],
+            [N m/s²].
         gamma1: ``Γ1`` [N m/s]; ``gamma1_required``: the larger of ``ζ1 + ζ2/λ2`` and
             ``rate + rate2/λ2``.
         torque_needed: what the reference needs at most, model error and disturbance included
@@ -245,7 +255,8 @@ def design_gains(
         schedule: ``Ks + I = c M(q) / T`` at the measured configuration
             (:meth:`GainDesign.k`); False: constant diagonal gains, set by the lightest
             configuration.
-        horizon: the reference is sampled over ``[0, horizon]`` [s] for ``f̂``.
+        horizon: the run's length [s]: a reference without a time scale of its own is read
+            over ``[0, horizon]`` (:func:`armrl.control.reference.sample_times`).
         samples: configurations drawn in the joint ranges.
         seed: of that draw.
         velocity: ``(b, a)`` in powers of ``z⁻¹``, the transfer from the true velocity to the
@@ -258,7 +269,8 @@ def design_gains(
     """
     n = robot.nv
     T = period  # noqa: N806
-    lo, hi = _workspace(robot, reference, horizon, joint_ranges(robot), start_range)
+    times = sample_times(reference, horizon, T)  # by the reference's time scale, not the run's
+    lo, hi = _workspace(robot, reference, times, joint_ranges(robot), start_range)
     configs = np.random.default_rng(seed).uniform(lo, hi, size=(samples, n))
     masses = [robot.mass_matrix(q) for q in configs]
     inertia = np.array([1.0 / np.diag(np.linalg.inv(M)) for M in masses])  # (K, n)
@@ -305,13 +317,12 @@ def design_gains(
     lambda2 = fast / POLE_RATIO
     lam1 = np.minimum(fast / LAMBDA1_RATIO, lambda1_max) if lambda1 is None else None
 
-    f_hat, df_hat, ddf_hat, coulomb, gravity = _model_torque(robot, reference, horizon)
+    f_hat, df_hat, coulomb, gravity = _model_torque(robot, reference, times, 1.0 / lambda2)
     share = 1.0 if feedforward == "none" else model_error
     z1 = np.asarray(zeta1, float) + share * f_hat + robot.friction_coulomb
     z2 = np.asarray(zeta2, float) + share * df_hat
     d1, d2 = (np.asarray(zeta2, float), np.zeros(n)) if rates is None else map(np.asarray, rates)
-    rate = d1 + share * df_hat  # what the sign term must outpace: the rate of ε ...
-    rate2 = d2 + share * ddf_hat  # ... and its own rate
+    rate, rate2 = d1, d2  # what the sign term must outpace: the disturbance's rate, and its own
     required = np.maximum(z1 + z2 / lambda2, rate + rate2 / lambda2)
     gamma1 = np.maximum(GAMMA1_MARGIN * required, 1e-9)
     needed = (1.0 + model_error) * (f_hat + coulomb) + np.asarray(zeta1, float)
@@ -356,38 +367,45 @@ def design_gains(
     )
 
 
-def _model_torque(robot: Robot, reference, horizon: float, count: int = 2001):
-    """``(max |f̂|, max |df̂/dt|, max |d²f̂/dt²|, Coulomb, max |G|)`` per joint along the reference.
+def _model_torque(robot: Robot, reference, times: np.ndarray, lag: np.ndarray):
+    """``(max |f̂|, its rate, Coulomb, max |G|)`` per joint along the reference.
 
-    ``f̂ = M q̈_ref + C q̇_ref + G + b q̇_ref`` at zero error; the Coulomb part
-    ``f_c sign(q̇_ref)``, a jump, is returned apart and left out of the rate.
+    ``f̂ = M q̈_ref + C q̇_ref + G + b q̇_ref`` at zero error, read at ``times`` [s] and for
+    ``lag`` ``(n,)`` [s] past the last. Its rate is the largest change of ``f̂`` over ``lag``,
+    RISE's integral time ``1/λ2``, divided by ``lag``: what ``ζ2 / λ2`` of (27) weighs. For a
+    motion slow against ``1/λ2`` it is ``max |df̂/dt|``; a jerk-limited move, whose ``df̂/dt``
+    peaks for a few milliseconds at each change of acceleration, gets the change its integral
+    sees, not the peak. The Coulomb part ``f_c sign(q̇_ref)``, a jump, is returned apart and left
+    out of the rate.
     """
-    times = np.linspace(0.0, horizon, count)
-    f = np.empty((count, robot.nv))
-    g = np.empty((count, robot.nv))
-    for i, t in enumerate(times):
+    step = times[1] - times[0] if times.size > 1 else float(np.max(lag))
+    tail = times[-1] + np.arange(1, int(np.ceil(np.max(lag) / step)) + 1) * step
+    grid = np.concatenate([times, tail])
+    f = np.empty((grid.size, robot.nv))
+    g = np.empty((grid.size, robot.nv))
+    for i, t in enumerate(grid):
         q, dq, ddq = reference(float(t))
         g[i] = robot.gravity(q)
         f[i] = robot.mass_matrix(q) @ ddq + robot.coriolis_matrix(q, dq) @ dq + g[i]
         f[i] += robot.damping * dq
-    rate = np.gradient(f, times, axis=0)
-    rate2 = np.gradient(rate, times, axis=0)
+    change = np.array([np.abs(np.interp(times + lag[j], grid, f[:, j]) - f[: times.size, j]).max()
+                       for j in range(robot.nv)])  # fmt: skip
+    seen = f[: times.size]
     return (
-        np.abs(f).max(axis=0),
-        np.abs(rate).max(axis=0),
-        np.abs(rate2).max(axis=0),
+        np.abs(seen).max(axis=0),
+        change / lag,
         robot.friction_coulomb.copy(),
-        np.abs(g).max(axis=0),
+        np.abs(g[: times.size]).max(axis=0),
     )
 
 
-def _workspace(robot: Robot, reference, horizon: float, ranges, start=None, count: int = 401):
+def _workspace(robot: Robot, reference, times: np.ndarray, ranges, start=None):
     """Per-joint ``(low, high)`` of the configurations the design samples.
 
-    What the reference sweeps over ``[0, horizon]`` and the start range, widened by
+    What the reference sweeps at ``times`` [s] and the start range, widened by
     :data:`WORKSPACE_MARGIN` and kept inside the joint ranges.
     """
-    q = np.array([reference(float(t))[0] for t in np.linspace(0.0, horizon, count)])
+    q = np.array([reference(float(t))[0] for t in times])
     lo, hi = q.min(axis=0), q.max(axis=0)
     if start is not None:
         lo, hi = np.minimum(lo, start[0]), np.maximum(hi, start[1])

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from fractions import Fraction
+from math import lcm
 
 import numba
 import numpy as np
@@ -19,6 +21,13 @@ from armrl.robot.model import joint_ranges
 
 #: The reference kinds a scenario can name (``[reference] kind``).
 REFERENCES = Registry("reference")
+
+#: Samples per period of a sinusoid's fastest joint where its extremes and rates are read.
+PER_PERIOD = 1000
+#: Periods of the slowest joint read where the joints' periods have no short common multiple.
+MAX_PERIODS = 100
+#: The most samples read of a reference without a time scale of its own (past it, they spread).
+MAX_SAMPLES = 200_000
 
 
 @REFERENCES.register
@@ -78,6 +87,25 @@ class Sinusoid:
         """The configuration the reference moves about, ``(n,)``: its offset."""
         return self.offset
 
+    def sample_times(self, horizon: float, period: float) -> np.ndarray:
+        """Times [s] that show every value the sinusoid takes: one common period of its joints.
+
+        :data:`PER_PERIOD` samples per period of the fastest joint (none closer than the
+        controller's ``period`` [s]), over the joints' common period, or :data:`MAX_PERIODS` of
+        the slowest where they have no short one; ``horizon`` (the run's length) plays no part.
+        """
+        moving = (self.amplitude != 0) & (self.frequency != 0)
+        if not np.any(moving):
+            return np.zeros(1)
+        w = np.abs(self.frequency[moving])  # [rad/s]
+        slowest = 2.0 * np.pi / w.min()  # [s]
+        ratios = [Fraction(float(r)).limit_denominator(64) for r in w / w.min()]
+        exact = all(abs(float(f) - r) <= 1e-9 * r for f, r in zip(ratios, w / w.min(), strict=True))
+        common = lcm(*(f.denominator for f in ratios)) if exact else MAX_PERIODS
+        window = slowest * min(common, MAX_PERIODS)
+        step = max(period, 2.0 * np.pi / w.max() / PER_PERIOD)
+        return np.linspace(0.0, window, int(np.ceil(window / step)) + 1)
+
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return ``(q_ref, q̇_ref, q̈_ref)`` at time ``t`` [s], each ``(n,)``."""
         out = np.empty((3, self.amplitude.size))
@@ -130,6 +158,10 @@ class Step:
     def centre(self) -> np.ndarray:
         """The step's value, ``(n,)``."""
         return self.value
+
+    def sample_times(self, horizon: float, period: float) -> np.ndarray:
+        """One time [s]: the reference never changes."""
+        return np.zeros(1)
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return ``(q_ref, q̇_ref, q̈_ref)`` at time ``t`` [s]."""
@@ -224,6 +256,21 @@ def make_reference(spec: ReferenceSpec, *, blend: bool = True) -> Reference:
     """
     nominal = REFERENCES[spec.kind](**spec.params)
     return Blend(nominal, spec.blend) if blend and spec.blend > 0 else nominal
+
+
+def sample_times(reference, horizon: float, period: float) -> np.ndarray:
+    """Times [s] at which to read a reference's extremes and rates, by its own time scale.
+
+    A kind that knows its time scale says (``reference.sample_times``); any other reference is
+    read every controller ``period`` [s] over ``[0, horizon]``, the run, at most
+    :data:`MAX_SAMPLES` times. A :class:`Blend` is read as its nominal reference.
+    """
+    nominal = reference.nominal if isinstance(reference, Blend) else reference
+    own = getattr(nominal, "sample_times", None)
+    if own is not None:
+        return own(horizon, period)
+    count = min(int(np.ceil(max(horizon, 0.0) / period)) + 1, MAX_SAMPLES)
+    return np.linspace(0.0, max(horizon, 0.0), max(count, 2))
 
 
 def sample_reference_states(
