@@ -1,6 +1,7 @@
 """MJCF robots: read as MuJoCo reads them, the same model in both engines, refused in one line."""
 
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -210,6 +211,37 @@ def test_a_scene_that_includes_the_arm_is_the_arm(tmp_path):
     robot, arm, q = armrl.load_robot(scene), armrl.load_robot(ARM), np.zeros(3)
     assert robot.joint_names == ("yaw", "shoulder", "elbow")
     assert np.allclose(robot.mass_matrix(q), arm.mass_matrix(q))
+
+
+def test_a_sweep_of_the_arm_with_includes_completes_from_another_folder(tmp_path):
+    # the workers get the robot's text alone: its includes must be in it, not in their folder
+    out = tmp_path / "sweep"
+    args = ("sweep", SCENARIOS / "track.toml", "--robot", ARM, "--seeds", "0:1", "--workers", 1,
+            "--duration", 0.5, "--out", out)  # fmt: skip
+    proc = run_cli(*args, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((out / "sweep_summary.json").read_text())
+    assert summary["seeds_done"] == 1 and summary["failed_seeds"] == [], summary
+    assert json.loads((out / "seeds" / "0.json").read_text())["robot"] == str(ARM)
+    again = run_cli(*args, cwd=tmp_path)  # the worker ran the client's scenario: resumed as done
+    assert again.returncode == 0 and "1 seeds: 1 ok" in again.stdout, again.stderr
+
+
+def test_the_robot_s_text_holds_its_includes_and_its_hash_follows_them(tmp_path):
+    from armrl.sim.summarize import scenario_hash
+
+    shutil.copytree(ARM.parent, tmp_path / "arm")
+    copy = tmp_path / "arm" / "arm.xml"
+    text = armrl.load_robot(copy).source.text
+    assert "<include" not in text and 'class="wrist"' in text  # defaults.xml, inlined
+    loaded = armrl.load_robot(text)  # the text alone is the robot, read from any folder
+    assert loaded.joint_names == ("yaw", "shoulder", "elbow")
+    assert np.allclose(loaded.damping, [0.4, 0.4, 0.2])
+    before = scenario_hash(armrl.load_scenario(SCENARIOS / "track.toml", robot=copy))
+    defaults = tmp_path / "arm" / "defaults.xml"
+    defaults.write_text(defaults.read_text().replace('damping="0.2"', 'damping="0.3"'))
+    after = scenario_hash(armrl.load_scenario(SCENARIOS / "track.toml", robot=copy))
+    assert after != before  # another included file: another robot
 
 
 def test_a_doctype_or_a_byte_order_mark_is_still_mjcf(tmp_path):

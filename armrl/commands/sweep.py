@@ -7,8 +7,9 @@ contents, overrides, robot and seed); otherwise the sweep is refused before anyt
 ``DIR/sweep.csv`` and ``DIR/sweep_summary.json`` are rewritten from all the seeds' files at the end.
 Seeds run in a local process pool, or on a Dask distributed cluster when a scheduler address is
 given. The scenario is read and resolved here, on the client; each worker gets its tables
-(``extends`` merged, overrides applied) with the robot as its URDF text (a xacro compiled), so a
-worker needs none of the client's files and runs from any folder. A sweep plays nothing back, so
+(``extends`` merged, overrides applied) with the robot as its text (a xacro compiled, an MJCF's
+``<include>`` files inlined), so a worker needs none of the client's files and runs from any
+folder. A sweep plays nothing back, so
 no mesh is sent. A worker's refusal comes back as a :class:`WorkerError` naming the worker
 (exit 2), any other failure of it as a :class:`armrl.core.errors.WorkerFailure` (exit 1).
 """
@@ -65,10 +66,11 @@ class WorkerError(ArmrlError):
 
 
 def worker_table(scenario) -> dict:
-    """What a worker needs of a resolved scenario: its tables, the robot as URDF text.
+    """What a worker needs of a resolved scenario: its tables, the robot as text.
 
-    The client's paths go: ``robot`` becomes the (compiled) URDF text, ``package_dirs`` is
-    dropped (a sweep loads no mesh).
+    The client's paths go: ``robot`` becomes the robot's text (a URDF, a xacro's compiled URDF,
+    an MJCF with its includes inlined: :attr:`armrl.robot.source.RobotSource.text`),
+    ``package_dirs`` is dropped (a sweep loads no mesh).
     """
     table = {k: v for k, v in scenario.table.items() if k != "package_dirs"}
     table["robot"] = scenario.model.source.text

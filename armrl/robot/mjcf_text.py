@@ -14,6 +14,23 @@ from pathlib import Path
 from armrl.core.errors import RobotError
 
 
+def inline_includes(text: str, base: Path, where: str) -> str:
+    """The MJCF with every ``<include>`` inlined (found from ``base``, the main file's folder).
+
+    The text of a file without includes is returned as it is. What is inlined keeps its meaning
+    wherever the text is read: MuJoCo finds asset folders from the main file's folder, not from
+    an included file's.
+
+    Raises:
+        RobotError: an XML entity, a malformed file, a missing or recursive include.
+    """
+    root = _parse(text, where)
+    if root.find(".//include") is None:
+        return text
+    _inline(root, base, where, seen=())
+    return ET.tostring(root, encoding="unicode")
+
+
 def expand(text: str, base: Path, where: str) -> str:
     """The MJCF with every ``<include>`` inlined and its asset folders made absolute.
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from armrl.core.errors import RobotError
+from armrl.robot.mjcf_text import inline_includes
 
 #: Robots shipped by example-robot-data, by name: (folder under ``robots/``, URDF inside it).
 EXAMPLE_ROBOTS = {
@@ -52,7 +53,8 @@ class RobotSource:
 
     Attributes:
         urdf: the file it was read from (the ``.xacro`` for a xacro robot); None for text.
-        text: the URDF (compiled, for a xacro robot), or the MJCF as written.
+        text: the URDF (compiled, for a xacro robot), or the MJCF (a file's with its
+            ``<include>`` files inlined).
         package_dirs: folders holding the packages its ``package://`` files name.
         format: ``"urdf"`` or ``"mjcf"``.
     """
@@ -206,6 +208,6 @@ def resolve_robot(ref: str | Path, package_dirs=()) -> RobotSource:
         text = path.read_bytes().decode("utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise RobotError(f"URDF {path}: cannot be read ({exc})") from exc
-    if is_mjcf(text):
-        return RobotSource(path, text, (), "mjcf")
+    if is_mjcf(text):  # its includes inlined: the text alone is the robot (a sweep's workers)
+        return RobotSource(path, inline_includes(text, path.parent, f"MJCF {path}"), (), "mjcf")
     return RobotSource(path, text, _package_roots(text, path.parent, dirs))
