@@ -4,12 +4,16 @@ import dataclasses
 import hashlib
 import json
 
+import numpy as np
 import pytest
 from conftest import SCENARIOS, run_cli
 
 import armrl
-from armrl.commands.compare import CONTROLLERS, compare, run_controller
+from armrl.commands.compare import CONTROLLERS, compare, make_controller, run_controller
+from armrl.control.reference import make_reference
 from armrl.plant.faults import FaultSpec
+from armrl.results.summary import Summary
+from armrl.sim.build import scenario_reference
 
 FAULTS = sorted((SCENARIOS / "faults").glob("*.toml"))
 
@@ -91,6 +95,49 @@ def test_compare_cli_writes_json_and_figure(tmp_path):
         for r in rows
     )
     assert (out / "compare_errors.png").stat().st_size > 10_000
+
+
+def _wide(tmp_path):
+    """track.toml with a reference over each joint's whole range: held inside the limits."""
+    path = tmp_path / "wide.toml"
+    path.write_text(f'extends = "{SCENARIOS / "track.toml"}"\nduration = 5.0\n'
+                    "[reference]\namplitude_fraction = 1.0\nfrequency = 0.5\n")  # fmt: skip
+    return path
+
+
+def test_the_four_controllers_follow_the_reference_the_scenario_gives(tmp_path):
+    scenario = armrl.load_scenario(_wide(tmp_path))
+    times = np.linspace(0.0, scenario.duration, 501)  # [s]
+    followed = scenario_reference(scenario)
+    expected = np.array([followed(t)[0] for t in times])  # (T, n) [rad]
+    unheld = make_reference(scenario.reference)
+    assert np.abs(np.array([unheld(t)[0] for t in times]) - expected).max() > 0.5  # [rad]
+    for kind in CONTROLLERS:
+        reference = make_controller(scenario, kind).reference
+        got = np.array([reference(t)[0] for t in times])
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12, err_msg=kind)
+
+
+def test_compare_writes_each_controller_s_run_as_a_run_folder(tmp_path):
+    out = tmp_path / "cmp"
+    proc = run_cli("compare", _wide(tmp_path), "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    rows = {r["controller"]: r for r in json.loads((out / "compare.json").read_text())}
+    logged = {}
+    for kind in CONTROLLERS:
+        summary = Summary.load(out / kind / "summary.json")
+        assert summary.status == rows[kind]["status"] and summary.cost_u_eff is not None
+        assert summary.cost_u_eff == pytest.approx(rows[kind]["cost_u_eff"], rel=1e-12)
+        with np.load(out / kind / "result.npz") as data:
+            logged[kind] = data["q_ref"]  # (T, n) [rad]: what the run was scored against
+            assert data["t"].size == logged[kind].shape[0] > 400
+    for kind in CONTROLLERS:
+        np.testing.assert_allclose(logged[kind], logged["adp_rise"], rtol=0, atol=1e-9,
+                                   err_msg=kind)  # fmt: skip
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        [*CONTROLLERS, "compare.json", "compare_errors.png"]
+    )
+    assert not list(tmp_path.glob(".cmp.*"))  # no staging folder left behind
 
 
 def test_same_scenario_and_seed_give_identical_result_files(tmp_path):

@@ -62,9 +62,14 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--live", action="store_true", help="stream the run to a live Meshcat viewer (127.0.0.1)"
     )
-    cmp = sub.add_parser("compare", help="the paper's controller against three baselines")
+    cmp = sub.add_parser(
+        "compare", help="the paper's controller against three baselines",
+        description="Run adp_rise, rise_only, pd and computed_torque on one scenario, all "
+        "following its reference; write DIR/compare.json, DIR/compare_errors.png and each "
+        "controller's summary.json and result.npz in DIR/<controller>/.",
+    )  # fmt: skip
     cmp.add_argument("scenario", help="scenario TOML file")
-    cmp.add_argument("--out", required=True, help="output folder")
+    cmp.add_argument("--out", required=True, metavar="DIR", help="output folder")
     cmp.add_argument("--seed", type=int, help="seed (overrides the file)")
     cmp.add_argument("--duration", type=float, help="simulated time [s] (overrides the file)")
     cmp.add_argument("--robot", help="robot name or URDF path (overrides the file)")
@@ -179,10 +184,11 @@ def _compare(args) -> int:
     scenario = load_scenario(args.scenario, **overrides)
     out = Path(args.out)
     check_out(out)
-    runs = compare(scenario)
-    rows = [run.row for run in runs]
+    rows = []
 
-    def fill(folder: Path) -> None:
+    def fill(folder: Path) -> None:  # each run written as it finishes, the folder put in place
+        runs = compare(scenario, out=folder)
+        rows.extend(run.row for run in runs)
         (folder / "compare.json").write_bytes(json_bytes(rows))
         fig = error_figure(runs, scenario.name)
         fig.savefig(folder / "compare_errors.png", dpi=110)
@@ -190,7 +196,8 @@ def _compare(args) -> int:
 
     write_folder(out, fill)
     print(table(rows))
-    print(f"  {out}/compare.json, {out}/compare_errors.png")
+    print(f"  {out}/compare.json, {out}/compare_errors.png; each controller's run in "
+          f"{out}/<controller>/ (summary.json, result.npz)")  # fmt: skip
     return 0
 
 

@@ -1,7 +1,9 @@
 """Baselines on the same scenario: does the learning help?
 
 Four controllers run through the same :func:`armrl.simulate` loop, on the same plant, seed,
-initial state, reference, disturbance and faults:
+initial state, disturbance and faults, and follow the same reference: the scenario's, held inside
+the joint limits where ``controller.joint_limits`` asks
+(:func:`armrl.sim.build.scenario_reference`), against which each is scored:
 
 - ``adp_rise``: the paper's controller (RISE plus the learned actor), as in ``armrl run``;
 - ``rise_only``: the same with the actor's input switched off (RISE and the probe);
@@ -13,18 +15,23 @@ All four are scored with one cost, ``cost_u_eff = ∫ ½ (xᵀ Q x + u_effᵀ R 
 ``u_eff = f + d - τ`` is the input the nominal error system (9) actually receives (for the
 paper's controller with a perfect RISE estimate, ``u_eff = u``; ``summary.json``'s ``cost_u``
 scores the commanded ``u`` instead).
+
+Each controller's run is kept as a run of ``armrl run`` is: its ``summary.json`` and
+``result.npz`` in a folder of its own (:func:`compare` with ``out``).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
-from armrl.control.reference import anchor_at_start, make_reference
+from armrl.control.reference import anchor_at_start
+from armrl.results.result import save_result
 from armrl.results.tracking import SETTLE_THRESHOLD
 from armrl.scenario import Scenario, controller_robot
-from armrl.sim.build import build_controller
+from armrl.sim.build import build_controller, scenario_reference
 from armrl.sim.simulate import simulate
 
 CONTROLLERS = ("adp_rise", "rise_only", "pd", "computed_torque")
@@ -34,13 +41,15 @@ class PD:
     """``τ = (Ks + I) s``: RISE's proportional term alone, on the measured state.
 
     With designed gains that are scheduled (``c M(q) / T``), the same schedule, from the
-    controller's model.
+    controller's model. It follows the reference the paper's controller follows
+    (:func:`armrl.sim.build.scenario_reference`: held inside the joint limits where the scenario
+    asks).
     """
 
     def __init__(self, scenario: Scenario):
-        self.reference = make_reference(scenario.reference)
-        self.lambda1 = scenario.controller.lambda1
         self.model = controller_robot(scenario)
+        self.reference = scenario_reference(scenario, self.model)
+        self.lambda1 = scenario.controller.lambda1
         design = scenario.controller.design
         self._schedule = design if design is not None and design.schedule is not None else None
         self._gain = scenario.controller.ks + 1.0
@@ -94,11 +103,20 @@ class BaselineRun:
     error_norm: np.ndarray
 
 
-def run_controller(scenario: Scenario, kind: str) -> BaselineRun:
-    """Simulate ``scenario`` under controller ``kind`` (one of :data:`CONTROLLERS`)."""
+def run_controller(scenario: Scenario, kind: str, out: Path | None = None) -> BaselineRun:
+    """Simulate ``scenario`` under controller ``kind`` (one of :data:`CONTROLLERS`).
+
+    Args:
+        scenario: the resolved scenario.
+        kind: the controller.
+        out: where given, the run's ``summary.json`` and ``result.npz`` are written into it
+            (:func:`armrl.results.result.save_result`), as ``armrl run`` writes them.
+    """
     result = simulate(
         scenario, controller=make_controller(scenario, kind), progress=False, effective_cost=True
     )
+    if out is not None:
+        save_result(result, out)
     s, tr = result.summary, result.summary.tracking
     row = {
         "controller": kind,
@@ -118,9 +136,15 @@ def run_controller(scenario: Scenario, kind: str) -> BaselineRun:
     return BaselineRun(row, result.t, np.linalg.norm(result.e, axis=1))
 
 
-def compare(scenario: Scenario, kinds=CONTROLLERS) -> list[BaselineRun]:
-    """Run every controller of ``kinds`` on ``scenario``."""
-    return [run_controller(scenario, kind) for kind in kinds]
+def compare(scenario: Scenario, kinds=CONTROLLERS, out: Path | None = None) -> list[BaselineRun]:
+    """Run every controller of ``kinds`` on ``scenario``.
+
+    With ``out``, each run's ``summary.json`` and ``result.npz`` are written into
+    ``out/<controller>/`` as it finishes (one run's arrays are held at a time).
+    """
+    return [
+        run_controller(scenario, kind, None if out is None else Path(out) / kind) for kind in kinds
+    ]
 
 
 def _worst_cell(row: dict, key: str, unit: str, scale_key: str) -> str:
