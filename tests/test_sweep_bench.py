@@ -2,14 +2,21 @@
 
 import csv
 import json
+import os
+import shutil
+import subprocess
+import sys
 import time
+import tomllib
 
 import pytest
-from conftest import SCENARIOS, run_cli
+from conftest import ROOT, SCENARIOS, run_cli
 
+from armrl.commands.bench import SCENARIOS as BENCH_SCENARIOS
 from armrl.commands.bench import deadline, format_deadline, format_table, measure
 from armrl.commands.sweep import sweep
 from armrl.scenario import load_scenario
+from armrl.sim.summarize import scenario_hash
 
 CASE1 = SCENARIOS / "paper_case1.toml"
 
@@ -133,3 +140,42 @@ def test_bench_sizes_the_disturbance_to_what_it_runs(monkeypatch):
     row = measure("case 2", load_scenario(SCENARIOS / "paper_case2.toml"), 0.0, steps=100)
     assert row.step_p50_us > 0
     assert sizes and max(sizes) <= 1.0  # [s]: 400 controller periods of 1 ms, not 1e9 s
+
+
+def _installed(site):
+    """armrl as a wheel installs it into ``site``: its modules and the declared package data."""
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    patterns = config["tool"]["setuptools"]["package-data"]["armrl"]
+    package = ROOT / "armrl"
+    data = [path for pattern in patterns for path in package.glob(pattern)]
+    for path in [*package.rglob("*.py"), *data]:
+        target = site / "armrl" / path.relative_to(package)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(path, target)
+    return site
+
+
+def test_bench_runs_from_an_installed_package_in_any_folder(tmp_path):
+    site, elsewhere = _installed(tmp_path / "site"), tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    env = {**os.environ, "PYTHONPATH": str(site)}  # before the editable install of the checkout
+
+    def python(*args):
+        return subprocess.run([sys.executable, *args], cwd=elsewhere, env=env, text=True,
+                              capture_output=True, timeout=600)  # fmt: skip
+
+    where = python("-c", "import armrl; print(armrl.__file__)")
+    assert where.stdout.strip() == str(site / "armrl" / "__init__.py"), where
+    proc = python("-m", "armrl.commands.cli", "bench", "--steps", "1", "--run-seconds", "0",
+                  "--deadline-seconds", "0.01")  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert "| paper Case 1 | paper_arm | 2 | 8 | 30 (30/step) |" in proc.stdout
+    assert "| ground truth, panda | panda | 7 | 56 |" in proc.stdout
+    assert "paper Case 1, 0.01 s at 1000 Hz" in proc.stdout
+    assert "numpy_baseline.py not found" in proc.stdout  # the plain loop is the checkout's
+
+
+@pytest.mark.parametrize("name", ["paper_case1", "paper_case1_terms", "ground_truth"])
+def test_the_bench_s_scenarios_are_the_source_tree_s(name):
+    shipped = load_scenario(BENCH_SCENARIOS / f"{name}.toml")
+    assert scenario_hash(shipped) == scenario_hash(load_scenario(SCENARIOS / f"{name}.toml"))

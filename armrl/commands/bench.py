@@ -4,7 +4,10 @@
 alone, fed the states of a closed-loop run; the real-time factor is simulated time over wall time
 for a whole ``armrl.simulate`` (plant, controller, logging). The comparison runs
 ``benchmarks/numpy_baseline.py`` (the paper's Case 1 as a plain NumPy loop) for the same simulated
-time as the paper's Case 1, and gives the ratio of their speeds.
+time as the paper's Case 1, and gives the ratio of their speeds. The scenarios it times are
+shipped with armrl (:data:`SCENARIOS`: copies of the source tree's ``scenarios/paper_case1.toml``,
+``paper_case1_terms.toml`` and ``ground_truth.toml``), so that it runs from an installed package;
+the NumPy loop is in the source tree only.
 """
 
 from __future__ import annotations
@@ -18,9 +21,15 @@ from armrl.scenario import Scenario, load_scenario, scenario_from_dict
 from armrl.sim.build import build_controller
 from armrl.sim.simulate import simulate
 
-ROOT = Path(__file__).resolve().parents[2]
-SCENARIOS = ROOT / "scenarios"
-BASELINE = ROOT / "benchmarks" / "numpy_baseline.py"
+#: The scenarios of the benchmark, shipped with armrl.
+SCENARIOS = Path(__file__).resolve().parent / "data"
+#: The plain NumPy loop, in a source checkout.
+BASELINE = Path(__file__).resolve().parents[2] / "benchmarks" / "numpy_baseline.py"
+
+
+def case1(engine: str = "pinocchio") -> Scenario:
+    """The paper's Case 1, as ``scenarios/paper_case1.toml`` states it."""
+    return load_scenario(SCENARIOS / "paper_case1.toml", engine=engine)
 
 
 @dataclass(frozen=True)
@@ -111,21 +120,21 @@ def default_cases(engine: str = "pinocchio") -> list[tuple[str, Scenario, bool]]
     scenario on a 6-, 7- and 15-DOF arm (UR5, Panda, Baxter; Baxter's step only); the paper arm
     with more and fewer extrapolation states.
     """
-    case1 = load_scenario(SCENARIOS / "paper_case1.toml", engine=engine)
+    first = case1(engine)
     truth = SCENARIOS / "ground_truth.toml"
     terms = load_scenario(SCENARIOS / "paper_case1_terms.toml", engine=engine)
-    cases = [("paper Case 1", case1, True), ("paper Case 1, (30) as terms", terms, True)]
+    cases = [("paper Case 1", first, True), ("paper Case 1, (30) as terms", terms, True)]
     for robot in ("ur5", "panda"):
         sc = load_scenario(truth, robot=robot, engine=engine)
         cases.append((f"ground truth, {robot}", sc, True))
     cases.append(("ground truth, baxter", baxter(engine), False))
     for points in (0, 10, 100, 300):  # a variant is its tables changed, then resolved
         learning = {
-            **case1.table["learning"],
+            **first.table["learning"],
             "extrapolation_points": points,
             "extrapolation_batch": max(points, 1),
         }
-        variant = scenario_from_dict({**case1.table, "learning": learning}, case1.source)
+        variant = scenario_from_dict({**first.table, "learning": learning}, first.source)
         cases.append((f"paper Case 1, {points} states", variant, True))
     return cases
 
@@ -173,8 +182,7 @@ def baseline(seconds: float = 10.0, engine: str = "pinocchio") -> Baseline | Non
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     plain = module.run(seconds)
-    case1 = load_scenario(SCENARIOS / "paper_case1.toml", engine=engine)
-    result = simulate(case1.with_overrides(duration=seconds), progress=False)
+    result = simulate(case1(engine).with_overrides(duration=seconds), progress=False)
     steps = round(result.summary.duration_s / result.summary.controller_period_s)
     return Baseline(
         seconds, result.loop_time_s / steps * 1e6, plain["wall_s"] / plain["steps"] * 1e6

@@ -239,7 +239,6 @@ def _sweep(args) -> int:
 
 def _bench(args) -> int:
     from armrl.commands import bench
-    from armrl.scenario import load_scenario
 
     if args.steps < 1 or args.run_seconds < 0 or args.deadline_seconds < 0:
         raise ArmrlError("--steps must be >= 1, --run-seconds and --deadline-seconds >= 0")
@@ -247,7 +246,7 @@ def _bench(args) -> int:
     print()
     print(bench.format_baseline(bench.baseline(max(args.run_seconds, 1.0), args.engine)))
     if args.deadline_seconds > 0:
-        case1 = load_scenario(bench.SCENARIOS / "paper_case1.toml", engine=args.engine)
+        case1 = bench.case1(args.engine)
         print(bench.format_deadline(bench.deadline("paper Case 1", case1, args.deadline_seconds)))
     return 0
 
