@@ -75,6 +75,23 @@ def test_package_files_resolve_from_ros_package_path_and_package_dirs(tmp_path, 
     assert robot.source.urdf is None and visual_model(robot).ngeoms == 2
 
 
+def test_play_looks_for_the_meshes_in_the_run_s_package_dirs(tmp_path, monkeypatch):
+    path, _ = _urdf_elsewhere(tmp_path)  # its package is found by package_dirs alone
+    for name in ("ROS_PACKAGE_PATH", "AMENT_PREFIX_PATH"):
+        monkeypatch.delenv(name, raising=False)
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(f'extends = "{SCENARIOS / "track.toml"}"\nrobot = "{path}"\n'
+                        f'package_dirs = ["{PACKAGE.parent}"]\n')  # fmt: skip
+    out = tmp_path / "run"
+    proc = run_cli("run", scenario, "--duration", "0.2", "--no-figures", "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    assert (out / "playback.html").stat().st_size > 100_000  # the run found its mesh
+    assert json.loads((out / "summary.json").read_text())["package_dirs"] == [str(PACKAGE.parent)]
+    proc = run_cli("play", out, "--speed", "100", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "plays the run once" in proc.stdout
+
+
 def test_urdf_text_is_the_same_robot_as_its_file():
     from_text = armrl.load_robot(PAPER_ARM.read_text())
     from_file = armrl.load_robot(PAPER_ARM)

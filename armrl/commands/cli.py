@@ -268,7 +268,10 @@ def _play(args) -> int:
         ) from exc
     if not args.speed > 0:
         raise ArmrlError(f"--speed: must be > 0, got {args.speed:g}")
-    viewer = LiveViewer(load_robot(summary.robot, lock=summary.lock or []))
+    robot = load_robot(
+        summary.robot, lock=summary.lock or [], package_dirs=summary.package_dirs or []
+    )
+    viewer = LiveViewer(robot)
     length = (float(t[-1] - t[0]) if t.size else 0.0) / args.speed  # [s] of wall time
     until = "until Ctrl-C" if args.loop else f"once, {length:.1f} s; --loop repeats it"
     print(f"live viewer: {viewer.url} (plays the run {until})", flush=True)

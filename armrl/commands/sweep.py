@@ -33,7 +33,7 @@ from armrl.core.memory import check_run
 from armrl.results.summary import Summary
 from armrl.results.tracking import worst
 from armrl.results.writing import atomic_write, json_bytes
-from armrl.sim.summarize import scenario_hash
+from armrl.sim.summarize import package_dirs, scenario_hash
 
 COLUMNS = (
     "seed",
@@ -209,7 +209,8 @@ def sweep(
 
         def save(summary: Summary) -> None:  # the seed's file names the robot as the client does
             folder.mkdir(parents=True, exist_ok=True)  # once a seed is done: none, nothing written
-            _save_seed(folder, dataclasses.replace(summary, robot=scenario.robot))
+            robot = {"robot": scenario.robot, "package_dirs": package_dirs(scenario)}
+            _save_seed(folder, dataclasses.replace(summary, **robot))
             if bar is not None:
                 bar.update(1)
 

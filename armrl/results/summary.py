@@ -201,6 +201,7 @@ class Summary:
     versions: dict
     robot: str
     lock: list[str]
+    package_dirs: list[str] | None  # the folders given for its package:// files, absolute
     joint_names: list[str] | None
     joint_units: dict | None  # {"position", "velocity", "effort", "damping"}: (n,) unit names
     robot_notes: list[str] | None  # what was assumed of the URDF (effort="0": not stated)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import json
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -43,6 +44,11 @@ def scenario_hash(scenario) -> str:
     resolved["robot"] = hashlib.sha256(scenario.model.source.text.encode("utf-8")).hexdigest()
     text = json.dumps(json_ready(resolved), sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def package_dirs(scenario) -> list[str]:
+    """The scenario's ``package_dirs``, absolute: where a replay looks for its meshes."""
+    return [str(Path(d).resolve()) for d in scenario.table.get("package_dirs", [])]
 
 
 def _floats(a) -> list | None:
@@ -194,6 +200,7 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         versions={**versions(), run["engine"]: run["engine_version"]},
         robot=scenario.robot,
         lock=list(scenario.lock),
+        package_dirs=package_dirs(scenario),
         joint_names=names,
         joint_units={k: [u.as_dict()[k] for u in units] for k in units[0].as_dict()},
         robot_notes=robot.notes(),
