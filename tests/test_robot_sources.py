@@ -1,6 +1,7 @@
 """Robots as users have them: xacro files in description packages, package:// files, URDF text."""
 
 import json
+import re
 import shutil
 
 import numpy as np
@@ -106,7 +107,44 @@ def test_a_mimic_joint_is_refused_unless_it_is_locked():
     message = str(info.value)
     assert "joint 'panda_finger_joint2' mimics joint 'panda_finger_joint1'" in message
     assert "lock" in message and "\n" not in message
-    assert armrl.load_robot("panda", lock=["*finger_joint2"]).nv == 8
+    assert armrl.load_robot("panda", lock=["*finger_joint2"]).nv == 8  # the finger still moves
+
+
+def test_following_the_mimic_refusal_s_advice_gives_the_arm(tmp_path):
+    with pytest.raises(RobotError) as info:
+        armrl.load_robot("panda")
+    advice = str(info.value).split("scenario key lock = ", 1)[1].split(", or load_robot", 1)[0]
+    lock = json.loads(advice)
+    assert lock == ["panda_finger_joint1", "panda_finger_joint2"]
+    robot = armrl.load_robot("panda", lock=lock)
+    assert robot.joint_names == tuple(f"panda_joint{k}" for k in range(1, 8))
+    assert {j.kind for j in robot.joints} == {"revolute"}
+    scenario = tmp_path / "s.toml"  # as a scenario key, in TOML, the same
+    scenario.write_text(f'extends = "{SCENARIOS / "track.toml"}"\nrobot = "panda"\n'
+                        f"lock = {advice}\n")  # fmt: skip
+    assert armrl.load_scenario(scenario).model.joint_names == robot.joint_names
+
+
+def test_the_mimic_advice_names_the_whole_coupling(tmp_path):
+    # three fingers: grip_b mimics grip, grip_c mimics grip_b
+    urdf = PAPER_ARM.read_text()
+    tip = re.findall(r'<child link="([^"]+)"', urdf)[-1]
+    inertia = 'ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"'
+    hand = ""
+    for k, (name, mimics) in enumerate([("grip", None), ("grip_b", "grip"), ("grip_c", "grip_b")]):
+        hand += (
+            f'<link name="f{k}"><inertial><mass value="0.1"/><inertia {inertia}/></inertial></link>'
+            f'<joint name="{name}" type="prismatic"><parent link="{tip}"/><child link="f{k}"/>'
+            '<axis xyz="0 1 0"/><limit lower="0" upper="0.04" effort="20" velocity="0.2"/>'
+            + (f'<mimic joint="{mimics}"/>' if mimics else "")
+            + "</joint>\n"
+        )
+    path = tmp_path / "hand.urdf"
+    path.write_text(urdf.replace("</robot>", hand + "</robot>"))
+    for lock in ([], ["grip_b"], ["grip", "grip_b"]):
+        with pytest.raises(RobotError, match=re.escape('lock = ["grip", "grip_b", "grip_c"]')):
+            armrl.load_robot(path, lock=lock)
+    assert armrl.load_robot(path, lock=["grip", "grip_b", "grip_c"]).nv == 2
 
 
 @pytest.mark.parametrize(

@@ -10,6 +10,7 @@ Pinocchio would use ``(cos, sin)``), and finds the value each locked joint is he
 from __future__ import annotations
 
 import fnmatch
+import json
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
@@ -50,6 +51,27 @@ def lock_value(joint: ET.Element, where: str) -> float:
     except ValueError as exc:
         raise RobotError(f"{where}: joint '{name}': its limits are not numbers") from exc
     return min(max(0.0, lo), hi)
+
+
+def mimic_group(root: ET.Element, name: str) -> list[str]:
+    """The joints coupled with joint ``name`` by ``<mimic>``, in the file's order.
+
+    The joint it mimics (up the chain: a mimicked joint may mimic another), and every joint that
+    mimics any of them; locking them all leaves none of the coupling (a hand's fingers: all of
+    them, not only the one that mimics).
+    """
+    leader = {j.get("name"): m.get("joint") for j in root.findall("joint")
+              if (m := j.find("mimic")) is not None}  # fmt: skip
+
+    def top(joint: str) -> str:
+        seen = {joint}
+        while joint in leader and leader[joint] not in seen:
+            joint = leader[joint]
+            seen.add(joint)
+        return joint
+
+    group = top(name)
+    return [j.get("name") for j in root.findall("joint") if top(j.get("name")) == group]
 
 
 def parse_urdf(
@@ -100,10 +122,11 @@ def parse_urdf(
         locking = any(fnmatch.fnmatchcase(name, pattern) for pattern in lock)
         mimic = joint.find("mimic")
         if mimic is not None and not locking:
+            coupled = json.dumps(mimic_group(root, name))
             raise RobotError(
                 f"{where}: joint '{name}' mimics joint '{mimic.get('joint')}'; armrl does not "
-                f'model coupled joints: lock it (scenario key lock = ["{name}"], or '
-                f'load_robot(..., lock=["{name}"]))'
+                f"model coupled joints: lock every joint of the coupling (scenario key lock = "
+                f"{coupled}, or load_robot(..., lock={coupled}))"
             )
         if locking:
             if name in links:  # a joint named as a link: Pinocchio's reduced model cannot tell
