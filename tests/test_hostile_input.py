@@ -7,7 +7,7 @@ keys, durations and rates that no memory holds, NaN, infinities and wrong types.
 import json
 
 import pytest
-from conftest import SCENARIOS, cli_in_process
+from conftest import SCENARIOS, cli_in_process, run_cli
 from test_bad_input import BASE, URDF, _check_one_line, auto_case, basis_case, scenario_case
 
 #: Marks a case's code: were it run, this file would exist afterwards.
@@ -303,6 +303,46 @@ def test_hostile_scenario(tmp_path, name, files, needle):
     proc = cli_in_process("run", "s.toml", "--out", out, cwd=tmp_path)
     _check_one_line(proc, needle, out)
     assert not (tmp_path / PWNED).exists(), "the input ran code"
+
+
+#: Expressions beyond what armrl evaluates: minutes of work (``9**9**9`` has 1.2e9 bits), or
+#: values larger than a URDF needs (sized so that, were they computed, this machine copes).
+HUGE_CASES = [
+    ("power tower", "${9**9**9}", "9**9**9"),
+    ("eval power tower", "$(eval 9**9**9)", "9**9**9"),
+    ("power of a property",
+     '<xacro:property name="p" value="${9**9}"/><link name="x${9**p}"/>', "9**p"),
+    ("shift", "${1 &lt;&lt; 10**8}", "<<"),
+    ("product", "${(7**20000) * (7**20000)}", "(*)"),
+    ("string", "${'a' * 10**7}", "items (*)"),
+    ("round", "${round(5, -10**8)}", "(round)"),
+    ("format width", "${'%020000000d' % 1}", "items (%)"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("name, expression, needle", HUGE_CASES, ids=[c[0] for c in HUGE_CASES])
+def test_a_xacro_expression_too_large_to_evaluate_is_refused_at_once(tmp_path, name, expression,
+                                                                      needle):  # fmt: skip
+    body = expression if expression.startswith("<") else f'<link name="x{expression}"/>'
+    for fname, text in {"arm.urdf": URDF, **xacro(body)}.items():
+        (tmp_path / fname).write_text(text)
+    out = tmp_path / "out"
+    proc = run_cli("run", "s.toml", "--out", out, cwd=tmp_path, timeout=60)  # a fresh process
+    _check_one_line(proc, needle, out)
+    assert "armrl evaluates" in proc.stderr and "xacro cannot compile it" in proc.stderr
+
+
+def test_bounded_xacro_arithmetic_still_evaluates(tmp_path):
+    from armrl.robot.source import resolve_robot
+    from armrl.robot.xacro_sandbox import MAX_BITS
+
+    links = ["${2**10}", "$(eval 2**10)", "${'%.2f' % 0.5}", "${round(1234, -2)}",
+             "${'ab' * 3}", f"${{2**{MAX_BITS - 1} > 0}}", "${1.5 * 2 + 1}"]  # fmt: skip
+    text = xacro(*(f'<link name="l{k}_{v}"/>' for k, v in enumerate(links)))["arm.urdf.xacro"]
+    (tmp_path / "arm.urdf.xacro").write_text(text)
+    urdf = resolve_robot(tmp_path / "arm.urdf.xacro").text  # compiled (links unjoined: no model)
+    for k, value in enumerate(["1024", "1024", "0.50", "1200", "ababab", "True", "4.0"]):
+        assert f'name="l{k}_{value}"' in urdf, (k, value)
 
 
 @pytest.mark.parametrize("flags, needle", FLAG_CASES, ids=[" ".join(c[0]) for c in FLAG_CASES])
