@@ -55,6 +55,27 @@ RUN_CASES = [
     ("term negative power", basis_case('{ terms = ["e1^-1"] }'), "exponent must be a whole"),
     ("term zero divisor", basis_case('{ terms = ["e1/(s1 - s1)"] }'), "divides by zero"),
     ("term infinite literal", basis_case('{ terms = ["1e400*e1"] }'), "not a finite number"),
+    (
+        "term product overflows",
+        basis_case('{ terms = ["e1^2", "e1*1e200*1e200"] }'),
+        "term 'e1*1e200*1e200': is inf at a state of this robot (e, s and dqr in ±1, q in the "
+        "joint ranges): its value overflows a double",
+    ),  # not e1^2 "zero at every state", nor this one
+    (
+        "term overflows to nan",
+        basis_case('{ terms = ["e1*1e200*1e200 - s1*1e200*1e200"] }'),
+        "its value overflows a double",
+    ),
+    (
+        "term exp overflows",
+        basis_case('{ terms = ["e1^2", "s1*exp(1000*s1)"] }'),
+        "term 's1*exp(1000*s1)': cannot be evaluated at a state of this robot",
+    ),  # math's OverflowError, not a traceback
+    (
+        "term square root of a negative",
+        basis_case('{ terms = ["e1^2", "s2*sqrt(e1)"] }'),
+        "term 's2*sqrt(e1)': cannot be evaluated at a state of this robot",
+    ),  # math's ValueError, not a traceback
     ("term boolean", basis_case('{ terms = ["True*e1"] }'), "is not allowed"),
     (
         "term deep nesting",

@@ -229,6 +229,7 @@ class PolynomialBasis:
         self.uses_inertia = any(
             expr.has(rows[i][j]) for expr in self.exprs for i in range(n) for j in range(i, n)
         )
+        self._arguments = state
         self._values = sp.lambdify(state, self.exprs, modules="math", cse=True)
         self._grad = sp.lambdify(state, grad, modules="math", cse=True)
         self._rate = sp.lambdify([*state, *moving, m_rates], rate, modules="math", cse=True)
@@ -242,6 +243,17 @@ class PolynomialBasis:
     def values(self, p: Point) -> np.ndarray:
         """``ψ(X)``, ``(N,)``."""
         return np.array(self._values(*self._state(p)), float)
+
+    def raising_term(self, p: Point) -> str | None:
+        """The first term whose evaluation at ``p`` raises (a math domain or range error)."""
+        import sympy as sp
+
+        for name, expr in zip(self.names, self.exprs, strict=True):
+            try:
+                sp.lambdify(self._arguments, expr, modules="math")(*self._state(p))
+            except (ArithmeticError, ValueError):
+                return name
+        return None
 
     def grad_s(self, p: Point) -> np.ndarray:
         """``∂ψ/∂s``, ``(N, n)``."""
@@ -303,8 +315,12 @@ def compiled(terms: tuple, n: int) -> PolynomialBasis:
     return PolynomialBasis(list(terms), n)
 
 
+#: The states :func:`check_on_robot` evaluates terms at, for its messages.
+SAMPLED_STATES = "e, s and dqr in ±1, q in the joint ranges"
+
+
 def check_on_robot(basis, robot, samples: int = 0, seed: int = 0) -> None:
-    """Refuse a term that vanishes at every sampled state, or depends linearly on earlier ones.
+    """Refuse a term not finite at a sampled state, zero at every one, or linear in earlier ones.
 
     States: joint positions uniform in the joint ranges (unbounded: ±π), errors, sliding
     variables and reference velocities uniform in ±1 (fixed seed).
@@ -323,8 +339,14 @@ def check_on_robot(basis, robot, samples: int = 0, seed: int = 0) -> None:
         e, s, dqr = (gen.uniform(-1.0, 1.0, n) for _ in range(3))
         q_ref = gen.uniform(lo, hi) + e
         X = np.concatenate([e, s, q_ref, dqr])  # noqa: N806
-        rows.append(basis.values(make_point(robot, X, np.zeros(n), np.eye(n))))
+        rows.append(_values(basis, make_point(robot, X, np.zeros(n), np.eye(n))))
     values = np.array(rows)
+    for k, name in enumerate(basis.names):  # an overflow: inf, or nan from inf - inf, 0 * inf
+        if not np.all(np.isfinite(values[:, k])):
+            value = values[~np.isfinite(values[:, k]), k][0]
+            raise TermError(f"term {name!r}: is {value} at a state of this robot "
+                            f"({SAMPLED_STATES}): its value overflows a double (beyond "
+                            f"{np.finfo(float).max:.3g}); make its constants smaller")  # fmt: skip
     scale = np.abs(values).max(axis=0)
     for k, name in enumerate(basis.names):
         if not scale[k] > 1e-12 * max(1.0, scale.max()):
@@ -335,3 +357,15 @@ def check_on_robot(basis, robot, samples: int = 0, seed: int = 0) -> None:
         if np.linalg.norm(unit[:, :k] @ coef - unit[:, k]) <= 1e-8 * np.linalg.norm(unit[:, k]):
             raise TermError(f"term {name!r}: is a linear combination of the terms before it "
                             "(on this robot); remove it")  # fmt: skip
+
+
+def _values(basis, p: Point) -> np.ndarray:
+    """``ψ`` at ``p``; a term that cannot be evaluated there (math's errors) refused by name."""
+    try:
+        return basis.values(p)
+    except (ArithmeticError, ValueError) as exc:  # sqrt of a negative, exp beyond a double
+        name = basis.raising_term(p) if hasattr(basis, "raising_term") else None
+        raise TermError(f"term {name or basis.names[0]!r}: cannot be evaluated at a state of "
+                        f"this robot ({SAMPLED_STATES}): {exc} (a square root of a negative "
+                        "number, or an exp beyond a double's range); keep its arguments in "
+                        "range") from None  # fmt: skip
