@@ -1,6 +1,7 @@
 """Robots as users have them: xacro files in description packages, package:// files, URDF text."""
 
 import json
+import re
 import shutil
 
 import numpy as np
@@ -75,6 +76,23 @@ def test_package_files_resolve_from_ros_package_path_and_package_dirs(tmp_path, 
     assert robot.source.urdf is None and visual_model(robot).ngeoms == 2
 
 
+def test_play_looks_for_the_meshes_in_the_run_s_package_dirs(tmp_path, monkeypatch):
+    path, _ = _urdf_elsewhere(tmp_path)  # its package is found by package_dirs alone
+    for name in ("ROS_PACKAGE_PATH", "AMENT_PREFIX_PATH"):
+        monkeypatch.delenv(name, raising=False)
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(f'extends = "{SCENARIOS / "track.toml"}"\nrobot = "{path}"\n'
+                        f'package_dirs = ["{PACKAGE.parent}"]\n')  # fmt: skip
+    out = tmp_path / "run"
+    proc = run_cli("run", scenario, "--duration", "0.2", "--no-figures", "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    assert (out / "playback.html").stat().st_size > 100_000  # the run found its mesh
+    assert json.loads((out / "summary.json").read_text())["package_dirs"] == [str(PACKAGE.parent)]
+    proc = run_cli("play", out, "--speed", "100", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "plays the run once" in proc.stdout
+
+
 def test_urdf_text_is_the_same_robot_as_its_file():
     from_text = armrl.load_robot(PAPER_ARM.read_text())
     from_file = armrl.load_robot(PAPER_ARM)
@@ -89,7 +107,44 @@ def test_a_mimic_joint_is_refused_unless_it_is_locked():
     message = str(info.value)
     assert "joint 'panda_finger_joint2' mimics joint 'panda_finger_joint1'" in message
     assert "lock" in message and "\n" not in message
-    assert armrl.load_robot("panda", lock=["*finger_joint2"]).nv == 8
+    assert armrl.load_robot("panda", lock=["*finger_joint2"]).nv == 8  # the finger still moves
+
+
+def test_following_the_mimic_refusal_s_advice_gives_the_arm(tmp_path):
+    with pytest.raises(RobotError) as info:
+        armrl.load_robot("panda")
+    advice = str(info.value).split("scenario key lock = ", 1)[1].split(", or load_robot", 1)[0]
+    lock = json.loads(advice)
+    assert lock == ["panda_finger_joint1", "panda_finger_joint2"]
+    robot = armrl.load_robot("panda", lock=lock)
+    assert robot.joint_names == tuple(f"panda_joint{k}" for k in range(1, 8))
+    assert {j.kind for j in robot.joints} == {"revolute"}
+    scenario = tmp_path / "s.toml"  # as a scenario key, in TOML, the same
+    scenario.write_text(f'extends = "{SCENARIOS / "track.toml"}"\nrobot = "panda"\n'
+                        f"lock = {advice}\n")  # fmt: skip
+    assert armrl.load_scenario(scenario).model.joint_names == robot.joint_names
+
+
+def test_the_mimic_advice_names_the_whole_coupling(tmp_path):
+    # three fingers: grip_b mimics grip, grip_c mimics grip_b
+    urdf = PAPER_ARM.read_text()
+    tip = re.findall(r'<child link="([^"]+)"', urdf)[-1]
+    inertia = 'ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"'
+    hand = ""
+    for k, (name, mimics) in enumerate([("grip", None), ("grip_b", "grip"), ("grip_c", "grip_b")]):
+        hand += (
+            f'<link name="f{k}"><inertial><mass value="0.1"/><inertia {inertia}/></inertial></link>'
+            f'<joint name="{name}" type="prismatic"><parent link="{tip}"/><child link="f{k}"/>'
+            '<axis xyz="0 1 0"/><limit lower="0" upper="0.04" effort="20" velocity="0.2"/>'
+            + (f'<mimic joint="{mimics}"/>' if mimics else "")
+            + "</joint>\n"
+        )
+    path = tmp_path / "hand.urdf"
+    path.write_text(urdf.replace("</robot>", hand + "</robot>"))
+    for lock in ([], ["grip_b"], ["grip", "grip_b"]):
+        with pytest.raises(RobotError, match=re.escape('lock = ["grip", "grip_b", "grip_c"]')):
+            armrl.load_robot(path, lock=lock)
+    assert armrl.load_robot(path, lock=["grip", "grip_b", "grip_c"]).nv == 2
 
 
 @pytest.mark.parametrize(

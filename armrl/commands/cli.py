@@ -62,9 +62,14 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--live", action="store_true", help="stream the run to a live Meshcat viewer (127.0.0.1)"
     )
-    cmp = sub.add_parser("compare", help="the paper's controller against three baselines")
+    cmp = sub.add_parser(
+        "compare", help="the paper's controller against three baselines",
+        description="Run adp_rise, rise_only, pd and computed_torque on one scenario, all "
+        "following its reference; write DIR/compare.json, DIR/compare_errors.png and each "
+        "controller's summary.json and result.npz in DIR/<controller>/.",
+    )  # fmt: skip
     cmp.add_argument("scenario", help="scenario TOML file")
-    cmp.add_argument("--out", required=True, help="output folder")
+    cmp.add_argument("--out", required=True, metavar="DIR", help="output folder")
     cmp.add_argument("--seed", type=int, help="seed (overrides the file)")
     cmp.add_argument("--duration", type=float, help="simulated time [s] (overrides the file)")
     cmp.add_argument("--robot", help="robot name or URDF path (overrides the file)")
@@ -179,10 +184,11 @@ def _compare(args) -> int:
     scenario = load_scenario(args.scenario, **overrides)
     out = Path(args.out)
     check_out(out)
-    runs = compare(scenario)
-    rows = [run.row for run in runs]
+    rows = []
 
-    def fill(folder: Path) -> None:
+    def fill(folder: Path) -> None:  # each run written as it finishes, the folder put in place
+        runs = compare(scenario, out=folder)
+        rows.extend(run.row for run in runs)
         (folder / "compare.json").write_bytes(json_bytes(rows))
         fig = error_figure(runs, scenario.name)
         fig.savefig(folder / "compare_errors.png", dpi=110)
@@ -190,7 +196,8 @@ def _compare(args) -> int:
 
     write_folder(out, fill)
     print(table(rows))
-    print(f"  {out}/compare.json, {out}/compare_errors.png")
+    print(f"  {out}/compare.json, {out}/compare_errors.png; each controller's run in "
+          f"{out}/<controller>/ (summary.json, result.npz)")  # fmt: skip
     return 0
 
 
@@ -232,7 +239,6 @@ def _sweep(args) -> int:
 
 def _bench(args) -> int:
     from armrl.commands import bench
-    from armrl.scenario import load_scenario
 
     if args.steps < 1 or args.run_seconds < 0 or args.deadline_seconds < 0:
         raise ArmrlError("--steps must be >= 1, --run-seconds and --deadline-seconds >= 0")
@@ -240,7 +246,7 @@ def _bench(args) -> int:
     print()
     print(bench.format_baseline(bench.baseline(max(args.run_seconds, 1.0), args.engine)))
     if args.deadline_seconds > 0:
-        case1 = load_scenario(bench.SCENARIOS / "paper_case1.toml", engine=args.engine)
+        case1 = bench.case1(args.engine)
         print(bench.format_deadline(bench.deadline("paper Case 1", case1, args.deadline_seconds)))
     return 0
 
@@ -262,7 +268,10 @@ def _play(args) -> int:
         ) from exc
     if not args.speed > 0:
         raise ArmrlError(f"--speed: must be > 0, got {args.speed:g}")
-    viewer = LiveViewer(load_robot(summary.robot, lock=summary.lock or []))
+    robot = load_robot(
+        summary.robot, lock=summary.lock or [], package_dirs=summary.package_dirs or []
+    )
+    viewer = LiveViewer(robot)
     length = (float(t[-1] - t[0]) if t.size else 0.0) / args.speed  # [s] of wall time
     until = "until Ctrl-C" if args.loop else f"once, {length:.1f} s; --loop repeats it"
     print(f"live viewer: {viewer.url} (plays the run {until})", flush=True)
