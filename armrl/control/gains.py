@@ -379,7 +379,8 @@ def _model_torque(robot: Robot, reference, times: np.ndarray, lag: np.ndarray):
     out of the rate.
     """
     step = times[1] - times[0] if times.size > 1 else float(np.max(lag))
-    tail = times[-1] + np.arange(1, int(np.ceil(np.max(lag) / step)) + 1) * step
+    ahead = np.nan_to_num(np.max(lag) / step, posinf=times.size)  # the lag, in samples
+    tail = times[-1] + np.arange(1, min(int(np.ceil(ahead)), times.size) + 1) * step
     grid = np.concatenate([times, tail])
     f = np.empty((grid.size, robot.nv))
     g = np.empty((grid.size, robot.nv))

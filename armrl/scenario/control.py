@@ -175,6 +175,9 @@ def _design(rd: Reader, robot: Robot, reference: ReferenceSpec, auto: dict, got,
     if not all(np.all(np.isfinite(g)) for g in gains):
         rd.fail("controller.gains", "the design gives gains that are not finite numbers; lower "
                 "gain_margin, model_error, zeta1 or zeta2")  # fmt: skip
+    if not np.all(design.ks + 1.0 > 0.0) or not np.all(design.lambda2 > 0.0):
+        rd.fail("controller.gains", "the design gives no gain (Ks + I or lambda2 is zero); "
+                "lower gain_margin")  # fmt: skip
     return {
         "lambda1": design.lambda1,
         "lambda2": design.lambda2,
