@@ -29,6 +29,7 @@ import numpy as np
 
 from armrl.control.feedforward import ModelFeedforward
 from armrl.control.step_kernel import Joint
+from armrl.core.kernel_cache import drop_stale
 from armrl.robot.model import Robot
 
 PARAMETERS = 3  # per joint: Coulomb [N m], viscous [N m s/rad], and a constant [N m]
@@ -209,3 +210,6 @@ def identify_into(tau, dq_ref, joint, lambda1, theta, cov, state, bounds, settin
     settings[STARTED] = 1.0
     state[V_REF] = dq_ref
     friction_into(tau, dq_ref, theta, smoothing)
+
+
+drop_stale(__name__)  # the cache flushed where a file compiled into a kernel here changed

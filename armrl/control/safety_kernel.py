@@ -14,6 +14,7 @@ import numba
 import numpy as np
 
 from armrl.control.rise import RHO, RHO_BEFORE, STATE_ROWS
+from armrl.core.kernel_cache import drop_stale
 
 # What a step found: sound, or its torque clipped (both: the torque was sent); else what the
 # watchdog must repair. SNAPSHOT is added to SOUND or SATURATED where the watchdog's copy of the
@@ -94,3 +95,6 @@ def settle(tau, limit, rise_state, guard, check):
     for j in range(n):
         guard[LAST_TAU, j] = tau[j]
     return code
+
+
+drop_stale(__name__)  # the cache flushed where a file compiled into a kernel here changed

@@ -9,15 +9,11 @@ the arithmetic.
 
 from __future__ import annotations
 
-import hashlib
 from enum import IntEnum
-from pathlib import Path
 
 import numba
 import numpy as np
 
-from armrl.control import joint_limits, learning_kernel, reference, rise, safety_kernel
-from armrl.control.basis import pairs, paper
 from armrl.control.basis.base import PAIRS, PAPER
 from armrl.control.basis.pairs import pair_terms
 from armrl.control.basis.paper import paper_terms
@@ -37,6 +33,7 @@ from armrl.control.safety_kernel import (
     measurement,
     settle,
 )
+from armrl.core.kernel_cache import drop_stale
 
 
 class Joint(IntEnum):
@@ -341,28 +338,4 @@ def settle_torque(t, q, dq, M, joint, state, scalars):  # noqa: N803
     return code
 
 
-def _drop_stale_step() -> None:
-    """Recompile :func:`control_step` when a compiled function it calls has changed.
-
-    Numba's cache checks only the file a function is defined in; ``control_step`` inlines code
-    from seven other modules, so after an edit or an upgrade of one of them its cached machine
-    code would be stale. Their digest is kept beside the cache; a different one flushes it.
-    """
-    digest = hashlib.sha256()
-    for module in (learning_kernel, rise, safety_kernel, joint_limits, paper, pairs, reference):
-        digest.update(Path(module.__file__).read_bytes())
-    cache = control_step._cache
-    stamp = Path(cache._cache_path) / "step_kernel.depends"
-    try:
-        if stamp.read_text() == digest.hexdigest():
-            return
-    except OSError:
-        pass
-    cache.flush()
-    try:
-        stamp.write_text(digest.hexdigest())
-    except OSError:  # a read-only install: the flush holds for this process
-        pass
-
-
-_drop_stale_step()
+drop_stale(__name__)  # the cache flushed where a file compiled into a kernel here changed

@@ -40,6 +40,7 @@ MENTIONS = {
     "p_armrl_controllers_safety_kernel_py": "`armrl/control/safety_kernel.py`",
     "p_armrl_joint_limits": "`armrl.control.joint_limits`",
     "p_armrl_controllers_step_kernel_py": "`armrl/control/step_kernel.py`",
+    "p_armrl_kernel_cache": "`armrl.core.kernel_cache`",
     "p_armrl_integrators_py": "`armrl/plant/integrators.py`",
     "p_armrl_figure_workers_py": "`armrl/commands/figure_workers.py`",
     "p_armrl_bench_py": "`armrl/commands/bench.py`",
