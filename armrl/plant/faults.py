@@ -98,11 +98,11 @@ class Faults:
         if not (self._nan_w_due and t >= self.spec.nan_weight_time - 1e-9):
             return
         self._nan_w_due = False
-        learner = getattr(controller, "learner", None)
-        if learner is None:
-            return
-        j = self._nan_weight % learner.Wc.size
-        learner.Wc[j] = np.nan
+        weights = getattr(getattr(controller, "learner", None), "Wc", None)
+        if not (isinstance(weights, np.ndarray) and weights.dtype.kind == "f" and weights.size):
+            return  # no critic weights to corrupt (a controller's other attributes are its own)
+        j = self._nan_weight % weights.size
+        weights.flat[j] = np.nan
         self.injected.append({"time_s": t, "what": f"NaN in critic weight {j}"})
 
     def actuate(self, t: float, tau: np.ndarray) -> np.ndarray:

@@ -32,6 +32,7 @@ from armrl.sim.build import (
     scenario_disturbance,
     scenario_reference,
 )
+from armrl.sim.parts import clipped_steps, part
 from armrl.sim.summarize import summarize
 
 
@@ -134,8 +135,8 @@ def simulate(
     if bar is not None:
         bar.close()
     log.finish(done)
-    clipped = getattr(controller, "clipped_steps", 0)
-    rise = getattr(controller, "rise", None)
+    clipped = clipped_steps(controller)
+    rise = part(controller, "rise")
     zeta1, zeta2 = rise_bounds(scenario, disturbance)
     condition = None
     if rise is not None:
@@ -144,7 +145,7 @@ def simulate(
             if zeta1 is not None and zeta2 is not None
             else {"holds": None, "note": "no bounds stated for a custom disturbance"}
         )
-    watchdog = getattr(controller, "watchdog", None)
+    watchdog = part(controller, "watchdog")
     if status == "ok" and watchdog is not None and watchdog.degraded:
         status, message = "degraded", watchdog.message()
     run = {
@@ -211,12 +212,14 @@ def _loop(
     lam = scenario.controller.lambda1
     # tracking is scored against the reference the controller follows (a blended start is
     # anchored by the controller); a controller without one is scored against the scenario's
-    reference = getattr(controller, "reference", None) or scenario_reference(scenario)
+    reference = part(controller, "reference")
+    if reference is None:
+        reference = scenario_reference(scenario)
     max_speed_sq = sim.max_speed**2
     learning = isinstance(controller, AdpRiseController)
     learner = controller.learner if learning else None
     effective = log.u_eff is not None
-    guarded = getattr(controller, "watchdog", None) is not None  # it answers for the torque
+    guarded = part(controller, "watchdog") is not None  # it answers for the torque
     wall = time.perf_counter_ns
     q, dq = initial_state(scenario)
     ref = np.zeros((3, scenario.n))  # (q_ref, q̇_ref, q̈_ref) at the current step
@@ -287,7 +290,7 @@ def _limit_report(controller, log) -> dict | None:
     how far past a limit the plant's true state went, per joint [rad or m] (at every controller
     step, :attr:`RunLog.past_limit`).
     """
-    brake = getattr(controller, "limit_brake", None)
+    brake = part(controller, "limit_brake")
     past = log.past_limit
     return {
         "guarded": brake is not None,

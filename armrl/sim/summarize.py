@@ -30,6 +30,7 @@ from armrl.results.summary import (
 from armrl.results.tracking import check_expectations, tracking_metrics
 from armrl.results.writing import json_ready
 from armrl.sim.build import point_terms, sample_points
+from armrl.sim.parts import part
 from armrl.sim.plant_check import plant_check
 
 
@@ -238,7 +239,7 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
 
 def identified_friction(controller, plant: dict | None) -> dict | None:
     """What an identifying feedforward found, beside the plant's Coulomb friction, or None."""
-    report = getattr(getattr(controller, "feedforward", None), "report", None)
+    report = getattr(part(controller, "feedforward"), "report", None)
     if report is None:
         return None
     out = report()
