@@ -241,7 +241,7 @@ class AdpRiseController:
         self.learn, self.actor = learn, actor
         # [s] when the actor's input was first applied (NaN: not yet, or never)
         sc[Scalar.DEPLOYED_AT] = 0.0 if deploy_tolerance is None and actor else np.nan
-        self._actor_starting = False
+        self._actor_starting = False  # the setters above built it; nothing was switched on
         self._in_python = self._python_work()
 
     @property

@@ -372,7 +372,7 @@ def _model_torque(robot: Robot, reference, times: np.ndarray, lag: np.ndarray):
 
     ``f̂ = M q̈_ref + C q̇_ref + G + b q̇_ref`` at zero error, read at ``times`` [s] and for
     ``lag`` ``(n,)`` [s] past the last. Its rate is the largest change of ``f̂`` over ``lag``,
-    RISE's integral time ``1/λ2``, divided by ``lag``: what ``ζ2 / λ2`` of (27) weighs. For a
+    RISE's integral time ``1/λ2``, divided by ``lag``: the model's share of ``ζ2`` in (27). For a
     motion slow against ``1/λ2`` it is ``max |df̂/dt|``; a jerk-limited move, whose ``df̂/dt``
     peaks for a few milliseconds at each change of acceleration, gets the change its integral
     sees, not the peak. The Coulomb part ``f_c sign(q̇_ref)``, a jump, is returned apart and left

@@ -25,7 +25,7 @@ REFERENCES = Registry("reference")
 #: Samples per period of a sinusoid's fastest joint where its extremes and rates are read.
 PER_PERIOD = 1000
 #: Periods of the slowest joint read where the joints' periods have no short common multiple.
-MAX_PERIODS = 100
+MAX_PERIODS = 20
 #: The most samples read of a reference without a time scale of its own (past it, they spread).
 MAX_SAMPLES = 200_000
 
