@@ -6,8 +6,6 @@ joint state and its own reference, never the plant's true model or disturbance.
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pinocchio as pin
 
@@ -16,12 +14,12 @@ from armrl.control import step_kernel as sk
 from armrl.control.actor_critic import ActorCritic
 from armrl.control.basis.base import EXTERNAL, Basis, Point, check_basis
 from armrl.control.bellman import BellmanTerms
+from armrl.control.controller_settings import ControllerSettings, cost_weight
 from armrl.control.learning_kernel import factor_norms
 from armrl.control.probe import Probe
 from armrl.control.reference import Blend, Reference, Sinusoid, anchor_at_start, reference_into
 from armrl.control.rise import Rise
 from armrl.control.step_kernel import Joint, Mat, PerState, Scalar
-from armrl.core.errors import ArmrlError
 from armrl.robot.model import Robot
 
 
@@ -56,7 +54,7 @@ class StepRecord:
         return float(self._scalars[Scalar.DELTA])
 
 
-class AdpRiseController:
+class AdpRiseController(ControllerSettings):
     """``τ = ε̂ - u`` with ``ε̂`` from RISE and ``u = û + probe`` from the actor (paper eq. (7)).
 
     Args:
@@ -166,7 +164,7 @@ class AdpRiseController:
         self._mats = np.zeros((2, n, n))
         self._mats[Mat.LAMBDA1] = lambda1
         self._mats[Mat.R_FACTOR] = np.linalg.cholesky(self.R_inv)
-        self._Q = _cost_weight(Q, n)  # a copy: setting ``Q`` writes it in place
+        self._Q = cost_weight(Q, n)  # a copy: setting ``Q`` writes it in place
         freqs = np.zeros(0) if probe is None else probe.frequencies
         phases = np.zeros((n, 0)) if probe is None else probe.phases
         self._probe = np.vstack([freqs[None, :], phases])
@@ -258,120 +256,6 @@ class AdpRiseController:
             self._scalars[Scalar.WATCH] = self._scalars[Scalar.CHECK_LEARNING] = 0.0
         else:
             watchdog.attach(self, self._joint, self._scalars)  # the lower of the two limits
-
-    @property
-    def learn(self) -> bool:
-        """Whether the weights are updated; set False, they are frozen from the next step.
-
-        The watchdog's freeze sets it False.
-        """
-        return bool(self._scalars[Scalar.LEARN] != 0.0)
-
-    @learn.setter
-    def learn(self, on: bool) -> None:
-        self._scalars[Scalar.LEARN] = float(_flag("learn", on))
-
-    @property
-    def actor(self) -> bool:
-        """Whether the actor's input is applied (False: RISE alone from the next step).
-
-        Where a deployment test is set, the input is applied only once the weights pass it. The
-        watchdog's freeze sets it False.
-        """
-        return bool(self._scalars[Scalar.ACTOR] != 0.0)
-
-    @actor.setter
-    def actor(self, on: bool) -> None:
-        self._scalars[Scalar.ACTOR] = float(_flag("actor", on))
-        self._note_untested_actor()
-
-    @property
-    def trust_region(self) -> tuple[float, float] | None:
-        """Half-widths ``(e [rad], s [rad/s])`` where the measured state enters the learning laws.
-
-        None: everywhere.
-        """
-        half = (float(self._scalars[Scalar.HALF_E]), float(self._scalars[Scalar.HALF_S]))
-        return None if half == (np.inf, np.inf) else half
-
-    @trust_region.setter
-    def trust_region(self, half: tuple[float, float] | None) -> None:
-        a = np.full(2, np.inf) if half is None else _numbers(half)
-        if a is None or a.shape != (2,) or not np.all(a > 0.0):
-            raise ArmrlError(
-                "controller.trust_region: must be None or two half-widths (e [rad], s [rad/s]) "
-                f"above 0, got {half!r}"
-            )
-        self._scalars[Scalar.HALF_E], self._scalars[Scalar.HALF_S] = a
-
-    @property
-    def deploy_tolerance(self) -> float | None:
-        """The relative Bellman error the weights must be within for the actor's input to apply.
-
-        None: no test, the input applied from the start (or from when ``actor`` is set True).
-        """
-        tol = float(self._scalars[Scalar.DEPLOY_TOLERANCE])
-        return None if tol == np.inf else tol
-
-    @deploy_tolerance.setter
-    def deploy_tolerance(self, tolerance: float | None) -> None:
-        if tolerance is not None and not _positive(tolerance):
-            raise ArmrlError(
-                f"controller.deploy_tolerance: must be None or a number above 0, got {tolerance!r}"
-            )
-        self._scalars[Scalar.DEPLOY_TOLERANCE] = np.inf if tolerance is None else tolerance
-        self._note_untested_actor()
-
-    @property
-    def torque_limit(self) -> np.ndarray | None:
-        """The controller's own torque limit ``(n,)`` [N m], or None.
-
-        The torque is clipped to the lower of it and the watchdog's limit, RISE's integral held
-        on the joints that saturate.
-        """
-        own = self._own_limit
-        return None if np.all(own == np.inf) else own.copy()
-
-    @torque_limit.setter
-    def torque_limit(self, limit) -> None:
-        n = self.robot.nv
-        own = np.full(n, np.inf) if limit is None else _numbers(limit)
-        if own is None or own.shape != (n,) or not np.all(own > 0.0):
-            raise ArmrlError(
-                f"controller.torque_limit: must be None or {n} limits [N m] above 0, one per "
-                f"joint, got {limit!r}"
-            )
-        self._own_limit = own
-        self._joint[Joint.LIMIT] = self._own_limit
-        if self._watchdog is not None:
-            np.minimum(self._own_limit, self._watchdog.limit, out=self._joint[Joint.LIMIT])
-
-    @property
-    def Q(self) -> np.ndarray:  # noqa: N802
-        """The cost weight ``(2n, 2n)`` (read only: set a new one to change it)."""
-        view = self._Q.view()
-        view.flags.writeable = False
-        return view
-
-    @Q.setter
-    def Q(self, Q: np.ndarray) -> None:  # noqa: N802, N803
-        """Write ``Q`` into the step's, and the running cost of the extrapolation states."""
-        self._Q[:] = _cost_weight(Q, self.robot.nv)
-        terms = self.extrapolation
-        if terms is not None:
-            r = np.array([0.5 * x @ self._Q @ x for x in terms.x])
-            self._per_state[PerState.R_COST, 1:] = r
-            self.extrapolation = dataclasses.replace(terms, r=r)
-
-    def _note_untested_actor(self) -> None:
-        """Where the actor's input is on, without a test, and never applied: note its start."""
-        sc = self._scalars
-        if (
-            sc[Scalar.ACTOR] != 0.0
-            and sc[Scalar.DEPLOY_TOLERANCE] == np.inf
-            and np.isnan(sc[Scalar.DEPLOYED_AT])
-        ):
-            self._actor_starting = self._in_python = True
 
     @property
     def reference_state(self) -> np.ndarray:
@@ -494,41 +378,3 @@ class AdpRiseController:
 
 def _finite(q: np.ndarray, dq: np.ndarray) -> bool:
     return bool(np.isfinite(q).all() and np.isfinite(dq).all())
-
-
-def _flag(name: str, value) -> bool:
-    if not isinstance(value, bool | np.bool_):
-        raise ArmrlError(f"controller.{name}: must be True or False, got {value!r}")
-    return bool(value)
-
-
-def _numbers(value) -> np.ndarray | None:
-    """``value`` as a new float array, or None where it is not numbers (strings, objects)."""
-    if isinstance(value, str | bytes):
-        return None
-    try:
-        return np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        return None
-
-
-def _positive(value) -> bool:
-    """Whether ``value`` is a real number above 0 (infinity included)."""
-    return isinstance(value, int | float | np.integer | np.floating) and value > 0.0
-
-
-def _cost_weight(Q, n: int) -> np.ndarray:  # noqa: N803
-    """``Q`` as a new float array, refused unless ``(2n, 2n)``, finite, symmetric, ``≥ 0``."""
-    a = _numbers(Q)
-    m = 2 * n
-    if a is None or a.shape != (m, m) or not np.all(np.isfinite(a)):
-        got = getattr(Q, "shape", None) or repr(Q)
-        raise ArmrlError(f"controller.Q: must be a finite ({m}, {m}) matrix, got {got}")
-    if not np.allclose(a, a.T, rtol=1e-12, atol=0.0):
-        raise ArmrlError("controller.Q: must be symmetric")
-    low = np.linalg.eigvalsh(a)[0]
-    if low < -1e-12 * max(np.abs(a).max(), 1e-300):
-        raise ArmrlError(
-            f"controller.Q: must be positive semidefinite (its smallest eigenvalue is {low:.3g})"
-        )
-    return a
