@@ -9,7 +9,9 @@
   link 2: m2 = 1.25 kg, COM at x = 0.8 m, Izz = 0.2 kg m^2.
   The fixed joint world -> base (rpy = pi/2, 0, 0) turns the joint axes (local z) into world -y,
   so the arm moves in the world x-z plane and gravity (-z) gives G = [rho4 cos q1 + rho5 cos(q1+q2),
-  rho5 cos(q1+q2)]. No friction: the paper's F is zero in its simulations.
+  rho5 cos(q1+q2)]. No friction: the paper's F is zero in its simulations. No torque or velocity
+  limit either: the paper states none (effort="0" and velocity="0" are read as not stated);
+  robots/paper_arm_limited.urdf is this arm with actuators of 1000 N m.
 -->
 <robot name="paper_arm">
   <link name="world"/>
@@ -42,7 +44,7 @@
     <child link="link1"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-6.283185307179586" upper="6.283185307179586" effort="1000" velocity="50"/>
+    <limit lower="-6.283185307179586" upper="6.283185307179586" effort="0" velocity="0"/>
   </joint>
 
   <link name="link2">
@@ -62,7 +64,7 @@
     <child link="link2"/>
     <origin xyz="1.0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-6.283185307179586" upper="6.283185307179586" effort="1000" velocity="50"/>
+    <limit lower="-6.283185307179586" upper="6.283185307179586" effort="0" velocity="0"/>
   </joint>
 
   <link name="tool">

@@ -5,6 +5,8 @@
 
 Each arm is one resumable `armrl sweep` (``DIR/<scenario>/<engine>/<arm>/``); the columns are
 the tracking, torque and learning figures of its seeds' ``summary.json`` (worst over the seeds).
+A seed whose reference the run would refuse (it needs more than a joint's velocity limit) is
+not run, and counted as refused.
 """
 
 from __future__ import annotations
@@ -14,9 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
+import armrl
 from armrl.commands.sweep import parse_seeds, sweep
+from armrl.core.errors import ArmrlError
 from armrl.results.summary import Summary
 from armrl.robot.source import example_robot_data_share
+from armrl.sim.simulate import reference_speed_at_start
 
 #: The arms the docs' tables cover (docs/concepts/gains.md, docs/concepts/real-loop.md): names,
 #: or URDFs under example-robot-data's robots/.
@@ -45,12 +50,28 @@ def robot_of(arm: str) -> str:
     return str(example_robot_data_share() / "example-robot-data" / "robots" / ref)
 
 
-def row(arm: str, summaries: list[Summary]) -> str:
-    """The arm's figures, worst over its seeds."""
+def refused(scenario: str, seeds, overrides: dict) -> list[int]:
+    """The seeds whose reference needs more than a joint's velocity limit (the run refuses)."""
+    out = []
+    for seed in seeds:
+        sc = armrl.load_scenario(scenario, **overrides, seed=seed)
+        try:
+            reference_speed_at_start(sc, armrl.build_controller(sc))
+        except ArmrlError:
+            out.append(seed)
+    return out
+
+
+def row(arm: str, summaries: list[Summary], refused: int = 0) -> str:
+    """The arm's figures, worst over its seeds (``refused``: seeds not run)."""
     n = len(summaries)
-    done = sum(s.success for s in summaries)  # ok, or degraded (the watchdog acted)
+    done = sum(s.success for s in summaries)  # ok, or degraded
     degraded = sum(s.status == "degraded" for s in summaries)
-    ok = f"{done}/{n}" + (f" ({degraded} degraded)" if degraded else "")
+    ok = f"{done}/{n + refused}" + (f" ({degraded} degraded)" if degraded else "")
+    if refused:
+        ok += f" ({refused} refused: velocity limits)"
+    if not summaries:
+        return f"| {arm} | – | {ok} | – | – | – | – | – | – |"
     learned = [s.learning for s in summaries if s.learning is not None]
     stab = sum(lr.branch == "stabilizing" for lr in learned)
     settle = [s.tracking.settle_time_s for s in summaries]
@@ -84,11 +105,14 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|---|")
     for arm in args.arms.split(","):
         folder = out / arm
-        sweep(args.scenario, seeds, folder, workers=args.workers,
-              overrides={"robot": robot_of(arm), "engine": args.engine},
-              progress=False)  # fmt: skip
-        summaries = [Summary.load(folder / "seeds" / f"{s}.json") for s in seeds]
-        print(row(arm, summaries), flush=True)
+        overrides = {"robot": robot_of(arm), "engine": args.engine}
+        skip = refused(args.scenario, seeds, overrides)
+        run = [s for s in seeds if s not in skip]
+        if run:
+            sweep(args.scenario, run, folder, workers=args.workers, overrides=overrides,
+                  progress=False)  # fmt: skip
+        summaries = [Summary.load(folder / "seeds" / f"{s}.json") for s in run]
+        print(row(arm, summaries, len(skip)), flush=True)
 
 
 if __name__ == "__main__":

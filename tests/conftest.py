@@ -13,6 +13,17 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 PAPER_ARM = ROOT / "robots" / "paper_arm.urdf"
+PAPER_ARM_LIMITED = ROOT / "robots" / "paper_arm_limited.urdf"  # with 1000 N m actuators
+
+
+def learning_only_unconverged(summary) -> bool:
+    """Whether a finished run's only reasons for ``degraded`` are its learning's, as in a run
+    too short for the weights to converge (no clip, no velocity over its limit, no oscillation)."""
+    return summary.success and all(
+        reason.startswith("the learning did not converge") for reason in summary.status_reasons
+    )
+
+
 LIFT_ARM = ROOT / "tests" / "robots" / "lift_arm.urdf"  # yaw, a prismatic lift, elbow
 G = 9.81  # [m/s²]
 

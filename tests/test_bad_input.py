@@ -17,6 +17,7 @@ BASE = (
     (SCENARIOS / "paper_case1.toml").read_text().replace('"../robots/paper_arm.urdf"', '"arm.urdf"')
 )
 URDF = PAPER_ARM.read_text()
+LIMITED = {"arm.urdf": URDF.replace('effort="0"', 'effort="1000"')}  # the arm with 1000 N m drives
 
 
 def _replace(text, old, new):
@@ -174,10 +175,13 @@ CASES = [
     ),
     (
         "no gains meet the effort limits",
-        auto_case(
-            '[controller]\ngains = "auto"',
-            ("amplitude = [50.0, 50.0]", "amplitude = [5000.0, 50.0]"),
-        ),
+        {
+            **auto_case(
+                '[controller]\ngains = "auto"',
+                ("amplitude = [50.0, 50.0]", "amplitude = [5000.0, 50.0]"),
+            ),
+            **LIMITED,
+        },
         "controller.gains: joint 'joint1' needs about",
     ),
     (

@@ -6,7 +6,7 @@ import dataclasses
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
-from conftest import PAPER_ARM, SCENARIOS, run_cli
+from conftest import PAPER_ARM, PAPER_ARM_LIMITED, SCENARIOS, run_cli
 
 import armrl
 from armrl.control.basis import InertiaBasis, PolynomialBasis
@@ -19,8 +19,8 @@ from armrl.sim.summarize import reached
 INERTIA_TERMS = ["e1^2", "e1*e2", "e2^2", "s1^2*M11", "s1*s2*M12", "s2^2*M22"]
 
 
-def _track(duration=1.0, mass_scale=1.0, inertia_scale=1.0, basis=None):
-    table = armrl.load_scenario(SCENARIOS / "track.toml", robot=str(PAPER_ARM)).table
+def _track(duration=1.0, mass_scale=1.0, inertia_scale=1.0, basis=None, robot=PAPER_ARM):
+    table = armrl.load_scenario(SCENARIOS / "track.toml", robot=str(robot)).table
     unc = {**table["uncertainty"], "mass_scale": mass_scale, "inertia_scale": inertia_scale}
     learning = table["learning"] if basis is None else {**table["learning"], "basis": basis}
     data = {**table, "duration": duration, "uncertainty": unc, "learning": learning}
@@ -121,8 +121,8 @@ def test_each_joint_is_drawn_in_its_own_unit(track_runs):
     plt.close("all")
 
 
-def test_torque_is_drawn_against_each_joints_effort_limits(track_runs):
-    result = track_runs["same"]
+def test_torque_is_drawn_against_each_joints_effort_limits():
+    result = armrl.simulate(_track(duration=0.5, robot=PAPER_ARM_LIMITED), progress=False)
     fig = plots.torque(result)
     effort = result.summary.effort_Nm
     for j, name in enumerate(result.summary.joint_names):

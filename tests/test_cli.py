@@ -61,8 +61,11 @@ def test_run_writes_summary_arrays_and_figures(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert SUMMARY_KEYS <= summary.keys() and TRACKING_KEYS <= summary["tracking"].keys()
     assert (summary["seed"], summary["mode"], summary["duration_s"]) == (5, "default", 3.0)
-    # 3 s is enough for the default mode's extrapolation to reach the stabilizing solution
-    assert summary["status"] == "ok" and summary["branch"] == "stabilizing", summary["message"]
+    # 3 s is enough for the default mode's extrapolation to reach the stabilizing branch, not
+    # W* itself: the run is degraded for that alone
+    assert summary["branch"] == "stabilizing", summary["message"]
+    assert summary["status"] == "degraded" and len(summary["status_reasons"]) == 1
+    assert summary["status_reasons"][0].startswith("the learning did not converge: max |W - W*|")
     assert len(summary["tracking"]["max_abs_error_last_half_rad"]) == 2
     cond = summary["rise_gain_condition"]
     assert cond["holds"] is False and cond["zeta1"] == 50.0 and cond["zeta2"] == 50.0
@@ -72,7 +75,8 @@ def test_run_writes_summary_arrays_and_figures(tmp_path):
         assert T == 300 and data["q"].shape == (T, 2) and data["Wc"].shape == (T, 8)
     for name in ("tracking", "rise_estimate", "critic_weights", "actor_weights"):
         assert (out / "figures" / f"{name}.png").stat().st_size > 10_000
-    assert "ok" in proc.stdout
+    assert "(default mode): degraded: " in proc.stdout
+    assert "\n  degraded: the learning did not converge" in proc.stdout
 
 
 def test_paper_mode_says_what_it_reached(tmp_path):

@@ -27,7 +27,9 @@ def test_a_start_at_rest_off_the_reference_leaves_no_bias():
     # scheduled gains (gains = "auto"), no blend: s(0) far from 0
     sc = _scenario("paper_case1_tuned.toml", 8.0, blend=0.0)
     s = armrl.simulate(sc, progress=False).summary.to_dict()
-    assert s["status"] == "ok", s["message"]
+    # the start asks for more than the 1000 N m actuators: clipped, and degraded for it alone
+    assert s["clipped_steps"] > 0 and s["status"] == "degraded", s["message"]
+    assert len(s["status_reasons"]) == 1 and "clipped the torque" in s["status_reasons"][0]
     assert max(s["tracking"]["max_abs_error_after_5s_rad"]) <= 1e-3
 
 

@@ -56,7 +56,8 @@ def test_compare_runs_on_either_engine(tmp_path):
                    "--duration", "0.5", "--out", tmp_path / "cmp")  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     rows = json.loads((tmp_path / "cmp" / "compare.json").read_text())
-    assert [r["status"] for r in rows] == ["ok"] * 4
+    # in 0.5 s the learning has not converged: the two learning controllers are degraded for it
+    assert [r["status"] for r in rows] == ["degraded", "degraded", "ok", "ok"]
 
 
 def test_missing_mujoco_is_one_line_and_nothing_is_written(tmp_path):

@@ -52,7 +52,9 @@ def test_every_kind_of_fault_is_shipped():
 )
 def test_faults_not_shipped_behave_the_same(faults):
     base = armrl.load_scenario(SCENARIOS / "faults" / "sensor_noise.toml", seed=7, duration=15.0)
-    s = armrl.simulate(dataclasses.replace(base, faults=faults), progress=False).summary.to_dict()
+    # the shipped file's [expect] is for its 30 s; these runs are held to the bounds below
+    unbound = dataclasses.replace(base, faults=faults, expect={})
+    s = armrl.simulate(unbound, progress=False).summary.to_dict()
     assert s["status"] == "ok", s["message"]
     assert s["tracking"]["settle_time_s"] is not None and s["tracking"]["settle_time_s"] < 10.0
     assert (
@@ -74,8 +76,11 @@ def test_compare_has_all_four_controllers_with_their_cost():
     scenario = armrl.load_scenario(SCENARIOS / "paper_case1.toml", duration=4.0)
     rows = [run.row for run in compare(scenario)]
     assert [r["controller"] for r in rows] == list(CONTROLLERS)
+    # in 4 s the learning has not reached W*: the two learning controllers are degraded for it
+    statuses = [r["status"] for r in rows]
+    assert statuses == ["degraded", "degraded", "ok", "ok"], statuses
     for r in rows:
-        assert r["status"] == "ok" and r["cost_u_eff"] > 0 and max(r["peak_torque_Nm"]) > 0
+        assert r["cost_u_eff"] > 0 and max(r["peak_torque_Nm"]) > 0
         assert min(r["max_abs_error_last_half_rad"]) > 0
 
 

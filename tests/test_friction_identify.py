@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import PAPER_ARM_LIMITED
 
 from armrl.control import step_kernel as sk
 from armrl.control.friction import IdentifyingFeedforward
@@ -20,7 +21,7 @@ def _identify(coulomb, viscous, start_coulomb, start_viscous, seconds=20.0, spee
     a controller that tracks applies.
     Returns the identifier.
     """
-    robot = load_robot("paper_arm")
+    robot = load_robot(PAPER_ARM_LIMITED)  # 1000 N m drives: the bound, 250 N m, is far off
     robot.friction_coulomb = np.asarray(start_coulomb, float)
     robot.damping = np.asarray(start_viscous, float)
     ff = IdentifyingFeedforward(robot, start=0.5)

@@ -8,7 +8,15 @@ import json
 
 import pytest
 from conftest import SCENARIOS, cli_in_process
-from test_bad_input import BASE, URDF, _check_one_line, auto_case, basis_case, scenario_case
+from test_bad_input import (
+    BASE,
+    LIMITED,
+    URDF,
+    _check_one_line,
+    auto_case,
+    basis_case,
+    scenario_case,
+)
 
 #: Marks a case's code: were it run, this file would exist afterwards.
 PWNED = "PWNED"
@@ -198,7 +206,7 @@ RUN_CASES = [
     ("lambda1 max zero", auto("lambda1_max = 0.0"), "must be > 0"),
     ("gain schedule text", auto('gain_schedule = "yes"'), "must be true or false"),
     ("gain margin huge", auto("gain_margin = 1e308"), "controller.gains: "),
-    ("zeta1 huge", auto("zeta1 = 1e308"), "controller.gains: "),
+    ("zeta1 huge", {**auto("zeta1 = 1e308"), **LIMITED}, "controller.gains: "),
     (
         "rise bandwidth huge",
         top("ks = [140.0, 20.0]", "rise_bandwidth = 1e308"),

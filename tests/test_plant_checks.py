@@ -4,7 +4,7 @@ import importlib
 
 import numpy as np
 import pytest
-from conftest import SCENARIOS
+from conftest import SCENARIOS, learning_only_unconverged
 
 import armrl
 from armrl.plant.disturbance import make_disturbance
@@ -62,7 +62,7 @@ def test_an_excursion_past_a_limit_between_log_samples_is_reported(monkeypatch):
 
     monkeypatch.setattr(simulate_module, "make_plant", plant_with_a_kick)
     r = armrl.simulate(sc, progress=False)
-    assert r.summary.status == "ok" and len(calls) == 100
+    assert learning_only_unconverged(r.summary) and len(calls) == 100  # in 0.1 s
     upper = armrl.load_robot("paper_arm").upper
     assert np.all(r.q <= upper)  # no log sample saw it
     past = r.summary.joint_limits["max_past_limit"]

@@ -2,7 +2,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conftest import SCENARIOS
+from conftest import SCENARIOS, learning_only_unconverged
 
 import armrl
 from armrl.core.errors import ScenarioError
@@ -160,7 +160,7 @@ def test_scenario_from_dict_with_callables():
     sc = armrl.scenario_from_dict(data)
     assert sc.learning.gamma0.shape == (6, 6)
     result = armrl.simulate(sc, progress=False)
-    assert result.summary.to_dict()["status"] == "ok"
+    assert learning_only_unconverged(result.summary), result.summary.status_reasons  # in 0.5 s
     # another seed is another run: other initial weights, another trajectory
     other = armrl.simulate(dataclasses.replace(sc, seed=3), progress=False)
     drawn = result.summary.to_dict()["initial_weights"]["critic_drawn"]

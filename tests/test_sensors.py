@@ -4,7 +4,7 @@ import copy
 
 import numpy as np
 import pytest
-from conftest import SCENARIOS, run_cli
+from conftest import SCENARIOS, learning_only_unconverged, run_cli
 
 import armrl
 from armrl.plant.sensors import (
@@ -40,8 +40,9 @@ def test_auto_cut_offs_are_designed_and_run_at_a_low_controller_rate(rate, log_r
     assert cutoff.shape == (6,) and np.all(cutoff <= NYQUIST_MARGIN * 0.5 * rate)
     table = copy.deepcopy(sc.table)
     table["duration"] = 0.5
+    table.pop("expect")  # the file's bounds are for its 30 s
     r = armrl.simulate(armrl.scenario_from_dict(table, sc.source), progress=False)
-    assert r.summary.status == "ok", r.summary.message
+    assert learning_only_unconverged(r.summary), r.summary.status_reasons  # in 0.5 s
 
 
 def test_auto_cut_off_with_stated_gains_stays_below_the_nyquist_frequency():
@@ -51,7 +52,8 @@ def test_auto_cut_off_with_stated_gains_stays_below_the_nyquist_frequency():
     table["sensors"] = {"encoder_counts": 131072, "velocity": "filtered"}
     sc = armrl.scenario_from_dict(table, base.source)
     assert sc.sensors.velocity_cutoff <= NYQUIST_MARGIN * 125.0
-    assert armrl.simulate(sc, progress=False).summary.status == "ok"
+    s = armrl.simulate(sc, progress=False).summary
+    assert learning_only_unconverged(s), s.status_reasons  # in 0.5 s
 
 
 def test_a_stated_cut_off_at_the_nyquist_frequency_is_refused_in_one_line(tmp_path):

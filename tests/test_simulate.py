@@ -215,13 +215,13 @@ def test_a_user_basis_prints_no_library_warning(tmp_path):
         "e[0]*s[0], e[1]*s[1]])\n"
         "data['learning']['basis'] = CustomBasis(psi, 2)\n"
         "r = armrl.simulate(armrl.scenario_from_dict(data), progress=False)\n"
-        "print(r.summary.to_dict()['status'])\n"
+        "print(r.summary.success)\n"
     )
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}  # compile afresh
     proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env,
                           timeout=300)  # fmt: skip
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.strip() == "ok" and "Warning" not in proc.stderr, proc.stderr
+    assert proc.stdout.strip() == "True" and "Warning" not in proc.stderr, proc.stderr
 
 
 def test_coulomb_friction_lets_a_joint_stick_and_slides_as_sign_friction():

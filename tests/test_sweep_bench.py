@@ -5,7 +5,7 @@ import json
 import time
 
 import pytest
-from conftest import SCENARIOS, run_cli
+from conftest import PAPER_ARM_LIMITED, SCENARIOS, run_cli
 
 from armrl.commands.bench import deadline, format_deadline, format_table, measure
 from armrl.commands.sweep import sweep
@@ -23,7 +23,7 @@ def test_sweep_of_6_seeds_with_2_workers_then_resumed(tmp_path):
     assert first.returncode == 0, first.stderr
     rows = list(csv.DictReader((out / "sweep.csv").open()))
     assert [int(r["seed"]) for r in rows] == list(range(6))
-    assert all(r["status"] == "ok" for r in rows)
+    assert all(r["status"] in ("ok", "degraded") for r in rows)  # degraded: unconverged in 3 s
     summary = json.loads((out / "sweep_summary.json").read_text())
     assert summary["seeds_done"] == 6 and summary["quantiles"]["max_weight_error"]["max"] > 0
     stamps = {p.name: p.stat().st_mtime_ns for p in (out / "seeds").iterdir()}
@@ -56,7 +56,7 @@ def test_sweep_on_a_dask_cluster(tmp_path):
             overrides={"duration": 0.5},
             progress=False,
         )
-    assert summary["seeds_done"] == 2 and summary["ok"] == 2
+    assert summary["seeds_done"] == 2 and summary["diverged"] == 0
 
 
 @pytest.mark.parametrize("seeds", ["5", "3:1", "a:b", "-1:4"])
@@ -104,9 +104,14 @@ def test_sweep_refuses_to_resume_with_another_scenario(tmp_path):
 
 
 def test_sweep_over_diverging_seeds_completes_and_counts_them(tmp_path):
-    bare = tmp_path / "bare.toml"  # the paper's laws without the watchdog diverge on these seeds
-    bare.write_text(f'extends = "{CASE1}"\n[controller]\nwatchdog = false\n')
-    for scenario, counts in [(bare, (0, 0, 2)), (CASE1, (0, 2, 0))]:
+    # the paper's laws diverge on these seeds; with 1000 N m actuators the watchdog sees the actor
+    # ask for more than they give and freezes the learning: degraded
+    arm = f'robot = "{PAPER_ARM_LIMITED}"\n'
+    bare = tmp_path / "bare.toml"
+    bare.write_text(f'extends = "{CASE1}"\n{arm}[controller]\nwatchdog = false\n')
+    guarded = tmp_path / "guarded.toml"
+    guarded.write_text(f'extends = "{CASE1}"\n{arm}')
+    for scenario, counts in [(bare, (0, 0, 2)), (guarded, (0, 2, 0))]:
         out = tmp_path / scenario.stem
         proc = _cli(
             "sweep", scenario, "--seeds", "3:5", "--workers", 1, "--out", out, "--mode", "paper",

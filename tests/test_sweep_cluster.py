@@ -70,7 +70,8 @@ def test_sweep_with_a_relative_path_on_a_worker_in_another_folder(tmp_path):
         )  # fmt: skip
         assert proc.returncode == 0, proc.stderr
         summary = json.loads((out / "sweep_summary.json").read_text())
-        assert summary["seeds_done"] == 2 and summary["ok"] == 2, summary
+        # 0.3 s: finished, the learning not converged so soon (degraded for it)
+        assert summary["seeds_done"] == 2 and summary["diverged"] == 0, summary
         seed = json.loads((out / "seeds" / "1.json").read_text())
         assert seed["robot"].endswith("robots/paper_arm.urdf"), seed["robot"]  # not its text
     # the local pool reuses the seeds the cluster ran (same scenario, same hash)

@@ -54,8 +54,8 @@ class IdentifyingFeedforward(ModelFeedforward):
             transient (the reference's blend from the measured start), where the torque is
             mostly ``M ṡ``, not friction.
         bound_fraction: the projection's bound on each joint's Coulomb friction, as a fraction
-            of its effort limit (and on its viscous friction, per rad/s); never below twice the
-            URDF's figures.
+            of its effort limit (its largest gravity torque where it states none; on its viscous
+            friction, per rad/s); never below twice the URDF's figures.
         smoothing: ``v_s`` of the smooth sign ``tanh(q̇ / v_s)`` [rad/s].
         memory: time constant of the forgetting [s].
         slowest: the slowest speed a sample is used at [rad/s]: below it a joint sticks or
@@ -84,8 +84,9 @@ class IdentifyingFeedforward(ModelFeedforward):
         self.model_friction = self.theta[:2].copy()  # the URDF's, ``(2, n)``
         self.bounds = np.zeros((2, PARAMETERS, n))  # low, high
         high = self.bounds[1]
-        high[0] = np.maximum(bound_fraction * robot.effort, 2.0 * robot.friction_coulomb)
-        high[1] = np.maximum(bound_fraction * robot.effort, 2.0 * robot.damping)
+        effort = robot.effort_scale()  # where no limit is stated, the joint's gravity load
+        high[0] = np.maximum(bound_fraction * effort, 2.0 * robot.friction_coulomb)
+        high[1] = np.maximum(bound_fraction * effort, 2.0 * robot.damping)
         self.bounds[0, 2], high[2] = -np.inf, np.inf  # the constant is not friction
         # covariances per squared sample noise (NOISE of effort): the prior's spreads are
         # SPREAD of effort for Coulomb and viscous (per rad/s), ten times that for the

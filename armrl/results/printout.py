@@ -69,9 +69,42 @@ def plant_line(s: Summary) -> str | None:
     return line
 
 
+def _peak(s: Summary, what: str, peak, limit, units) -> str | None:
+    """``peak {what}`` at the joint nearest its limit (or past it), or the largest.
+
+    The largest where no joint states a limit; None where there is no peak.
+    """
+    if not peak:
+        return None
+    peak = np.asarray(peak, float)
+    limit = np.array([np.inf if v is None else v for v in limit or [None] * peak.size], float)
+    units = units or [""] * peak.size
+    if not np.any(np.isfinite(limit)):
+        j = int(np.argmax(peak))
+        return f"peak {what} {_g(peak[j])} {units[j]} at {_joint_name(s, j)} (no limit stated)"
+    j = int(np.argmax(np.where(np.isfinite(limit), peak / limit, -np.inf)))
+    return (
+        f"peak {what} {_g(peak[j])} {units[j]} at {_joint_name(s, j)}, "
+        f"{_g(peak[j] / limit[j])} of its limit {_g(limit[j])} {units[j]}"
+    )
+
+
+def limits_line(s: Summary) -> str | None:
+    """The peak torque and velocity against the joints' limits, on one line."""
+    velocity = s.velocity or {}
+    effort_units = (s.joint_units or {}).get("effort")
+    parts = [
+        _peak(s, "torque", s.peak_torque_Nm, s.effort_Nm, effort_units),
+        _peak(s, "velocity", velocity.get("peak"), velocity.get("limit"), velocity.get("units")),
+    ]
+    parts = [p for p in parts if p]
+    return "  " + "; ".join(parts) if parts else None
+
+
 def run_lines(s: Summary) -> list[str]:
     """The lines ``armrl run`` prints for a finished run (the wall time and folder follow)."""
     lines = [f"{s.scenario} seed {s.seed} ({s.mode} mode): {s.status}: {s.message}"]
+    lines += [f"  degraded: {reason}" for reason in s.status_reasons or ()]
     lines += [f"  note: {note}" for note in s.robot_notes or ()]
     learned, tr = s.learning, s.tracking
     if learned is not None:
@@ -96,6 +129,9 @@ def run_lines(s: Summary) -> list[str]:
         parts.append(f"cost J = {s.cost_u:.4g}")
     if parts:
         lines.append("  " + ", ".join(parts))
+    limits = limits_line(s)
+    if limits:
+        lines.append(limits)
     return lines
 
 

@@ -59,6 +59,8 @@ class RunLog:
         lower, upper = limits if limits is not None else (np.full(n, -np.inf), np.full(n, np.inf))
         # (3, n) [rad or m]: the lower and upper limits, and the largest excursion past them
         self._limits = np.stack([lower, upper, np.zeros(n)]).astype(float)
+        # (2, n): the largest |q̇| of the true state [rad/s or m/s], and the step it was reached
+        self._speed = np.zeros((2, n))
         self.period = period  # [s]
         self.t_fast = np.arange(steps) * period
         self.e = np.zeros((steps, n))
@@ -77,16 +79,25 @@ class RunLog:
         """``(n,)`` [rad or m]: how far the true state went past a limit, at any step so far."""
         return self._limits[2]
 
+    @property
+    def peak_speed(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(peak, time)``, each ``(n,)``: the largest ``|q̇_j|`` of the true state, and when.
+
+        Over every controller step so far, [rad/s or m/s] and [s].
+        """
+        return self._speed[0].copy(), self._speed[1] * self.period
+
     def fast(self, k: int, q, dq, ref, lambda1, tau, u=None) -> float:
         """Per controller step: score the true state against the reference; return ``|τ|²``.
 
         Logs ``e = q_ref - q``, ``s = ė + λ1 e`` (``ref`` ``(3, n)``: the reference, its rate and
         acceleration), the torque and, where known, the nominal input ``u``; keeps the largest
-        excursion past a limit (:attr:`past_limit`).
+        excursion past a limit (:attr:`past_limit`) and the largest ``|q̇|``
+        (:attr:`peak_speed`).
         """
         has_u = u is not None
         return _fast(k, q, dq, ref, lambda1, tau, u if has_u else tau, has_u, self.e, self.s,
-                     self.tau, self.u, self._limits)  # fmt: skip
+                     self.tau, self.u, self._limits, self._speed)  # fmt: skip
 
     def record(self, t, q, dq, q_ref, k: int, f_plus_d, rec=None, learner=None) -> None:
         """Per log sample, at controller step ``k``; ``rec``, ``learner``: those of a learner."""
@@ -130,7 +141,7 @@ class RunLog:
 
 
 @numba.njit(cache=True)
-def _fast(k, q, dq, ref, lam, tau, u, has_u, e_log, s_log, tau_log, u_log, limits):  # noqa: D103
+def _fast(k, q, dq, ref, lam, tau, u, has_u, e_log, s_log, tau_log, u_log, limits, speed):  # noqa: D103
     n = q.size
     e, s = e_log[k], s_log[k]
     for i in range(n):
@@ -138,6 +149,9 @@ def _fast(k, q, dq, ref, lam, tau, u, has_u, e_log, s_log, tau_log, u_log, limit
         out = max(limits[0, i] - q[i], q[i] - limits[1, i])  # NaN compares false: not kept
         if out > limits[2, i]:
             limits[2, i] = out
+        if abs(dq[i]) > speed[0, i]:  # NaN compares false: not kept
+            speed[0, i] = abs(dq[i])
+            speed[1, i] = k
     power = 0.0
     for i in range(n):
         acc = 0.0

@@ -68,6 +68,9 @@ class Learning:
     weights of the basis at the check states (:meth:`BellmanTerms.best_fit`); ``approximation``
     says that even those weights leave ``|δ|`` above 1e-6 of the running cost somewhere: the
     exact value function is not in the basis.
+    ``exact_weights_relative_bellman_error_at_check_states`` is max ``|δ|`` of ``W*`` over the
+    running cost there: near zero where ``W*`` is the model's own HJB solution (it is not where
+    the model differs from the one the stated ``W*`` was written for).
     """
 
     critic_weights: list[float]
@@ -75,6 +78,7 @@ class Learning:
     exact_weights: list[float] | None
     max_weight_error: float | None
     max_weight_error_to_mirrored_solution: float | None
+    exact_weights_relative_bellman_error_at_check_states: float | None
     branch: str
     max_abs_bellman_error_at_check_states: float | None
     least_squares_bellman_error_at_check_states: float | None
@@ -216,6 +220,7 @@ class Summary:
     controller_period_s: float
     status: str
     message: str
+    status_reasons: list[str]  # why the status is degraded, one finding each ([] for ok)
     learning: Learning | None
     plant_check: PlantCheck | None  # the learned V̂ on the plant (the learning keys: the model)
     rise_gain_condition: GainCondition | None
@@ -225,6 +230,8 @@ class Summary:
     effort_source: list[str]
     peak_torque_over_effort: list[float] | None
     clipped_steps: int
+    velocity: dict | None  # each joint's velocity limit, the plant's and the reference's peak
+    oscillation: dict | None  # high-frequency velocity error and torque at the run's end
     gain_design: dict | None
     feedforward: str
     reference_blend_s: float
@@ -270,6 +277,7 @@ class Summary:
         values["tracking"] = _build(Tracking, values["tracking"] or {})
         values["faults"] = _build(FaultReport, values["faults"])
         values["expectations"] = Expectations.from_dict(values["expectations"])
+        values["status_reasons"] = values["status_reasons"] or []
         return cls(**values)
 
     def to_json(self) -> bytes:

@@ -92,25 +92,43 @@ class Robot:
         return np.where(effort > 0, effort, np.inf)
 
     @property
+    def velocity_limit(self) -> np.ndarray:
+        """Velocity limits ``(n,)`` [rad/s or m/s]: the URDF's ``<limit velocity>``.
+
+        The values Pinocchio reads into ``model.velocityLimit``; ``inf`` where the file states
+        none (an MJCF, unless it states one) or 0, read as "not stated", like the effort.
+        """
+        velocity = np.array([j.velocity for j in self.joints])
+        return np.where(velocity > 0, velocity, np.inf)
+
+    @property
     def effort_not_stated(self) -> tuple[str, ...]:
         """The names of the joints whose URDF effort is 0, read as "not stated" (no limit)."""
         return tuple(j.name for j in self.joints if not j.effort > 0)
 
     def notes(self) -> list[str]:
         """What armrl assumed of the URDF that a report should say (one line each)."""
+        notes = []
         names = self.effort_not_stated
-        if not names:
-            return []
-        quoted = ", ".join(f"'{n}'" for n in names)
-        said = (
-            "no actuatorfrcrange and no actuator range in the MJCF"
-            if self.source.format == "mjcf"
-            else 'effort="0" in the URDF read as not stated'
-        )
-        return [
-            f"{said} (no effort limit) for joint(s) {quoted}: "
-            "nothing is clipped there and effort fractions use the joint's gravity load"
-        ]
+        if names:
+            quoted = ", ".join(f"'{n}'" for n in names)
+            said = (
+                "no actuatorfrcrange and no actuator range in the MJCF"
+                if self.source.format == "mjcf"
+                else 'effort="0" in the URDF read as not stated'
+            )
+            notes.append(
+                f"{said} (no effort limit) for joint(s) {quoted}: "
+                "nothing is clipped there and effort fractions use the joint's gravity load"
+            )
+        slow = [j.name for j in self.joints if j.velocity == 0]  # an MJCF states none: inf
+        if slow:
+            quoted = ", ".join(f"'{n}'" for n in slow)
+            notes.append(
+                f'velocity="0" in the URDF read as not stated (no velocity limit) for joint(s) '
+                f"{quoted}"
+            )
+        return notes
 
     def effort_scale(self, samples: int = 64) -> np.ndarray:
         """What "a fraction of the effort" refers to, ``(n,)`` [N m or N].

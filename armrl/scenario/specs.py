@@ -91,6 +91,9 @@ class ControllerSpec:
         joint_limits: keep the reference inside the URDF's limits and brake a joint near one
             (:mod:`armrl.control.joint_limits`); on by default.
         joint_limit_margin: the guard band inside each limit, a fraction of the joint's range.
+        velocity_limits: what a reference beyond a joint's velocity limit gets before the run
+            (:mod:`armrl.control.velocity_check`): ``"refuse"`` (the default) or ``"warn"``
+            (it runs, said in the summary's ``status_reasons``).
         feedforward: ``"none"`` (the paper's ``τ = ε̂ - u``), ``"model"`` (``τ = f̂ + ε̂ - u``
             with the model's ``f̂`` at the reference) or ``"identify"`` (the same, its friction
             identified online: :mod:`armrl.control.friction`).
@@ -108,6 +111,7 @@ class ControllerSpec:
     watchdog_weight_limit: float = 1e8
     joint_limits: bool = True
     joint_limit_margin: float = 0.05
+    velocity_limits: str = "refuse"
     feedforward: str = "none"
     design: Any = None
 

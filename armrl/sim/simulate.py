@@ -17,8 +17,9 @@ from collections.abc import Callable
 import numpy as np
 
 from armrl.control.adp_rise import AdpRiseController
-from armrl.control.reference import reference_into
+from armrl.control.reference import Blend, reference_into
 from armrl.control.rise import gain_condition
+from armrl.control.velocity_check import ReferenceSpeed, check_reference_speed, reference_speed
 from armrl.core.errors import ArmrlError
 from armrl.core.memory import check_run
 from armrl.plant.engines import make_plant
@@ -108,6 +109,7 @@ def simulate(
     check_controller(controller, period)
     n = scenario.n
     check_run(scenario, effective=effective_cost, time_steps=time_steps)  # before any allocation
+    speed = reference_speed_at_start(scenario, controller)  # refused here: nothing has run
     steps = scenario.steps
     disturbance = scenario_disturbance(scenario)
     plant = make_plant(scenario, disturbance)
@@ -158,6 +160,8 @@ def simulate(
         "watchdog": watchdog.report() if watchdog is not None else None,
         "joint_limits": _limit_report(controller, log),
         "clipped_steps": clipped,
+        "saturated_steps": faults.saturated_steps if faults is not None else 0,
+        "reference_speed": speed,
         "effort": plant.robot.effort,
         "engine": plant.engine,
         "engine_version": plant.version(),
@@ -167,6 +171,30 @@ def simulate(
     summary = summarize(scenario, controller, log, run, wall0)
     step_time = None if times is None else times[:done]
     return Result(summary, log.arrays(), step_time_us=step_time, loop_time_s=loop_time)
+
+
+def reference_speed_at_start(scenario: Scenario, controller) -> ReferenceSpeed:
+    """The reference's velocity against each joint's limit, checked before the run.
+
+    The reference the run follows (the controller's, else the scenario's), a blend started at
+    the run's initial state, sampled over the run
+    (:func:`armrl.control.velocity_check.reference_speed`).
+
+    Raises:
+        ArmrlError: a joint's reference velocity exceeds its limit and
+            ``controller.velocity_limits`` is ``"refuse"``.
+    """
+    reference = getattr(controller, "reference", None)
+    if reference is None or not (hasattr(reference, "into") or callable(reference)):
+        reference = scenario_reference(scenario)
+    if isinstance(reference, Blend) and not reference.anchored:  # as the controller will
+        reference = Blend(reference.nominal, reference.duration)
+        reference.anchor(0.0, *initial_state(scenario))
+    horizon = scenario.steps * scenario.period
+    speed = reference_speed(scenario.model, reference, horizon, scenario.period)
+    action = scenario.controller.velocity_limits
+    check_reference_speed(speed, reference, action, f"{scenario.source}: reference")
+    return speed
 
 
 class SampleClock:

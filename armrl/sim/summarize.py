@@ -19,7 +19,6 @@ from armrl.core.seeds import Stream, rng
 from armrl.results.printout import versions
 from armrl.results.result import RunLog
 from armrl.results.summary import (
-    Expectations,
     FaultReport,
     GainCondition,
     Learning,
@@ -27,10 +26,11 @@ from armrl.results.summary import (
     Tracking,
     WeightStart,
 )
-from armrl.results.tracking import check_expectations, tracking_metrics
+from armrl.results.tracking import tracking_metrics
 from armrl.results.writing import json_ready
 from armrl.sim.build import point_terms, sample_points
 from armrl.sim.plant_check import plant_check
+from armrl.sim.verdict import judge
 
 
 def scenario_hash(scenario) -> str:
@@ -87,7 +87,7 @@ def learning_summary(scenario, controller: AdpRiseController, points: list) -> L
     terms = point_terms(scenario, controller.robot, controller.basis, points)
     finite = bool(np.all(np.isfinite(Wc)) and np.all(np.isfinite(Wa)))
     branch = assess_branch(terms, Wc, Wa) if finite else "unknown"
-    weight_error = other_error = bellman = injecting = best = approximation = None
+    weight_error = other_error = bellman = injecting = best = approximation = truth = None
     if finite:  # Bellman terms that overflow (huge gains) are reported as not finite: None
         _, delta = terms.errors(Wc, Wa)
         finite = bool(np.all(np.isfinite(delta)) and np.all(np.isfinite(terms.phi)))
@@ -103,6 +103,8 @@ def learning_summary(scenario, controller: AdpRiseController, points: list) -> L
         u = terms.policy(Wa, np.linalg.inv(scenario.R))
         injecting = float(np.mean(np.einsum("ki,ki->k", terms.x[:, scenario.n :], u) > 0.0))
         if exact is not None:
+            _, delta_exact = terms.errors(exact, exact)
+            truth = float(np.max(np.abs(delta_exact) / np.maximum(terms.running(exact), 1e-12)))
             s_dependent = np.abs(terms.D).sum(axis=(0, 2)) > 0  # weights that enter the policy
             weight_error = float(max(np.abs(Wc - exact).max(), np.abs(Wa - exact).max()))
             mirrored = np.where(s_dependent, -exact, exact)
@@ -114,6 +116,7 @@ def learning_summary(scenario, controller: AdpRiseController, points: list) -> L
         exact_weights=_floats(exact),
         max_weight_error=weight_error,
         max_weight_error_to_mirrored_solution=other_error,
+        exact_weights_relative_bellman_error_at_check_states=truth,
         branch=branch,
         max_abs_bellman_error_at_check_states=bellman,
         least_squares_bellman_error_at_check_states=best,
@@ -144,7 +147,10 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         log: the run's logs, finished.
         run: what the loop knows: ``status``, ``message``, ``period`` [s], ``plant_dt`` [s],
             ``rise_gain_condition`` (a dict or None), ``faults`` (report dict or None),
-            ``clipped_steps``, ``effort`` ``(n,)`` [N m or N], ``engine`` and ``engine_version``.
+            ``clipped_steps``, ``saturated_steps`` (the actuators' clips), ``effort`` ``(n,)``
+            [N m or N], ``engine`` and ``engine_version``, ``reference_speed`` (the
+            :class:`~armrl.control.velocity_check.ReferenceSpeed` checked before the run, or
+            None).
         wall0: ``time.perf_counter()`` at the start of the run.
     """
     period = run["period"]
@@ -183,7 +189,7 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
     effort = run["effort"]
     design = scenario.controller.design
     condition, faults = run["rise_gain_condition"], run["faults"]
-    checks = check_expectations(scenario.expect, status, tracking)
+    verdict = judge(scenario, controller, log, run, learned, tracking)
     on_plant = None
     if learned is not None:
         on_plant = plant_check(scenario, controller, log.arrays(), points, learned.exact_weights)
@@ -207,8 +213,9 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         dt_s=scenario.simulation.dt,
         plant_dt_s=run["plant_dt"],
         controller_period_s=period,
-        status=status,
+        status=verdict.status,
         message=message,
+        status_reasons=verdict.reasons,
         learning=learned,
         plant_check=on_plant,
         rise_gain_condition=None
@@ -220,6 +227,8 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         effort_source=[j.effort_source for j in scenario.model.joints],
         peak_torque_over_effort=None if peak is None else _floats(peak / effort),
         clipped_steps=run["clipped_steps"],
+        velocity=verdict.velocity,
+        oscillation=verdict.oscillation,
         gain_design=None if design is None else design.to_dict(),
         feedforward=scenario.controller.feedforward,
         reference_blend_s=scenario.reference.blend,
@@ -231,7 +240,7 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         joint_limits=run.get("joint_limits"),
         plant_friction=run.get("plant_friction"),
         friction_identified=identified_friction(controller, run.get("plant_friction")),
-        expectations=None if checks is None else Expectations(**checks),
+        expectations=verdict.expectations,
         wall_time_s=time.perf_counter() - wall0,
     )
 

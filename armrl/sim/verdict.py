@@ -1,0 +1,113 @@
+"""A finished run judged: its status, and the reasons for it.
+
+Its velocities against their limits, the end of the run for an oscillation, its learning and
+its ``[expect]`` (:mod:`armrl.results.status`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from armrl.control.velocity_check import ReferenceSpeed
+from armrl.results.oscillation import oscillation_report
+from armrl.results.result import RunLog
+from armrl.results.status import (
+    clip_reason,
+    decide,
+    expect_reason,
+    learning_reason,
+    oscillation_reason,
+    speed_reason,
+)
+from armrl.results.summary import Expectations, Learning
+from armrl.results.tracking import check_expectations
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """What :func:`judge` found: the status, its reasons, and the figures behind them."""
+
+    status: str
+    reasons: list[str]
+    expectations: Expectations | None
+    velocity: dict
+    oscillation: dict | None
+
+
+def _floats(values) -> list[float]:
+    return [float(v) for v in np.asarray(values, float)]
+
+
+def velocity_report(robot, log: RunLog, reference: ReferenceSpeed | None, action: str) -> dict:
+    """Each joint's velocity limit, the plant's peak ``|q̇|`` and the reference's.
+
+    In the joint's unit [rad/s or m/s], the plant's at every controller step; the joints over
+    their limit by name.
+    """
+    limit = robot.velocity_limit
+    peak, at = log.peak_speed
+    names = robot.joint_names
+    return {
+        "limit": _floats(limit),  # inf (written null): none stated
+        "peak": _floats(peak),
+        "peak_time_s": _floats(at),
+        "peak_over_limit": _floats(peak / limit),
+        "over_limit": [names[j] for j in np.nonzero(peak > limit)[0]],
+        "reference_peak": None if reference is None else _floats(reference.peak),
+        "reference_peak_time_s": None if reference is None else _floats(reference.peak_time),
+        "reference_over_limit": [] if reference is None else [names[j] for j in reference.over],
+        "reference_check": action,
+        "units": [u.velocity for u in robot.units],
+    }
+
+
+def judge(scenario, controller, log: RunLog, run: dict, learned: Learning | None,
+          tracking) -> Verdict:  # fmt: skip
+    """The run's status and its reasons (none for a run that diverged: its message says why).
+
+    ``[expect]``'s ``status`` is checked against the status the other findings give; where a
+    bound does not hold, that is one more reason.
+
+    Args:
+        scenario: the scenario run.
+        controller: its controller.
+        log: the run's logs, finished.
+        run: what the loop knows (:func:`armrl.sim.summarize.summarize`'s ``run``).
+        learned: the learning part of the summary, None for a controller that does not learn.
+        tracking: the tracking figures.
+    """
+    robot = scenario.model
+    names, units = list(robot.joint_names), [u.velocity for u in robot.units]
+    period = run["period"]
+    velocity = velocity_report(
+        robot, log, run.get("reference_speed"), scenario.controller.velocity_limits
+    )
+    finished = run["status"] in ("ok", "degraded")
+    oscillation = None
+    if finished:
+        oscillation = oscillation_report(log.e, log.s, log.tau, scenario.controller.lambda1,
+                                         period, robot.effort_scale(), names)  # fmt: skip
+    reasons = [run["message"]] if run["status"] == "degraded" else []  # the watchdog's
+    reasons.append(clip_reason(run["clipped_steps"], run.get("saturated_steps", 0), period))
+    reasons.append(speed_reason(velocity, names, units))
+    reference = run.get("reference_speed")
+    if reference is not None and reference.over:
+        reasons.append(
+            f"the reference needs more than the velocity limit (controller.velocity_limits = "
+            f'"warn"): {reference.text}'
+        )
+    reasons.append(oscillation_reason(oscillation, names, units))
+    if learned is not None and getattr(controller, "learn", True):
+        deployable = bool(getattr(controller, "actor", True))
+        reasons.append(learning_reason(learned, deployable))
+    reasons = [r for r in reasons if r] if finished else []  # a diverged run's message says
+    status = decide(run["status"], reasons)
+    checks = check_expectations(scenario.expect, status, tracking)
+    expectations = None if checks is None else Expectations(**checks)
+    unmet = expect_reason(expectations)
+    if unmet:
+        reasons.append(unmet)
+        status = decide(status, reasons)
+    return Verdict(status, reasons, expectations, velocity, oscillation)
