@@ -106,7 +106,8 @@ def _wide(tmp_path):
     """track.toml with a reference over each joint's whole range: held inside the limits."""
     path = tmp_path / "wide.toml"
     path.write_text(f'extends = "{SCENARIOS / "track.toml"}"\nduration = 5.0\n'
-                    "[reference]\namplitude_fraction = 1.0\nfrequency = 0.5\n")  # fmt: skip
+                    "[reference]\namplitude_fraction = 1.0\nfrequency = 0.5\n"
+                    '[controller]\nvelocity_limits = "warn"\n')  # fmt: skip
     return path
 
 

@@ -224,7 +224,11 @@ def test_a_sweep_of_the_arm_with_includes_completes_from_another_folder(tmp_path
     assert summary["seeds_done"] == 1 and summary["failed_seeds"] == [], summary
     assert json.loads((out / "seeds" / "0.json").read_text())["robot"] == str(ARM)
     again = run_cli(*args, cwd=tmp_path)  # the worker ran the client's scenario: resumed as done
-    assert again.returncode == 0 and "1 seeds: 1 ok" in again.stdout, again.stderr
+    # resumed, not run again: the same seed, finished (0.5 s is too short for the learning to
+    # converge, so its status is degraded)
+    assert again.returncode == 0 and "1 seeds: 0 ok, 1 degraded, 0 diverged" in again.stdout, (
+        again.stdout + again.stderr
+    )
 
 
 def test_the_robot_s_text_holds_its_includes_and_its_hash_follows_them(tmp_path):
