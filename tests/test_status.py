@@ -44,6 +44,16 @@ def test_a_clipped_torque_is_degraded():
     assert "\n  degraded: the controller clipped the torque" in text
 
 
+def test_a_torque_past_its_effort_limit_unclipped_is_degraded():
+    # the paper's arm with 1000 N m actuators and no clip: Case 1's start asks for up to 1e4 N m
+    table = _table("paper_case1.toml", duration=1.0)
+    table["robot"] = str(SCENARIOS.parent / "robots" / "paper_arm_limited.urdf")
+    table["controller"] = {**table["controller"], "anti_windup": False}
+    s = _run(table)
+    assert s.clipped_steps == 0 and s.status == "degraded", s.message
+    assert _reasons(s, "torque over its effort limit, unclipped: joint 'joint1' "), s
+
+
 def test_a_torque_saturated_by_the_actuators_is_degraded():
     table = _table("faults/torque_saturation.toml", duration=2.0)
     table["controller"]["anti_windup"] = False  # the controller does not clip: the drives do

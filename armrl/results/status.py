@@ -4,7 +4,7 @@ A run that finished is ``degraded``, with one reason per finding (``status_reaso
 summary, and on the printout), where:
 
 - the torque was clipped at the effort limits in any step (by the controller's anti-windup or
-  by the actuators' saturation);
+  by the actuators' saturation), or went past a stated effort limit unclipped;
 - any joint's true velocity, at any controller step, went past its velocity limit;
 - the reference needed more than a joint's velocity limit and ran anyway
   (``controller.velocity_limits = "warn"``);
@@ -29,6 +29,8 @@ LEARNED_WITHIN = 0.01
 #: the model's own HJB solution (a model that differs from the one ``W*`` was written for has
 #: another solution, and the distance to ``W*`` says nothing of the learning).
 GROUND_TRUTH_DELTA = 1e-6
+#: Relative slack of a peak against its limit: a value held at the limit is not over it.
+ROUNDING = 1e-9
 
 
 def clip_reason(clipped: int, saturated: int, period: float) -> str | None:
@@ -41,6 +43,21 @@ def clip_reason(clipped: int, saturated: int, period: float) -> str | None:
     if not parts:
         return None
     return " and ".join(parts) + f" ({(clipped + saturated) * period:.3g} s)"
+
+
+def effort_reason(tau: np.ndarray, effort: np.ndarray, names, units) -> str | None:
+    """The joints whose torque ``tau`` ``(T, n)`` went past their stated ``effort`` ``(n,)``."""
+    if tau.size == 0:
+        return None
+    peak = np.abs(tau).max(axis=0)
+    over = np.nonzero(peak > effort * (1.0 + ROUNDING))[0]
+    if over.size == 0:
+        return None
+    return "torque over its effort limit, unclipped: " + "; ".join(
+        f"joint '{names[j]}' {peak[j]:.4g} {units[j]}, {peak[j] / effort[j]:.3g} of its limit "
+        f"{effort[j]:.4g} {units[j]}"
+        for j in over
+    )
 
 
 def speed_reason(velocity: dict, names, units) -> str | None:

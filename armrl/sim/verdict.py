@@ -14,8 +14,10 @@ from armrl.control.velocity_check import ReferenceSpeed
 from armrl.results.oscillation import oscillation_report
 from armrl.results.result import RunLog
 from armrl.results.status import (
+    ROUNDING,
     clip_reason,
     decide,
+    effort_reason,
     expect_reason,
     learning_reason,
     oscillation_reason,
@@ -54,7 +56,7 @@ def velocity_report(robot, log: RunLog, reference: ReferenceSpeed | None, action
         "peak": _floats(peak),
         "peak_time_s": _floats(at),
         "peak_over_limit": _floats(peak / limit),
-        "over_limit": [names[j] for j in np.nonzero(peak > limit)[0]],
+        "over_limit": [names[j] for j in np.nonzero(peak > limit * (1.0 + ROUNDING))[0]],
         "reference_peak": None if reference is None else _floats(reference.peak),
         "reference_peak_time_s": None if reference is None else _floats(reference.peak_time),
         "reference_over_limit": [] if reference is None else [names[j] for j in reference.over],
@@ -91,6 +93,7 @@ def judge(scenario, controller, log: RunLog, run: dict, learned: Learning | None
                                          period, robot.effort_scale(), names)  # fmt: skip
     reasons = [run["message"]] if run["status"] == "degraded" else []  # the watchdog's
     reasons.append(clip_reason(run["clipped_steps"], run.get("saturated_steps", 0), period))
+    reasons.append(effort_reason(log.tau, robot.effort, names, [u.effort for u in robot.units]))
     reasons.append(speed_reason(velocity, names, units))
     reference = run.get("reference_speed")
     if reference is not None and reference.over:
