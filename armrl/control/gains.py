@@ -47,7 +47,7 @@ import scipy.linalg
 
 from armrl.control.effort_check import check_effort
 from armrl.control.reference import sample_times
-from armrl.control.reference_torque import model_torque, workspace
+from armrl.control.reference_torque import model_torque, read_along, workspace
 from armrl.robot.model import Robot, joint_ranges
 
 GAMMA1_MARGIN = 1.5  # γ1 over the right-hand side of (27)
@@ -270,7 +270,8 @@ def design_gains(
     n = robot.nv
     T = period  # noqa: N806
     times = sample_times(reference, horizon, T)  # by the reference's time scale, not the run's
-    lo, hi = workspace(robot, reference, times, joint_ranges(robot), start_range)
+    along = read_along(reference, times)  # (q, q̇, q̈), each (K, n): read once
+    lo, hi = workspace(along[0], joint_ranges(robot), start_range)
     configs = np.random.default_rng(seed).uniform(lo, hi, size=(samples, n))
     masses = [robot.mass_matrix(q) for q in configs]
     inertia = np.array([1.0 / np.diag(np.linalg.inv(M)) for M in masses])  # (K, n)
@@ -317,7 +318,7 @@ def design_gains(
     lambda2 = fast / POLE_RATIO
     lam1 = np.minimum(fast / LAMBDA1_RATIO, lambda1_max) if lambda1 is None else None
 
-    f_hat, df_hat, coulomb, gravity = model_torque(robot, reference, times, 1.0 / lambda2)
+    f_hat, df_hat, coulomb, gravity = model_torque(robot, reference, times, along, 1.0 / lambda2)
     share = 1.0 if feedforward == "none" else model_error
     z1 = np.asarray(zeta1, float) + share * f_hat + robot.friction_coulomb
     z2 = np.asarray(zeta2, float) + share * df_hat

@@ -9,28 +9,35 @@ from armrl.robot.model import Robot
 WORKSPACE_MARGIN = 0.2  # [rad] around what the reference sweeps
 
 
-def model_torque(robot: Robot, reference, times: np.ndarray, lag: np.ndarray):
+def read_along(reference, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(q_ref, q̇_ref, q̈_ref)`` at ``times`` [s], each ``(K, n)``: the reference read once."""
+    rows = [reference(float(t)) for t in times]
+    return tuple(np.array([row[k] for row in rows], float) for k in range(3))
+
+
+def model_torque(robot: Robot, reference, times: np.ndarray, samples, lag: np.ndarray):
     """``(max |f̂|, its rate, Coulomb, max |G|)`` per joint along the reference.
 
-    ``f̂ = M q̈_ref + C q̇_ref + G + b q̇_ref`` at zero error, read at ``times`` [s] and for
-    ``lag`` ``(n,)`` [s] past the last. Its rate is the largest change of ``f̂`` over ``lag``,
-    RISE's integral time ``1/λ2``, divided by ``lag``: the model's share of ``ζ2`` in (27). For a
-    motion slow against ``1/λ2`` it is ``max |df̂/dt|``; a jerk-limited move, whose ``df̂/dt``
-    peaks for a few milliseconds at each change of acceleration, gets the change its integral
-    sees, not the peak. The Coulomb part ``f_c sign(q̇_ref)``, a jump, is returned apart and left
-    out of the rate.
+    ``f̂ = M q̈_ref + C q̇_ref + G + b q̇_ref`` at zero error, from ``samples`` (the reference at
+    ``times`` [s], :func:`read_along`) and the reference read for ``lag`` ``(n,)`` [s] past the
+    last. Its rate is the largest change of ``f̂`` over ``lag``, RISE's integral time ``1/λ2``,
+    divided by ``lag``: the model's share of ``ζ2`` in (27). For a motion slow against ``1/λ2``
+    it is ``max |df̂/dt|``; a jerk-limited move, whose ``df̂/dt`` peaks for a few milliseconds at
+    each change of acceleration, gets the change its integral sees, not the peak. The Coulomb
+    part ``f_c sign(q̇_ref)``, a jump, is returned apart and left out of the rate.
     """
     step = times[1] - times[0] if times.size > 1 else float(np.max(lag))
     ahead = np.nan_to_num(np.max(lag) / step, posinf=times.size)  # the lag, in samples
     tail = times[-1] + np.arange(1, min(int(np.ceil(ahead)), times.size) + 1) * step
     grid = np.concatenate([times, tail])
+    later = read_along(reference, tail) if tail.size else tuple(a[:0] for a in samples)
+    q, dq, ddq = (np.concatenate([a, b]) for a, b in zip(samples, later, strict=True))
     f = np.empty((grid.size, robot.nv))
     g = np.empty((grid.size, robot.nv))
-    for i, t in enumerate(grid):
-        q, dq, ddq = reference(float(t))
-        g[i] = robot.gravity(q)
-        f[i] = robot.mass_matrix(q) @ ddq + robot.coriolis_matrix(q, dq) @ dq + g[i]
-        f[i] += robot.damping * dq
+    for i in range(grid.size):
+        g[i] = robot.gravity(q[i])
+        f[i] = robot.mass_matrix(q[i]) @ ddq[i] + robot.coriolis_matrix(q[i], dq[i]) @ dq[i] + g[i]
+        f[i] += robot.damping * dq[i]
     change = np.array([np.abs(np.interp(times + lag[j], grid, f[:, j]) - f[: times.size, j]).max()
                        for j in range(robot.nv)])  # fmt: skip
     seen = f[: times.size]
@@ -42,13 +49,12 @@ def model_torque(robot: Robot, reference, times: np.ndarray, lag: np.ndarray):
     )
 
 
-def workspace(robot: Robot, reference, times: np.ndarray, ranges, start=None):
+def workspace(q: np.ndarray, ranges, start=None):
     """Per-joint ``(low, high)`` of the configurations the design samples.
 
-    What the reference sweeps at ``times`` [s] and the start range, widened by
-    :data:`WORKSPACE_MARGIN` and kept inside the joint ranges.
+    What the reference sweeps, ``q`` ``(K, n)`` (:func:`read_along`), and the start range,
+    widened by :data:`WORKSPACE_MARGIN` and kept inside the joint ranges.
     """
-    q = np.array([reference(float(t))[0] for t in times])
     lo, hi = q.min(axis=0), q.max(axis=0)
     if start is not None:
         lo, hi = np.minimum(lo, start[0]), np.maximum(hi, start[1])
