@@ -12,6 +12,7 @@ Must not import: plant, results, viz, scenario, sim, commands.
 from armrl.control.actor_critic import ActorCritic, LearningGains, assess_branch
 from armrl.control.adp_rise import AdpRiseController, StepRecord
 from armrl.control.bellman import BellmanTerms, bellman_terms
+from armrl.control.motion import JointSpline
 from armrl.control.probe import Probe, ProbeConfig
 from armrl.control.rise import Rise, RiseGains, gain_condition
 from armrl.control.warm_start import admissible_weights
@@ -20,6 +21,7 @@ __all__ = [
     "ActorCritic",
     "AdpRiseController",
     "BellmanTerms",
+    "JointSpline",
     "LearningGains",
     "Probe",
     "ProbeConfig",

@@ -14,6 +14,7 @@ import numpy as np
 import pinocchio as pin
 
 from armrl.core.errors import RobotError
+from armrl.robot.kinematics import Kinematics
 from armrl.robot.mjcf import check_agreement, pinocchio_model, read_mjcf
 from armrl.robot.source import RobotSource, resolve_robot
 from armrl.robot.units import JointUnits, joint_units
@@ -36,6 +37,25 @@ class Robot:
         self.xml = xml
         self.damping = np.array([j.damping for j in joints])
         self.friction_coulomb = np.array([j.friction for j in joints])
+        self.kinematics = Kinematics(model, f"{source.format.upper()} {source.label}")
+
+    @property
+    def frames(self) -> tuple[str, ...]:
+        """The names of the robot's frames (its links and their fixed children)."""
+        return self.kinematics.frames
+
+    @property
+    def tool_frame(self) -> str:
+        """The default frame of a tool (:attr:`armrl.robot.kinematics.Kinematics.tool_frame`)."""
+        return self.kinematics.tool_frame
+
+    def frame_pose(self, q: np.ndarray, frame: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Position ``(3,)`` [m] and rotation ``(3, 3)`` of ``frame`` (the tool's) at ``q``."""
+        return self.kinematics.frame_pose(q, frame or self.tool_frame)
+
+    def frame_jacobian(self, q: np.ndarray, frame: str | None = None) -> np.ndarray:
+        """Jacobian ``(6, n)`` of ``frame`` (the tool's) at ``q``, linear rows first, base axes."""
+        return self.kinematics.frame_jacobian(q, frame or self.tool_frame)
 
     @property
     def armature(self) -> np.ndarray:

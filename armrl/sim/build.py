@@ -21,7 +21,6 @@ from armrl.control.joint_limits import LimitBrake, keep_inside
 from armrl.control.probe import Probe, ProbeConfig
 from armrl.control.reference import (
     Blend,
-    CustomReference,
     Reference,
     make_reference,
     sample_reference_states,
@@ -104,7 +103,7 @@ def sample_points(
     if isinstance(reference, Blend):  # the learning samples the nominal reference
         reference = reference.nominal
     q_ref, dq_ref, ddq_ref = sample_reference_states(reference, scenario.duration, count, gen)
-    if isinstance(reference, CustomReference) and reference.exosystem is None:
+    if getattr(reference, "exosystem", True) is None:  # read along the motion, not from a state
         accel = ddq_ref
     else:
         accel = reference.accel(q_ref, dq_ref)

@@ -14,13 +14,14 @@ from numbers import Integral
 
 from armrl.control.feedforward import ModelFeedforward
 from armrl.control.joint_limits import LimitBrake
+from armrl.control.motion import JointSpline
 from armrl.control.reference import Blend, CustomReference, Sinusoid, Step
 from armrl.control.rise import Rise
 from armrl.control.watchdog import Watchdog
 
 #: The kind each attribute the loop reads must be of.
 KINDS = {
-    "reference": (Sinusoid, Step, CustomReference, Blend),
+    "reference": (Sinusoid, Step, CustomReference, JointSpline, Blend),
     "rise": Rise,
     "watchdog": Watchdog,
     "limit_brake": LimitBrake,
