@@ -9,9 +9,10 @@ exosystem's acceleration ``q̈_ref = accel(q_ref, q̇_ref)``.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from math import lcm
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -234,19 +235,59 @@ class ReferenceSpec:
         params: the checked arguments its class is built from.
         blend: where > 0, the reference starts at the measured state and blends into this one
             over ``blend`` [s] (:class:`Blend`).
+        frame: the robot's frame the reference moves (a Cartesian path's) or is judged at in
+            task space; the robot's tool frame by default.
     """
 
     kind: str
     params: dict
     blend: float = 0.0
+    frame: str = ""
 
 
-def read_reference(rd, where: str, value, robot) -> ReferenceSpec:
-    """The :class:`ReferenceSpec` of a scenario table (kind ``sinusoid`` by default)."""
+@dataclass(frozen=True)
+class MotionContext:
+    """What a kind that builds its motion before the run reads besides its table.
+
+    A kind asks for it with ``reads_context = True``: its ``read`` is then called as
+    ``read(rd, where, table, robot, context)``.
+
+    Attributes:
+        folder: the scenario file's folder (None for a scenario given in Python): what a
+            relative path in the table is read from.
+        start: where the run starts, ``(n,)`` [rad or m], where the scenario fixes it
+            (``[initial] q``), else None.
+        period: the controller's period [s].
+        duration: the run's length [s].
+        frame: the frame the reference names (:attr:`ReferenceSpec.frame`).
+    """
+
+    folder: Path | None
+    start: np.ndarray | None
+    period: float
+    duration: float
+    frame: str = ""
+
+
+def read_reference(rd, where: str, value, robot, context: MotionContext | None = None):
+    """The :class:`ReferenceSpec` of a scenario table (kind ``sinusoid`` by default).
+
+    ``frame`` (any kind) names the robot's frame the reference is judged at, or moves; an
+    unknown frame is refused with the robot's frames listed.
+    """
     table = rd.table(where, value)
     blend = rd.number(f"{where}.blend", table.pop("blend", 0.0), nonnegative=True)
     kind = rd.choice(f"{where}.kind", table.pop("kind", "sinusoid"), REFERENCES.names())
-    return ReferenceSpec(kind, REFERENCES[kind].read(rd, where, table, robot), blend)
+    frame = robot.tool_frame
+    if "frame" in table:
+        frame = rd.choice(f"{where}.frame", table.pop("frame"), robot.frames)
+    cls = REFERENCES[kind]
+    if getattr(cls, "reads_context", False):
+        context = context or MotionContext(None, None, 1e-3, 0.0)
+        params = cls.read(rd, where, table, robot, replace(context, frame=frame))
+    else:
+        params = cls.read(rd, where, table, robot)
+    return ReferenceSpec(kind, params, blend, frame)
 
 
 def make_reference(spec: ReferenceSpec, *, blend: bool = True) -> Reference:

@@ -12,11 +12,12 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
 from armrl.control.basis import BasisSpec
-from armrl.control.reference import ReferenceSpec, read_reference
+from armrl.control.reference import REFERENCES, MotionContext, ReferenceSpec, read_reference
 from armrl.plant.disturbance import DisturbanceSpec, read_disturbance
 from armrl.plant.faults import FaultSpec
 from armrl.plant.sensors import DEFAULT_CUTOFF, SensorSpec, coarse_encoders, widest_cutoff
@@ -147,10 +148,20 @@ def resolve(table: dict, source: str, robot: Robot) -> Scenario:
     got = table  # each reader works on a copy of its section
     simulation = read_simulation(rd, got.get("simulation", {}))
     initial = read_initial(rd, got.get("initial", {}), robot)
-    reference = read_reference(rd, "reference", got["reference"], robot)
+    duration = float(got["duration"])
+    context = MotionContext(
+        folder=None if source.startswith("<") else Path(source).resolve().parent,
+        start=None if initial.on_reference else initial.q,
+        period=1.0 / simulation.controller_rate,
+        duration=duration,
+    )
+    reference = read_reference(rd, "reference", got["reference"], robot, context)
+    stated = got.get("initial", {})
+    if getattr(REFERENCES[reference.kind], "starts_on_reference", False) and "q" not in stated:
+        # a motion starts where it begins unless [initial] says where the robot is
+        initial = dataclasses.replace(initial, on_reference=True)
     disturbance = read_disturbance(rd, "disturbance", got.get("disturbance", {}), robot)
     uncertainty = read_uncertainty(rd, got.get("uncertainty", {}), robot)
-    duration = float(got["duration"])
     if duration < 1.0 / simulation.controller_rate:  # [s]: not one step
         rd.fail(
             "duration",
