@@ -1,0 +1,1 @@
+"""Waypoints in joint coordinates, moved between time-optimally and jerk-limited (Ruckig)."""
