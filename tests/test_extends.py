@@ -63,7 +63,8 @@ def test_designed_gains_replace_the_bases_and_a_kind_its_keys(tmp_path):
     hand = _child(tmp_path, "[controller]\nlambda1 = 5.0\nlambda2 = 1.0\nks = 20.0\ngamma1 = 3.0\n"
                   '[reference]\nkind = "step"\nvalue = [0.1, 0.2]\n', name="hand.toml")  # fmt: skip
     sc = armrl.load_scenario(hand)
-    assert sc.reference.kind == "step" and sc.reference.blend == 2.0  # blend is every kind's
+    # another kind replaces the base's table whole: its blend too
+    assert sc.reference.kind == "step" and sc.reference.blend == 0.0
     step = _child(tmp_path, "[reference]\nvalue = [0.3, 0.2]\n", hand, "step.toml")
     np.testing.assert_array_equal(armrl.load_scenario(step).reference.params["value"], [0.3, 0.2])
     auto = _child(tmp_path, '[controller]\ngains = "auto"\n[initial]\nq = "reference"\n', hand)

@@ -121,7 +121,8 @@ def check_reference_speed(speed: ReferenceSpeed, reference, action: str, where: 
 
     Args:
         speed: what :func:`reference_speed` found.
-        reference: the reference it sampled (a blend gets the advice to lengthen it).
+        reference: the reference it sampled (a blend gets the advice to lengthen it; a kind
+            with a ``slower`` attribute, that advice).
         action: ``"refuse"`` or ``"warn"`` (nothing raised: the caller reports ``speed.text``).
         where: what the line starts with (the scenario's file and key).
 
@@ -134,10 +135,11 @@ def check_reference_speed(speed: ReferenceSpeed, reference, action: str, where: 
     in_blend = blend and any(
         speed.peak_time[j] <= reference.t0 + reference.duration for j in speed.over
     )
+    nominal = getattr(reference, "nominal", reference)  # inside a blend or the joint limits
     advice = (
         f"lengthen reference.blend (now {reference.duration:g} s) or start nearer the reference"
         if in_blend
-        else "slow the reference (a smaller amplitude or frequency)"
+        else getattr(nominal, "slower", "slow the reference (a smaller amplitude or frequency)")
     )
     raise ArmrlError(
         f'{where}: {speed.text}; {advice}, or set controller.velocity_limits = "warn" to run '

@@ -24,6 +24,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from armrl.control.reference import ReferenceSpec
 from armrl.core.errors import ArmrlError
 from armrl.plant.disturbance import DisturbanceSpec
@@ -33,6 +35,7 @@ from armrl.scenario.control import scaled
 from armrl.scenario.files import MODES, parse_dict, parse_file, scenario_toml
 from armrl.scenario.reader import Reader
 from armrl.scenario.resolve import Scenario, resolve
+from armrl.scenario.sampled import REFERENCE_FILE, writable_tables
 from armrl.scenario.specs import (
     ControllerSpec,
     InitialSpec,
@@ -119,10 +122,20 @@ def _robot_keys(robot: Robot, data: dict, source: str) -> dict:
 def write_scenario(scenario: Scenario, path: Path) -> None:
     """Write the scenario's tables as TOML; :func:`load_scenario` of it resolves the same run.
 
+    A callable reference (``kind = "custom"``) is sampled at the controller's period into
+    ``reference.npz`` beside ``path``, which the file's ``[reference]`` names
+    (:mod:`armrl.scenario.sampled`).
+
     Raises:
-        ScenarioError: a value a file cannot hold (a callable or an object given in Python).
+        ScenarioError: a value a file cannot hold (a callable other than the reference's, or an
+            object given in Python); nothing is written then.
     """
-    Path(path).write_text(scenario_toml(scenario.table), encoding="utf-8")
+    path = Path(path)
+    table, recording = writable_tables(scenario)
+    text = scenario_toml(table)
+    if recording is not None:
+        np.savez(path.parent / REFERENCE_FILE, **recording)
+    path.write_text(text, encoding="utf-8")
 
 
 def scenario_robot(scenario: Scenario) -> Robot:

@@ -4,7 +4,7 @@
 ``gains = "auto"``: each group of :data:`ALTERNATIVES` is one value, and a file gives at most one
 form of it (the section readers refuse two). A file that extends another replaces what it states:
 a key of the extending file removes the base's other forms of the same value, a ``kind`` other
-than the base's removes the base's keys of that kind, and a value that is itself a table
+than the base's replaces the base's table whole, and a value that is itself a table
 (``learning.basis``) is replaced whole. A base file that gives two forms of one value is refused
 with its own name, as the readers refuse the file read.
 """
@@ -48,9 +48,9 @@ ALTERNATIVES: dict[str, tuple[tuple[tuple[str, ...], ...], ...]] = {
     "learning": ((("warm_start_gain",), ("warm_start_bandwidth",)),),
 }
 
-#: Sections whose ``kind`` decides their other keys: the default kind, and the keys every kind
-#: has (kept when an extending file names another kind).
-KINDS = {"reference": ("sinusoid", ("blend",)), "disturbance": ("none", ())}
+#: Sections whose ``kind`` decides their other keys, and the default kind: an extending file that
+#: names another kind replaces the base's table whole.
+KINDS = {"reference": "sinusoid", "disturbance": "none"}
 
 #: Keys whose value, a table, an extending file replaces whole rather than key by key.
 WHOLE = {"learning": ("basis",)}
@@ -68,9 +68,9 @@ def merge(base: dict, child: dict) -> dict:
 
 
 def _merge_section(section: str, base: dict, child: dict) -> dict:
-    default, common = KINDS.get(section, (None, ()))
+    default = KINDS.get(section)
     if default is not None and "kind" in child and child["kind"] != base.get("kind", default):
-        base = {k: v for k, v in base.items() if k in common}
+        return dict(child)
     dropped = set()
     for group in ALTERNATIVES.get(section, ()):
         stated = [form for form in group if any(k in child for k in form)]

@@ -2,8 +2,9 @@
 
 :func:`parse_file` reads the TOML, resolves ``extends`` (paths relative to the file that names
 them; what the extending file states replaces the base's forms of the same value), makes a
-robot path absolute, applies the overrides and checks the top level (known sections and keys,
-the required ones, the scalar settings); no robot is needed. The result is plain data:
+robot path and a reference's ``path`` absolute (each relative to the file that names it),
+applies the overrides and checks the top level (known sections and keys, the required ones,
+the scalar settings); no robot is needed. The result is plain data:
 :func:`write_scenario` writes it back as TOML, beside a run's results, and reading that file gives
 the same scenario, so a run can be re-run from its folder alone.
 """
@@ -60,7 +61,12 @@ def absolute_robot(robot: str, folder: Path) -> str:
     return f"{path} {args.strip()}" if args.strip() else path
 
 
-def _absolute_robot(data: dict, folder: Path) -> dict:
+def _absolute_paths(data: dict, folder: Path) -> dict:
+    """The robot's file, its package folders and ``[reference] path`` made absolute."""
+    reference = data.get("reference")
+    if isinstance(reference, dict) and isinstance(reference.get("path"), str):
+        path = Path(reference["path"]).expanduser()
+        data["reference"] = {**reference, "path": str((folder / path).resolve())}
     if isinstance(data.get("robot"), str):
         data["robot"] = absolute_robot(data["robot"], folder)
     dirs = data.get("package_dirs")
@@ -92,7 +98,7 @@ def _extend(data: dict, path: Path, seen: tuple) -> dict:
     (:func:`armrl.scenario.alternatives.merge`); a base that states two forms of one value is
     refused with its own name.
     """
-    data = _absolute_robot(data, path.parent)
+    data = _absolute_paths(data, path.parent)
     if "extends" not in data:
         return data
     base_path = data.pop("extends")
@@ -131,7 +137,7 @@ def parse_dict(
     """
     rd = Reader(source)
     data = dict(rd.table("scenario", data))
-    _absolute_robot(data, Path(base_dir or "."))
+    _absolute_paths(data, Path(base_dir or "."))
     for key, value in (overrides or {}).items():
         if key not in OVERRIDABLE:
             rd.fail(key, f"only {', '.join(OVERRIDABLE)} can be replaced")
