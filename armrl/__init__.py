@@ -14,6 +14,7 @@ from armrl.sim.build import (
     scenario_disturbance,
     scenario_reference,
 )
+from armrl.sim.run_files import save_run
 from armrl.sim.simulate import simulate
 
 __version__ = "0.1.0"
@@ -36,6 +37,7 @@ __all__ = [
     "initial_state",
     "load_robot",
     "load_scenario",
+    "save_run",
     "scenario_disturbance",
     "scenario_from_dict",
     "scenario_reference",

@@ -240,7 +240,7 @@ BAD = {  # name: (reference keys, file name, file contents (text, bytes or array
     "npz without q": ('path = "rec.npz"', "rec.npz", {"t": T}, "has no array 'q'"),
     "npz unknown array": ('path = "rec.npz"', "rec.npz", _npz(qd=Q), "unknown array 'qd'"),
     "npz NaN": ('path = "rec.npz"', "rec.npz", _npz(dq=np.where(T[:, None] > 0.5, np.nan, Q)),
-                "dq[11, 0] is nan, not a finite number"),
+                "dq[11, 0] (joint 'panda_joint1') is nan, not a finite number"),
     "npz corrupt": ('path = "rec.npz"', "rec.npz", b"PK\x03\x04", "cannot be read as an NPZ"),
     "columns for an npz": ('path = "rec.npz"\ncolumns = { a = "t" }', "rec.npz", _npz(),
                            "reference.columns: maps a CSV's columns"),
@@ -318,8 +318,9 @@ def test_a_callable_reference_is_written_as_a_file_and_reruns_the_same(tmp_path)
     sc = armrl.scenario_from_dict(table)
     first = armrl.simulate(sc, progress=False)
     run = tmp_path / "run"
-    run.mkdir()
-    write_scenario(sc, run / "scenario.toml")
+    assert armrl.save_run(sc, first, run, figures=False, playback=False) is None
+    assert {p.name for p in run.iterdir()} == {"summary.json", "result.npz", "scenario.toml",
+                                               "reference.npz", "table1.md"}  # fmt: skip
     written = parse_file(run / "scenario.toml")
     assert written["reference"] == {"kind": "file", "path": str(run / "reference.npz"),
                                     "blend": 0.5}  # fmt: skip
@@ -331,3 +332,13 @@ def test_a_callable_reference_is_written_as_a_file_and_reruns_the_same(tmp_path)
     for key, scale in (("q", 1.0), ("dq", 1.0), ("tau", np.abs(first.tau).max())):
         np.testing.assert_allclose(again[key], getattr(first, key), rtol=0, atol=1e-10 * scale,
                                    err_msg=key)  # fmt: skip
+    # what a file cannot hold (a basis object) is refused, and nothing is written
+    basis = armrl.PolynomialBasis(["e1^2", "e2^2", "s1^2", "s2^2"], 2)
+    own = armrl.scenario_from_dict({**table, "learning": {**table["learning"], "basis": basis}})
+    with pytest.raises(armrl.ScenarioError, match="learning.basis: a PolynomialBasis cannot be"):
+        armrl.save_run(own, first, tmp_path / "own", figures=False, playback=False)
+    assert not (tmp_path / "own").exists() and not list(tmp_path.glob(".own*"))
+    # with its figures and playback page, as armrl run writes them
+    note = armrl.save_run(sc, first, run)
+    assert note is None and (run / "playback.html").stat().st_size > 0
+    assert {p.name for p in (run / "figures").iterdir()} >= {"tracking.png"}

@@ -115,7 +115,7 @@ def friction_line(s) -> str:
 
 
 def _run(args) -> int:
-    from armrl.scenario import SCENARIO_FILE, load_scenario, write_scenario
+    from armrl.scenario import load_scenario
     from armrl.sim.simulate import simulate
 
     overrides = {
@@ -142,16 +142,14 @@ def _run(args) -> int:
         result = simulate(scenario, on_sample=live.show if live else None)
 
         def fill(folder: Path) -> None:
-            from armrl.results.result import save_result, table1
+            from armrl.sim.run_files import write_run_files
 
             if not args.no_html:
                 robot = scenario_robot(scenario)
                 workers.playback(robot, result, scenario.name, folder / "playback.html")
             if not args.no_figures:
                 workers.figures(result, folder / "figures")
-            save_result(result, folder)
-            write_scenario(scenario, folder / SCENARIO_FILE)  # re-running it reproduces this run
-            (folder / "table1.md").write_text(table1(result))
+            write_run_files(scenario, result, folder)  # re-running its scenario reproduces it
             if workers is not None:
                 notes.append(workers.wait())
 

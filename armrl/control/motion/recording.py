@@ -179,8 +179,9 @@ def _read_npz(path: Path, joints, fail) -> Recording:
         bad = np.argwhere(~np.isfinite(value))
         if bad.size:
             at = ", ".join(str(int(i)) for i in bad[0])
-            fail(f"{path.name}: {key}[{at}] is {value[tuple(bad[0])]}, not a finite number; "
-                 "remove the row or fill the gap")  # fmt: skip
+            what = f" (joint '{joints[bad[0][-1]]}')" if value.ndim == 2 or key == "centre" else ""
+            fail(f"{path.name}: {key}[{at}]{what} is {value[tuple(bad[0])]}, not a finite "
+                 "number; remove the row or fill the gap")  # fmt: skip
     rows = tuple(f"row {i}" for i in range(len(out["t"])))
     return Recording(path.name, out["t"], out["q"], out.get("dq"), out.get("ddq"),
                      out.get("centre"), rows, tuple(joints))  # fmt: skip
