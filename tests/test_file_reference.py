@@ -79,6 +79,20 @@ def test_a_csv_with_shuffled_columns_is_read_back_within_the_interpolation_error
     np.testing.assert_array_equal(again.coefficients, ref.coefficients)
 
 
+def test_columns_map_a_csv_s_own_headers_and_ignore_one(tmp_path):
+    t = np.arange(0.0, 2.0 + 1e-9, 0.01)
+    q = motion(t)[0]
+    own = tuple(f"J{j + 1}" for j in range(7))
+    text = write_csv(tmp_path / "own.csv", t, q, names=own, order=[6, 5, 4, 3, 2, 1, 0])
+    lines = text.read_text().replace("t,", "time,", 1).splitlines()
+    lines = [line + (",gripper" if k == 0 else ",0.04") for k, line in enumerate(lines)]
+    text.write_text("\n".join(lines) + "\n")
+    mapping = ", ".join(f'{o} = "{p}"' for o, p in zip(own, PANDA, strict=True))
+    keys = f'path = "own.csv"\ncolumns = {{ time = "t", gripper = "", {mapping} }}\n'
+    ref = make_reference(armrl.load_scenario(scenario_file(tmp_path, keys)).reference, blend=False)
+    np.testing.assert_allclose(ref.q, q, rtol=0, atol=1e-12)
+
+
 def test_the_run_starts_on_the_file_unless_initial_says_otherwise(tmp_path):
     t = np.arange(0.0, 2.0 + 1e-9, 0.01)
     write_csv(tmp_path / "rec.csv", t, motion(t)[0])
