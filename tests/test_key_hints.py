@@ -21,9 +21,9 @@ def _known(section: str, table: dict) -> set[str]:
 @pytest.mark.parametrize(
     "section, table, keys",
     [
-        ("reference", {"amplitude": 0.1, "frequency": 1.0}, {"kind", "blend", "amplitude",
+        ("reference", {"amplitude": 0.1, "frequency": 1.0}, {"kind", "blend", "frame", "amplitude",
          "amplitude_fraction", "frequency", "phase", "offset", "offset_fraction"}),
-        ("reference", {"kind": "step", "value": 0.1}, {"kind", "blend", "value"}),
+        ("reference", {"kind": "step", "value": 0.1}, {"kind", "blend", "frame", "value"}),
         ("disturbance", {"kind": "sinusoid", "amplitude": 1.0}, {"kind", "amplitude",
          "amplitude_effort_fraction", "frequency", "phase", "offset", "offset_effort_fraction"}),
         ("disturbance", {"kind": "random", "low": 0.0, "high": 1.0, "hold": 0.5}, {"kind", "low",
