@@ -12,11 +12,13 @@ the NumPy loop is in the source tree only.
 
 from __future__ import annotations
 
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from armrl.control.reference import make_reference
 from armrl.scenario import Scenario, load_scenario, scenario_from_dict
 from armrl.sim.build import build_controller
 from armrl.sim.simulate import simulate
@@ -113,11 +115,28 @@ def baxter(engine: str = "pinocchio") -> Scenario:
                               base.source)  # fmt: skip
 
 
+def recorded(scenario: Scenario) -> Scenario:
+    """The scenario with its reference sampled at every controller period into an NPZ file.
+
+    The same motion as a ``kind = "file"`` reference (quintic Hermite pieces through the
+    samples, read by the compiled spline evaluator): what a recorded motion costs the step
+    beside the sinusoid it was sampled from. The file is in a temporary folder.
+    """
+    reference = make_reference(scenario.reference, blend=False)
+    t = np.arange(int(np.ceil(scenario.duration / scenario.period)) + 2) * scenario.period  # [s]
+    rows = np.array([reference(float(tk)) for tk in t])  # (T, 3, n)
+    path = Path(tempfile.mkdtemp(prefix="armrl-bench-")) / "motion.npz"
+    np.savez(path, t=t, q=rows[:, 0], dq=rows[:, 1], ddq=rows[:, 2], centre=reference.centre())
+    table = {**scenario.table, "reference": {"kind": "file", "path": str(path)}}
+    return scenario_from_dict(table, scenario.source)
+
+
 def default_cases(engine: str = "pinocchio") -> list[tuple[str, Scenario, bool]]:
     """The cases of ``armrl bench``: ``(label, scenario, with a full run)``.
 
     The paper arm's Case 1, with its basis by name and written as terms; the ground-truth
-    scenario on a 6-, 7- and 15-DOF arm (UR5, Panda, Baxter; Baxter's step only); the paper arm
+    scenario on a 6-, 7- and 15-DOF arm (UR5, Panda, Baxter; Baxter's step only), on the UR5
+    and Panda also with the same motion read from a file (:func:`recorded`); the paper arm
     with more and fewer extrapolation states.
     """
     first = case1(engine)
@@ -127,6 +146,7 @@ def default_cases(engine: str = "pinocchio") -> list[tuple[str, Scenario, bool]]
     for robot in ("ur5", "panda"):
         sc = load_scenario(truth, robot=robot, engine=engine)
         cases.append((f"ground truth, {robot}", sc, True))
+        cases.append((f"ground truth, {robot}, its motion from a file", recorded(sc), True))
     cases.append(("ground truth, baxter", baxter(engine), False))
     for points in (0, 10, 100, 300):  # a variant is its tables changed, then resolved
         learning = {
