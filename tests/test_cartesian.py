@@ -253,3 +253,19 @@ def test_ur5_tool_circle_tracked_within_a_tenth_of_a_millimetre(tmp_path):
     assert after.sum() >= 90 and error.max() < 1e-4  # 0.1 mm
     assert ref.ik_residual["position_mm"] <= 1e-2
     assert np.all(np.abs(run["tau"]).max(axis=0) <= scenario.model.effort)
+
+
+def test_redundant_joint_acceleration_is_the_derivative_of_its_velocity(ur5):
+    """Position only on six joints: ``q̈`` at a knot is ``d(J⁺ ẋ)/dt``, null-space term included."""
+    from armrl.control.motion.inverse_kinematics import Targets, solve_knots
+
+    p0, _ = tool_start(ur5)
+    circle = Circle(p0 - [RADIUS, 0.0, 0.0], RADIUS, np.array([0.0, 0.0, 1.0]), PERIOD)
+    h = 1e-4  # [s]
+    times = np.concatenate([np.linspace(0.0, 2.0, 21), 2.0 + h * np.arange(1, 3)])
+    p, v, a = circle.at(times)
+    zero = np.zeros_like(p)
+    names = tuple(j.name for j in ur5.joints)
+    targets = Targets(times, p, v, a, None, zero, zero)
+    _, dq, ddq = solve_knots(ur5.kinematics.model, "tool0", targets, np.array(UR5_START), names)
+    assert np.abs(ddq[-2] - (dq[-1] - dq[-3]) / (2 * h)).max() < 1e-8  # [rad/s²]
