@@ -269,3 +269,16 @@ def test_redundant_joint_acceleration_is_the_derivative_of_its_velocity(ur5):
     targets = Targets(times, p, v, a, None, zero, zero)
     _, dq, ddq = solve_knots(ur5.kinematics.model, "tool0", targets, np.array(UR5_START), names)
     assert np.abs(ddq[-2] - (dq[-1] - dq[-3]) / (2 * h)).max() < 1e-8  # [rad/s²]
+
+
+def test_the_ik_starts_at_the_runs_initial_q_and_a_second_start_is_refused(ur5):
+    from armrl.core.errors import ScenarioError
+
+    p0, _ = tool_start(ur5)
+    table = {"kind": "cartesian", "shape": "circle", "center": (p0 - [RADIUS, 0, 0]).tolist(),
+             "radius": RADIUS, "period": PERIOD}  # fmt: skip
+    context = MotionContext(None, np.array(UR5_START), 1e-3, 2.0)
+    spec = read_reference(Reader("test"), "reference", dict(table), ur5, context)
+    assert np.abs(spec.params["q"][0] - UR5_START).max() < 1e-6  # on the path there already
+    with pytest.raises(ScenarioError, match="reference.start: the run starts at"):
+        read_reference(Reader("test"), "reference", {**table, "start": UR5_START}, ur5, context)
