@@ -26,6 +26,7 @@ def tool_start(robot):
 
 
 def cartesian(robot, duration=10.0, folder=None, **keys):
+    """The reference of a ``[reference]`` table (``frame`` among its keys, as in a file)."""
     table = {"kind": "cartesian", "start": UR5_START, **keys}
     context = MotionContext(folder, None, 1e-3, duration)
     return make_reference(read_reference(Reader("test"), "reference", table, robot, context))
@@ -108,11 +109,13 @@ def test_polyline_stops_at_each_corner(ur5):
     assert np.linalg.norm(p[k] - corner) < 1e-6 and np.linalg.norm(v[k]) < 1e-3
 
 
-def test_free_orientation_is_a_position_only_task(ur5):
-    p0, r0 = tool_start(ur5)
+def test_free_orientation_is_a_position_only_task_of_the_named_frame(ur5):
+    p0, r0 = ur5.frame_pose(np.array(UR5_START), "wrist_3_link")
     center = p0 - [0.0, RADIUS, 0.0]
-    ref = cartesian(ur5, shape="circle", center=center.tolist(), radius=RADIUS, period=PERIOD,
-                    normal=[1.0, 0.0, 0.0], phase=np.pi / 2, orientation="free")  # fmt: skip
+    ref = cartesian(ur5, frame="wrist_3_link", shape="circle", center=center.tolist(),
+                    radius=RADIUS, period=PERIOD, normal=[1.0, 0.0, 0.0], phase=np.pi / 2,
+                    orientation="free")  # fmt: skip
+    assert ref.frame == "wrist_3_link"
     times = np.linspace(0.0, 10.0, 501)
     p, rot, _ = trace(ur5, ref, times)
     assert np.abs(p - ref.poses(times)[0]).max() < 1e-6
