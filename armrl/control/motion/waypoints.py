@@ -1,1 +1,223 @@
-"""Waypoints in joint coordinates, moved between time-optimally and jerk-limited (Ruckig)."""
+"""Waypoints in joint coordinates, moved between time-optimally and jerk-limited (Ruckig).
+
+``[reference] kind = "waypoints"``: from the run's start through each point, at rest at each for
+``hold`` [s], then once more (``repeat``) or staying at the last point. The moves are timed by
+:func:`~armrl.control.motion.timing.rest_to_rest` within ``velocity_fraction`` of the URDF's
+velocity limits and the acceleration and jerk limits stated, or derived from the arm
+(:func:`derived_limits`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from armrl.control.motion.spline import JointSpline
+from armrl.control.motion.timing import rest_to_rest
+from armrl.control.reference import REFERENCES, MotionContext
+from armrl.robot.model import Robot, joint_ranges
+
+DEFAULT_HOLD = 0.5  # [s] at rest at each point
+DEFAULT_VELOCITY_FRACTION = 0.5  # of each joint's velocity limit
+#: The velocity limit taken for a joint whose URDF states none: π rad/s for a revolute joint (the
+#: UR and xArm arms' own), 0.5 m/s for a prismatic one.
+UNSTATED_VELOCITY = {"revolute": np.pi, "prismatic": 0.5}  # [rad/s], [m/s]
+#: The share of a joint's effort left over its gravity load that the derived acceleration limits
+#: may take to accelerate the arm (the rest is the controller's: model error, disturbances).
+EFFORT_SHARE = 0.4
+ACCEL_TIME = 0.1  # [s] the least time in which a joint reaches its velocity at the derived limit
+JERK_TIME = 0.1  # [s] the time in which the acceleration builds up at the derived jerk limit
+PATH_SAMPLES = 16  # configurations per move, start and end included, where M and G are read
+
+
+@REFERENCES.register
+@dataclass(frozen=True, eq=False)
+class Waypoints(JointSpline):
+    """A joint motion through points, at rest at each (a :class:`JointSpline`).
+
+    Attributes (besides the knots'):
+        points: the points ``(K, n)`` as stated (the start not included) [rad or m].
+        velocity, acceleration, jerk: the limits the moves were timed within, ``(n,)``
+            [rad/s, rad/s², rad/s³] (m for a prismatic joint).
+    """
+
+    points: np.ndarray | None = None
+    velocity: np.ndarray | None = None
+    acceleration: np.ndarray | None = None
+    jerk: np.ndarray | None = None
+
+    kind = "waypoints"
+    reads_context = True
+    starts_on_reference = True
+
+    @classmethod
+    def read(cls, rd, where: str, table: dict, robot: Robot, context: MotionContext) -> dict:
+        """The knots of the motion the table states, timed here (once, before the run).
+
+        Keys: ``points`` or ``points_fraction`` (one of them), ``hold``, ``repeat``,
+        ``velocity_fraction``, ``acceleration``, ``jerk``. The motion starts at
+        ``context.start`` where the run fixes it, else on the first point.
+        """
+        n = robot.nv
+        positive = lambda k, v: rd.vector(k, v, n, positive=True)  # noqa: E731
+        got = rd.keys(
+            where,
+            table,
+            {
+                "points": lambda k, v: read_points(rd, k, v, n),
+                "points_fraction": lambda k, v: read_fractions(rd, k, v, robot),
+                "hold": lambda k, v: rd.number(k, v, nonnegative=True),
+                "repeat": lambda k, v: read_repeat(rd, k, v),
+                "velocity_fraction": lambda k, v: read_velocity_fraction(rd, k, v),
+                "acceleration": positive,
+                "jerk": positive,
+            },
+        )
+        if ("points" in got) == ("points_fraction" in got):
+            rd.fail(where, "waypoints need points (joint coordinates) or points_fraction, one")
+        points = got["points"] if "points" in got else got["points_fraction"]
+        check_limits(rd, f"{where}.points", points, robot)
+        start = points[0] if context.start is None else np.asarray(context.start, float)
+        velocity = got.get("velocity_fraction", DEFAULT_VELOCITY_FRACTION) * velocity_limits(robot)
+        path = np.vstack([start, points])
+        derived = derived_limits(robot, path, velocity)
+        acceleration = got.get("acceleration", derived[0])
+        jerk = got.get("jerk", derived[1])
+        repeat = got.get("repeat", 0)
+        hold = got.get("hold", DEFAULT_HOLD)
+        limits = (velocity, acceleration, jerk)
+        if repeat is True:  # back to the start, then again from there, for ever
+            route = np.vstack([path, path[:1]])
+        else:
+            passes = repeat + 1
+            if context.duration > 0:  # none that would start after the run ends
+                first = _span(path, limits, hold, context.period)  # [s]
+                again = first + _span(path[[-1, 0]], limits, hold, context.period)  # [s]
+                passes = min(passes, 1 + int(np.ceil(max(context.duration - first, 0) / again)))
+            route = np.vstack([path] * passes)
+        try:
+            times, q, dq, ddq = rest_to_rest(route, *limits, hold, context.period)
+        except ValueError as exc:
+            rd.fail(where, str(exc))
+        return {
+            "times": times,
+            "q": q,
+            "dq": dq,
+            "ddq": ddq,
+            "after": "loop" if repeat is True else "hold",
+            "points": points,
+            "velocity": velocity,
+            "acceleration": np.asarray(acceleration, float),
+            "jerk": np.asarray(jerk, float),
+        }
+
+
+def _span(path: np.ndarray, limits: tuple, hold: float, period: float) -> float:
+    """The time [s] :func:`rest_to_rest` takes through ``path`` ``(K, n)``, its holds included."""
+    return float(rest_to_rest(path, *limits, hold, period)[0][-1])
+
+
+def read_points(rd, key: str, value, n: int, *, fill: bool = False) -> np.ndarray:
+    """``value`` as ``(K, n)`` finite numbers, ``K >= 1``; one line naming a bad point.
+
+    With ``fill``, a point given as one number is that number for every joint.
+    """
+    if not isinstance(value, list | tuple) or not value:
+        rd.fail(key, f"must be a list of one or more points, each a list of {n} numbers; "
+                     f"got {value!r}")  # fmt: skip
+    rows = []
+    for i, row in enumerate(value):
+        row = row.tolist() if isinstance(row, np.ndarray) else row
+        if fill and isinstance(row, int | float) and not isinstance(row, bool):
+            row = [row] * n
+        numbers = isinstance(row, list | tuple) and all(
+            isinstance(x, int | float) and not isinstance(x, bool) for x in row
+        )
+        if not numbers:
+            rd.fail(f"{key}[{i}]", f"must be a list of {n} numbers (one per joint), got {row!r}")
+        if len(row) != n:
+            plural = "" if len(row) == 1 else "s"
+            rd.fail(f"{key}[{i}]", f"gives {len(row)} number{plural}; the robot has {n} joints: "
+                    "give one per joint")  # fmt: skip
+        bad = [j for j, x in enumerate(row) if not np.isfinite(x)]
+        if bad:
+            rd.fail(f"{key}[{i}]", f"entry {bad[0]} is {row[bad[0]]}; give finite numbers")
+        rows.append([float(x) for x in row])
+    return np.array(rows)
+
+
+def read_fractions(rd, key: str, value, robot: Robot) -> np.ndarray:
+    """Points ``(K, n)`` given as shares of each joint's range (unbounded joints: ``[-π, π]``).
+
+    A point given as one number is that share of every joint's range.
+    """
+    fractions = read_points(rd, key, value, robot.nv, fill=True)
+    outside = np.argwhere((fractions < 0) | (fractions > 1))
+    if outside.size:
+        i, j = outside[0]
+        rd.fail(f"{key}[{i}]", f"entry {j} is {fractions[i, j]:g}; each must be in [0, 1]")
+    lo, hi = joint_ranges(robot)
+    return lo + fractions * (hi - lo)
+
+
+def check_limits(rd, key: str, points: np.ndarray, robot: Robot) -> None:
+    """Refuse the first point ``(K, n)`` outside a joint's limits, naming point and joint."""
+    lower, upper = robot.lower, robot.upper
+    for i, point in enumerate(points):
+        for j, (x, lo, hi) in enumerate(zip(point, lower, upper, strict=True)):
+            if lo < hi and not lo <= x <= hi:  # a continuous joint has none
+                unit = robot.units[j].position
+                side = "below its lower" if x < lo else "above its upper"
+                rd.fail(f"{key}[{i}]", f"joint '{robot.joint_names[j]}' at {x:g} {unit} is {side} "
+                        f"limit ({lo:g} to {hi:g} {unit}); move the point inside")  # fmt: skip
+
+
+def read_repeat(rd, key: str, value) -> bool | int:
+    """``true`` (loop for ever), ``false`` or a whole number of further passes."""
+    if isinstance(value, bool):
+        return True if value else 0
+    if not isinstance(value, int):
+        rd.fail(key, f"must be true, false or a whole number of passes, got {value!r}")
+    return rd.integer(key, value, low=0)
+
+
+def read_velocity_fraction(rd, key: str, value) -> float:
+    """A number in ``(0, 1]``."""
+    value = rd.number(key, value, positive=True)
+    if value > 1:
+        rd.fail(key, f"must be in (0, 1] (a share of the URDF's velocity limits), got {value:g}")
+    return value
+
+
+def velocity_limits(robot: Robot) -> np.ndarray:
+    """The URDF's velocity limits ``(n,)``, :data:`UNSTATED_VELOCITY` where it states none."""
+    unstated = np.array([UNSTATED_VELOCITY[u.kind] for u in robot.units])
+    limit = robot.velocity_limit
+    return np.where(np.isfinite(limit), limit, unstated)
+
+
+def derived_limits(
+    robot: Robot, path: np.ndarray, velocity: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Acceleration and jerk limits ``(n,)`` from the arm, along the straight lines of ``path``.
+
+    Each joint reaches its ``velocity`` ``(n,)`` in the same time ``T`` (acceleration
+    ``velocity / T``), the least at which the arm's inertia, every joint accelerating at its
+    limit with the worst signs, needs no more than :data:`EFFORT_SHARE` of the effort each joint
+    has left over its gravity load: ``Σ_k |M_jk| velocity_k / T ≤ EFFORT_SHARE (effort_j -
+    |G_j|)``, ``M`` and ``G`` at their largest over :data:`PATH_SAMPLES` configurations of each
+    move of ``path`` ``(K, n)``; ``T`` at least :data:`ACCEL_TIME`. A joint whose URDF states no
+    effort, or whose gravity load takes all of it, bounds nothing (the gain design names it).
+    The jerk limit is the acceleration limit over :data:`JERK_TIME`.
+    """
+    s = np.linspace(0.0, 1.0, PATH_SAMPLES)[:, None, None]
+    configs = (path[:-1] + s * (path[1:] - path[:-1])).reshape(-1, path.shape[1])
+    inertia = np.max([np.abs(robot.mass_matrix(q)) for q in configs], axis=0)  # (n, n)
+    gravity = np.max([np.abs(robot.gravity(q)) for q in configs], axis=0)  # (n,)
+    spare = EFFORT_SHARE * (robot.effort - gravity)  # [N m or N]; inf where none is stated
+    bounds = np.isfinite(spare) & (spare > 0)
+    needs = inertia @ velocity  # [N m s]: the torque times T at the velocity's rate
+    accel_time = max(ACCEL_TIME, np.max(needs[bounds] / spare[bounds], initial=0.0))  # [s]
+    acceleration = velocity / accel_time
+    return acceleration, acceleration / JERK_TIME
