@@ -9,7 +9,7 @@ import tomllib
 from conftest import ROOT
 
 # Distributions whose modules importlib.metadata cannot map (cmeel installs them under its prefix).
-MODULE_DISTRIBUTION = {"pinocchio": "pin"}
+MODULE_DISTRIBUTION = {"pinocchio": "pin", "ruckig": "ruckig"}  # ruckig: one compiled module
 # Declared for the data it ships, not for a module: example-robot-data's URDFs and meshes.
 DATA_ONLY = {"example-robot-data": "example-robot-data"}
 

@@ -12,12 +12,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from math import lcm
-from pathlib import Path
 
 import numba
 import numpy as np
 
-from armrl.core.kinds import Registry
+from armrl.core.kinds import MotionContext, Registry
 from armrl.robot.model import joint_ranges
 
 #: The reference kinds a scenario can name (``[reference] kind``).
@@ -245,30 +244,6 @@ class ReferenceSpec:
     frame: str = ""
 
 
-@dataclass(frozen=True)
-class MotionContext:
-    """What a kind that builds its motion before the run reads besides its table.
-
-    A kind asks for it with ``reads_context = True``: its ``read`` is then called as
-    ``read(rd, where, table, robot, context)``.
-
-    Attributes:
-        folder: the scenario file's folder (None for a scenario given in Python): what a
-            relative path in the table is read from.
-        start: where the run starts, ``(n,)`` [rad or m], where the scenario fixes it
-            (``[initial] q``), else None.
-        period: the controller's period [s].
-        duration: the run's length [s].
-        frame: the frame the reference names (:attr:`ReferenceSpec.frame`).
-    """
-
-    folder: Path | None
-    start: np.ndarray | None
-    period: float
-    duration: float
-    frame: str = ""
-
-
 def read_reference(rd, where: str, value, robot, context: MotionContext | None = None):
     """The :class:`ReferenceSpec` of a scenario table (kind ``sinusoid`` by default).
 
@@ -312,20 +287,6 @@ def sample_times(reference, horizon: float, period: float) -> np.ndarray:
         return own(horizon, period)
     count = min(int(np.ceil(max(horizon, 0.0) / period)) + 1, MAX_SAMPLES)
     return np.linspace(0.0, max(horizon, 0.0), max(count, 2))
-
-
-def sample_reference_states(
-    reference: Reference, duration: float, count: int, rng: np.random.Generator
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Reference states at ``count`` random times in ``[0, duration]`` [s].
-
-    Returns:
-        ``(q_ref, q̇_ref, q̈_ref)``, each ``(count, n)``; ``q̈_ref`` is the exosystem's, which on
-        the reference's own trajectory equals its second derivative.
-    """
-    times = rng.uniform(0.0, max(duration, 1e-9), size=count)
-    rows = [reference(float(t)) for t in times]
-    return tuple(np.array([row[k] for row in rows]) for k in range(3))
 
 
 class Blend:

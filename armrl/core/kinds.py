@@ -17,6 +17,9 @@ valid in scenario files::
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
 
 
 @dataclass(frozen=True)
@@ -32,6 +35,30 @@ class RunContext:
     n: int
     duration: float
     seed: int
+
+
+@dataclass(frozen=True)
+class MotionContext:
+    """What a kind that builds its motion before the run reads besides its table.
+
+    A kind asks for it with ``reads_context = True``: its ``read`` is then called as
+    ``read(rd, where, table, robot, context)``.
+
+    Attributes:
+        folder: the scenario file's folder (None for a scenario given in Python): what a
+            relative path in the table is read from.
+        start: where the run starts, ``(n,)`` [rad or m], where the scenario fixes it
+            (``[initial] q``), else None.
+        period: the controller's period [s].
+        duration: the run's length [s].
+        frame: the frame the reference names (``ReferenceSpec.frame``).
+    """
+
+    folder: Path | None
+    start: np.ndarray | None
+    period: float
+    duration: float
+    frame: str = ""
 
 
 class NoParameters:

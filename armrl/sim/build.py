@@ -23,7 +23,6 @@ from armrl.control.reference import (
     Blend,
     Reference,
     make_reference,
-    sample_reference_states,
 )
 from armrl.control.rise import Rise, RiseGains
 from armrl.control.warm_start import admissible_weights
@@ -86,6 +85,20 @@ def _followed(scenario: Scenario, robot: Robot) -> tuple[Reference, list[int]]:
         return reference, []
     return keep_inside(reference, robot.lower, robot.upper, ctrl.joint_limit_margin,
                        scenario.duration)  # fmt: skip
+
+
+def sample_reference_states(
+    reference: Reference, duration: float, count: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Reference states at ``count`` random times in ``[0, duration]`` [s].
+
+    Returns:
+        ``(q_ref, q̇_ref, q̈_ref)``, each ``(count, n)``; ``q̈_ref`` is the exosystem's, which on
+        the reference's own trajectory equals its second derivative.
+    """
+    times = rng.uniform(0.0, max(duration, 1e-9), size=count)
+    rows = [reference(float(t)) for t in times]
+    return tuple(np.array([row[k] for row in rows]) for k in range(3))
 
 
 def sample_points(
