@@ -100,6 +100,8 @@ def test_each_declared_pair_is_refused_by_its_reader(section, group):
         table["controller"] = {"lambda1": 5.0, "lambda2": 1.0, "ks": 20.0, "gamma1": 2.0}
     if section == "cost":
         table["cost"] = {"R": 0.1}
+    if section == "reference" and group[0] == ("points",):
+        table["reference"] = {"kind": "waypoints"}
     for form in group[:2]:
         table[section][form[0]] = values.get(form[0], 1.0)
     with pytest.raises(ScenarioError, match="not both|exactly one of|designed by|applies to"):

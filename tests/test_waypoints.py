@@ -152,6 +152,30 @@ def test_repeat_loops_back_to_the_start_or_passes_again():
     assert 10.0 <= many.duration < 10.0 + 2 * twice.duration  # only the passes the run reaches
 
 
+def _holds(ref, point) -> list[float]:
+    """The times [s] ``ref`` stays at rest on ``point``, one per stay, in order (not passing)."""
+    on = np.all(ref.q == point, axis=1) & np.all(ref.dq == 0, axis=1)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], on.astype(int), [0]])))
+    stays = zip(edges[::2], edges[1::2], strict=True)
+    return [float(ref.times[b - 1] - ref.times[a]) for a, b in stays if b - 1 > a]
+
+
+@pytest.mark.parametrize("repeat", [False, 2, True])
+def test_the_start_and_each_point_are_held_once_a_pass(repeat):
+    points = [XARM_POINTS[0], XARM_POINTS[0], *XARM_POINTS[1:]]  # a point twice: one point
+    ref = make_reference(
+        scenario_from_dict(_tables(points=points, hold=0.3, repeat=repeat)).reference
+    )
+    passes = 3 if repeat == 2 else 1
+    first, last = _holds(ref, XARM_POINTS[0]), _holds(ref, XARM_POINTS[-1])
+    assert last == pytest.approx([0.3] * passes)
+    if repeat is True:  # a loop: the start (the first point) held at the end of the pass
+        assert ref.times[0] == 0.0 and np.any(ref.dq[1] != 0) and first == pytest.approx([0.3])
+    else:  # held before the first move, and at each pass's start
+        assert first == pytest.approx([0.3] * passes)
+        assert ref.times[np.argmax(np.any(ref.dq != 0, axis=1)) - 1] == pytest.approx(0.3)
+
+
 def test_derived_acceleration_fits_the_effort_and_stated_limits_are_used():
     scenario = scenario_from_dict(_tables(points=XARM_POINTS))
     robot, params = scenario.model, scenario.reference.params
@@ -168,6 +192,14 @@ def test_derived_acceleration_fits_the_effort_and_stated_limits_are_used():
     ).reference.params
     assert np.all(stated["acceleration"] == 2.0) and np.all(stated["jerk"] == 20.0)
     assert np.all(stated["velocity"] == 0.25 * robot.velocity_limit)
+
+
+def test_points_in_an_extending_file_replace_the_bases_fractions(tmp_path):
+    (tmp_path / "mine.toml").write_text(
+        f'extends = "{SCENARIOS / "waypoints.toml"}"\n[reference]\npoints = {XARM_POINTS}\n'
+    )
+    params = load_scenario(tmp_path / "mine.toml").reference.params
+    assert np.array_equal(params["points"], XARM_POINTS)
 
 
 def test_the_written_scenario_resolves_the_same_motion(tmp_path):
@@ -220,7 +252,8 @@ MALFORMED = [
     ("outside", "points = [[0.1, 0.2], [0.1, 9.0]]",
      "reference.points[1]: joint 'joint2' at 9 rad is above its upper limit"),
     ("neither", "hold = 1.0", "waypoints need points (joint coordinates) or points_fraction"),
-    ("both", "points = [[0.1, 0.2]]\npoints_fraction = [0.5]", "points_fraction, one"),
+    ("both", "points = [[0.1, 0.2]]\npoints_fraction = [0.5]",
+     "reference.points_fraction: give points or points_fraction, not both"),
     ("fraction", "points_fraction = [[0.5, 1.5]]", "reference.points_fraction[0]: entry 1 is 1.5"),
     ("hold", "points = [[0.1, 0.2]]\nhold = -1", "reference.hold: must be >= 0"),
     ("repeat", 'points = [[0.1, 0.2]]\nrepeat = "yes"', "reference.repeat: must be true, false"),

@@ -22,6 +22,7 @@ ALTERNATIVES: dict[str, tuple[tuple[tuple[str, ...], ...], ...]] = {
     "reference": (
         (("amplitude",), ("amplitude_fraction",)),
         (("offset",), ("offset_fraction",)),
+        (("points",), ("points_fraction",)),
     ),
     "disturbance": tuple(((k,), (k + _EFFORT,)) for k in ("amplitude", "offset", "low", "high")),
     "uncertainty": tuple(

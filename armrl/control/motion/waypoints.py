@@ -1,7 +1,10 @@
 """Waypoints in joint coordinates, moved between time-optimally and jerk-limited (Ruckig).
 
-``[reference] kind = "waypoints"``: from the run's start through each point, at rest at each for
-``hold`` [s], then once more (``repeat``) or staying at the last point. The moves are timed by
+``[reference] kind = "waypoints"``: from the run's start through each point, at rest at the start
+and at each point for ``hold`` [s] (a point equal to the one before is one point), then staying at
+the last point, or (``repeat``) back to the start and through the points again: a number of
+passes more, or for ever, the motion then a loop that holds the start at the end of each pass
+rather than before the first move. The moves are timed by
 :func:`~armrl.control.motion.timing.rest_to_rest` within ``velocity_fraction`` of the URDF's
 velocity limits and the acceleration and jerk limits stated, or derived from the arm
 (:func:`derived_limits`).
@@ -60,6 +63,8 @@ class Waypoints(JointSpline):
         ``context.start`` where the run fixes it, else on the first point.
         """
         n = robot.nv
+        if "points" in table and "points_fraction" in table:
+            rd.fail(f"{where}.points_fraction", "give points or points_fraction, not both")
         positive = lambda k, v: rd.vector(k, v, n, positive=True)  # noqa: E731
         got = rd.keys(
             where,
@@ -74,8 +79,8 @@ class Waypoints(JointSpline):
                 "jerk": positive,
             },
         )
-        if ("points" in got) == ("points_fraction" in got):
-            rd.fail(where, "waypoints need points (joint coordinates) or points_fraction, one")
+        if "points" not in got and "points_fraction" not in got:
+            rd.fail(where, "waypoints need points (joint coordinates) or points_fraction")
         points = got["points"] if "points" in got else got["points_fraction"]
         check_limits(rd, f"{where}.points", points, robot)
         start = points[0] if context.start is None else np.asarray(context.start, float)
@@ -87,15 +92,17 @@ class Waypoints(JointSpline):
         repeat = got.get("repeat", 0)
         hold = got.get("hold", DEFAULT_HOLD)
         limits = (velocity, acceleration, jerk)
-        if repeat is True:  # back to the start, then again from there, for ever
-            route = np.vstack([path, path[:1]])
-        else:
+        if repeat is True:  # back to the start, held there, and again, for ever
+            route = _distinct(np.vstack([path, path[:1]]))
+        else:  # held at the start first, then each pass from the start
             passes = repeat + 1
             if context.duration > 0:  # none that would start after the run ends
-                first = _span(path, limits, hold, context.period)  # [s]
-                again = first + _span(path[[-1, 0]], limits, hold, context.period)  # [s]
+                first = _span(_distinct(path), limits, hold, context.period)  # [s]
+                again = _span(_distinct(np.vstack([path[-1:], path])), limits, hold,
+                              context.period)  # fmt: skip
                 passes = min(passes, 1 + int(np.ceil(max(context.duration - first, 0) / again)))
-            route = np.vstack([path] * passes)
+            route = _distinct(np.vstack([path] * passes))
+            route = np.vstack([route[:1], route])
         try:
             times, q, dq, ddq = rest_to_rest(route, *limits, hold, context.period)
         except ValueError as exc:
@@ -111,6 +118,12 @@ class Waypoints(JointSpline):
             "acceleration": np.asarray(acceleration, float),
             "jerk": np.asarray(jerk, float),
         }
+
+
+def _distinct(rows: np.ndarray) -> np.ndarray:
+    """``rows`` ``(K, n)`` without those equal to the row before: a point held once."""
+    keep = np.concatenate([[True], np.any(rows[1:] != rows[:-1], axis=1)])
+    return rows[keep]
 
 
 def _span(path: np.ndarray, limits: tuple, hold: float, period: float) -> float:
