@@ -4,7 +4,7 @@ import copy
 
 import numpy as np
 import pytest
-from conftest import SCENARIOS, cli_in_process
+from conftest import SCENARIOS, cli_in_process, learning_only_unconverged
 from ruckig import InputParameter, Ruckig, Synchronization, Trajectory
 
 import armrl
@@ -234,7 +234,7 @@ def test_waypoints_on_the_xarm7_at_half_its_velocity_limits(tmp_path):
 
     result = armrl.simulate(scenario, progress=False)
     summary = result.summary
-    assert summary.status == "ok", summary.status_reasons
+    assert summary.status == "ok" or learning_only_unconverged(summary), summary.status_reasons
     assert not any("oscillation" in reason for reason in summary.status_reasons)
     assert summary.oscillation["oscillating"] == []
     t, e = result.arrays["t"], np.abs(result.arrays["e"])

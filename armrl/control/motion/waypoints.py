@@ -136,6 +136,7 @@ def read_points(rd, key: str, value, n: int, *, fill: bool = False) -> np.ndarra
 
     With ``fill``, a point given as one number is that number for every joint.
     """
+    value = value.tolist() if isinstance(value, np.ndarray) else value
     if not isinstance(value, list | tuple) or not value:
         rd.fail(key, f"must be a list of one or more points, each a list of {n} numbers; "
                      f"got {value!r}")  # fmt: skip
