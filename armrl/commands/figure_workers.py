@@ -33,8 +33,10 @@ def _playback(robot, result, title: str, path: Path) -> str | None:
     """Write the playback page; a one-line note where the robot's meshes cannot be loaded."""
     from armrl.viz.playback import PlaybackUnavailable, playback_html
 
+    task = result.summary.task_space
     try:
-        html = playback_html(robot, result.t, result.q, result.q_ref, title=title)
+        html = playback_html(robot, result.t, result.q, result.q_ref, title=title,
+                             frame=None if task is None else task.frame)  # fmt: skip
     except PlaybackUnavailable as exc:
         return f"  playback not available: {exc}"
     path.write_text(html, encoding="utf-8")

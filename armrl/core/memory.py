@@ -55,11 +55,11 @@ def run_bytes(
     Per step: the time, ``e``, ``s``, ``u``, ``τ`` ``(n,)`` each, the sample instants, and the
     cost's ``[e, s]`` made at the end; ``extra_per_step`` floats more (``u_eff``, jitter,
     missed samples, step times). Per log sample: the series of :data:`armrl.results.result.SERIES`
-    (``10 n + 3 N + 2`` floats).
+    (``10 n + 3 N + 8`` floats), and the frame's two rotations ``(3, 3)`` the summary computes.
     """
     rows = -(-steps // log_every)
     per_step = 1 + 4 * n + 1 + 2 * n + extra_per_step
-    per_row = 10 * n + 3 * weights + 2
+    per_row = 10 * n + 3 * weights + 8 + 18
     return FLOAT * (float(steps) * per_step + float(rows) * per_row)
 
 

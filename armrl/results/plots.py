@@ -1,7 +1,9 @@
 """The paper's figures of a run, as matplotlib figures (the caller saves or shows them).
 
 ``tracking`` (Figs. 2, 6, 13), ``rise_estimate`` (Figs. 3, 7, 10), ``critic_weights`` (Figs. 4, 8,
-11) and ``actor_weights`` (Figs. 5, 9, 12), with the exact weights as dashed lines where known.
+11) and ``actor_weights`` (Figs. 5, 9, 12), with the exact weights as dashed lines where known;
+and the run's own: ``torque``, ``bellman_error``, ``dashboard``, ``friction``, ``task_space``
+(:mod:`armrl.results.task_figure`).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from armrl.results.result import Result  # noqa: E402
+from armrl.results.task_figure import has_task_space, task_space  # noqa: E402
 from armrl.results.tracking import LATE_START, SETTLE_THRESHOLD  # noqa: E402
 
 
@@ -307,9 +310,14 @@ def friction(result: Result) -> Figure:
 
 
 def figure_names(result: Result) -> list[str]:
-    """The figures :data:`FIGURES` draws for ``result`` (``friction`` where identified)."""
-    identified = result.summary.friction_identified is not None
-    return [name for name in FIGURES if name != "friction" or identified]
+    """The figures :data:`FIGURES` draws for ``result``.
+
+    ``friction`` where the friction was identified, ``task_space`` where the run has a frame's
+    path (:func:`armrl.results.task_figure.has_task_space`).
+    """
+    drawn = {"friction": result.summary.friction_identified is not None,
+             "task_space": has_task_space(result)}  # fmt: skip
+    return [name for name in FIGURES if drawn.get(name, True)]
 
 
 FIGURES = {
@@ -321,6 +329,7 @@ FIGURES = {
     "bellman_error": bellman_error,
     "dashboard": dashboard,
     "friction": friction,
+    "task_space": task_space,
 }
 
 

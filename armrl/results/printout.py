@@ -11,6 +11,7 @@ import importlib.metadata
 import numpy as np
 
 from armrl.results.summary import Summary
+from armrl.results.task_space import late_window
 
 
 def _g(value: float) -> str:
@@ -89,6 +90,29 @@ def _peak(s: Summary, what: str, peak, limit, units) -> str | None:
     )
 
 
+def task_space_line(s: Summary) -> str | None:
+    """The frame's position and orientation error after the start-up, on one line.
+
+    After 5 s where the run has that window, else over the last half; the reference's own
+    inverse kinematics residual where it states one. None for a run without a window.
+    """
+    ts = s.task_space
+    window, when = late_window(ts) if ts is not None else (None, "")
+    if window is None:
+        return None
+    line = (
+        f"  {ts.frame}: max {_g(window.max_position_error_mm)} mm, rms "
+        f"{_g(window.rms_position_error_mm)} mm, max {_g(window.max_orientation_error_deg)} deg "
+        f"{when}"
+    )
+    residual = ts.reference_residual or {}
+    if residual.get("position_mm") is not None:
+        line += f"; the reference's IK residual {_g(residual['position_mm'])} mm"
+        if residual.get("orientation_deg") is not None:
+            line += f", {_g(residual['orientation_deg'])} deg"
+    return line
+
+
 def limits_line(s: Summary) -> str | None:
     """The peak torque and velocity against the joints' limits, on one line."""
     velocity = s.velocity or {}
@@ -129,6 +153,9 @@ def run_lines(s: Summary) -> list[str]:
         parts.append(f"cost J = {s.cost_u:.4g}")
     if parts:
         lines.append("  " + ", ".join(parts))
+    task = task_space_line(s)
+    if task:
+        lines.append(task)
     limits = limits_line(s)
     if limits:
         lines.append(limits)

@@ -35,8 +35,11 @@ SERIES = {
     "Wa": "(T, N) actor weights",
     "gamma_eig": "(T, N) eigenvalues of the critic gain matrix, ascending",
     "delta": "(T,) Bellman error at the measured state",
+    "frame_pos": "(T, 3) position of the task-space frame at q, in the base frame [m]",
+    "frame_pos_ref": "(T, 3) position of the task-space frame at q_ref, in the base frame [m]",
 }
 _PER_WEIGHT = ("Wc", "Wa", "gamma_eig")
+_FRAME = ("frame_pos", "frame_pos_ref")
 
 
 class RunLog:
@@ -70,6 +73,7 @@ class RunLog:
         self.u_eff = np.zeros((steps, n)) if effective else None
         rows = -(-steps // log_every) if steps else 0
         shapes = {"t": (), "delta": (), **{key: (N,) for key in _PER_WEIGHT}}
+        shapes.update({key: (3,) for key in _FRAME})
         self._data = {key: np.full((rows, *shapes.get(key, (n,))), np.nan) for key in SERIES}
         self._row = 0
         self.steps_done = 0
@@ -113,6 +117,13 @@ class RunLog:
             d["Wc"][i], d["Wa"][i] = learner.Wc, learner.Wa
             d["gamma_eig"][i] = learner.gamma_eigenvalues()
         self._row += 1
+
+    def frame_paths(self, p: np.ndarray, p_ref: np.ndarray) -> None:
+        """Keep the task-space frame's positions ``(T, 3)`` [m] at ``q`` and at ``q_ref``.
+
+        After :meth:`finish`, one row per log sample (the frame is ``summary.task_space.frame``).
+        """
+        self._data["frame_pos"][:], self._data["frame_pos_ref"][:] = p, p_ref
 
     def finish(self, steps_done: int) -> None:
         """Cut the logs to what was computed."""

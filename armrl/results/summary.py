@@ -50,6 +50,51 @@ class Tracking:
 
 
 @dataclass(frozen=True)
+class TaskWindow:
+    """The task-space error over one window ``t ≥ start_s`` of the run.
+
+    Position error: the distance of the plant's frame from the reference's [mm]; orientation
+    error: the angle of ``R_refᵀ R`` [deg]; maxima and RMS over the logged samples.
+    """
+
+    start_s: float
+    max_position_error_mm: float
+    rms_position_error_mm: float
+    max_orientation_error_deg: float
+    rms_orientation_error_deg: float
+
+
+@dataclass(frozen=True)
+class TaskSpace:
+    """Tracking of one frame in the base frame (see :mod:`armrl.results.task_space`).
+
+    The plant's frame is the forward kinematics of the logged ``q``, the reference's that of the
+    logged ``q_ref``. The whole run's maxima, then the windows of
+    :data:`armrl.results.tracking.WINDOWS` (None where the run has no such window).
+    ``reference_residual``: the reference's own inverse kinematics residual
+    (``position_mm``, ``orientation_deg``) where the reference states one.
+    """
+
+    frame: str
+    max_position_error_mm: float | None = None
+    max_orientation_error_deg: float | None = None
+    after_probe: TaskWindow | None = None
+    last_half: TaskWindow | None = None
+    after_5s: TaskWindow | None = None
+    reference_residual: dict | None = None
+
+    @classmethod
+    def from_dict(cls, data: dict | None) -> TaskSpace | None:
+        """The inverse of :func:`dataclasses.asdict` (None stays None)."""
+        if data is None:
+            return None
+        values = {k: data.get(k) for k in _fields(cls)}
+        for key in ("after_probe", "last_half", "after_5s"):
+            values[key] = _build(TaskWindow, values[key])
+        return cls(**values)
+
+
+@dataclass(frozen=True)
 class WeightStart:
     """The initial weights as drawn and as learning started from them, ``(N,)`` each."""
 
@@ -226,6 +271,7 @@ class Summary:
     plant_check: PlantCheck | None  # the learned V̂ on the plant (the learning keys: the model)
     rise_gain_condition: GainCondition | None
     tracking: Tracking
+    task_space: TaskSpace | None  # the reference's frame, plant against reference, mm and deg
     peak_torque_Nm: list[float] | None  # noqa: N815
     effort_Nm: list[float]  # noqa: N815
     effort_source: list[str]
@@ -276,6 +322,7 @@ class Summary:
         values["plant_check"] = _build(PlantCheck, values["plant_check"])
         values["rise_gain_condition"] = _build(GainCondition, values["rise_gain_condition"])
         values["tracking"] = _build(Tracking, values["tracking"] or {})
+        values["task_space"] = TaskSpace.from_dict(values["task_space"])
         values["faults"] = _build(FaultReport, values["faults"])
         values["expectations"] = Expectations.from_dict(values["expectations"])
         values["status_reasons"] = values["status_reasons"] or []

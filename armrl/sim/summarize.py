@@ -1,7 +1,8 @@
 """Building a run's :class:`~armrl.results.summary.Summary` from its logs, in one place.
 
-Every controller gets the same run, tracking and cost figures; the learning part (weights,
-branch, Bellman error, warm start) is filled for armrl's :class:`AdpRiseController` only.
+Every controller gets the same run, tracking (joints and task space) and cost figures; the
+learning part (weights, branch, Bellman error, warm start) is filled for armrl's
+:class:`AdpRiseController` only.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from armrl.results.writing import json_ready
 from armrl.sim.build import point_terms, sample_points
 from armrl.sim.parts import part
 from armrl.sim.plant_check import plant_check
+from armrl.sim.task_space import task_space_summary
 from armrl.sim.verdict import judge
 
 
@@ -169,14 +171,9 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
     robot = scenario.model
     units, names = robot.units, list(robot.joint_names)
     band = [u.settle_band for u in units]
+    probe_until = probe.until if probe_on and probe.until < scenario.duration else None
     tracking = Tracking(
-        **tracking_metrics(
-            log.t_fast,
-            log.e,
-            scenario.duration,
-            probe.until if probe_on and probe.until < scenario.duration else None,
-            np.array(band),
-        ),
+        **tracking_metrics(log.t_fast, log.e, scenario.duration, probe_until, np.array(band)),
         settle_band=band,
         units=[u.position for u in units],
     )
@@ -230,6 +227,7 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         if condition is None
         else GainCondition(**condition, units=[u.effort for u in units]),
         tracking=tracking,
+        task_space=task_space_summary(scenario, log, probe_until),
         peak_torque_Nm=_floats(peak),
         effort_Nm=_floats(effort),
         effort_source=[j.effort_source for j in scenario.model.joints],

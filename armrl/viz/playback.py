@@ -1,4 +1,4 @@
-"""The playback of a run: the robot, a translucent ghost at the reference, the end-effector path.
+"""The playback of a run: the robot, a translucent ghost at the reference, a frame's two paths.
 
 :func:`build_scene` fills any Meshcat visualizer (a :class:`~armrl.viz.recorder.SceneRecorder`
 for a file, a live server for ``armrl play``); :func:`playback_html` makes the self-contained
@@ -152,36 +152,32 @@ def _check_meshes(robot: Robot) -> None:
             raise PlaybackUnavailable(f"mesh {name} of {robot.source.label} not found")
 
 
-def end_effector_frame(robot: Robot) -> int:
-    """The frame drawn as end effector: the last frame of the model's kinematic tree."""
-    return robot.model.nframes - 1
+def build_scene(
+    vis: meshcat.Visualizer,
+    robot: Robot,
+    geometry: pin.GeometryModel,
+    frames: Frames,
+    frame: str | None = None,
+):
+    """Load robot, ghost and paths into ``vis``; return the two Pinocchio visualizers.
 
-
-def _path_points(robot: Robot, q: np.ndarray, frame: int) -> np.ndarray:
-    data = robot.model.createData()
-    pts = np.empty((3, q.shape[0]))
-    for k, qk in enumerate(q):
-        pin.framesForwardKinematics(robot.model, data, qk)
-        pts[:, k] = data.oMf[frame].translation
-    return pts
-
-
-def build_scene(vis: meshcat.Visualizer, robot: Robot, geometry: pin.GeometryModel, frames: Frames):
-    """Load robot, ghost and paths into ``vis``; return the two Pinocchio visualizers."""
+    The paths are those of ``frame`` (the robot's tool frame by default) at ``q`` (``path``,
+    red) and at ``q_ref`` (``reference_path``, green), as Meshcat lines.
+    """
+    frame = frame or robot.tool_frame
     actual = MeshcatVisualizer(robot.model, None, geometry)
     actual.initViewer(viewer=vis)
     actual.loadViewerModel(rootNodeName="robot")
     ghost = MeshcatVisualizer(robot.model, None, geometry.copy())
     ghost.initViewer(viewer=vis)
     ghost.loadViewerModel(rootNodeName="reference", visual_color=GHOST_RGBA)
-    frame = end_effector_frame(robot)
     reach = 0.5  # [m] at least
     if frames.t.size > 1:
         for name, q, color in (
             ("path", frames.q, 0xD62728),
             ("reference_path", frames.q_ref, 0x2CA02C),
         ):
-            points = _path_points(robot, q, frame)
+            points = robot.kinematics.poses(q, frame)[0].T  # (3, F) [m]
             reach = max(reach, float(np.linalg.norm(points, axis=0).max()))
             vis[name].set_object(
                 mg.Line(mg.PointsGeometry(points), mg.LineBasicMaterial(color=color))
@@ -237,8 +233,12 @@ def animate(vis: meshcat.Visualizer, actual, ghost, frames: Frames, fps: float =
     vis.set_animation(anim, play=True, repetitions=1000)
 
 
-def playback_html(robot: Robot, t, q, q_ref, *, title: str = "armrl", fps: float = FPS) -> str:
+def playback_html(
+    robot: Robot, t, q, q_ref, *, title: str = "armrl", fps: float = FPS, frame: str | None = None
+) -> str:
     """The self-contained playback page of a run (arrays as in ``result.npz``).
+
+    ``frame``: the frame whose paths are drawn (the robot's tool frame by default).
 
     Raises:
         PlaybackUnavailable: the robot's meshes cannot be loaded.
@@ -247,10 +247,11 @@ def playback_html(robot: Robot, t, q, q_ref, *, title: str = "armrl", fps: float
     frames = resample(np.asarray(t), np.asarray(q), np.asarray(q_ref), fps)
     recorder = SceneRecorder()
     vis = meshcat.Visualizer(window=recorder)
-    actual, ghost = build_scene(vis, robot, geometry, frames)
+    frame = frame or robot.tool_frame
+    actual, ghost = build_scene(vis, robot, geometry, frames, frame)
     animate(vis, actual, ghost, frames, fps)
     caption = (
-        f"{title}: robot solid, reference translucent green; end-effector path red, "
-        f"reference path green; {frames.t[-1] if frames.t.size else 0:.1f} s at {fps:g} frames/s"
+        f"{title}: robot solid, reference translucent green; path of {frame} red, the "
+        f"reference's green; {frames.t[-1] if frames.t.size else 0:.1f} s at {fps:g} frames/s"
     )
     return recorder.static_html(title=title, caption=caption)
