@@ -5,8 +5,8 @@
 
 Each arm is one resumable `armrl sweep` (``DIR/<scenario>/<engine>/<arm>/``); the columns are
 the tracking, torque and learning figures of its seeds' ``summary.json`` (worst over the seeds).
-A seed whose reference the run would refuse (it needs more than a joint's velocity limit) is
-not run, and counted as refused.
+A seed whose reference the run would refuse (beyond a joint's position, velocity or effort limit)
+is not run, and counted as refused.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from armrl.commands.sweep import parse_seeds, sweep
 from armrl.core.errors import ArmrlError
 from armrl.results.summary import Summary
 from armrl.robot.source import example_robot_data_share
-from armrl.sim.simulate import reference_speed_at_start
+from armrl.sim.simulate import check_reference_at_start
 
 #: The arms the docs' tables cover (docs/concepts/gains.md, docs/concepts/real-loop.md): names,
 #: or URDFs under example-robot-data's robots/.
@@ -51,12 +51,12 @@ def robot_of(arm: str) -> str:
 
 
 def refused(scenario: str, seeds, overrides: dict) -> list[int]:
-    """The seeds whose reference needs more than a joint's velocity limit (the run refuses)."""
+    """The seeds whose reference the run refuses (a joint's position, velocity or effort limit)."""
     out = []
     for seed in seeds:
         sc = armrl.load_scenario(scenario, **overrides, seed=seed)
         try:
-            reference_speed_at_start(sc, armrl.build_controller(sc))
+            check_reference_at_start(sc, armrl.build_controller(sc))
         except ArmrlError:
             out.append(seed)
     return out
@@ -69,7 +69,7 @@ def row(arm: str, summaries: list[Summary], refused: int = 0) -> str:
     degraded = sum(s.status == "degraded" for s in summaries)
     ok = f"{done}/{n + refused}" + (f" ({degraded} degraded)" if degraded else "")
     if refused:
-        ok += f" ({refused} refused: velocity limits)"
+        ok += f" ({refused} refused: reference limits)"
     if not summaries:
         return f"| {arm} | – | {ok} | – | – | – | – | – | – |"
     learned = [s.learning for s in summaries if s.learning is not None]

@@ -95,7 +95,8 @@ def test_joint_limits_need_mujoco_and_hold_there():
     # the controller keeps its reference 5 % of the range inside the limit: 2.25 rad
     assert guarded.summary.joint_limits["reference_held_inside"] == ["elbow"]
     assert guarded.q_ref[:, 1].max() <= 2.25 + 1e-9 and guarded.q[:, 1].max() < 2.3
-    table["controller"] = {**table["controller"], "joint_limits": False}  # asks past the limit
+    # asks past the limit, which the check before the run refuses unless told to let it run
+    table["controller"] = {**table["controller"], "joint_limits": False, "position_limits": "warn"}
     free = armrl.simulate(armrl.scenario_from_dict(table), progress=False)
     table["simulation"]["joint_limits"] = True
     limited = armrl.simulate(armrl.scenario_from_dict(table), progress=False)

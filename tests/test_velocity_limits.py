@@ -108,11 +108,12 @@ def test_the_reference_is_sampled_by_its_own_time_scale_not_the_runs_length():
 
 
 def test_the_shipped_scenarios_pass_the_check():
-    from armrl.sim.simulate import reference_speed_at_start
+    from armrl.sim.simulate import check_reference_at_start
 
     paths = sorted(SCENARIOS.glob("*.toml")) + sorted(SCENARIOS.glob("*/*.toml"))
-
+    paths += sorted((ROOT / "armrl" / "commands" / "data").glob("*.toml"))
     for path in paths:
         scenario = armrl.load_scenario(path)
-        speed = reference_speed_at_start(scenario, armrl.build_controller(scenario))
-        assert not speed.over, (path.name, speed.text)
+        found = check_reference_at_start(scenario, armrl.build_controller(scenario))
+        for check in (found.position, found.velocity, found.effort):  # none let run either
+            assert not check.over, (path.name, check.text)

@@ -38,13 +38,16 @@ class WithinLimits:
     """``nominal`` held inside ``[low, high]`` per joint.
 
     Where the nominal position leaves the interval it stops at the bound, with zero velocity
-    and acceleration. The exosystem is the nominal one.
+    and acceleration. The exosystem is the nominal one: ``exosystem`` is None where the nominal
+    has none (a spline's, a user's trajectory without one), so that the learning reads
+    ``q̈_ref`` along the motion instead.
     """
 
     def __init__(self, nominal, low: np.ndarray, high: np.ndarray):
         self.nominal = nominal
         self.low, self.high = np.asarray(low, float), np.asarray(high, float)
         self.kind = getattr(nominal, "kind", "custom")
+        self.exosystem = getattr(nominal, "exosystem", nominal.accel)  # (q_ref, q̇_ref) -> q̈_ref
 
     def centre(self) -> np.ndarray:
         """The nominal centre, inside the interval ``(n,)``."""

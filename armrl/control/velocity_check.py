@@ -2,10 +2,11 @@
 
 The reference is sampled by its own time scale, not by a count over the run: a sinusoid over one
 period of its slowest joint at :data:`SAMPLES_PER_SCALE` samples per period of its fastest, a
-blend over its duration at as many, a step once (it does not move), and a reference whose time
-scale is not known (a user's trajectory) at every controller sample, which is all the controller
-will see of it. A joint whose ``|q̇_ref|`` exceeds its limit is named with the time and both
-figures, in its unit.
+blend over its duration at as many, a step once (it does not move), a kind that states its own
+time scale (``sample_times``: a spline's knots and controller samples over its motion) by it, and a
+reference whose time scale is not known (a user's trajectory) at every controller sample, which is
+all the controller will see of it. A joint whose ``|q̇_ref|`` exceeds its limit is named with the
+time and both figures, in its unit; :mod:`armrl.control.reference_check` refuses or warns.
 """
 
 from __future__ import annotations
@@ -16,7 +17,6 @@ import numpy as np
 
 from armrl.control.joint_limits import WithinLimits
 from armrl.control.reference import Blend, Sinusoid, Step, reference_into
-from armrl.core.errors import ArmrlError
 
 #: Samples per time scale of a reference: a period of its fastest sinusoid, a blend's duration.
 #: At 64 a sinusoid's sampled peak velocity is within 0.12 % of its true one (cos(π/64)).
@@ -26,7 +26,8 @@ SAMPLES_PER_SCALE = 64
 #: trajectory generator's cruise at the limit reads 1e-12 above it), not motion.
 ROUNDING = 1e-9
 
-#: What a reference beyond a joint's velocity limit gets (``[controller] velocity_limits``).
+#: What a reference beyond a joint's limit gets (``[controller] velocity_limits``, and
+#: :mod:`armrl.control.reference_check`'s ``position_limits`` and ``effort_limits``).
 ACTIONS = ("refuse", "warn")
 
 
@@ -62,6 +63,10 @@ def sample_times(reference, horizon: float, period: float, start: float = 0.0) -
         step = 2.0 * np.pi / moving.max() / SAMPLES_PER_SCALE
         end = min(horizon, start + 2.0 * np.pi / moving.min())  # each joint repeats in its period
         return np.arange(start, end + 0.5 * step, step)
+    own = getattr(reference, "sample_times", None)
+    if own is not None:  # a kind that knows its time scale (a spline: its knots, over its motion)
+        times = np.asarray(own(horizon, period), float)
+        return np.unique(np.concatenate([[start], times[(times >= start) & (times <= horizon)]]))
     return np.arange(start, horizon + 0.5 * period, period)
 
 
@@ -95,13 +100,22 @@ def reference_speed(robot, reference, horizon: float, period: float) -> Referenc
         horizon: the run's length [s].
         period: the controller's period [s].
     """
-    n = robot.nv
-    out = np.zeros((3, n))
-    peak, at = np.zeros(n), np.zeros(n)
+    out = np.zeros((3, robot.nv))
     times = sample_times(reference, horizon, period)
-    for t in times[times <= horizon]:
+    times = times[times <= horizon]
+    dq = np.empty((times.size, robot.nv))
+    for i, t in enumerate(times):
         reference_into(reference, float(t), out)
-        speed = np.abs(out[1])
+        dq[i] = out[1]
+    return speed_along(robot, times, dq)
+
+
+def speed_along(robot, times: np.ndarray, dq: np.ndarray) -> ReferenceSpeed:
+    """The :class:`ReferenceSpeed` of ``q̇_ref`` ``dq`` ``(K, n)`` read at ``times`` ``(K,)`` [s]."""
+    n = robot.nv
+    peak, at = np.zeros(n), np.zeros(n)
+    for t, row in zip(times, dq, strict=True):
+        speed = np.abs(row)
         faster = ~(speed <= peak)  # a NaN counts: it is no velocity a joint can follow
         peak[faster], at[faster] = speed[faster], t
     limit = robot.velocity_limit
@@ -114,34 +128,3 @@ def reference_speed(robot, reference, horizon: float, period: float) -> Referenc
             f"above its velocity limit {limit[j]:.4g} {unit}"
         )
     return ReferenceSpeed(peak, at, limit, over, "; ".join(parts))
-
-
-def check_reference_speed(speed: ReferenceSpeed, reference, action: str, where: str) -> None:
-    """Refuse, in one line, a reference beyond a joint's velocity limit (``action`` "refuse").
-
-    Args:
-        speed: what :func:`reference_speed` found.
-        reference: the reference it sampled (a blend gets the advice to lengthen it; a kind
-            with a ``slower`` attribute, that advice).
-        action: ``"refuse"`` or ``"warn"`` (nothing raised: the caller reports ``speed.text``).
-        where: what the line starts with (the scenario's file and key).
-
-    Raises:
-        ArmrlError: ``action`` is ``"refuse"`` and some joint's peak exceeds its limit.
-    """
-    if not speed.over or action == "warn":
-        return
-    blend = isinstance(reference, Blend) and reference.anchored
-    in_blend = blend and any(
-        speed.peak_time[j] <= reference.t0 + reference.duration for j in speed.over
-    )
-    nominal = getattr(reference, "nominal", reference)  # inside a blend or the joint limits
-    advice = (
-        f"lengthen reference.blend (now {reference.duration:g} s) or start nearer the reference"
-        if in_blend
-        else getattr(nominal, "slower", "slow the reference (a smaller amplitude or frequency)")
-    )
-    raise ArmrlError(
-        f'{where}: {speed.text}; {advice}, or set controller.velocity_limits = "warn" to run '
-        "it anyway"
-    )

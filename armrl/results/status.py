@@ -6,8 +6,9 @@ summary, and on the printout), where:
 - the torque was clipped at the effort limits in any step (by the controller's anti-windup or
   by the actuators' saturation), or went past a stated effort limit unclipped;
 - any joint's true velocity, at any controller step, went past its velocity limit;
-- the reference needed more than a joint's velocity limit and ran anyway
-  (``controller.velocity_limits = "warn"``);
+- the reference needed more than a joint's velocity limit, left a joint's limits or needed more
+  than its effort limit, and ran anyway (``controller.velocity_limits``, ``position_limits``,
+  ``effort_limits = "warn"``: :mod:`armrl.control.reference_check`);
 - the run ends in a sustained oscillation (:mod:`armrl.results.oscillation`);
 - the controller was asked to learn and did not converge: its weights do not solve the model's
   HJB (:class:`armrl.results.summary.Learning` ``branch`` other than stabilizing, where the

@@ -278,6 +278,7 @@ class Summary:
     peak_torque_over_effort: list[float] | None
     clipped_steps: int
     velocity: dict | None  # each joint's velocity limit, the plant's and the reference's peak
+    reference_check: dict | None  # the reference's position, velocity, torque against limits
     oscillation: dict | None  # high-frequency velocity error and torque at the run's end
     gain_design: dict | None
     feedforward: str

@@ -11,7 +11,7 @@ from armrl.control.basis import BASES, BasisSpec, check_basis, make_basis
 from armrl.control.gains import design_gains
 from armrl.control.ground_truth import exact_cost
 from armrl.control.reference import ReferenceSpec, make_reference
-from armrl.control.velocity_check import ACTIONS as VELOCITY_ACTIONS
+from armrl.control.reference_check import ACTIONS as LIMIT_ACTIONS
 from armrl.core.errors import ArmrlError
 from armrl.plant.disturbance import make_disturbance
 from armrl.plant.sensors import encoder_resolution, velocity_transfers
@@ -91,7 +91,9 @@ def read_controller(
             "watchdog_weight_limit": lambda k, v: rd.number(k, v, positive=True, high=1e150),
             "joint_limits": rd.boolean,
             "joint_limit_margin": lambda k, v: rd.number(k, v, nonnegative=True, high=0.45),
-            "velocity_limits": lambda k, v: rd.choice(k, v, VELOCITY_ACTIONS),
+            "velocity_limits": lambda k, v: rd.choice(k, v, LIMIT_ACTIONS),
+            "position_limits": lambda k, v: rd.choice(k, v, LIMIT_ACTIONS),
+            "effort_limits": lambda k, v: rd.choice(k, v, LIMIT_ACTIONS),
         },
     )
     design_keys = ("gain_margin", "model_error", "lambda1_max", "gain_schedule")

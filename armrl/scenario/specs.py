@@ -94,6 +94,9 @@ class ControllerSpec:
         velocity_limits: what a reference beyond a joint's velocity limit gets before the run
             (:mod:`armrl.control.velocity_check`): ``"refuse"`` (the default) or ``"warn"``
             (it runs, said in the summary's ``status_reasons``).
+        position_limits, effort_limits: the same for a reference outside a joint's position
+            limits, and for one that needs more torque than a joint's effort limit
+            (:mod:`armrl.control.reference_check`).
         feedforward: ``"none"`` (the paper's ``τ = ε̂ - u``), ``"model"`` (``τ = f̂ + ε̂ - u``
             with the model's ``f̂`` at the reference) or ``"identify"`` (the same, its friction
             identified online: :mod:`armrl.control.friction`).
@@ -112,6 +115,8 @@ class ControllerSpec:
     joint_limits: bool = True
     joint_limit_margin: float = 0.05
     velocity_limits: str = "refuse"
+    position_limits: str = "refuse"
+    effort_limits: str = "refuse"
     feedforward: str = "none"
     design: Any = None
 

@@ -18,15 +18,15 @@ import numpy as np
 
 from armrl.control.adp_rise import AdpRiseController
 from armrl.control.reference import Blend, reference_into
+from armrl.control.reference_check import ReferenceCheck, check_reference
 from armrl.control.rise import gain_condition
-from armrl.control.velocity_check import ReferenceSpeed, check_reference_speed, reference_speed
 from armrl.core.errors import ArmrlError
 from armrl.core.memory import check_run
 from armrl.plant.engines import make_plant
 from armrl.plant.faults import Faults
 from armrl.plant.sensors import Sensors, missed, sample_times
 from armrl.results.result import Result, RunLog
-from armrl.scenario import Scenario
+from armrl.scenario import Scenario, controller_robot
 from armrl.sim.build import (
     build_controller,
     initial_state,
@@ -110,7 +110,7 @@ def simulate(
     check_controller(controller, period)
     n = scenario.n
     check_run(scenario, effective=effective_cost, time_steps=time_steps)  # before any allocation
-    speed = reference_speed_at_start(scenario, controller)  # refused here: nothing has run
+    checked = check_reference_at_start(scenario, controller)  # refused here: nothing has run
     steps = scenario.steps
     disturbance = scenario_disturbance(scenario)
     plant = make_plant(scenario, disturbance)
@@ -162,7 +162,8 @@ def simulate(
         "joint_limits": _limit_report(controller, log),
         "clipped_steps": clipped,
         "saturated_steps": faults.saturated_steps if faults is not None else 0,
-        "reference_speed": speed,
+        "reference_speed": checked.velocity,
+        "reference_check": checked,
         "effort": plant.robot.effort,
         "engine": plant.engine,
         "engine_version": plant.version(),
@@ -174,16 +175,17 @@ def simulate(
     return Result(summary, log.arrays(), step_time_us=step_time, loop_time_s=loop_time)
 
 
-def reference_speed_at_start(scenario: Scenario, controller) -> ReferenceSpeed:
-    """The reference's velocity against each joint's limit, checked before the run.
+def check_reference_at_start(scenario: Scenario, controller) -> ReferenceCheck:
+    """The reference's position, velocity and torque against each joint's limits, before the run.
 
     The reference the run follows (the controller's, else the scenario's), a blend started at
-    the run's initial state, sampled over the run
-    (:func:`armrl.control.velocity_check.reference_speed`).
+    the run's initial state, read over the run against the controller's model
+    (:func:`armrl.control.reference_check.check_reference`).
 
     Raises:
-        ArmrlError: a joint's reference velocity exceeds its limit and
-            ``controller.velocity_limits`` is ``"refuse"``.
+        ArmrlError: a joint's reference leaves its position limits, exceeds its velocity limit
+            or needs more than its effort limit, and ``controller.position_limits``,
+            ``velocity_limits`` or ``effort_limits`` is ``"refuse"``.
     """
     reference = getattr(controller, "reference", None)
     if reference is None or not (hasattr(reference, "into") or callable(reference)):
@@ -192,10 +194,11 @@ def reference_speed_at_start(scenario: Scenario, controller) -> ReferenceSpeed:
         reference = Blend(reference.nominal, reference.duration)
         reference.anchor(0.0, *initial_state(scenario))
     horizon = scenario.steps * scenario.period
-    speed = reference_speed(scenario.model, reference, horizon, scenario.period)
-    action = scenario.controller.velocity_limits
-    check_reference_speed(speed, reference, action, f"{scenario.source}: reference")
-    return speed
+    ctrl = scenario.controller
+    actions = {"position": ctrl.position_limits, "velocity": ctrl.velocity_limits,
+               "effort": ctrl.effort_limits}  # fmt: skip
+    return check_reference(controller_robot(scenario), reference, horizon, scenario.period,
+                           actions, f"{scenario.source}: reference", ctrl.joint_limits)  # fmt: skip
 
 
 class SampleClock:

@@ -159,7 +159,8 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
             ``clipped_steps``, ``saturated_steps`` (the actuators' clips), ``effort`` ``(n,)``
             [N m or N], ``engine`` and ``engine_version``, ``reference_speed`` (the
             :class:`~armrl.control.velocity_check.ReferenceSpeed` checked before the run, or
-            None).
+            None) and ``reference_check`` (the
+            :class:`~armrl.control.reference_check.ReferenceCheck` it is part of, or None).
         wall0: ``time.perf_counter()`` at the start of the run.
     """
     period = run["period"]
@@ -194,6 +195,7 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
     design = scenario.controller.design
     condition, faults = run["rise_gain_condition"], run["faults"]
     verdict = judge(scenario, controller, log, run, learned, tracking)
+    checked = run.get("reference_check")
     on_plant = None
     if learned is not None:
         on_plant = plant_check(scenario, controller, log.arrays(), points, learned.exact_weights)
@@ -234,6 +236,7 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         peak_torque_over_effort=None if peak is None else _floats(peak / effort),
         clipped_steps=run["clipped_steps"],
         velocity=verdict.velocity,
+        reference_check=None if checked is None else checked.report(robot),
         oscillation=verdict.oscillation,
         gain_design=None if design is None else design.to_dict(),
         feedforward=scenario.controller.feedforward,

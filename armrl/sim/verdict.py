@@ -1,7 +1,7 @@
 """A finished run judged: its status, and the reasons for it.
 
-Its velocities against their limits, the end of the run for an oscillation, its learning and
-its ``[expect]`` (:mod:`armrl.results.status`).
+Its velocities against their limits, what the reference's check let run, the end of the run
+for an oscillation, its learning and its ``[expect]`` (:mod:`armrl.results.status`).
 """
 
 from __future__ import annotations
@@ -95,12 +95,9 @@ def judge(scenario, controller, log: RunLog, run: dict, learned: Learning | None
     reasons.append(clip_reason(run["clipped_steps"], run.get("saturated_steps", 0), period))
     reasons.append(effort_reason(log.tau, robot.effort, names, [u.effort for u in robot.units]))
     reasons.append(speed_reason(velocity, names, units))
-    reference = run.get("reference_speed")
-    if reference is not None and reference.over:
-        reasons.append(
-            f"the reference needs more than the velocity limit (controller.velocity_limits = "
-            f'"warn"): {reference.text}'
-        )
+    checked = run.get("reference_check")
+    if checked is not None:  # what ran though the check found it (position, velocity, effort)
+        reasons.extend(checked.warnings())
     reasons.append(oscillation_reason(oscillation, names, units))
     if learned is not None and getattr(controller, "learn", True):
         deployable = bool(getattr(controller, "actor", True))

@@ -50,6 +50,7 @@ MENTIONS = {
     "p_armrl_results_status": "`armrl.results.status`",
     "p_armrl_results_oscillation": "`armrl.results.oscillation`",
     "p_armrl_velocity_check": "`armrl.control.velocity_check`",
+    "p_armrl_reference_check": "`armrl.control.reference_check`",
     "p_armrl_scenario_files_parse_file": "`armrl.scenario.files.parse_file`",
     "p_armrl_scenario_alternatives_alternatives": "`armrl.scenario.alternatives.ALTERNATIVES`",
     "p_armrl_reference_references": "`armrl.control.reference.REFERENCES`",
