@@ -218,6 +218,16 @@ def test_a_blend_past_a_limit_is_told_to_lengthen():
     with pytest.raises(ArmrlError, match=r"joint1' needs .*controller\.effort_limits") as info:
         check_reference(robot, blend, 5.0, 1e-3, actions, "blend")
     assert "lengthen reference.blend (now 0.2 s)" in str(info.value)
+    # a start outside the limits: the blend starts there, and the start is what to move
+    outside = Blend(blend.nominal, 2.0)
+    outside.anchor(0.0, np.where(np.arange(7) == 1, 2.0, start), np.zeros(7))  # above 1.7628 rad
+    with pytest.raises(ArmrlError) as info:
+        check_reference(robot, outside, 5.0, 1e-3, actions, "start")
+    assert str(info.value).startswith(
+        "start: joint 'panda_joint2' reaches 2 rad at t = 0 s, above its upper limit 1.763 rad; "
+        "the run starts there: start inside the joint's limits (initial.q or q_range), or set "
+        'controller.position_limits = "warn"'
+    ), info.value
 
 
 def test_a_reference_without_an_exosystem_held_inside_the_limits_runs():

@@ -249,7 +249,9 @@ def _refusal(found: ReferenceCheck, name: str, reference, held: bool) -> str:
     else:
         when = check.peak_time
     blend = isinstance(reference, Blend) and reference.anchored
-    if blend and any(when[j] <= reference.t0 + reference.duration for j in check.over):
+    if name == "position" and blend and any(when[j] <= reference.t0 for j in check.over):
+        fix = "the run starts there: start inside the joint's limits (initial.q or q_range)"
+    elif blend and any(when[j] <= reference.t0 + reference.duration for j in check.over):
         fix = (f"lengthen reference.blend (now {reference.duration:g} s) or start nearer the "
                "reference")  # fmt: skip
     elif name == "position":
