@@ -177,7 +177,7 @@ def test_a_spline_past_its_velocity_limit_is_refused_and_its_figures_reported():
     # at t = 0.5 s, above its 2.175 rad/s
     q = np.zeros((2, 7))
     q[:, 0] = [-0.75, 0.75]
-    q[:, 3] = -1.5
+    q[:, 3], q[:, 5] = -1.5, 1.6  # [rad]: outside their guard bands
     spline = JointSpline(np.array([0.0, 1.0]), q, np.zeros((2, 7)), np.zeros((2, 7)))
     actions = dict.fromkeys(("position", "velocity", "effort"), "refuse")
     with pytest.raises(ArmrlError) as info:
@@ -238,7 +238,30 @@ def test_a_reference_without_an_exosystem_held_inside_the_limits_runs():
         dq = np.array([0.3 * np.cos(t), 0, 0, 0, 0, 0, 0.0])
         return q, dq, np.array([-0.3 * np.sin(t), 0, 0, 0, 0, 0, 0.0])
 
-    table = _panda_track()
+    table = _panda_track(position_limits="warn")  # a motion given is refused where it is held
     table["reference"] = {"kind": "custom", "trajectory": trajectory}
     s = armrl.simulate(armrl.scenario_from_dict(table), progress=False).summary
-    assert s.success and s.joint_limits["reference_held_inside"] == ["panda_joint6"]
+    assert s.joint_limits["reference_held_inside"] == ["panda_joint6"]
+    assert s.status == "degraded" and "inside the guard band" in " ".join(s.status_reasons)
+
+
+@pytest.mark.parametrize("margin, refused", [(0.05, True), (0.0, False)])
+def test_a_motion_the_guard_band_would_move_is_refused_not_changed(tmp_path, margin, refused):
+    # a recording whose Panda joint 4 reaches -0.15 rad: inside its limit (-0.0698 rad) but
+    # within 5 % of its range of it, where the controller would hold the reference at -0.22 rad
+    t = np.linspace(0.0, 2.0, 201)  # [s]
+    q = np.tile([0.0, 0.0, 0.0, -1.0, 0.0, 1.6, 0.0], (t.size, 1))
+    q[:, 3] = -1.0 + 0.85 * np.sin(np.pi * t / 4) ** 2  # [rad]: -1 to -0.15, at rest at both ends
+    np.savez(tmp_path / "near.npz", t=t, q=q)
+    table = _panda_track(joint_limit_margin=margin)
+    table.update(duration=2.0, initial={"q": "reference"},
+                 reference={"kind": "file", "path": str(tmp_path / "near.npz")})  # fmt: skip
+    (tmp_path / "near.toml").write_text(scenario_toml(table))
+    proc = run_cli("run", str(tmp_path / "near.toml"), "--out", str(tmp_path / "out"),
+                   "--no-figures", "--no-html")  # fmt: skip
+    if refused:
+        line = _one_line(proc)
+        assert "joint 'panda_joint4' reaches -0.15 rad at t = 2 s, inside the guard band" in line
+        assert "controller.joint_limit_margin" in line and not (tmp_path / "out").exists()
+    else:  # no band: the motion runs as given
+        assert proc.returncode == 0, proc.stderr

@@ -173,8 +173,13 @@ def check_reference(robot, reference, horizon: float, period: float, actions: di
     samples = np.empty((times.size, 3, robot.nv))  # (K, 3, n): q_ref, q̇_ref, q̈_ref
     for i, t in enumerate(times):
         reference_into(reference, float(t), samples[i])
+    position = _position(robot, times, samples[:, 0])
+    motion = _held_motion(reference)
+    if motion is not None and not position.over:  # a user's motion is checked as given
+        q = np.array([motion.nominal(float(t))[0] for t in times])  # (K, n)
+        position = _position(robot, times, q, (motion.low, motion.high))
     found = ReferenceCheck(
-        position=_position(robot, times, samples[:, 0]),
+        position=position,
         velocity=speed_along(robot, times, samples[:, 1]),
         effort=_effort(robot, times, samples),
         actions=dict(actions),
@@ -186,11 +191,18 @@ def check_reference(robot, reference, horizon: float, period: float, actions: di
     return found
 
 
-def _position(robot, times: np.ndarray, q: np.ndarray) -> ReferenceRange:
-    """The lowest and highest ``q_ref`` ``(K, n)`` per joint against its limits."""
+def _position(robot, times: np.ndarray, q: np.ndarray, band=None) -> ReferenceRange:
+    """The lowest and highest ``q_ref`` ``(K, n)`` per joint against its limits.
+
+    Against the guard bands' edges ``band = (low, high)`` ``(n,)`` each where given: a motion
+    given by the user, which holding it inside them would take off its path.
+    """
     lower, upper = robot.lower, robot.upper
     bounded = np.isfinite(lower) & np.isfinite(upper) & (upper > lower)  # as the guard bands read
     lower, upper = np.where(bounded, lower, -np.inf), np.where(bounded, upper, np.inf)
+    urdf = (lower, upper)
+    if band is not None:
+        lower, upper = np.maximum(lower, band[0]), np.minimum(upper, band[1])
     slack = ROUNDING * np.where(bounded, upper - lower, 1.0)  # rounding, not motion
     low_at, high_at = np.argmin(q, axis=0), np.argmax(q, axis=0)
     cols = np.arange(q.shape[1])
@@ -198,17 +210,21 @@ def _position(robot, times: np.ndarray, q: np.ndarray) -> ReferenceRange:
     below = ~(lowest >= lower - slack)  # a NaN counts: it is no position a joint can take
     above = ~(highest <= upper + slack)
     over = tuple(int(j) for j in np.nonzero(below | above)[0])
-    sides = (("above its upper", above, highest, high_at, upper),
-             ("below its lower", below, lowest, low_at, lower))  # fmt: skip
+    sides = (("above its upper", above, highest, high_at, upper, urdf[1]),
+             ("below its lower", below, lowest, low_at, lower, urdf[0]))  # fmt: skip
     parts = []
     for j in over:
         name, unit = robot.joint_names[j], robot.units[j].position
-        for side, past, value, at, limit in sides:
-            if past[j]:
-                parts.append(
-                    f"joint '{name}' reaches {value[j]:.4g} {unit} at t = {times[at[j]]:.3g} s, "
-                    f"{side} limit {limit[j]:.4g} {unit}"
-                )
+        for side, past, value, at, limit, stated in sides:
+            if not past[j]:
+                continue
+            where = f"{side} limit {limit[j]:.4g} {unit}"
+            if band is not None:
+                where = (f"inside the guard band of its {side.split()[-1]} limit {stated[j]:.4g} "
+                         f"{unit}, where the controller holds the reference at {limit[j]:.4g} "
+                         f"{unit}, off the motion")  # fmt: skip
+            parts.append(f"joint '{name}' reaches {value[j]:.4g} {unit} at t = "
+                         f"{times[at[j]]:.3g} s, {where}")  # fmt: skip
     return ReferenceRange(lowest, times[low_at], highest, times[high_at], lower, upper, over,
                           "; ".join(parts))  # fmt: skip
 
@@ -254,6 +270,9 @@ def _refusal(found: ReferenceCheck, name: str, reference, held: bool) -> str:
     elif blend and any(when[j] <= reference.t0 + reference.duration for j in check.over):
         fix = (f"lengthen reference.blend (now {reference.duration:g} s) or start nearer the "
                "reference")  # fmt: skip
+    elif name == "position" and _held_motion(reference) is not None:
+        fix = ("move the motion away from the limit, or narrow the guard band "
+               "(controller.joint_limit_margin)")  # fmt: skip
     elif name == "position":
         fix = "keep the reference inside the joint's limits" + _inside(reference)
         if not held:
@@ -265,6 +284,19 @@ def _refusal(found: ReferenceCheck, name: str, reference, held: bool) -> str:
     else:
         fix = _slower(reference)
     return f'{check.text}; {fix}, or set controller.{CHECKS[name]} = "warn" to run it anyway'
+
+
+def _held_motion(reference) -> WithinLimits | None:
+    """The hold inside the guard bands of a motion without an exosystem, else None.
+
+    Waypoints, a file, a path, a user's trajectory: a motion given as it is, which holding it
+    inside the bands would take off its path.
+    """
+    while isinstance(reference, Blend):
+        reference = reference.nominal
+    if isinstance(reference, WithinLimits) and reference.exosystem is None:
+        return reference
+    return None
 
 
 def _nominal(reference):
