@@ -107,3 +107,19 @@ def test_each_declared_pair_is_refused_by_its_reader(section, group):
         table[section][form[0]] = values.get(form[0], 1.0)
     with pytest.raises(ScenarioError, match="not both|exactly one of|designed by|applies to"):
         armrl.scenario_from_dict(table)
+
+
+def test_a_paths_other_shape_replaces_the_bases_path_whole(tmp_path):
+    # circle.toml's circle (center, radius, period, normal) extended by a line: only the line's
+    # keys, the kind kept; the same shape merges key by key
+    line = tmp_path / "line.toml"
+    line.write_text(f'extends = "{SCENARIOS / "circle.toml"}"\nduration = 1.0\n[reference]\n'
+                    'shape = "line"\npoints = [[0.49, 0.11, 0.43], [0.39, 0.11, 0.43]]\n'
+                    "speed = 0.05\n")  # fmt: skip
+    table = parse_file(line)
+    assert table["reference"] == {"kind": "cartesian", "shape": "line", "speed": 0.05,
+                                  "points": [[0.49, 0.11, 0.43], [0.39, 0.11, 0.43]]}  # fmt: skip
+    assert armrl.load_scenario(line).reference.kind == "cartesian"
+    wider = tmp_path / "wider.toml"
+    wider.write_text(f'extends = "{SCENARIOS / "circle.toml"}"\n[reference]\nradius = 0.05\n')
+    assert parse_file(wider)["reference"]["center"] == [0.3872, 0.1092, 0.4318]

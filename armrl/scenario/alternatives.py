@@ -4,7 +4,7 @@
 ``gains = "auto"``: each group of :data:`ALTERNATIVES` is one value, and a file gives at most one
 form of it (the section readers refuse two). A file that extends another replaces what it states:
 a key of the extending file removes the base's other forms of the same value, a ``kind`` other
-than the base's replaces the base's table whole, and a value that is itself a table
+than the base's (or a Cartesian path's ``shape``) replaces the base's table whole, and a value that is itself a table
 (``learning.basis``) is replaced whole. A base file that gives two forms of one value is refused
 with its own name, as the readers refuse the file read.
 """
@@ -68,10 +68,17 @@ def merge(base: dict, child: dict) -> dict:
     return out
 
 
+#: Keys that, within a kind, decide the other keys as a kind does: another value replaces the
+#: base's table whole (a Cartesian path's ``shape``).
+SUBKINDS = {"reference": ("shape",)}
+
+
 def _merge_section(section: str, base: dict, child: dict) -> dict:
     default = KINDS.get(section)
     if default is not None and "kind" in child and child["kind"] != base.get("kind", default):
         return dict(child)
+    if any(key in child and child[key] != base.get(key) for key in SUBKINDS.get(section, ())):
+        return {**({"kind": base["kind"]} if "kind" in base else {}), **child}
     dropped = set()
     for group in ALTERNATIVES.get(section, ()):
         stated = [form for form in group if any(k in child for k in form)]
