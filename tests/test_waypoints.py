@@ -3,6 +3,7 @@
 import copy
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from conftest import SCENARIOS, cli_in_process, learning_only_unconverged
 from ruckig import InputParameter, Ruckig, Synchronization, Trajectory
@@ -183,9 +184,15 @@ def test_derived_acceleration_fits_the_effort_and_stated_limits_are_used():
     s = np.linspace(0.0, 1.0, PATH_SAMPLES)[:, None, None]
     configs = (path[:-1] + s * (path[1:] - path[:-1])).reshape(-1, 7)
     inertia = np.max([np.abs(robot.mass_matrix(q)) for q in configs], axis=0)
-    gravity = np.max([np.abs(robot.gravity(q)) for q in configs], axis=0)
+    # each move at the fastest its velocity limits allow: gravity, Coriolis and friction there
+    steps = path[1:] - path[:-1]
+    top = np.array([d / max(np.max(np.abs(d) / params["velocity"]), 1e-300) for d in steps])
+    speeds = np.broadcast_to(top, (PATH_SAMPLES, *top.shape)).reshape(-1, 7)
+    load = np.max([np.abs(pin.rnea(robot.model, robot.model.createData(), q, v, 0 * v)
+                          + robot.damping * v + robot.friction_coulomb * np.sign(v))
+                   for q, v in zip(configs, speeds, strict=True)], axis=0)  # fmt: skip
     torque = inertia @ params["acceleration"]  # every joint at its limit, the worst signs
-    spare = EFFORT_SHARE * (robot.effort - gravity)
+    spare = EFFORT_SHARE * (robot.effort - load)
     assert np.all(torque <= spare * (1 + 1e-9)) and np.any(torque >= spare * (1 - 1e-9))
     stated = scenario_from_dict(
         _tables(points=XARM_POINTS, acceleration=2.0, jerk=[20.0] * 7, velocity_fraction=0.25)

@@ -11,8 +11,12 @@ import numpy as np
 
 from armrl.core.errors import ArmrlError
 
+#: What a reference that needs more than the effort limits can do, where its kind says nothing.
+ADVICE = "lower the disturbance or the reference's amplitude or frequency"
 
-def check_effort(robot, needed: np.ndarray, gravity: tuple, model_error: float, where: str) -> None:
+
+def check_effort(robot, needed: np.ndarray, gravity: tuple, model_error: float, where: str,
+                 advice: str = ADVICE) -> None:  # fmt: skip
     """Refuse, in one line naming every joint short of effort and why.
 
     Args:
@@ -24,6 +28,8 @@ def check_effort(robot, needed: np.ndarray, gravity: tuple, model_error: float, 
             included), ``(n,)`` each.
         model_error: the share of the model's torque it may miss (0.2: 20 %).
         where: what the line starts with (``gains = "auto"``).
+        advice: what to change where the reference asks too much (the reference's kind's own,
+            ``slower``, where it has one).
 
     Raises:
         ArmrlError: some joint's effort limit is below ``needed``.
@@ -68,6 +74,6 @@ def check_effort(robot, needed: np.ndarray, gravity: tuple, model_error: float, 
     if short:
         parts.append(
             "; ".join(short) + f" (the reference, {model_error:.0%} model error and the stated "
-            "disturbance); lower the disturbance or the reference's amplitude or frequency"
+            f"disturbance); {advice}"
         )
     raise ArmrlError(f"{where}: " + "; and ".join(parts))

@@ -45,7 +45,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import scipy.linalg
 
-from armrl.control.effort_check import check_effort
+from armrl.control.effort_check import ADVICE, check_effort
 from armrl.control.reference import sample_times
 from armrl.control.reference_torque import model_torque, read_along, workspace
 from armrl.robot.model import Robot, joint_ranges
@@ -329,7 +329,9 @@ def design_gains(
     needed = (1.0 + model_error) * (f_hat + coulomb) + np.asarray(zeta1, float)
     effort = robot.effort
     static = (1.0 + model_error) * (gravity + coulomb)  # holding the arm up, by the model
-    check_effort(robot, needed, (gravity, static), model_error, 'gains = "auto"')
+    own = getattr(reference, "slower", None)
+    advice = f"lower the disturbance or {own}" if isinstance(own, str) else ADVICE
+    check_effort(robot, needed, (gravity, static), model_error, 'gains = "auto"', advice)
     lambda1 = np.diag(lam1) if lam1 is not None else np.array(lambda1, float)
     columns = {  # per-joint figures of JointGains, (n,) each
         "inertia_min": m_min,

@@ -180,6 +180,13 @@ class Robot:
         """Generalized gravity ``G(q)``, ``(n,)`` [N m or N]."""
         return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
 
+    def inverse_dynamics(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+        """``M(q) q̈ + C(q, q̇) q̇ + G(q)`` ``(n,)`` [N m or N], the armature in ``M`` (RNEA).
+
+        Without the friction (:meth:`friction`).
+        """
+        return pin.rnea(self.model, self.data, q, dq, ddq).copy()
+
     def friction(self, dq: np.ndarray) -> np.ndarray:
         """Joint friction ``F(q̇) = damping ⊙ q̇ + friction ⊙ sign(q̇)``, ``(n,)``."""
         return self.damping * dq + self.friction_coulomb * np.sign(dq)

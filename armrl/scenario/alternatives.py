@@ -4,7 +4,8 @@
 ``gains = "auto"``: each group of :data:`ALTERNATIVES` is one value, and a file gives at most one
 form of it (the section readers refuse two). A file that extends another replaces what it states:
 a key of the extending file removes the base's other forms of the same value, a ``kind`` other
-than the base's (or a Cartesian path's ``shape``) replaces the base's table whole, and a value that is itself a table
+than the base's (or a Cartesian path's ``shape``) replaces the base's table whole, and a value
+that is itself a table
 (``learning.basis``) is replaced whole. A base file that gives two forms of one value is refused
 with its own name, as the readers refuse the file read.
 """

@@ -66,6 +66,7 @@ class Cartesian(JointSpline):
     ik_residual: dict = field(default_factory=dict)
 
     kind = "cartesian"
+    slower = "slow the path (a lower speed, or a longer period)"
     reads_context = True
     starts_on_reference = True
 

@@ -51,6 +51,7 @@ class Waypoints(JointSpline):
     jerk: np.ndarray | None = None
 
     kind = "waypoints"
+    slower = "slow the motion (a lower velocity_fraction, acceleration or jerk)"
     reads_context = True
     starts_on_reference = True
 
@@ -219,17 +220,25 @@ def derived_limits(
     Each joint reaches its ``velocity`` ``(n,)`` in the same time ``T`` (acceleration
     ``velocity / T``), the least at which the arm's inertia, every joint accelerating at its
     limit with the worst signs, needs no more than :data:`EFFORT_SHARE` of the effort each joint
-    has left over its gravity load: ``Σ_k |M_jk| velocity_k / T ≤ EFFORT_SHARE (effort_j -
-    |G_j|)``, ``M`` and ``G`` at their largest over :data:`PATH_SAMPLES` configurations of each
-    move of ``path`` ``(K, n)``; ``T`` at least :data:`ACCEL_TIME`. A joint whose URDF states no
-    effort, or whose gravity load takes all of it, bounds nothing (the gain design names it).
-    The jerk limit is the acceleration limit over :data:`JERK_TIME`.
+    has left over what the move needs at its top speed (gravity, Coriolis and centrifugal
+    torques, friction): ``Σ_k |M_jk| velocity_k / T ≤ EFFORT_SHARE (effort_j - |τ_j(q, q̇, 0)|)``,
+    ``τ`` the model's inverse dynamics with its friction, at :data:`PATH_SAMPLES`
+    configurations of each move of ``path`` ``(K, n)`` moving along it at the fastest the
+    velocity limits allow, ``|M|`` and ``|τ|`` at their largest; ``T`` at least
+    :data:`ACCEL_TIME`. A joint whose URDF states no effort, or whose load takes all of it,
+    bounds nothing (the gain design names it). The jerk limit is the acceleration limit over
+    :data:`JERK_TIME`.
     """
     s = np.linspace(0.0, 1.0, PATH_SAMPLES)[:, None, None]
     configs = (path[:-1] + s * (path[1:] - path[:-1])).reshape(-1, path.shape[1])
+    step = path[1:] - path[:-1]  # (K-1, n)
+    scale = np.max(np.abs(step) / velocity, axis=1, keepdims=True)  # [s]: each move at top speed
+    cruise = np.divide(step, scale, out=np.zeros_like(step), where=scale > 0)  # (K-1, n) [rad/s]
+    speeds = np.broadcast_to(cruise, (PATH_SAMPLES, *cruise.shape)).reshape(-1, path.shape[1])
     inertia = np.max([np.abs(robot.mass_matrix(q)) for q in configs], axis=0)  # (n, n)
-    gravity = np.max([np.abs(robot.gravity(q)) for q in configs], axis=0)  # (n,)
-    spare = EFFORT_SHARE * (robot.effort - gravity)  # [N m or N]; inf where none is stated
+    load = np.max([np.abs(robot.inverse_dynamics(q, dq, 0 * dq) + robot.friction(dq))
+                   for q, dq in zip(configs, speeds, strict=True)], axis=0)  # fmt: skip
+    spare = EFFORT_SHARE * (robot.effort - load)  # [N m or N]; inf where none is stated
     bounds = np.isfinite(spare) & (spare > 0)
     needs = inertia @ velocity  # [N m s]: the torque times T at the velocity's rate
     accel_time = max(ACCEL_TIME, np.max(needs[bounds] / spare[bounds], initial=0.0))  # [s]
