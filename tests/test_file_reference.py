@@ -263,6 +263,12 @@ BAD = {  # name: (reference keys, file name, file contents (text, bytes or array
     "no path": ("loop = true", None, None, "reference.path: is required for a file reference"),
     "negative smoothing": ('path = "rec.csv"\nsmoothing = -1.0', "rec.csv", _csv_text(_lines()),
                            "reference.smoothing: must be >= 0"),
+    "a jump": ('path = "rec.csv"', "rec.csv", _edit(10, 1, "1.5"),
+               "joint 'panda_joint1' moves at"),  # 1.5 rad in 25 ms: past 2.175 rad/s
+    "columns maps to no joint": ('path = "rec.csv"\ncolumns = { panda_joint1 = "panda_joint9" }',
+                                 "rec.csv", _csv_text(_lines()),
+                                 "reference.columns: maps column 'panda_joint1' of rec.csv to "
+                                 "'panda_joint9', which is neither t nor a joint"),
     "unknown key": ('path = "rec.csv"\nsmooth = 1.0', "rec.csv", _csv_text(_lines()),
                     "reference.smooth: unknown key; known keys here are: blend, columns"),
 }
@@ -303,8 +309,8 @@ def test_a_motion_beyond_a_velocity_limit_is_refused_naming_the_file_or_warned(t
                           cwd=tmp_path)  # fmt: skip
     line = proc.stderr.strip()
     assert proc.returncode == 2 and "\n" not in line, line
-    assert "joint 'panda_joint1' needs 3 rad/s at t = 0 s, above its velocity limit 2.175" in line
-    assert "slow the motion of fast.csv (stretch its times)" in line, line
+    assert ("reference.path: fast.csv: line 2 (t = 0 s): joint 'panda_joint1' moves at 3 rad/s, "
+            "above its velocity limit 2.175 rad/s; slow the motion (stretch its times)") in line
     assert not out.exists()
     with (tmp_path / "s.toml").open("a") as fh:
         fh.write('[controller]\nvelocity_limits = "warn"\n')

@@ -52,6 +52,9 @@ class MotionContext:
         period: the controller's period [s].
         duration: the run's length [s].
         frame: the frame the reference names (``ReferenceSpec.frame``).
+        velocity_limits: ``[controller] velocity_limits`` as the scenario states it
+            (``"refuse"`` or ``"warn"``): whether a motion past a velocity limit is refused
+            where it is read, naming its row.
     """
 
     folder: Path | None
@@ -59,6 +62,7 @@ class MotionContext:
     period: float
     duration: float
     frame: str = ""
+    velocity_limits: str = "refuse"
 
 
 class NoParameters:

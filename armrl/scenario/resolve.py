@@ -154,6 +154,7 @@ def resolve(table: dict, source: str, robot: Robot) -> Scenario:
         start=None if initial.on_reference else initial.q,
         period=1.0 / simulation.controller_rate,
         duration=duration,
+        velocity_limits=str(got["controller"].get("velocity_limits", "refuse")),
     )
     reference = read_reference(rd, "reference", got["reference"], robot, context)
     stated = got.get("initial", {})

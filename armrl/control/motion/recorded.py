@@ -30,6 +30,7 @@ from scipy.interpolate import make_interp_spline, splev, splrep
 from armrl.control.motion.recording import Recording, read_recording
 from armrl.control.motion.spline import JointSpline
 from armrl.control.reference import REFERENCES
+from armrl.control.velocity_check import ROUNDING as VELOCITY_ROUNDING
 
 #: How far [rad or m] a looped file's last row may be from its first (beyond ``3 σ`` smoothing).
 LOOP_GAP = 1e-6
@@ -77,6 +78,8 @@ class RecordedMotion(JointSpline):
         _check_limits(rec, robot, fail)
         smoothing, loop = got.get("smoothing", 0.0), got.get("loop", False)
         q, dq, ddq = fit(rec, smoothing, loop, fail)
+        if context.velocity_limits == "refuse":
+            _check_speed(rec, dq, robot, fail)
         return {
             "times": rec.t - rec.t[0],
             "q": q,
@@ -119,6 +122,18 @@ def _check_limits(rec: Recording, robot, fail) -> None:
         fail(f"{rec.name}: {rec.rows[i]} (t = {rec.t[i]:.6g} s): joint "
              f"'{robot.joint_names[j]}' at {rec.q[i, j]:.6g} {unit} is {side} limit "
              f"{limit:.6g} {unit}; keep the motion inside the joint's range")  # fmt: skip
+
+
+def _check_speed(rec: Recording, dq: np.ndarray, robot, fail) -> None:
+    """Refuse the row where the motion is fastest past a joint's velocity limit, naming it."""
+    over = np.abs(dq) / robot.velocity_limit  # (T, n): a share of each joint's limit
+    i, j = np.unravel_index(int(np.argmax(over)), over.shape)
+    if over[i, j] > 1.0 + VELOCITY_ROUNDING:
+        unit = robot.units[j].velocity
+        fail(f"{rec.name}: {rec.rows[i]} (t = {rec.t[i]:.6g} s): joint '{robot.joint_names[j]}' "
+             f"moves at {abs(dq[i, j]):.4g} {unit}, above its velocity limit "
+             f"{robot.velocity_limit[j]:.4g} {unit}; slow the motion (stretch its times) or "
+             'set controller.velocity_limits = "warn" to run it anyway')  # fmt: skip
 
 
 def fit(rec: Recording, smoothing: float, loop: bool, fail):

@@ -115,6 +115,10 @@ def _header_meaning(name: str, header: list, joints, columns: dict, fail) -> dic
         meaning = columns.get(head, head)
         if meaning == IGNORED:
             continue
+        if meaning != TIME and meaning not in joints and head in columns:
+            fail(f"maps column '{head}' of {name} to '{meaning}', which is neither t nor a joint "
+                 f"of the robot ({', '.join(joints)}); map it to one of those, or to \"\" to "
+                 "ignore it", "columns")  # fmt: skip
         if meaning != TIME and meaning not in joints:
             fail(f"{name}: column '{head}' is neither t nor a joint of the robot "
                  f"({', '.join(joints)}); rename it, or map it in reference.columns "
