@@ -134,6 +134,9 @@ def test_compare_writes_each_controller_s_run_as_a_run_folder(tmp_path):
         summary = Summary.load(out / kind / "summary.json")
         assert summary.status == rows[kind]["status"] and summary.cost_u_eff is not None
         assert summary.cost_u_eff == pytest.approx(rows[kind]["cost_u_eff"], rel=1e-12)
+        task = summary.task_space  # the frame's error in mm, as the summary has it
+        assert rows[kind]["frame"] == task.frame
+        assert rows[kind]["max_position_error_last_half_mm"] == task.last_half.max_position_error_mm
         with np.load(out / kind / "result.npz") as data:
             logged[kind] = data["q_ref"]  # (T, n) [rad]: what the run was scored against
             assert data["t"].size == logged[kind].shape[0] > 400

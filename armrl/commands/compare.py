@@ -127,6 +127,9 @@ def run_controller(scenario: Scenario, kind: str, out: Path | None = None) -> Ba
         "max_abs_error_last_half_rad": tr.max_abs_error_last_half_rad,
         "max_abs_error_after_5s_rad": tr.max_abs_error_after_5s_rad,
         "peak_torque_Nm": s.peak_torque_Nm,
+        # the task-space frame's position error [mm] over the last half (None: no frame)
+        "frame": s.task_space.frame if s.task_space else None,
+        "max_position_error_last_half_mm": _last_half_mm(s.task_space),
         "faults": s.to_dict()["faults"],
         "joint_names": s.joint_names,
         "joint_units": s.joint_units,  # {"position", "effort", ...}: (n,) each joint's unit
@@ -134,6 +137,12 @@ def run_controller(scenario: Scenario, kind: str, out: Path | None = None) -> Ba
         "effort_Nm": s.effort_Nm,
     }
     return BaselineRun(row, result.t, np.linalg.norm(result.e, axis=1))
+
+
+def _last_half_mm(task) -> float | None:
+    """The task-space block's max position error over the last half [mm], or None."""
+    window = getattr(task, "last_half", None)
+    return None if window is None else window.max_position_error_mm
 
 
 def compare(scenario: Scenario, kinds=CONTROLLERS, out: Path | None = None) -> list[BaselineRun]:
@@ -169,13 +178,17 @@ def table(rows: list[dict]) -> str:
     Where a figure is per joint it shows the joint furthest out (the error against its settle
     band, the torque against its effort limit), with its unit (rad or m, N m or N) and name.
     """
-    header = ("controller", "status", "cost J_eff", "max |e| last half", "peak |τ|")
+    header = ("controller", "status", "cost J_eff", "max |e| last half", "frame |Δp| last half",
+              "peak |τ|")  # fmt: skip
     cells = [
         (
             r["controller"],
             r["status"],
             format(r["cost_u_eff"], ".5g") if r["cost_u_eff"] is not None else "–",
             _worst_cell(r, "max_abs_error_last_half_rad", "position", "settle_band"),
+            "–"
+            if r.get("max_position_error_last_half_mm") is None
+            else f"{r['max_position_error_last_half_mm']:.4g} mm",
             _worst_cell(r, "peak_torque_Nm", "effort", "effort_Nm"),
         )
         for r in rows
