@@ -259,7 +259,7 @@ def test_ur5_tool_circle_tracked_within_a_tenth_of_a_millimetre(tmp_path):
 
 
 def test_redundant_joint_acceleration_is_the_derivative_of_its_velocity(ur5):
-    """Position only on six joints: ``q̈`` at a knot is ``d(J⁺ ẋ)/dt``, null-space term included."""
+    """Position only on six joints: ``q̈`` at a knot is ``dq̇/dt``, the pull to the start included."""
     from armrl.control.motion.inverse_kinematics import Targets, solve_knots
 
     p0, _ = tool_start(ur5)
@@ -285,3 +285,31 @@ def test_the_ik_starts_at_the_runs_initial_q_and_a_second_start_is_refused(ur5):
     assert np.abs(spec.params["q"][0] - UR5_START).max() < 1e-6  # on the path there already
     with pytest.raises(ScenarioError, match="reference.start: the run starts at"):
         read_reference(Reader("test"), "reference", {**table, "start": UR5_START}, ur5, context)
+
+
+XARM7_START = [-0.628319, -0.18997, -0.628319, 1.661561, -0.628319, 0.482583, -0.628319]  # [rad]
+
+
+def test_a_repeated_circle_on_a_redundant_arm_repeats_its_joint_motion_near_the_start():
+    """Seven joints: the null space is held toward the start, not left to drift each lap."""
+    xarm7 = load_robot("xarm7")
+    ref = cartesian(xarm7, duration=3 * PERIOD, start=XARM7_START, shape="circle",
+                    center=[0.022398, -0.365041, 0.797954], radius=RADIUS,
+                    normal=[1.0, 1.0, 0.5], period=PERIOD)  # fmt: skip
+    times = np.arange(PERIOD, 2 * PERIOD, 0.01)  # [s]: the second lap, against the third
+    q = np.array([ref(t)[0] for t in times])
+    later = np.array([ref(t + PERIOD)[0] for t in times])
+    assert np.abs(later - q).max() < 1e-3  # [rad]
+    laps = np.array([ref(k * PERIOD)[0] for k in range(4)])  # (4, 7) at the start of each lap
+    assert np.abs(laps - XARM7_START).max() < 0.1  # [rad]
+    assert ref.ik_residual["position_mm"] <= 1e-3
+
+
+def test_a_redundant_line_is_at_rest_at_its_ends(ur5):
+    """Position only on six joints: the hold toward the start does not move the arm at rest."""
+    p0, _ = tool_start(ur5)
+    points = [p0.tolist(), (p0 + [0.0, 0.10, -0.05]).tolist()]
+    ref = cartesian(ur5, shape="line", points=points, speed=0.05, orientation="free")
+    for t in (0.0, ref.times[-1]):
+        _, dq, ddq = ref(t)
+        assert np.abs(dq).max() < 1e-9 and np.abs(ddq).max() < 1e-9

@@ -4,11 +4,16 @@ At each knot the joint position is solved by pink (task-space inverse kinematics
 the joint limits as constraints of its quadratic programs), warm-started from the knot before
 (its position carried on by its velocity and acceleration), until the frame is within
 :data:`POSITION_TOLERANCE` and :data:`ORIENTATION_TOLERANCE` of the target. Its velocity and
-acceleration then follow the path analytically: ``q̇ = J⁺ ẋ`` and ``q̈ = d(J⁺ ẋ)/dt``,
-``= J⁺ (ẍ - J̇ q̇) + (I - J⁺ J) J̇ᵀ (J Jᵀ)⁻¹ ẋ``, with ``J̇`` Pinocchio's
-(``getFrameJacobianTimeVariation``). Where the arm has no more joints than the task has rows the
-last term is zero; on a redundant arm it is what keeps ``q̈`` the derivative of ``q̇``, so the
-quintic pieces through the knots follow the motion the velocities describe.
+acceleration then follow the path analytically: ``q̇ = J⁺ ẋ + c N (q₀ - q)`` and ``q̈`` its exact
+time derivative, with ``J̇`` Pinocchio's (``getFrameJacobianTimeVariation``). ``N = I - J⁺ J``
+projects on the joint motions that leave the frame where it is: where the arm has no more joints
+than the task has rows it is zero; on a redundant arm (seven joints, or six with a free
+orientation) the minimum-norm ``J⁺ ẋ`` alone would let the posture drift lap after lap of a
+closed path, and the second term pulls it back toward ``q₀``, where the IK starts, at a rate
+``c = κ ‖ẋ‖`` [1/s] (:data:`POSTURE_GAIN` κ [1/m] times the task's speed, linear rows in m/s and
+angular in rad/s): by ``e⁻¹`` for every ``1/κ`` the frame travels, and not at all at rest. The
+warm start carries the knots along the same motion, so the quintic pieces through ``(q, q̇, q̈)``
+follow it.
 """
 
 from __future__ import annotations
@@ -37,6 +42,8 @@ SIGMA_MIN = 1e-3
 #: Pink's Levenberg-Marquardt damping: steps toward a far target stay short, and vanish (as the
 #: squared error) near it.
 LM_DAMPING = 1.0
+#: κ [1/m]: the null-space pull toward the start, per metre the frame travels.
+POSTURE_GAIN = 10.0
 #: How far past a limit [rad or m] a joint of the unconstrained solution is, to be named.
 AT_LIMIT = 1e-6
 
@@ -103,7 +110,8 @@ def solve_knots(
                      lm_damping=LM_DAMPING)  # fmt: skip
     limits = [ConfigurationLimit(model, config_limit_gain=1.0)]
     lower, upper = model.lowerPositionLimit, model.upperPositionLimit
-    configuration = pink.Configuration(model, data, np.clip(q0, lower, upper))
+    posture = np.clip(q0, lower, upper)  # (n,)
+    configuration = pink.Configuration(model, data, posture.copy())
     count, n = len(targets.times), model.nv
     q, dq, ddq = np.zeros((count, n)), np.zeros((count, n)), np.zeros((count, n))
     for k in range(count):
@@ -115,7 +123,7 @@ def solve_knots(
             configuration.update(np.clip(guess, lower, upper))
         _converge(configuration, task, limits, targets, k, fid, names, model)
         q[k] = configuration.q
-        dq[k], ddq[k] = _rates(model, data, fid, q[k], targets, k, rows)
+        dq[k], ddq[k] = _rates(model, data, fid, q[k], posture, targets, k, rows)
     return q, dq, ddq
 
 
@@ -165,8 +173,13 @@ def _steps(configuration, task, limits, targets, k, fid) -> bool:
     return False
 
 
-def _rates(model, data, fid, q, targets, k, rows) -> tuple[np.ndarray, np.ndarray]:
-    """``q̇ = J⁺ ẋ`` and ``q̈ = d(J⁺ ẋ)/dt`` at knot ``k``, each ``(n,)``; refuses a singularity."""
+def _rates(model, data, fid, q, posture, targets, k, rows) -> tuple[np.ndarray, np.ndarray]:
+    """``q̇`` and ``q̈ = dq̇/dt`` at knot ``k``, each ``(n,)``; refuses a singularity.
+
+    ``q̇ = J⁺ ẋ + c N e``, with ``e = posture - q``, ``N = I - J⁺ J`` and ``c = κ ‖ẋ‖`` [1/s]
+    (:data:`POSTURE_GAIN`); its derivative, with ``G = (J Jᵀ)⁻¹`` and ``J⁺ = Jᵀ G``, is
+    ``q̈ = J⁺ (ẍ - J̇ q̇) + N (J̇ᵀ (G ẋ - c J⁺ᵀ e) + (ċ - c²) e)``.
+    """
     jac = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)[rows]
     sigma = np.linalg.svd(jac, compute_uv=False)[-1]
     if sigma < SIGMA_MIN:
@@ -174,11 +187,17 @@ def _rates(model, data, fid, q, targets, k, rows) -> tuple[np.ndarray, np.ndarra
                            f"{sigma:.2g} is below {SIGMA_MIN:g}")  # fmt: skip
     xd = np.concatenate([targets.v[k], targets.w[k]])[rows]
     xdd = np.concatenate([targets.a[k], targets.dw[k]])[rows]
-    gram = np.linalg.inv(jac @ jac.T)
+    gram = np.linalg.inv(jac @ jac.T)  # G (m, m)
     pinv = jac.T @ gram  # J⁺ (n, m)
-    dq = pinv @ xd
+    null = np.eye(model.nv) - pinv @ jac  # N (n, n)
+    speed = float(np.linalg.norm(xd))  # ‖ẋ‖ [m/s and rad/s]
+    c = POSTURE_GAIN * speed  # [1/s]
+    dc = POSTURE_GAIN * float(xd @ xdd) / speed if speed > 0.0 else 0.0  # ċ [1/s²]
+    e = posture - q
+    dq = pinv @ xd + c * (null @ e)
     pin.computeJointJacobiansTimeVariation(model, data, q, dq)
     jdot = pin.getFrameJacobianTimeVariation(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[rows]
-    null = np.eye(model.nv) - pinv @ jac
-    ddq = pinv @ (xdd - jdot @ dq) + null @ (jdot.T @ (gram @ xd))
+    ddq = pinv @ (xdd - jdot @ dq) + null @ (
+        jdot.T @ (gram @ xd - c * (pinv.T @ e)) + (dc - c * c) * e
+    )
     return dq, ddq
