@@ -309,8 +309,10 @@ def test_a_motion_beyond_a_velocity_limit_is_refused_naming_the_file_or_warned(t
                           cwd=tmp_path)  # fmt: skip
     line = proc.stderr.strip()
     assert proc.returncode == 2 and "\n" not in line, line
-    assert ("reference.path: fast.csv: line 2 (t = 0 s): joint 'panda_joint1' moves at 3 rad/s, "
-            "above its velocity limit 2.175 rad/s; slow the motion (stretch its times)") in line
+    assert (
+        "reference.path: fast.csv: line 2 (t = 0 s): joint 'panda_joint1' moves at 3 rad/s, "
+        "above its velocity limit 2.175 rad/s; slow the motion (stretch its times)"
+    ) in line
     assert not out.exists()
     with (tmp_path / "s.toml").open("a") as fh:
         fh.write('[controller]\nvelocity_limits = "warn"\n')
