@@ -28,17 +28,15 @@ def check_effort(robot, needed: np.ndarray, gravity: tuple, model_error: float, 
             included), ``(n,)`` each.
         model_error: the share of the model's torque it may miss (0.2: 20 %).
         where: what the line starts with (``gains = "auto"``).
-        advice: what to change where the reference asks too much (the reference's kind's own,
-            ``slower``, where it has one).
+        advice: what to change where the reference asks too much (its kind's ``slower``).
 
     Raises:
         ArmrlError: some joint's effort limit is below ``needed``.
     """
-    effort = robot.effort
+    effort, (load, at_rest) = robot.effort, gravity
     over = np.nonzero(needed > effort)[0]
     if not over.size:
         return
-    load, at_rest = gravity
     heavy, holding, short = [], [], []
     for j in over:
         name, unit = robot.joint_names[j], robot.units[j].effort

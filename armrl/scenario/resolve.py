@@ -138,6 +138,18 @@ def _plain(value):
     return value
 
 
+def _motion_context(got: dict, source: str, initial, simulation) -> MotionContext:
+    """What a kind that builds its motion before the run reads besides its table."""
+    stated = got["controller"].get("velocity_limits")  # checked by the controller's reader
+    return MotionContext(
+        folder=None if source.startswith("<") else Path(source).resolve().parent,
+        start=None if initial.on_reference else initial.q,
+        period=1.0 / simulation.controller_rate,
+        duration=float(got["duration"]),
+        velocity_limits=stated if isinstance(stated, str) else "refuse",
+    )
+
+
 def resolve(table: dict, source: str, robot: Robot) -> Scenario:
     """Resolve a scenario's parsed ``table`` against ``robot`` (loaded with its locked joints).
 
@@ -149,16 +161,11 @@ def resolve(table: dict, source: str, robot: Robot) -> Scenario:
     simulation = read_simulation(rd, got.get("simulation", {}))
     initial = read_initial(rd, got.get("initial", {}), robot)
     duration = float(got["duration"])
-    context = MotionContext(
-        folder=None if source.startswith("<") else Path(source).resolve().parent,
-        start=None if initial.on_reference else initial.q,
-        period=1.0 / simulation.controller_rate,
-        duration=duration,
-        velocity_limits=str(got["controller"].get("velocity_limits", "refuse")),
-    )
-    reference = read_reference(rd, "reference", got["reference"], robot, context)
-    stated = got.get("initial", {})
-    if getattr(REFERENCES[reference.kind], "starts_on_reference", False) and "q" not in stated:
+    reference = read_reference(rd, "reference", got["reference"], robot,
+                               _motion_context(got, source, initial, simulation))  # fmt: skip
+    if getattr(REFERENCES[reference.kind], "starts_on_reference", False) and (
+        "q" not in got.get("initial", {})
+    ):
         # a motion starts where it begins unless [initial] says where the robot is
         initial = dataclasses.replace(initial, on_reference=True)
     disturbance = read_disturbance(rd, "disturbance", got.get("disturbance", {}), robot)
