@@ -60,17 +60,8 @@ def rest_to_rest(
         ValueError: inputs of the wrong shape, not finite, or limits not > 0, or a move Ruckig
             cannot time (its message says which move).
     """
-    points = np.atleast_2d(np.asarray(points, float))
-    k, m = points.shape
-    limits = [np.broadcast_to(np.asarray(x, float), (m,)) for x in (velocity, acceleration, jerk)]
-    if k < 1 or not np.all(np.isfinite(points)):
-        raise ValueError("points must be one or more rows of finite numbers")
-    for name, lim in zip(("velocity", "acceleration", "jerk"), limits, strict=True):
-        if not np.all(np.isfinite(lim) & (lim > 0)):
-            raise ValueError(f"every {name} limit must be finite and > 0, got {lim.tolist()}")
-    if not (np.isfinite(hold) and hold >= 0 and np.isfinite(period) and period > 0):
-        raise ValueError(f"hold must be >= 0 and period > 0 [s], got {hold!r} and {period!r}")
-
+    points, limits = _checked(points, (velocity, acceleration, jerk), hold, period)
+    k = len(points)
     pieces = [_rest(points[0], np.zeros(1))]  # (times, q, dq, ddq) of each part, in order
     t0 = 0.0  # [s] when the next move starts
     for i in range(1, k):
@@ -89,6 +80,20 @@ def rest_to_rest(
     times, q, dq, ddq = (np.concatenate(parts) for parts in zip(*pieces, strict=True))
     keep = np.concatenate([[True], np.diff(times) > 0])  # a part's first time is the last's end
     return times[keep], q[keep], dq[keep], ddq[keep]
+
+
+def _checked(points, limits, hold: float, period: float) -> tuple[np.ndarray, list]:
+    """``points`` ``(K, m)`` and the three ``limits`` ``(m,)`` each, checked (see rest_to_rest)."""
+    points = np.atleast_2d(np.asarray(points, float))
+    limits = [np.broadcast_to(np.asarray(x, float), (points.shape[1],)) for x in limits]
+    if len(points) < 1 or not np.all(np.isfinite(points)):
+        raise ValueError("points must be one or more rows of finite numbers")
+    for name, lim in zip(("velocity", "acceleration", "jerk"), limits, strict=True):
+        if not np.all(np.isfinite(lim) & (lim > 0)):
+            raise ValueError(f"every {name} limit must be finite and > 0, got {lim.tolist()}")
+    if not (np.isfinite(hold) and hold >= 0 and np.isfinite(period) and period > 0):
+        raise ValueError(f"hold must be >= 0 and period > 0 [s], got {hold!r} and {period!r}")
+    return points, limits
 
 
 def _rest(point: np.ndarray, times: np.ndarray) -> tuple:

@@ -93,17 +93,7 @@ class Waypoints(JointSpline):
         repeat = got.get("repeat", 0)
         hold = got.get("hold", DEFAULT_HOLD)
         limits = (velocity, acceleration, jerk)
-        if repeat is True:  # back to the start, held there, and again, for ever
-            route = _distinct(np.vstack([path, path[:1]]))
-        else:  # held at the start first, then each pass from the start
-            passes = repeat + 1
-            if context.duration > 0:  # none that would start after the run ends
-                first = _span(_distinct(path), limits, hold, context.period)  # [s]
-                again = _span(_distinct(np.vstack([path[-1:], path])), limits, hold,
-                              context.period)  # fmt: skip
-                passes = min(passes, 1 + int(np.ceil(max(context.duration - first, 0) / again)))
-            route = _distinct(np.vstack([path] * passes))
-            route = np.vstack([route[:1], route])
+        route = _route(path, repeat, limits, hold, context)
         try:
             times, q, dq, ddq = rest_to_rest(route, *limits, hold, context.period)
         except ValueError as exc:
@@ -119,6 +109,24 @@ class Waypoints(JointSpline):
             "acceleration": np.asarray(acceleration, float),
             "jerk": np.asarray(jerk, float),
         }
+
+
+def _route(path: np.ndarray, repeat, limits: tuple, hold: float, context) -> np.ndarray:
+    """The points ``(K, n)`` the motion passes, in order, for ``repeat`` (False, N or True).
+
+    ``True``: back to the start, held there, and again, for ever (the motion loops). Otherwise
+    held at the start first, then each pass from the start, none that would start after the
+    run ends.
+    """
+    if repeat is True:
+        return _distinct(np.vstack([path, path[:1]]))
+    passes = repeat + 1
+    if context.duration > 0:
+        first = _span(_distinct(path), limits, hold, context.period)  # [s]
+        again = _span(_distinct(np.vstack([path[-1:], path])), limits, hold, context.period)
+        passes = min(passes, 1 + int(np.ceil(max(context.duration - first, 0) / again)))
+    route = _distinct(np.vstack([path] * passes))
+    return np.vstack([route[:1], route])
 
 
 def _distinct(rows: np.ndarray) -> np.ndarray:
