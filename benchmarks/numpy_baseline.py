@@ -33,15 +33,15 @@ def model(q, dq):
     """``M``, ``C``, ``G`` of eq. (28)."""
     c2, s2 = np.cos(q[1]), np.sin(q[1])
     p1, p2, p3, p4, p5 = RHO
-    M = np.array([[p1 + 2 * p2 * c2, p3 + p2 * c2], [p3 + p2 * c2, p3]])  # noqa: N806
-    C = p2 * s2 * np.array([[-dq[1], -dq[0] - dq[1]], [dq[0], 0.0]])  # noqa: N806
-    G = np.array([p4 * np.cos(q[0]) + p5 * np.cos(q[0] + q[1]), p5 * np.cos(q[0] + q[1])])  # noqa: N806
+    M = np.array([[p1 + 2 * p2 * c2, p3 + p2 * c2], [p3 + p2 * c2, p3]])
+    C = p2 * s2 * np.array([[-dq[1], -dq[0] - dq[1]], [dq[0], 0.0]])
+    G = np.array([p4 * np.cos(q[0]) + p5 * np.cos(q[0] + q[1]), p5 * np.cos(q[0] + q[1])])
     return M, C, G
 
 
 def accel(q, dq, tau, t):
     """``q̈`` of the plant under ``tau`` and the disturbance ``d = 50 [sin t, cos t]``."""
-    M, C, G = model(q, dq)  # noqa: N806
+    M, C, G = model(q, dq)
     d = np.array([50 * np.sin(t), 50 * np.cos(t)])
     return np.linalg.solve(M, tau - C @ dq - G - d)
 
@@ -76,7 +76,7 @@ def run(duration: float = 150.0, seed: int = 0) -> dict:
     rng = np.random.default_rng(seed)
     dt = 1e-3  # [s]
     q, dq = rng.uniform(-1, 1, 2), rng.uniform(-1, 1, 2)
-    Wc, Wa = rng.uniform(-1, 1, 8), rng.uniform(-1, 1, 8)  # noqa: N806
+    Wc, Wa = rng.uniform(-1, 1, 8), rng.uniform(-1, 1, 8)
     gamma = GAMMA0.copy()
     phases = rng.uniform(0, 2 * np.pi, (2, PROBE_W.size))
     s0, rho = None, np.zeros(2)
@@ -91,23 +91,21 @@ def run(duration: float = 150.0, seed: int = 0) -> dict:
             s0 = s.copy()
         eps_hat = (KS + 1) * (s - s0) + rho  # RISE
         rho = rho + dt * ((KS + 1) * LAMBDA2 * s + GAMMA1 * np.sign(s))
-        M, C, _ = model(q, dq)  # noqa: N806
-        M_inv = np.linalg.inv(M)  # noqa: N806
+        M, C, _ = model(q, dq)
+        M_inv = np.linalg.inv(M)
         g, rate = basis_terms(e, s, q, dq, s - LAMBDA1 @ e, -M_inv @ C @ s)
-        D = g @ M_inv  # noqa: N806
-        G = D @ R_INV @ D.T  # noqa: N806
+        D = g @ M_inv
+        G = D @ R_INV @ D.T
         u_actor = -R_INV @ D.T @ Wa
         sigma = rate - G @ Wa
         x = np.concatenate([e, s])
         delta = Wc @ sigma + 0.5 * x @ Q @ x + 0.5 * Wa @ G @ Wa
         norm = 1 + NU * sigma @ gamma @ sigma
-        Wc = Wc - dt * KC * gamma @ sigma * delta / norm  # noqa: N806
+        Wc = Wc - dt * KC * gamma @ sigma * delta / norm
         gamma = gamma - dt * KC * gamma @ np.outer(sigma, sigma) @ gamma / norm
         if np.linalg.eigvalsh(gamma)[0] <= PHI1:  # covariance resetting
             gamma = GAMMA0.copy()
-        Wa = Wa - dt * (  # noqa: N806
-            KA1 / np.sqrt(1 + sigma @ sigma) * G @ (Wa - Wc) * delta + KA2 * (Wa - Wc)
-        )
+        Wa = Wa - dt * (KA1 / np.sqrt(1 + sigma @ sigma) * G @ (Wa - Wc) * delta + KA2 * (Wa - Wc))
         probe = np.sin(PROBE_W * t + phases).sum(axis=1) if t < 100.0 else np.zeros(2)
         tau = eps_hat - (u_actor + probe)
         a1 = accel(q, dq, tau, t)

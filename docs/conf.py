@@ -15,7 +15,7 @@ sys.path.insert(0, str(DOCS.parent))  # armrl from this tree, whatever is instal
 
 project = "armrl"
 author = "the armrl authors"
-copyright = "the armrl authors, BSD-3-Clause"  # noqa: A001 - Sphinx's name
+copyright = "the armrl authors, BSD-3-Clause"
 
 extensions = [
     "myst_nb",

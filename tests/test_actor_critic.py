@@ -36,7 +36,7 @@ def _reference_step(ac, dt, phi, F, r, w, w_actor):
 
 
 @pytest.mark.parametrize(("ka1", "N"), [(0.0, 5), (0.01, 5), (5.0, 5), (0.01, 37)])
-def test_kernel_matches_the_laws(rng, ka1, N):  # noqa: N803  (N = 37: Γ⁻¹'s factor in blocks)
+def test_kernel_matches_the_laws(rng, ka1, N):
     phi, F, r = _problem(rng, N=N)
     gains = LearningGains(
         kc=50.0, nu=1.0, ka1=ka1, ka2=1.0, gamma0=np.diag(rng.uniform(1, 10, N)), phi1=1e-6

@@ -55,9 +55,9 @@ def test_the_plant_check_sees_a_model_that_differs_from_the_plant(track_runs):
 
 
 def test_the_ground_truth_cost_is_recognised_from_q():
-    P = np.array([[2.0, -2.0], [-2.0, 3.0]])  # noqa: N806  (the paper's Case 1)
-    lam, R = np.array([[15.6, 10.6], [10.6, 10.4]]), 0.25 * np.eye(2)  # noqa: N806
-    Q = exact_cost(2, P, lam, R).Q  # noqa: N806
+    P = np.array([[2.0, -2.0], [-2.0, 3.0]])
+    lam, R = np.array([[15.6, 10.6], [10.6, 10.4]]), 0.25 * np.eye(2)
+    Q = exact_cost(2, P, lam, R).Q
     np.testing.assert_allclose(ground_truth_P(Q, R, lam), P, rtol=0, atol=1e-12)
     other = Q.copy()
     other[0, 0] += 1.0
@@ -66,7 +66,7 @@ def test_the_ground_truth_cost_is_recognised_from_q():
 
 def test_the_inertia_basis_written_as_terms_gets_its_exact_weights(rng):
     robot = armrl.load_robot(PAPER_ARM)
-    P = np.array([[2.0, -0.5], [-0.5, 1.0]])  # noqa: N806
+    P = np.array([[2.0, -0.5], [-0.5, 1.0]])
     points = [
         armrl.control.basis.make_point(robot, rng.uniform(-1, 1, 8), np.zeros(2), np.eye(2))
         for _ in range(40)

@@ -13,8 +13,8 @@ import armrl
 from armrl import ScenarioError
 
 sys.path.insert(0, str(ROOT / "docs" / "_ext"))
-import armrl_docs  # noqa: E402
-import scenario_reference as ref  # noqa: E402
+import armrl_docs
+import scenario_reference as ref
 
 DOCS = ROOT / "docs"
 
@@ -269,6 +269,6 @@ def test_every_engine_flag_of_the_cli_says_what_it_chooses():
 
 def test_every_build_runs_the_tutorials_and_fetches_no_search_snippets():
     conf = {"__file__": str(DOCS / "conf.py")}
-    exec((DOCS / "conf.py").read_text(encoding="utf-8"), conf)  # noqa: S102 - our own conf
+    exec((DOCS / "conf.py").read_text(encoding="utf-8"), conf)
     assert conf["nb_execution_mode"] == "force"  # a cache keyed on the code keeps old outputs
     assert conf["html_show_search_summary"] is False  # file:// pages cannot fetch snippets

@@ -19,7 +19,7 @@ from conftest import ROOT, require_docs_extra
 import armrl
 
 sys.path.insert(0, str(ROOT / "docs" / "_ext"))
-import armrl_docs  # noqa: E402
+import armrl_docs
 
 pytestmark = pytest.mark.slow
 

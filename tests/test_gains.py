@@ -31,7 +31,7 @@ def test_the_sampled_loop_has_the_stated_gain_margin(name, schedule):
         np.minimum(sc.reference.params["offset"] + sc.reference.params["amplitude"], hi),
         size=(16, robot.nv),
     )
-    B = np.diag(robot.damping)  # noqa: N806
+    B = np.diag(robot.damping)
 
     def worst(factor):
         return max(

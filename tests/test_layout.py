@@ -1,4 +1,4 @@
-"""The package's layout: folders by stage, checked layers, small modules."""
+"""The package's layout: folders by stage, checked layers, short functions, clean lint."""
 
 import ast
 import os
@@ -10,7 +10,7 @@ import pytest
 from conftest import ROOT
 
 PACKAGE = ROOT / "armrl"
-MAX_LINES = 400
+MAX_FUNCTION_LINES = 60  # from `def` to its last line
 MAX_ENTRIES = 10
 LINT_IMPORTS = Path(sys.executable).with_name("lint-imports")
 
@@ -76,10 +76,44 @@ def test_each_folder_says_its_job_and_its_imports(folder):
     assert any("Must not import:" in part for part in head), folder
 
 
-@pytest.mark.parametrize("name", sorted(MODULES))
-def test_no_module_is_over_400_lines(name):
-    lines = MODULES[name].read_text(encoding="utf-8").count("\n")
-    assert lines <= MAX_LINES, f"{MODULES[name]} has {lines} lines"
+def _compiled(node: ast.FunctionDef) -> bool:
+    """A Numba kernel: decorated with ``numba.njit`` (or ``njit``)."""
+    for deco in node.decorator_list:
+        target = deco.func if isinstance(deco, ast.Call) else deco
+        name = target.attr if isinstance(target, ast.Attribute) else getattr(target, "id", "")
+        if name == "njit":
+            return True
+    return False
+
+
+def long_functions(root: Path) -> list[str]:
+    """Every function of the package at ``root`` over the limit, but the compiled kernels."""
+    found = []
+    for path in sorted(root.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and not _compiled(node):
+                lines = node.end_lineno - node.lineno + 1
+                if lines > MAX_FUNCTION_LINES:
+                    where = f"{path.relative_to(root.parent)}:{node.lineno}"
+                    found.append(f"{where} {node.name} ({lines})")
+    return found
+
+
+def test_no_function_is_over_60_lines_but_the_compiled_kernels():
+    assert long_functions(PACKAGE) == []
+
+
+def test_a_long_function_is_found(tmp_path):
+    body = "\n".join(f"    x{i} = {i}" for i in range(MAX_FUNCTION_LINES))
+    (tmp_path / "m.py").write_text(f"def f():\n{body}\n\n\n@numba.njit\ndef g():\n{body}\n")
+    assert [line.split()[-2] for line in long_functions(tmp_path)] == ["f"]
+
+
+def test_lint_holds_with_the_complexity_rules():
+    # ruff's C901, PLR0912, PLR0915 and RUF100 (no `noqa` that suppresses nothing)
+    ruff = Path(sys.executable).with_name("ruff")
+    done = subprocess.run([str(ruff), "check", str(ROOT)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout[-2000:]
 
 
 def test_one_loop_steps_plant_and_controller():

@@ -39,7 +39,7 @@ def test_the_plant_with_coulomb_friction_converges_at_second_order():
     assert min(ratios) >= 3.5, (errors, ratios)
 
 
-def _kkt_residual(M, v, hf, w):  # noqa: N803
+def _kkt_residual(M, v, hf, w):
     """How far ``w`` is from the friction step's optimum (0 at it), [N m s]."""
     lam = M @ (v - w)  # the impulse the friction applied
     sliding = w != 0
@@ -59,7 +59,7 @@ def test_the_friction_solver_reaches_the_optimum_on_the_panda():
     hf = 0.5e-3 * np.array([4.35] * 4 + [0.6] * 3)  # h f_c at 1 ms [N m s]
     worst = 0.0
     for _ in range(100):
-        M = robot.mass_matrix(gen.uniform(lo, hi))  # noqa: N806
+        M = robot.mass_matrix(gen.uniform(lo, hi))
         v = gen.normal(0.0, 0.05, robot.nv)
         w = friction_step(M, v, np.zeros(robot.nv), hf)
         worst = max(worst, _kkt_residual(M, v, hf, w) / hf.max())

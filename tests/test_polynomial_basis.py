@@ -21,7 +21,7 @@ PAPER_TERMS = ["e1^2", "e1*e2", "e2^2", "s1^2", "s1^2*cos(q2)", "s1*s2", "s1*s2*
 def _points(robot, rng, count=5):
     n = robot.nv
     for _ in range(count):
-        X = rng.uniform(-1, 1, 4 * n)  # noqa: N806
+        X = rng.uniform(-1, 1, 4 * n)
         lam = np.diag(rng.uniform(1, 5, n))
         yield make_point(robot, X, rng.uniform(-1, 1, n), lam), rng.uniform(-1, 1, (2, n))
 
@@ -59,7 +59,7 @@ def test_the_rate_is_the_time_derivative_along_the_motion(rng):
         de = s - lam @ e  # the definition of s
 
         def at(t, e=e, s=s, qr=qr, dqr=dqr, de=de, ds=ds, ddqr=ddqr, lam=lam):
-            X = np.concatenate([e + t * de, s + t * ds, qr + t * dqr, dqr + t * ddqr])  # noqa: N806
+            X = np.concatenate([e + t * de, s + t * ds, qr + t * dqr, dqr + t * ddqr])
             return make_point(robot, X, ddqr, lam)
 
         numeric = (basis.values(at(h)) - basis.values(at(-h))) / (2 * h)

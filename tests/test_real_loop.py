@@ -194,7 +194,7 @@ def test_a_reference_past_the_limits_is_held_inside_them():
 def test_the_brake_slows_a_joint_moving_into_its_band_only():
     brake = LimitBrake(np.array([-1.0, -1.0]), np.array([1.0, 1.0]), 0.1, np.array([10.0, 10.0]),
                        None)  # fmt: skip
-    M = np.eye(2)  # noqa: N806
+    M = np.eye(2)
     tau = np.zeros(2)
     brake.apply(np.array([0.9, 0.0]), np.array([1.0, 1.0]), M, tau)  # joint 1 halfway in
     assert tau[0] == pytest.approx(-5.0) and tau[1] == 0.0

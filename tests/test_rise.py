@@ -33,12 +33,12 @@ def test_with_scheduled_gains_the_start_leaves_no_term_that_moves_with_q():
     # removes it), not by a term (Ks + I)(q) s(0) that moves with the configuration.
     dt, c = 1e-3, 50.0  # [s], [1/s]
     a, b = Rise(PAPER), Rise(PAPER)
-    M0 = np.array([[2.0, 0.3], [0.3, 1.0]])  # noqa: N806
+    M0 = np.array([[2.0, 0.3], [0.3, 1.0]])
     a.estimate(np.array([3.0, -2.0]), dt, c * M0)
     b.estimate(np.array([-1.0, 0.5]), dt, c * M0)
     gaps = []
     for k in range(12000):  # 12 s: 24 time constants of the fading
-        M = M0 * (1.0 + 0.5 * np.sin(0.005 * k))  # noqa: N806
+        M = M0 * (1.0 + 0.5 * np.sin(0.005 * k))
         s = np.array([0.01 * np.cos(0.01 * k), 0.02 * np.sin(0.007 * k)])
         gaps.append(a.estimate(s, dt, c * M) - b.estimate(s, dt, c * M))
     late = np.array(gaps[-2000:])  # over the last 2 s, M swings by ±50 %

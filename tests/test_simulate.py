@@ -227,7 +227,7 @@ def test_a_user_basis_prints_no_library_warning(tmp_path):
 def test_coulomb_friction_lets_a_joint_stick_and_slides_as_sign_friction():
     from armrl.plant.integrators import friction_step
 
-    M = np.array([[2.0, 0.01], [0.01, 1e-4]])  # noqa: N806  (SPD; a light second joint)
+    M = np.array([[2.0, 0.01], [0.01, 1e-4]])
     h, fc = 1e-3, np.array([0.5, 1.0])
     # a push below the friction: the light joint stops instead of flipping sign every step
     v = np.array([0.0, 0.5 * h * fc[1] / M[1, 1]])

@@ -15,7 +15,7 @@ from pathlib import Path
 
 def _load() -> None:
     os.nice(10)  # while the run simulates, it comes first
-    import armrl.results.plots  # noqa: F401  (matplotlib and Meshcat, loaded once per worker)
+    import armrl.results.plots
     import armrl.viz.playback  # noqa: F401
 
 

@@ -70,8 +70,8 @@ class ActorCritic:
     def __init__(
         self,
         gains: LearningGains,
-        Wc0: np.ndarray,  # noqa: N803
-        Wa0: np.ndarray,  # noqa: N803
+        Wc0: np.ndarray,
+        Wa0: np.ndarray,
         scale: np.ndarray | None = None,
     ):
         """Args: gains; initial weights ``(N,)``; ``scale`` ``d`` ``(N,)``: learn ``W / d``.
@@ -80,7 +80,7 @@ class ActorCritic:
         that of its weights ``W / d``: ``d = 1 / rms(ψ)`` puts every function on one scale.
         """
         self.gains = gains
-        N = np.asarray(Wc0).size  # noqa: N806
+        N = np.asarray(Wc0).size
         d = np.ones(N) if scale is None else np.asarray(scale, float)
         self.weights = np.array([np.asarray(Wc0, float), np.asarray(Wa0, float), d])
         self.gammas = np.zeros((3, N, N))
@@ -103,12 +103,12 @@ class ActorCritic:
         return float(self.stats[1])
 
     @property
-    def Wc(self) -> np.ndarray:  # noqa: N802
+    def Wc(self) -> np.ndarray:
         """Critic weights ``(N,)`` (a view: they change as the learner steps)."""
         return self.weights[0]
 
     @property
-    def Wa(self) -> np.ndarray:  # noqa: N802
+    def Wa(self) -> np.ndarray:
         """Actor weights ``(N,)`` (a view)."""
         return self.weights[1]
 
@@ -136,7 +136,7 @@ class ActorCritic:
         self,
         dt: float,
         phi: np.ndarray,
-        F: np.ndarray,  # noqa: N803
+        F: np.ndarray,
         r: np.ndarray,
         weights: np.ndarray,
         actor_weights: np.ndarray | None = None,
@@ -162,7 +162,7 @@ class ActorCritic:
         Returns:
             The Bellman error at the first state of ``rows``, before the step.
         """
-        Ft = np.ascontiguousarray(np.transpose(F, (0, 2, 1)), float)  # noqa: N806
+        Ft = np.ascontiguousarray(np.transpose(F, (0, 2, 1)), float)
         norms = np.zeros(len(r))
         if self.gains.ka1 > 0.0:
             factor_norms(Ft, self.scale, norms)
@@ -198,7 +198,7 @@ def gamma_eigenvalues(gamma_inv: np.ndarray) -> np.ndarray:
     return np.sort(1.0 / np.linalg.eigvalsh(gamma_inv))
 
 
-def assess_branch(terms: BellmanTerms, Wc: np.ndarray, Wa: np.ndarray, tol: float = 1e-2) -> str:  # noqa: N803
+def assess_branch(terms: BellmanTerms, Wc: np.ndarray, Wa: np.ndarray, tol: float = 1e-2) -> str:
     """Say which HJB solution learned weights are on, from check states not used in learning.
 
     If the Bellman error is small relative to the running cost at every check state, the weights

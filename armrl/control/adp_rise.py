@@ -103,14 +103,14 @@ class AdpRiseController(ControllerSettings):
     the compiled step's buffers).
     """
 
-    def __init__(
+    def __init__(  # noqa: PLR0915
         self,
         robot: Robot,
         reference: Reference,
         lambda1: np.ndarray,
         rise: Rise,
-        Q: np.ndarray,  # noqa: N803
-        R: np.ndarray,  # noqa: N803
+        Q: np.ndarray,
+        R: np.ndarray,
         basis: Basis,
         learner: ActorCritic,
         period: float,
@@ -144,7 +144,7 @@ class AdpRiseController(ControllerSettings):
         self.probe = probe
         self.extrapolation = extrapolation
         self._model, self._data = robot.model, robot.model.createData()
-        n, N = robot.nv, basis.size  # noqa: N806
+        n, N = robot.nv, basis.size
         k = 0 if extrapolation is None else extrapolation.r.size
         b = max(1, min(batch, k))
         windows = max(1, k // np.gcd(k, b)) if k else 1
@@ -313,8 +313,8 @@ class AdpRiseController(ControllerSettings):
         watchdog acts in Python only on a step where something is wrong.
         """
         model, data = self._model, self._data
-        M = pin.crba(model, data, q)  # noqa: N806
-        C = pin.computeCoriolisMatrix(model, data, q, dq)  # noqa: N806
+        M = pin.crba(model, data, q)
+        C = pin.computeCoriolisMatrix(model, data, q, dq)
         if self._in_python:
             self._before_step(t, q, dq, M, C)
         code = sk.control_step(t, q, dq, M, C, *self._buffers)
@@ -325,7 +325,7 @@ class AdpRiseController(ControllerSettings):
         self.last = self._record
         return self._tau.copy()
 
-    def _before_step(self, t, q, dq, M, C) -> None:  # noqa: N803
+    def _before_step(self, t, q, dq, M, C) -> None:
         """What the step needs from Python: a blend anchored, a reference, ``f̂``, a basis."""
         finite = _finite(q, dq)
         if self._actor_starting:  # set on without a test: applied from this step
@@ -365,7 +365,7 @@ class AdpRiseController(ControllerSettings):
             self._scalars[Scalar.BLEND_START] = reference.t0
             self._scalars[Scalar.BLEND_DURATION] = reference.duration
 
-    def _basis_in_python(self, q, dq, M, C) -> None:  # noqa: N803
+    def _basis_in_python(self, q, dq, M, C) -> None:
         """``∂ψ/∂s`` and ``dψ/dt`` at the measured state of a basis the step cannot compile."""
         q_ref, dq_ref, ddq_ref = self._reference_views
         e = q_ref - q

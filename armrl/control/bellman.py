@@ -47,11 +47,11 @@ class BellmanTerms:
     pb: np.ndarray | None = None
 
     @property
-    def G(self) -> np.ndarray:  # noqa: N802
+    def G(self) -> np.ndarray:
         """``G = F Fᵀ`` ``(K, N, N)``, dense (for inspection; the laws use ``F``)."""
         return np.einsum("kNi,kMi->kNM", self.F, self.F)
 
-    def policy(self, Wa: np.ndarray, R_inv: np.ndarray) -> np.ndarray:  # noqa: N803
+    def policy(self, Wa: np.ndarray, R_inv: np.ndarray) -> np.ndarray:
         """``û = -R⁻¹ Dᵀ Ŵa`` at each state, ``(K, n)``."""
         return -np.einsum("ij,kNj,N->ki", R_inv, self.D, Wa)
 
@@ -73,19 +73,19 @@ class BellmanTerms:
         fit = least_squares(residual, start, jac=jacobian, xtol=1e-15, ftol=1e-15, gtol=1e-15)
         return fit.x
 
-    def running(self, Wa: np.ndarray) -> np.ndarray:  # noqa: N803
+    def running(self, Wa: np.ndarray) -> np.ndarray:
         """The running cost ``r + ½ ûᵀ R û`` of the actor's policy at each state, ``(K,)``."""
-        FWa = np.einsum("kNi,N->ki", self.F, Wa)  # noqa: N806
+        FWa = np.einsum("kNi,N->ki", self.F, Wa)
         return self.r + 0.5 * np.einsum("ki,ki->k", FWa, FWa)
 
-    def errors(self, Wc: np.ndarray, Wa: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # noqa: N803
+    def errors(self, Wc: np.ndarray, Wa: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(σ (K, N), δ (K,))`` for critic weights ``Wc`` and actor weights ``Wa``."""
-        FWa = np.einsum("kNi,N->ki", self.F, Wa)  # noqa: N806
+        FWa = np.einsum("kNi,N->ki", self.F, Wa)
         sigma = self.phi - np.einsum("kNi,ki->kN", self.F, FWa)
         delta = sigma @ Wc + self.r + 0.5 * np.einsum("ki,ki->k", FWa, FWa)
         return sigma, delta
 
-    def _g_times(self, W: np.ndarray) -> np.ndarray:  # noqa: N803
+    def _g_times(self, W: np.ndarray) -> np.ndarray:
         """``G_k W`` at each state, ``(K, N)``."""
         return np.einsum("kNi,ki->kN", self.F, np.einsum("kNi,N->ki", self.F, W))
 
@@ -95,12 +95,12 @@ def bellman_terms(
     points: list[Point],
     lambda1: np.ndarray,
     Q: np.ndarray,
-    R_inv: np.ndarray,  # noqa: N803
+    R_inv: np.ndarray,
 ) -> BellmanTerms:
     """Compute :class:`BellmanTerms` at ``points`` with the nominal dynamics of the controller."""
-    phi, D, r, x, values = [], [], [], [], []  # noqa: N806
+    phi, D, r, x, values = [], [], [], [], []
     for p in points:
-        M_inv = np.linalg.inv(p.M)  # noqa: N806
+        M_inv = np.linalg.inv(p.M)
         de = -lambda1 @ p.e + p.s
         ds0 = -M_inv @ (p.C @ p.s)
         phi.append(basis.rate(p, de, ds0))
@@ -109,8 +109,8 @@ def bellman_terms(
         r.append(0.5 * xi @ Q @ xi)
         x.append(xi)
         values.append(basis.values(p))
-    D = np.array(D)  # noqa: N806
-    F = D @ np.linalg.cholesky(R_inv)  # noqa: N806
+    D = np.array(D)
+    F = D @ np.linalg.cholesky(R_inv)
     s = np.array([p.s for p in points])
     pa = np.einsum("kNi,ij,kj->kN", D, R_inv, s)
     pb = np.einsum("ki,ij,kj->k", s, R_inv, s)

@@ -107,14 +107,14 @@ class ControllerSettings:
             np.minimum(self._own_limit, self._watchdog.limit, out=self._joint[Joint.LIMIT])
 
     @property
-    def Q(self) -> np.ndarray:  # noqa: N802
+    def Q(self) -> np.ndarray:
         """The cost weight ``(2n, 2n)`` (read only: set a new one to change it)."""
         view = self._Q.view()
         view.flags.writeable = False
         return view
 
     @Q.setter
-    def Q(self, Q: np.ndarray) -> None:  # noqa: N802, N803
+    def Q(self, Q: np.ndarray) -> None:
         """Write ``Q`` into the step's, and the running cost of the extrapolation states."""
         self._Q[:] = cost_weight(Q, self.robot.nv)
         terms = self.extrapolation
@@ -155,7 +155,7 @@ def _positive(value) -> bool:
     return isinstance(value, int | float | np.integer | np.floating) and value > 0.0
 
 
-def cost_weight(Q, n: int) -> np.ndarray:  # noqa: N803
+def cost_weight(Q, n: int) -> np.ndarray:
     """``Q`` as a new float array, refused unless ``(2n, 2n)``, finite, symmetric, ``≥ 0``."""
     a = _numbers(Q)
     m = 2 * n

@@ -144,7 +144,7 @@ def friction_into(tau, dq_ref, theta, smoothing):
 
 
 @numba.njit(cache=True)
-def identify_into(tau, dq_ref, joint, lambda1, theta, cov, state, bounds, settings, period, memory):  # noqa: D417
+def identify_into(tau, dq_ref, joint, lambda1, theta, cov, state, bounds, settings, period, memory):  # noqa: C901, D417
     """One step of the identification, then :func:`friction_into`.
 
     The sample is the previous step's: the torque it applied beyond the rigid-body

@@ -127,7 +127,7 @@ class GainDesign:
     inertia_abs_max: np.ndarray | None = None  # (n, n) max |M_ij| over the workspace [kg m²]
     units: tuple | None = None  # per joint: armrl.robot.units.JointUnits (kg and N for a lift)
 
-    def k(self, M: np.ndarray) -> np.ndarray:  # noqa: N803
+    def k(self, M: np.ndarray) -> np.ndarray:
         """``Ks + I`` at a configuration with mass matrix ``M`` ``(n, n)`` [N m s/rad].
 
         Scheduled: ``c M / T``, ``(n, n)``; else the constant diagonal ``(n,)``.
@@ -158,10 +158,10 @@ def _units(u) -> dict:
             "damping": u.damping}  # fmt: skip
 
 
-def _step_map(M: np.ndarray, B: np.ndarray, T: float):  # noqa: N803
+def _step_map(M: np.ndarray, B: np.ndarray, T: float):
     """``(Φ, Γ)`` of ``M ṡ = -B s - u`` with ``u`` held over ``T``: ``s⁺ = Φ s - Γ u``."""
     n = M.shape[0]
-    M_inv = np.linalg.inv(M)  # noqa: N806
+    M_inv = np.linalg.inv(M)
     big = np.zeros((2 * n, 2 * n))
     big[:n, :n] = -M_inv @ B
     big[:n, n:] = M_inv
@@ -169,7 +169,7 @@ def _step_map(M: np.ndarray, B: np.ndarray, T: float):  # noqa: N803
     return e[:n, :n], e[:n, n:]
 
 
-def loop_radius(M: np.ndarray, B: np.ndarray, T: float, K: np.ndarray) -> float:  # noqa: N803
+def loop_radius(M: np.ndarray, B: np.ndarray, T: float, K: np.ndarray) -> float:
     """Spectral radius of the sampled sliding loop's one-step map ``Φ - Γ K``; below 1 it contracts.
 
     For mass matrix ``M``, damping ``B`` and gain ``K``, each ``(n, n)``, and period ``T`` [s].
@@ -177,7 +177,7 @@ def loop_radius(M: np.ndarray, B: np.ndarray, T: float, K: np.ndarray) -> float:
     return _radius(*_step_map(M, B, T), K)
 
 
-def _radius(phi: np.ndarray, gam: np.ndarray, K: np.ndarray, estimator=None) -> float:  # noqa: N803
+def _radius(phi: np.ndarray, gam: np.ndarray, K: np.ndarray, estimator=None) -> float:
     """The one-step map's spectral radius.
 
     With ``estimator``, each joint's ``(A, B, C, D)`` (a SISO filter on that joint's ``s``, all
@@ -189,7 +189,7 @@ def _radius(phi: np.ndarray, gam: np.ndarray, K: np.ndarray, estimator=None) -> 
     gk = gam @ K
     big = np.zeros((n * (p + 1), n * (p + 1)))
     big[:n, :n] = phi - gk * np.array([D[0, 0] for *_, D in estimator])  # s⁺ = Φ s - Γ K ŝ
-    for j, (A, B, C, _) in enumerate(estimator):  # noqa: N806
+    for j, (A, B, C, _) in enumerate(estimator):
         w = slice(n + j * p, n + (j + 1) * p)  # joint j's filter state
         big[:n, w] = -np.outer(gk[:, j], C[0])  # ŝ_j = C w_j + D s_j
         big[w, j] = B[:, 0]  # w_j⁺ = A w_j + B s_j
@@ -203,7 +203,7 @@ def _same_length(b: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.pad(b, (0, size - len(b))), np.pad(a, (0, size - len(a)))
 
 
-def loop_limits(inertia: np.ndarray, damping: np.ndarray, T: float) -> np.ndarray:  # noqa: N803
+def loop_limits(inertia: np.ndarray, damping: np.ndarray, T: float) -> np.ndarray:
     """``b coth(b T / 2 m)`` (``2 m / T`` where ``b = 0``): the gain a joint alone could take.
 
     ``inertia`` ``(..., n)`` [kg m²], ``damping`` ``(n,)`` [N m s/rad], ``T`` [s].
@@ -213,7 +213,7 @@ def loop_limits(inertia: np.ndarray, damping: np.ndarray, T: float) -> np.ndarra
                         2.0 * inertia / T)  # fmt: skip
 
 
-def design_gains(
+def design_gains(  # noqa: PLR0915
     robot: Robot,
     period: float,
     reference,
@@ -268,7 +268,7 @@ def design_gains(
         ArmrlError: a joint's effort limit is below what the reference needs.
     """
     n = robot.nv
-    T = period  # noqa: N806
+    T = period
     times = sample_times(reference, horizon, T)  # by the reference's time scale, not the run's
     along = read_along(reference, times)  # (q, q̇, q̈), each (K, n): read once
     lo, hi = workspace(along[0], joint_ranges(robot), start_range)
@@ -278,7 +278,7 @@ def design_gains(
     m_min = inertia.min(axis=0)
     m_max = np.max([np.diag(M) for M in masses], axis=0)
     b = robot.damping
-    B = np.diag(b)  # noqa: N806
+    B = np.diag(b)
     maps = [_step_map(M, B, T) for M in masses]
     # scheduled: K = c M(q) / T, the same sampled-loop bandwidth in every direction of joint
     # space; constant: what each joint alone could take at its lightest configuration
@@ -296,7 +296,7 @@ def design_gains(
     def contracts(c):
         return all(
             _radius(phi, gam, c * K, estimator) < 1.0
-            for (phi, gam), K in zip(maps, gains, strict=True)  # noqa: N806
+            for (phi, gam), K in zip(maps, gains, strict=True)
         )
 
     lo_c, hi_c = 0.0, 1.0

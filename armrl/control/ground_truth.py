@@ -57,7 +57,7 @@ def _spd(name: str, a: np.ndarray, n: int) -> np.ndarray:
     return a
 
 
-def exact_cost(robot: Robot | int, P, lambda1, R) -> ExactCost:  # noqa: N803
+def exact_cost(robot: Robot | int, P, lambda1, R) -> ExactCost:
     """The cost for which ``V* = eᵀ P e + ½ sᵀ M s`` is optimal, with its basis and weights.
 
     Args:
@@ -71,7 +71,7 @@ def exact_cost(robot: Robot | int, P, lambda1, R) -> ExactCost:  # noqa: N803
             that is not positive definite (the message names the condition that fails).
     """
     n = robot if isinstance(robot, int) else robot.nv
-    P, lam, R = _spd("P", P, n), _spd("lambda1", lambda1, n), _spd("R", R, n)  # noqa: N806
+    P, lam, R = _spd("P", P, n), _spd("lambda1", lambda1, n), _spd("R", R, n)
     schur = 2.0 * (P @ lam + lam.T @ P) - 4.0 * P @ R @ P
     smallest = float(np.linalg.eigvalsh(0.5 * (schur + schur.T)).min())
     if smallest <= 0:
@@ -79,13 +79,13 @@ def exact_cost(robot: Robot | int, P, lambda1, R) -> ExactCost:  # noqa: N803
             "exact_cost: Q is not positive definite: 2 (P lambda1 + lambda1' P) - 4 P R P has "
             f"smallest eigenvalue {smallest:.4g}; use a smaller R or P, or a larger lambda1"
         )
-    Q = np.block([[2.0 * (P @ lam + lam.T @ P), -2.0 * P], [-2.0 * P, np.linalg.inv(R)]])  # noqa: N806
-    Q = 0.5 * (Q + Q.T)  # noqa: N806
+    Q = np.block([[2.0 * (P @ lam + lam.T @ P), -2.0 * P], [-2.0 * P, np.linalg.inv(R)]])
+    Q = 0.5 * (Q + Q.T)
     basis = InertiaBasis(n) if isinstance(robot, int) else InertiaBasis.for_robot(robot)
     return ExactCost(Q=Q, R=R, basis=basis, weights=basis.exact_weights(P))
 
 
-def ground_truth_P(Q, R, lambda1) -> np.ndarray | None:  # noqa: N802, N803
+def ground_truth_P(Q, R, lambda1) -> np.ndarray | None:
     """``P`` where ``(Q, R)`` is the cost of :func:`exact_cost` for ``λ1``, else None.
 
     ``Q``'s off-diagonal block is ``−2 P``; the cost is the ground-truth one when its other
@@ -96,18 +96,18 @@ def ground_truth_P(Q, R, lambda1) -> np.ndarray | None:  # noqa: N802, N803
         R: ``(n, n)`` input weight.
         lambda1: ``(n, n)`` sliding-variable gain [1/s].
     """
-    Q, R, lam = (np.asarray(a, float) for a in (Q, R, lambda1))  # noqa: N806
+    Q, R, lam = (np.asarray(a, float) for a in (Q, R, lambda1))
     n = lam.shape[0]
-    P = -0.5 * Q[:n, n:]  # noqa: N806
+    P = -0.5 * Q[:n, n:]
     expected = np.block([[2.0 * (P @ lam + lam.T @ P), -2.0 * P], [-2.0 * P, np.linalg.inv(R)]])
     scale = max(1.0, float(np.abs(Q).max()))
     if not np.allclose(Q, expected, rtol=0.0, atol=1e-9 * scale):
         return None
-    P = 0.5 * (P + P.T)  # noqa: N806
+    P = 0.5 * (P + P.T)
     return P if np.linalg.eigvalsh(P).min() > 0 else None
 
 
-def value_at(points, P) -> np.ndarray:  # noqa: N803
+def value_at(points, P) -> np.ndarray:
     """``V* = eᵀ P e + ½ sᵀ M s`` at each of ``points`` (their model's ``M``), ``(K,)``."""
     return np.array([p.e @ P @ p.e + 0.5 * p.s @ p.M @ p.s for p in points])
 
@@ -116,7 +116,7 @@ def value_at(points, P) -> np.ndarray:  # noqa: N803
 ROUNDING = 1e-9
 
 
-def weights_in_basis(basis, points, P) -> np.ndarray | None:  # noqa: N803
+def weights_in_basis(basis, points, P) -> np.ndarray | None:
     """The exact weights of ``V* = eᵀ P e + ½ sᵀ M s`` in ``basis``, where it lies in its span.
 
     ``V*`` sampled at ``points`` is fitted by least squares onto the basis functions there; the
@@ -130,7 +130,7 @@ def weights_in_basis(basis, points, P) -> np.ndarray | None:  # noqa: N803
     """
     if len(points) <= basis.size:
         return None
-    A = np.array([basis.values(p) for p in points])  # noqa: N806  (K, N)
+    A = np.array([basis.values(p) for p in points])
     v = value_at(points, P)
     if not (np.all(np.isfinite(A)) and np.all(np.isfinite(v))):
         return None

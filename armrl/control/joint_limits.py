@@ -132,13 +132,13 @@ class LimitBrake:
         """Steps in which each joint was braked ``(n,)``."""
         return [int(v) for v in self.rows[4]]
 
-    def apply(self, q: np.ndarray, dq: np.ndarray, M: np.ndarray, tau: np.ndarray) -> None:  # noqa: N803
+    def apply(self, q: np.ndarray, dq: np.ndarray, M: np.ndarray, tau: np.ndarray) -> None:
         """Add the brake to ``tau`` in place."""
         brake(q, dq, M, tau, self.rows, self.schedule)
 
 
 @numba.njit(cache=True)
-def brake(q, dq, M, tau, rows, schedule):  # noqa: N803
+def brake(q, dq, M, tau, rows, schedule):
     """``tau_j -= depth_j k_j q̇_j`` for joints in a band moving towards the limit."""
     for j in range(q.size):
         if q[j] < rows[0, j] and dq[j] < 0.0:

@@ -23,7 +23,7 @@ BLOCK = 16
 
 
 @numba.njit(cache=True, fastmath=FAST)
-def _forward(L, v):  # noqa: N803
+def _forward(L, v):
     """Solve ``L x = v`` for lower-triangular ``L``."""
     n = v.size
     x = np.empty(n)
@@ -36,7 +36,7 @@ def _forward(L, v):  # noqa: N803
 
 
 @numba.njit(cache=True, fastmath=FAST)
-def _backward_t(L, v):  # noqa: N803
+def _backward_t(L, v):
     """Solve ``Lᵀ x = v`` for lower-triangular ``L``."""
     n = v.size
     x = np.empty(n)
@@ -49,7 +49,7 @@ def _backward_t(L, v):  # noqa: N803
 
 
 @numba.njit(cache=True)
-def _matvec(A, v):  # noqa: N803
+def _matvec(A, v):
     """``A v`` for any memory layout of ``A`` (``np.dot`` wants contiguous arrays)."""
     out = np.zeros(A.shape[0])
     for i in range(A.shape[0]):
@@ -59,22 +59,22 @@ def _matvec(A, v):  # noqa: N803
 
 
 @numba.njit(cache=True)
-def _factor(gamma_inv, chol):  # noqa: N803
+def _factor(gamma_inv, chol):
     """Lower Cholesky factor of ``gamma_inv`` into ``chol``; False if not positive definite."""
     for i in range(gamma_inv.shape[0]):
         if not gamma_inv[i, i] > 0.0:
             return False
     try:
         chol[:, :] = np.linalg.cholesky(gamma_inv)
-    except Exception:  # noqa: BLE001  (numba raises a plain error for "not positive definite")
+    except Exception:
         return False
     return True
 
 
 @numba.njit(cache=True, fastmath=FAST)
-def _actor_times(Ft, rows, coef, d, v):  # noqa: N803
+def _actor_times(Ft, rows, coef, d, v):
     """``A v`` for ``A = Σ_k coef_k (d ⊙ F_k)(d ⊙ F_k)ᵀ``, from the factors, ``(N,)``."""
-    N, n = v.size, Ft.shape[1]  # noqa: N806
+    N, n = v.size, Ft.shape[1]
     out = np.zeros(N)
     for k in range(rows.size):
         if coef[k] == 0.0:
@@ -91,7 +91,7 @@ def _actor_times(Ft, rows, coef, d, v):  # noqa: N803
 
 
 @numba.njit(cache=True)
-def factor_norms(Ft, d, norms):  # noqa: N803
+def factor_norms(Ft, d, norms):
     """``‖d ⊙ F_k‖²_F`` of each state into ``norms`` ``(K,)``, for ``Ft`` ``(K, n, N)``."""
     for k in range(Ft.shape[0]):
         acc = 0.0
@@ -102,14 +102,14 @@ def factor_norms(Ft, d, norms):  # noqa: N803
 
 
 @numba.njit(cache=True, fastmath=FAST)
-def bellman_errors(phi, Ft, r, Wc, Wa, rows, d=None):  # noqa: N803
+def bellman_errors(phi, Ft, r, Wc, Wa, rows, d=None):
     """``(σ (K, N), δ (K,), r + ½ Ŵaᵀ G Ŵa (K,))`` at the current weights.
 
     For the ``K`` states ``rows`` of the arrays; ``Ft`` ``(·, n, N)`` holds the factors
     transposed: ``G_k = Ft_kᵀ Ft_k``. With a scale ``d`` ``(N,)`` the ``σ`` returned is
     ``d ⊙ σ`` (what the learning laws take), in the same pass.
     """
-    K, N, n = rows.size, phi.shape[1], Ft.shape[1]  # noqa: N806
+    K, N, n = rows.size, phi.shape[1], Ft.shape[1]
     sigma = np.empty((K, N))
     delta = np.empty(K)
     rest = np.empty(K)
@@ -138,7 +138,7 @@ def bellman_errors(phi, Ft, r, Wc, Wa, rows, d=None):  # noqa: N803
 
 
 @numba.njit(cache=True, fastmath=FAST)
-def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, norms, weights, gammas, gains, dt):  # noqa: N803
+def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, norms, weights, gammas, gains, dt):
     """One step of the critic and actor laws; updates the weights and ``Γ⁻¹`` in place.
 
     Args:
@@ -171,16 +171,16 @@ def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, norms, weights, gammas, gai
     kc, nu, ka1, ka2, reset_bound, margin, keep = (
         gains[0], gains[1], gains[2], gains[3], gains[4], gains[5], gains[6]
     )  # fmt: skip
-    Wc, Wa, d = weights[0], weights[1], weights[2]  # noqa: N806
+    Wc, Wa, d = weights[0], weights[1], weights[2]
     gamma_inv, chol, gamma0_inv = gammas[0], gammas[1], gammas[2]
-    K, N, n = rows.size, phi.shape[1], Ft.shape[1]  # noqa: N806
+    K, N, n = rows.size, phi.shape[1], Ft.shape[1]
     sigma, delta, rest = bellman_errors(phi, Ft, r, Wc, Wa, rows, d)
     wc = Wc / d
     wa = Wa / d
     # Z = L⁻¹ Σᵀ (N, K), so that |Z[:, k]|² = σ_kᵀ Γ σ_k: forward substitution by blocks of
     # rows, what the earlier blocks contribute as one BLAS product; in a block the inner loop
     # runs along the K states.
-    Z = np.empty((N, K))  # noqa: N806
+    Z = np.empty((N, K))
     for i0 in range(0, N, BLOCK):
         i1 = min(i0 + BLOCK, N)
         for i in range(i0, i1):
@@ -201,7 +201,7 @@ def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, norms, weights, gammas, gai
         for k in range(K):
             zz[k] += Z[i, k] * Z[i, k]
     # Y_k = √c_k σ_k with c_k = dt kc w_k / (1 + ν σ_kᵀ Γ σ_k): S = Yᵀ Y, b = Yᵀ (√c ⊙ rest)
-    Y = np.zeros((K, N))  # noqa: N806
+    Y = np.zeros((K, N))
     y = np.zeros(K)
     for k in range(K):
         c = dt * kc * w[rows[k]] / (1.0 + nu * zz[k])
@@ -209,7 +209,7 @@ def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, norms, weights, gammas, gai
         y[k] = root * rest[k]
         for i in range(N):
             Y[k, i] = root * sigma[k, i]
-    S = np.dot(Y.T, Y)  # noqa: N806
+    S = np.dot(Y.T, Y)
     for i in range(N):  # exactly symmetric, whatever order BLAS summed in
         for j in range(i):
             S[j, i] = S[i, j]
@@ -270,8 +270,8 @@ def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, norms, weights, gammas, gai
             y2 = _actor_times(Ft, rows, coef, d, diff)
             diff = diff - y2 + 0.5 * _actor_times(Ft, rows, coef, d, y2)
         else:
-            A = np.zeros((N, N))  # noqa: N806
-            dF = np.empty(N)  # noqa: N806
+            A = np.zeros((N, N))
+            dF = np.empty(N)
             for k in range(K):
                 for a in range(n):
                     for i in range(N):
@@ -284,7 +284,7 @@ def learn_step(phi, Ft, r, w, w_actor, rows, pa, pb, norms, weights, gammas, gai
                 y2 = _matvec(A, diff)
                 diff = diff - y2 + 0.5 * _matvec(A, y2)
             else:
-                lam, V = np.linalg.eigh(A)  # noqa: N806
+                lam, V = np.linalg.eigh(A)
                 diff = _matvec(V, np.exp(-lam) * _matvec(V.T, diff))
     wa = wc + diff
     if margin > 0.0:

@@ -344,7 +344,7 @@ class Blend:
 
 
 @numba.njit(cache=True)
-def blend_into(t, t0, T, a, v, out):  # noqa: N803
+def blend_into(t, t0, T, a, v, out):
     """Add :class:`Blend`'s terms at ``t`` [s] to the nominal reference in ``out`` ``(3, n)``."""
     u = max(t - t0, 0.0) / T
     u2, u3 = u * u, u * u * u

@@ -117,7 +117,7 @@ class Rise:
 
 
 @numba.njit(cache=True)
-def rise_step(s, coeffs, state, dt, c, M, eps_hat):  # noqa: N803
+def rise_step(s, coeffs, state, dt, c, M, eps_hat):
     """RISE (paper eqs. (25)–(26)): ``ε̂`` into ``eps_hat``, then ``ρ`` advanced by ``dt`` [s].
 
     ``Ks + I`` is the diagonal ``coeffs[K1_DIAG]`` where ``c = 0``, else the scheduled ``c M``

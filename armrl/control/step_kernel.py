@@ -87,7 +87,7 @@ class PerState(IntEnum):
 
 
 @numba.njit(cache=True)
-def _inverse(M):  # noqa: N803
+def _inverse(M):
     """``M⁻¹`` of the mass matrix ``(n, n)`` by Gauss–Jordan elimination with partial pivoting.
 
     Written out: for the few joints of an arm LAPACK's call costs more than the arithmetic.
@@ -119,7 +119,7 @@ def _inverse(M):  # noqa: N803
 
 
 @numba.njit(cache=True, fastmath=FAST)
-def _measured_row(g, rate, M_inv, mats, Q, e, s, Wa, phi, Ft, pa, per_state, inside):  # noqa: N803
+def _measured_row(g, rate, M_inv, mats, Q, e, s, Wa, phi, Ft, pa, per_state, inside):
     """Write the Bellman terms of the measured state into row 0; return the actor's input.
 
     With ``g = ∂ψ/∂s`` ``(N, n)``: ``D = g M⁻¹``, ``F_0 = D Rf`` (``G_0 = F_0 F_0ᵀ``; stored
@@ -127,9 +127,9 @@ def _measured_row(g, rate, M_inv, mats, Q, e, s, Wa, phi, Ft, pa, per_state, ins
     ``û = -R⁻¹ Dᵀ Ŵa = -Rf F_0ᵀ Ŵa``. The state's weight is 1 while it lies inside the trust
     region (``inside``), else 0. The projection terms are ``pa_0 = D R⁻¹ s``, ``pb_0 = sᵀ R⁻¹ s``.
     """
-    N, n = g.shape  # noqa: N806
+    N, n = g.shape
     rf = mats[Mat.R_FACTOR]
-    D = np.zeros((N, n))  # noqa: N806
+    D = np.zeros((N, n))
     for i in range(N):
         for b in range(n):
             gib = g[i, b]
@@ -171,9 +171,9 @@ def _measured_row(g, rate, M_inv, mats, Q, e, s, Wa, phi, Ft, pa, per_state, ins
 
 
 @numba.njit(cache=True)
-def control_step(  # noqa: D417  (arguments described in groups)
-    t, q, dq, M, C, joint, mats, Q, probe, scalars, coeffs, state,  # noqa: N803
-    g, rate, pairs, phi, Ft, pa, per_state, windows, turn, weights, gammas, gains, stats,  # noqa: N803
+def control_step(  # noqa: D417
+    t, q, dq, M, C, joint, mats, Q, probe, scalars, coeffs, state,
+    g, rate, pairs, phi, Ft, pa, per_state, windows, turn, weights, gammas, gains, stats,
 ):  # fmt: skip
     """One controller step at time ``t`` [s]; the torque is left in ``joint[Joint.TAU]``.
 
@@ -247,7 +247,7 @@ def control_step(  # noqa: D417  (arguments described in groups)
         for j in range(n):
             lam_e[i] += lam[i, j] * e[j]
         s[i] = dq_ref[i] - dq[i] + lam_e[i]
-    M_inv = _inverse(M)  # noqa: N806
+    M_inv = _inverse(M)
     rise_step(s, coeffs, state, scalars[Scalar.PERIOD], scalars[Scalar.SCHEDULE], M, eps_hat)
 
     de = s - lam_e  # ė along the nominal system, and ṡ without input: -M⁻¹ C s
@@ -269,7 +269,7 @@ def control_step(  # noqa: D417  (arguments described in groups)
     for i in range(n):
         if abs(e[i]) > scalars[Scalar.HALF_E] or abs(s[i]) > scalars[Scalar.HALF_S]:
             inside = False
-    Wc, Wa = weights[0], weights[1]  # noqa: N806
+    Wc, Wa = weights[0], weights[1]
     u_actor[:] = _measured_row(g, rate, M_inv, mats, Q, e, s, Wa, phi, Ft, pa, per_state, inside)
     if gains[2] > 0.0:  # ka1: the actor's gradient term, whose matrix these norms bound
         factor_norms(Ft[:1], weights[2], per_state[PerState.NORM, :1])
@@ -324,7 +324,7 @@ def control_step(  # noqa: D417  (arguments described in groups)
 
 
 @numba.njit(cache=True)
-def settle_torque(t, q, dq, M, joint, state, scalars):  # noqa: N803
+def settle_torque(t, q, dq, M, joint, state, scalars):
     """The brake added to ``joint[Joint.TAU]``, then the clip (:func:`control_step`); its code."""
     tau, guard = joint[Joint.TAU], joint[Joint.GUARD :]
     if scalars[Scalar.BRAKE_ON] != 0.0:

@@ -16,8 +16,8 @@ from armrl.control.bellman import BellmanTerms
 
 def admissible_weights(
     terms: BellmanTerms,
-    R: np.ndarray,  # noqa: N803
-    W0: np.ndarray,  # noqa: N803
+    R: np.ndarray,
+    W0: np.ndarray,
     gain: float | np.ndarray,
     scale: np.ndarray | None = None,
 ) -> tuple[np.ndarray, float]:
@@ -33,10 +33,10 @@ def admissible_weights(
     """
     n = terms.D.shape[2]
     s = terms.x[:, n:]
-    A = np.concatenate([Dk.T for Dk in terms.D])  # noqa: N806  (K n, N)
+    A = np.concatenate([Dk.T for Dk in terms.D])
     y = np.concatenate([R @ (gain * sk) for sk in s])
     d = np.ones(W0.size) if scale is None else scale
     correction, *_ = np.linalg.lstsq(A * d, y - A @ W0, rcond=None)
-    W = W0 + d * correction  # noqa: N806
+    W = W0 + d * correction
     residual = float(np.linalg.norm(A @ W - y) / max(np.linalg.norm(y), 1e-300))
     return W, residual

@@ -142,7 +142,7 @@ class Watchdog:
             q[unread] = start[0, unread]
         return q
 
-    def act(self, code: int, t: float, q: np.ndarray, dq: np.ndarray, M: np.ndarray) -> None:  # noqa: N803
+    def act(self, code: int, t: float, q: np.ndarray, dq: np.ndarray, M: np.ndarray) -> None:
         """Act on what the step found (a code of ``safety_kernel``); ``joint[TAU]`` in place."""
         if code >= safety.SNAPSHOT:  # a sound step: the older copy moves up
             older = self._copies[0]

@@ -126,7 +126,7 @@ def _file(module: str) -> Path:
 
 
 @cache
-def _definitions(module: str) -> dict[str, list[ast.stmt]]:
+def _definitions(module: str) -> dict[str, list[ast.stmt]]:  # noqa: C901
     """The module's top-level statements that bind each name (inside ``if`` and ``try`` too)."""
     tree = ast.parse(_file(module).read_bytes())
     out: dict[str, list[ast.stmt]] = {}
@@ -134,7 +134,7 @@ def _definitions(module: str) -> dict[str, list[ast.stmt]]:
     def bind(name: str, node: ast.stmt) -> None:
         out.setdefault(name, []).append(node)
 
-    def visit(body: list[ast.stmt]) -> None:
+    def visit(body: list[ast.stmt]) -> None:  # noqa: C901
         for node in body:
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
                 bind(node.name, node)

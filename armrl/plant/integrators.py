@@ -67,7 +67,7 @@ def rk4_next(work, a):
 
 
 @numba.njit(cache=True)
-def sliding_terms(M, C, g, viscous, coulomb, q, dq, q_ref, dq_ref, ddq_ref, lam):  # noqa: N803
+def sliding_terms(M, C, g, viscous, coulomb, q, dq, q_ref, dq_ref, ddq_ref, lam):
     """``f`` of the sliding dynamics (6), ``(n,)`` [N m].
 
     ``M (q̈_ref + λ1 ė) + C (q̇_ref + λ1 e) + G + F(q̇)``, from the plant's ``M``, ``C``, ``G``.
@@ -89,7 +89,7 @@ def sliding_terms(M, C, g, viscous, coulomb, q, dq, q_ref, dq_ref, ddq_ref, lam)
 
 
 @numba.njit(cache=True)
-def _direct(M, v, hb, hf, w):  # noqa: N803
+def _direct(M, v, hb, hf, w):
     """Solve :func:`friction_solve`'s problem exactly, from the sliding set and signs of ``w``.
 
     The joints held (``w_j = 0``) fixed, the others sliding their way: one linear solve. A
@@ -145,7 +145,7 @@ def _direct(M, v, hb, hf, w):  # noqa: N803
 
 
 @numba.njit(cache=True)
-def friction_solve(M, v, hb, hf, w, impulse, sweeps=200, tol=1e-13):  # noqa: N803
+def friction_solve(M, v, hb, hf, w, impulse, sweeps=200, tol=1e-13):
     """The velocity after joint friction acts over one step: damping implicit, Coulomb a constraint.
 
     ``w = argmin_w ½ (w - v)ᵀ M (w - v) + Σ_j (½ hb_j w_j² + hf_j |w_j|)``, that is
@@ -196,7 +196,7 @@ def friction_solve(M, v, hb, hf, w, impulse, sweeps=200, tol=1e-13):  # noqa: N8
 
 
 @numba.njit(cache=True)
-def friction_step(M, v, hb, hf, sweeps=200, tol=1e-13):  # noqa: N803
+def friction_step(M, v, hb, hf, sweeps=200, tol=1e-13):
     """The velocity after :func:`friction_solve`'s step, ``(n,)`` (its report dropped)."""
     w = np.empty_like(v)
     impulse = np.empty_like(v)

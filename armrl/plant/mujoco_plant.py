@@ -50,7 +50,7 @@ def import_mujoco():
     return mujoco
 
 
-def _mujoco_urdf(xml: str, limits: bool) -> str:
+def _mujoco_urdf(xml: str, limits: bool) -> str:  # noqa: C901
     """The URDF as MuJoCo's plant reads it.
 
     Without visual and collision elements (no mesh files needed), without the ``<mimic>`` tags

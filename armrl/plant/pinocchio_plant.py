@@ -205,7 +205,7 @@ class Plant:
         constraint that lets a joint stick. The dry friction it applied, ``impulse / h`` [N m],
         is kept for the logged ``f + d``; a step it could not solve is counted.
         """
-        M = pin.crba(self._model, self._data, q)  # noqa: N806
+        M = pin.crba(self._model, self._data, q)
         solved = friction_solve(M, v, hb, hf, self._w, self._impulse)
         self.friction_steps += 1
         if not solved:
@@ -262,8 +262,8 @@ class Plant:
     def f_plus_d(self, t, q, dq, q_ref, dq_ref, ddq_ref, lambda1) -> np.ndarray:
         """The true ``f + d`` of the sliding dynamics (6), ``(n,)`` [N m]."""
         model, data = self._model, self._data
-        M = pin.crba(model, data, q)  # noqa: N806
-        C = pin.computeCoriolisMatrix(model, data, q, dq)  # noqa: N806
+        M = pin.crba(model, data, q)
+        C = pin.computeCoriolisMatrix(model, data, q, dq)
         g = pin.computeGeneralizedGravity(model, data, q)
         j = self._grid_row(t, self.h)  # d(t) from the grid the integrator reads, where it has it
         d = self._grid[j] if 0 <= j < self._grid.shape[0] else self.disturbance(t)

@@ -13,13 +13,13 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
 
-from armrl.results.result import Result  # noqa: E402
-from armrl.results.task_figure import has_task_space, task_space  # noqa: E402
-from armrl.results.tracking import LATE_START, SETTLE_THRESHOLD  # noqa: E402
+from armrl.results.result import Result
+from armrl.results.task_figure import has_task_space, task_space
+from armrl.results.tracking import LATE_START, SETTLE_THRESHOLD
 
 
 def _joints(result: Result) -> tuple[list[str], list[str], list[str]]:
@@ -166,7 +166,7 @@ def rise_estimate(result: Result) -> Figure:
 
 
 def _weights(result: Result, key: str, title: str) -> Figure:
-    W = getattr(result, key)  # noqa: N806
+    W = getattr(result, key)
     names = result.summary.learning.basis
     exact = result.summary.learning.exact_weights
     fig, ax = plt.subplots(figsize=(9, 4.5), layout="constrained")
@@ -268,7 +268,7 @@ def dashboard(result: Result) -> Figure:
     ax.set_ylim(-top, top)
     ax.legend(fontsize=7, loc="upper right")
     exact = result.summary.learning.exact_weights
-    for ax, W, name in ((axes[2, 0], result.Wc, "critic"), (axes[2, 1], result.Wa, "actor")):  # noqa: N806
+    for ax, W, name in ((axes[2, 0], result.Wc, "critic"), (axes[2, 1], result.Wa, "actor")):
         for i in range(W.shape[1]):
             ax.plot(t, W[:, i], color=f"C{i % 10}", lw=1)
             if exact is not None:

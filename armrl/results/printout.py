@@ -125,7 +125,7 @@ def limits_line(s: Summary) -> str | None:
     return "  " + "; ".join(parts) if parts else None
 
 
-def run_lines(s: Summary) -> list[str]:
+def run_lines(s: Summary) -> list[str]:  # noqa: C901
     """The lines ``armrl run`` prints for a finished run (the wall time and folder follow)."""
     lines = [f"{s.scenario} seed {s.seed} ({s.mode} mode): {s.status}: {s.message}"]
     lines += [f"  degraded: {reason}" for reason in s.status_reasons or ()]

@@ -56,7 +56,7 @@ class RunLog:
             :attr:`past_limit` keeps; None: unbounded.
     """
 
-    def __init__(self, steps: int, log_every: int, n: int, N: int, period: float,  # noqa: N803
+    def __init__(self, steps: int, log_every: int, n: int, N: int, period: float,
                  effective: bool = False, limits=None):  # fmt: skip
         self.log_every = log_every
         lower, upper = limits if limits is not None else (np.full(n, -np.inf), np.full(n, np.inf))
@@ -135,7 +135,7 @@ class RunLog:
         for key in self._data:
             self._data[key] = self._data[key][: self._row]
 
-    def cost(self, Q: np.ndarray, R: np.ndarray, u: np.ndarray | None) -> float | None:  # noqa: N803
+    def cost(self, Q: np.ndarray, R: np.ndarray, u: np.ndarray | None) -> float | None:
         """``J = Σ ½ (xᵀ Q x + uᵀ R u) dt`` over the controller steps, ``x = [e, s]``.
 
         None where ``u`` ``(K, n)`` is unknown (a controller that reports no input).
@@ -152,7 +152,7 @@ class RunLog:
 
 
 @numba.njit(cache=True)
-def _fast(k, q, dq, ref, lam, tau, u, has_u, e_log, s_log, tau_log, u_log, limits, speed):  # noqa: D103
+def _fast(k, q, dq, ref, lam, tau, u, has_u, e_log, s_log, tau_log, u_log, limits, speed):
     n = q.size
     e, s = e_log[k], s_log[k]
     for i in range(n):

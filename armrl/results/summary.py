@@ -272,8 +272,8 @@ class Summary:
     rise_gain_condition: GainCondition | None
     tracking: Tracking
     task_space: TaskSpace | None  # the reference's frame, plant against reference, mm and deg
-    peak_torque_Nm: list[float] | None  # noqa: N815
-    effort_Nm: list[float]  # noqa: N815
+    peak_torque_Nm: list[float] | None
+    effort_Nm: list[float]
     effort_source: list[str]
     peak_torque_over_effort: list[float] | None
     clipped_steps: int

@@ -9,12 +9,12 @@ from __future__ import annotations
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
 
-from armrl.results.result import Result  # noqa: E402
-from armrl.results.task_space import late_window, position_error_mm  # noqa: E402
+from armrl.results.result import Result
+from armrl.results.task_space import late_window, position_error_mm
 
 #: The projections drawn: ``(horizontal, vertical)`` axes of the base frame.
 PROJECTIONS = ((0, 1), (0, 2), (1, 2))

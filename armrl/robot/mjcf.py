@@ -154,7 +154,7 @@ def _lock_value(model, j: int) -> float:
     return float(min(max(0.0, lo), hi))
 
 
-def _check_structure(mujoco, model, names: list[str], locked: dict, where: str) -> None:
+def _check_structure(mujoco, model, names: list[str], locked: dict, where: str) -> None:  # noqa: C901, PLR0912
     """Refuse what a fixed-base chain of one-coordinate joints cannot be."""
     obj = mujoco.mjtObj
     moving = [j for j, name in enumerate(names) if name not in locked]

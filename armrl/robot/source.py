@@ -159,7 +159,7 @@ def _xacro(path: Path, args: dict[str, str], dirs: list[Path]) -> str:
         raise RobotError(f"robot {path}: xacro cannot compile it ({first})") from exc
 
 
-def resolve_robot(ref: str | Path, package_dirs=()) -> RobotSource:
+def resolve_robot(ref: str | Path, package_dirs=()) -> RobotSource:  # noqa: C901
     """Find and read the URDF of a name, a URDF or xacro file (with arguments), or URDF text.
 
     Args:

@@ -74,7 +74,7 @@ def mimic_group(root: ET.Element, name: str) -> list[str]:
     return [j.get("name") for j in root.findall("joint") if top(j.get("name")) == group]
 
 
-def parse_urdf(
+def parse_urdf(  # noqa: C901, PLR0912, PLR0915
     source: RobotSource, lock: tuple[str, ...] = ()
 ) -> tuple[str, list[JointInfo], dict[str, float]]:
     """Read the URDF, check it, and return Pinocchio-ready XML, the joints and the locked ones.

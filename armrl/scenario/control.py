@@ -35,10 +35,10 @@ def read_cost(rd: Reader, value, robot: Robot, controller: ControllerSpec, refer
         rd.fail("cost.R", "give exactly one of R and R_bandwidth")
     m = joint_inertia(robot, reference)
     if "R" in cost:
-        R = rd.spd("cost.R", cost.pop("R"), n)  # noqa: N806
+        R = rd.spd("cost.R", cost.pop("R"), n)
     else:  # R = diag(1 / (ω m_j)): u* = -R⁻¹ s then acts at ω [rad/s] on every joint
         omega = rd.number("cost.R_bandwidth", cost.pop("R_bandwidth"), positive=True)
-        R = np.diag(1.0 / rd.product("cost.R_bandwidth", omega, m))  # noqa: N806
+        R = np.diag(1.0 / rd.product("cost.R_bandwidth", omega, m))
     if "P_per_inertia" in cost:
         if "P" in cost:
             rd.fail("cost.P", "give P or P_per_inertia, not both")
@@ -47,7 +47,7 @@ def read_cost(rd: Reader, value, robot: Robot, controller: ControllerSpec, refer
     if "Q" in cost and "P" in cost:
         rd.fail("cost", "give Q, or P (for the cost whose optimal value is known), not both")
     if "P" in cost:
-        P = rd.spd("cost.P", cost.pop("P"), n)  # noqa: N806
+        P = rd.spd("cost.P", cost.pop("P"), n)
         rd.leftovers("cost", cost, {"P", "P_per_inertia", "R", "R_bandwidth"})
         try:
             exact = exact_cost(robot, P, controller.lambda1, R)
@@ -56,12 +56,12 @@ def read_cost(rd: Reader, value, robot: Robot, controller: ControllerSpec, refer
         return exact.Q, R, exact.weights
     if "Q" not in cost:
         rd.fail("cost.Q", "is required (or P, for the cost whose optimal value is known)")
-    Q = rd.spd("cost.Q", cost.pop("Q"), 2 * n)  # noqa: N806
+    Q = rd.spd("cost.Q", cost.pop("Q"), 2 * n)
     rd.leftovers("cost", cost, {"Q", "R", "R_bandwidth", "P", "P_per_inertia"})
     return Q, R, None
 
 
-def read_controller(
+def read_controller(  # noqa: C901
     rd: Reader, value, robot: Robot, reference: ReferenceSpec, auto: dict
 ) -> ControllerSpec:
     """The ``[controller]`` table; ``auto`` has what ``gains = "auto"`` designs from."""

@@ -128,7 +128,7 @@ def parse_file(path: str | Path, overrides: dict | None = None) -> dict:
     return parse_dict(data, source, overrides=overrides)
 
 
-def parse_dict(
+def parse_dict(  # noqa: C901
     data: dict, source: str = "<dict>", base_dir: Path | None = None, overrides: dict | None = None
 ) -> dict:
     """Check a scenario's top level and return its tables (a new dict) with ``overrides`` on top.

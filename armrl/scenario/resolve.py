@@ -195,7 +195,7 @@ def resolve(table: dict, source: str, robot: Robot) -> Scenario:
         chosen = ctrl.design.velocity_cutoff if ctrl.design is not None else None
         fallback = min(DEFAULT_CUTOFF, widest_cutoff(simulation.controller_rate))  # [Hz]
         sensors = dataclasses.replace(sensors, velocity_cutoff=chosen or fallback)
-    Q, R, exact = read_cost(rd, got["cost"], robot, ctrl, reference)  # noqa: N806
+    Q, R, exact = read_cost(rd, got["cost"], robot, ctrl, reference)
     learning = read_learning(rd, got["learning"], robot, reference)
     named = isinstance(learning.basis, BasisSpec) and learning.basis.kind == "inertia"
     if learning.exact_weights is None and exact is not None and named:

@@ -181,7 +181,7 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
         names = [robot.joint_names[j] for j in held]
         brake = LimitBrake(robot.lower, robot.upper, margin, ctrl.ks + 1.0, schedule, names)
     basis = make_basis(learning.basis, robot)
-    N = basis.size  # noqa: N806
+    N = basis.size
 
     # States sampled near the reference: the extrapolation states of the default mode, and
     # where the basis is measured for normalisation and the warm start fitted.

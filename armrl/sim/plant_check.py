@@ -27,16 +27,16 @@ HORIZON = 1.0  # [s] of the measured cost-to-go
 SAMPLED_TIMES = 10  # times the cost-to-go is measured from
 
 
-def _on_plant(scenario, controller, points, Wc, Wa) -> tuple[float, float]:  # noqa: N803
+def _on_plant(scenario, controller, points, Wc, Wa) -> tuple[float, float]:
     """Max ``|δ|`` and max ``|δ| / r`` of ``(Wc, Wa)`` on the plant's error system at ``points``."""
     plant = scenario_robot(scenario)
     basis, lam = controller.basis, scenario.controller.lambda1
-    Q, R = scenario.Q, scenario.R  # noqa: N806
-    R_inv = np.linalg.inv(R)  # noqa: N806
+    Q, R = scenario.Q, scenario.R
+    R_inv = np.linalg.inv(R)
     worst = worst_rel = 0.0
     for p in points:
         u = -R_inv @ (basis.grad_s(p) @ np.linalg.inv(p.M)).T @ Wa  # the actor's policy
-        M, C = plant.mass_matrix(p.q), plant.coriolis_matrix(p.q, p.dq)  # noqa: N806
+        M, C = plant.mass_matrix(p.q), plant.coriolis_matrix(p.q, p.dq)
         ds = np.linalg.solve(M, -C @ p.s + u)
         x = np.concatenate([p.e, p.s])
         r = 0.5 * (x @ Q @ x + u @ R @ u)
@@ -45,7 +45,7 @@ def _on_plant(scenario, controller, points, Wc, Wa) -> tuple[float, float]:  # n
     return float(worst), float(worst_rel)
 
 
-def _along_run(scenario, controller, arrays: dict, Wc) -> dict | None:  # noqa: N803
+def _along_run(scenario, controller, arrays: dict, Wc) -> dict | None:
     """The run's Bellman error and cost-to-go over its last half, from the logged samples."""
     t = arrays["t"]
     keep = t >= 0.5 * scenario.duration - 1e-12
@@ -56,7 +56,7 @@ def _along_run(scenario, controller, arrays: dict, Wc) -> dict | None:  # noqa: 
     dq_ref = s + dq - e @ lam.T  # s = q̇_ref − q̇ + λ1 e
     u = arrays["f_plus_d"][keep] - arrays["tau"][keep]  # what the plant's error system got
     x = np.concatenate([e, s], axis=1)
-    Q, R = scenario.Q, scenario.R  # noqa: N806
+    Q, R = scenario.Q, scenario.R
     state_cost = 0.5 * np.einsum("ki,ij,kj->k", x, Q, x)
     r = state_cost + 0.5 * np.einsum("ki,ij,kj->k", u, R, u)
     zero = np.zeros(scenario.n)
@@ -70,7 +70,7 @@ def _along_run(scenario, controller, arrays: dict, Wc) -> dict | None:  # noqa: 
             for k in range(t.size)
         ]
     )
-    V = values @ Wc  # noqa: N806
+    V = values @ Wc
     if not (np.all(np.isfinite(V)) and np.all(np.isfinite(r))):
         return None
     delta = np.diff(V) / np.diff(t) + 0.5 * (r[1:] + r[:-1])
@@ -104,7 +104,7 @@ def plant_check(scenario, controller, arrays: dict, points: list, exact) -> Plan
         points: the check states of the model's check (:class:`~armrl.control.basis.base.Point`).
         exact: the exact weights of the model's HJB ``(N,)``, or None.
     """
-    Wc, Wa = controller.learner.Wc, controller.learner.Wa  # noqa: N806
+    Wc, Wa = controller.learner.Wc, controller.learner.Wa
     if not (np.all(np.isfinite(Wc)) and np.all(np.isfinite(Wa))):
         return None
     learned, learned_rel = _on_plant(scenario, controller, points, Wc, Wa)

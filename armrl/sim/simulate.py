@@ -115,7 +115,7 @@ def simulate(
     disturbance = scenario_disturbance(scenario)
     plant = make_plant(scenario, disturbance)
     learner = controller.learner if isinstance(controller, AdpRiseController) else None
-    N = 0 if learner is None else controller.basis.size  # noqa: N806
+    N = 0 if learner is None else controller.basis.size
     limits = (plant.robot.lower, plant.robot.upper)
     log = RunLog(steps, round(sim.controller_rate / sim.log_rate), n, N, period, effective_cost,
                  limits)  # fmt: skip
@@ -234,7 +234,7 @@ class SampleClock:
         }
 
 
-def _loop(
+def _loop(  # noqa: C901, PLR0912, PLR0915
     scenario, controller, plant, log, steps, clock, faults, bar, on_sample, times
 ) -> tuple[int, str, str]:
     """Step controller and plant ``steps`` times; return ``(steps done, status, message)``."""

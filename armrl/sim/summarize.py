@@ -78,7 +78,7 @@ def exact_weights(scenario, controller: AdpRiseController, points: list) -> np.n
     """
     if scenario.learning.exact_weights is not None:
         return scenario.learning.exact_weights
-    P = ground_truth_P(scenario.Q, scenario.R, scenario.controller.lambda1)  # noqa: N806
+    P = ground_truth_P(scenario.Q, scenario.R, scenario.controller.lambda1)
     return None if P is None else weights_in_basis(controller.basis, points, P)
 
 
@@ -91,7 +91,7 @@ def learning_summary(scenario, controller: AdpRiseController, points: list) -> L
         points: the check states (:func:`check_points`).
     """
     learner = controller.learner
-    Wc, Wa = learner.Wc, learner.Wa  # noqa: N806
+    Wc, Wa = learner.Wc, learner.Wa
     exact = exact_weights(scenario, controller, points)
     terms = point_terms(scenario, controller.robot, controller.basis, points)
     finite = bool(np.all(np.isfinite(Wc)) and np.all(np.isfinite(Wa)))
@@ -184,7 +184,7 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         outcome = _outcome(learned, tracking, track) if learned is not None else track
         message = outcome if status == "ok" else f"{message}. {outcome}"
     elif learned is not None:
-        Wc, Wa = controller.learner.Wc, controller.learner.Wa  # noqa: N806
+        Wc, Wa = controller.learner.Wc, controller.learner.Wa
         message = (
             f"{message}; at the stop max |Wc| = {np.max(np.abs(Wc)):.3g}, "
             f"max |Wa| = {np.max(np.abs(Wa)):.3g}"

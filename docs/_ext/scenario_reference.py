@@ -55,7 +55,7 @@ def _number(value) -> str:
     return str(value) if isinstance(value, int) else f"{value:g}"
 
 
-def recording_reader(base):
+def recording_reader(base):  # noqa: C901
     """A subclass of the readers' ``Reader`` that notes the type and limits of each read key."""
 
     class Recorder(base):
@@ -120,7 +120,7 @@ def recording_reader(base):
             for key, read in spec.items():  # every key's type, before the real read
                 try:
                     read(f"{section}.{key}", PROBE)
-                except Exception:  # noqa: BLE001 - _Probed, or a check the probe cannot pass
+                except Exception:
                     pass
             return super().keys(section, value, spec)
 
@@ -168,7 +168,7 @@ class _Readers:
     def _probe(self, tables) -> None:
         try:
             self._resolve(tables)
-        except Exception:  # noqa: BLE001 - _Probed, or a check before the typed read
+        except Exception:
             pass
 
     def table_keys(self, path: str, content: dict) -> set[str]:

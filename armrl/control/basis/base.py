@@ -45,17 +45,17 @@ class Point:
         return self.e.shape[0]
 
     @property
-    def X(self) -> np.ndarray:  # noqa: N802 (the paper's name)
+    def X(self) -> np.ndarray:
         """The augmented state ``[e, s, q_ref, q̇_ref]``, ``(4n,)``."""
         return np.concatenate([self.e, self.s, self.q_ref, self.dq_ref])
 
     @property
-    def M_dot(self) -> np.ndarray:  # noqa: N802
+    def M_dot(self) -> np.ndarray:
         """``Ṁ = C + Cᵀ`` along the motion, ``(n, n)``."""
         return self.C + self.C.T
 
 
-def make_point(robot, X: np.ndarray, ddq_ref: np.ndarray, lambda1: np.ndarray) -> Point:  # noqa: N803
+def make_point(robot, X: np.ndarray, ddq_ref: np.ndarray, lambda1: np.ndarray) -> Point:
     """Build a :class:`Point` from an augmented state ``X`` ``(4n,)`` with ``robot``'s model."""
     n = X.shape[0] // 4
     e, s, q_ref, dq_ref = X[:n], X[n : 2 * n], X[2 * n : 3 * n], X[3 * n :]

@@ -39,7 +39,7 @@ class CustomBasis:
         self.size = probe.size
         self.names = names or tuple(f"psi{k + 1}" for k in range(self.size))
 
-    def jacobian(self, X: np.ndarray) -> np.ndarray:  # noqa: N803
+    def jacobian(self, X: np.ndarray) -> np.ndarray:
         """``∂ψ/∂X``, ``(N, 4n)``."""
         if self._jacobian is not None:
             return np.asarray(self._jacobian(X), float)

@@ -61,7 +61,7 @@ class InertiaBasis(NoParameters):
         keep = peak[i, j] > 1e-12 * peak.max()
         return cls(robot.nv, list(zip(i[keep].tolist(), j[keep].tolist(), strict=True)))
 
-    def exact_weights(self, P: np.ndarray) -> np.ndarray:  # noqa: N803
+    def exact_weights(self, P: np.ndarray) -> np.ndarray:
         """Weights of ``eᵀ P e + ½ sᵀ M s`` in this basis, ``(N,)``."""
         we = np.where(self._ei != self._ej, 2.0, 1.0) * P[self._ei, self._ej]
         ws = np.where(self._si != self._sj, 1.0, 0.5)
@@ -86,7 +86,7 @@ class InertiaBasis(NoParameters):
         """``dψ/dt`` along ``(ė, ṡ, q̇)``, ``(N,)``."""
         ei, ej, si, sj = self._ei, self._ej, self._si, self._sj
         e_part = de[ei] * p.e[ej] + p.e[ei] * de[ej]
-        M_dot = p.M_dot  # noqa: N806
+        M_dot = p.M_dot
         s_part = (ds[si] * p.s[sj] + p.s[si] * ds[sj]) * p.M[si, sj] + p.s[si] * p.s[sj] * M_dot[
             si, sj
         ]

@@ -11,7 +11,7 @@ import numba
 
 
 @numba.njit(cache=True)
-def pair_terms(e, s, de, ds, M, C, pairs, weighted, g, rate):  # noqa: N803
+def pair_terms(e, s, de, ds, M, C, pairs, weighted, g, rate):
     """``∂ψ/∂s`` into ``g`` ``(N, n)`` and ``dψ/dt`` into ``rate`` ``(N,)``.
 
     ``pairs`` ``(2, N)``: the indices ``(a, b)`` into ``x = [e, s]`` of each function; with

@@ -82,7 +82,7 @@ class PaperBasis:
 
 
 @numba.njit(cache=True)
-def paper_terms(e, s, q, dq, de, ds, g, rate):  # noqa: D417
+def paper_terms(e, s, q, dq, de, ds, g, rate):
     """:meth:`PaperBasis.grad_s` into ``g`` ``(8, 2)`` and :meth:`PaperBasis.rate` into ``rate``."""
     e1, e2, s1, s2 = e[0], e[1], s[0], s[1]
     de1, de2, ds1, ds2 = de[0], de[1], ds[0], ds[1]

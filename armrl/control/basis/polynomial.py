@@ -67,7 +67,7 @@ def parse_term(text, symbols: dict[str, sp.Symbol]) -> sp.Expr:
     return _build(tree.body, text, symbols)
 
 
-def _build(node, text: str, symbols):
+def _build(node, text: str, symbols):  # noqa: C901, PLR0912
     import sympy as sp
 
     ops = {ast.Add: sp.Add, ast.Mult: sp.Mul}
@@ -109,7 +109,7 @@ def _build(node, text: str, symbols):
                     "numbers, symbols, + - * / ^ and " + ", ".join(FUNCTIONS))  # fmt: skip
 
 
-def monomials(n: int, of, degrees, times=None) -> list[str]:
+def monomials(n: int, of, degrees, times=None) -> list[str]:  # noqa: C901
     """The monomials of the given total ``degrees`` in the variables ``of``, as terms.
 
     Args:
@@ -338,7 +338,7 @@ def check_on_robot(basis, robot, samples: int = 0, seed: int = 0) -> None:
     for _ in range(count):
         e, s, dqr = (gen.uniform(-1.0, 1.0, n) for _ in range(3))
         q_ref = gen.uniform(lo, hi) + e
-        X = np.concatenate([e, s, q_ref, dqr])  # noqa: N806
+        X = np.concatenate([e, s, q_ref, dqr])
         rows.append(_values(basis, make_point(robot, X, np.zeros(n), np.eye(n))))
     values = np.array(rows)
     for k, name in enumerate(basis.names):  # an overflow: inf, or nan from inf - inf, 0 * inf

@@ -7,7 +7,7 @@ May import: control.reference, robot, core.
 Must not import: plant, results, viz, scenario, sim, commands.
 """
 
-from armrl.control.motion import cartesian, recorded, waypoints  # noqa: F401  (their kinds)
+from armrl.control.motion import cartesian, recorded, waypoints  # noqa: F401
 from armrl.control.motion.spline import JointSpline
 
 __all__ = ["JointSpline"]

@@ -132,7 +132,7 @@ def _start(rd, where, table, robot, context) -> np.ndarray:
     return 0.5 * (lo + hi)
 
 
-def _read_path(rd, where, shape, table, context):
+def _read_path(rd, where, shape, table, context):  # noqa: C901
     """The analytic path of ``shape`` from its keys; another shape's keys are refused."""
     number = lambda k, v: rd.number(k, v)  # noqa: E731
     positive = lambda k, v: rd.number(k, v, positive=True)  # noqa: E731

@@ -21,7 +21,7 @@ class PoseFileError(ValueError):
     """A pose file that cannot be read; its message names the row or column and the fix."""
 
 
-def read_pose_file(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+def read_pose_file(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:  # noqa: C901, PLR0912
     """``(t (K,) [s], p (K, 3) [m], quaternions (K, 4) (qx, qy, qz, qw) or None)``.
 
     Raises:

@@ -136,7 +136,7 @@ def _check_speed(rec: Recording, dq: np.ndarray, robot, fail) -> None:
              'set controller.velocity_limits = "warn" to run it anyway')  # fmt: skip
 
 
-def fit(rec: Recording, smoothing: float, loop: bool, fail):
+def fit(rec: Recording, smoothing: float, loop: bool, fail):  # noqa: C901
     """The knots ``(q, q̇, q̈)``, each ``(T, n)``, of a recording's rows (see the module).
 
     Args:
