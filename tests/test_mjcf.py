@@ -56,7 +56,7 @@ def test_the_shipped_arm_is_read_as_mujoco_reads_it():
 def test_mass_matrix_and_gravity_equal_mujocos_at_100_configurations():
     import mujoco
 
-    from armrl.robot.mjcf import dynamics_spec
+    from armrl.robot.mujoco_model import dynamics_spec
 
     robot = armrl.load_robot(ARM)
     model = dynamics_spec(mujoco, robot.xml, "arm").compile()
@@ -93,7 +93,7 @@ def test_mjcf_text_is_a_robot_too():
 def test_a_locked_joint_is_held_in_both_engines(tmp_path):
     import mujoco
 
-    from armrl.robot.mjcf import dynamics_spec
+    from armrl.robot.mujoco_model import dynamics_spec
 
     joint = '<joint name="j1" axis="0 0 1" range="0.3 1"/>'  # held at its limit nearest 0
     robot = armrl.load_robot(_mjcf(tmp_path, joint_a=joint), lock=["j1"])

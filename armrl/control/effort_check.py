@@ -27,7 +27,7 @@ def check_effort(robot, needed: np.ndarray, gravity: tuple, model_error: float, 
             reference, and what holding it needs with the model error (Coulomb friction
             included), ``(n,)`` each.
         model_error: the share of the model's torque it may miss (0.2: 20 %).
-        where: what the line starts with (``gains = "auto"``).
+        where: what the line starts with, the error's ``subject`` (``gains = "auto"``).
         advice: what to change where the reference asks too much (its kind's ``slower``).
 
     Raises:
@@ -74,4 +74,4 @@ def check_effort(robot, needed: np.ndarray, gravity: tuple, model_error: float, 
             "; ".join(short) + f" (the reference, {model_error:.0%} model error and the stated "
             f"disturbance); {advice}"
         )
-    raise ArmrlError(f"{where}: " + "; and ".join(parts))
+    raise ArmrlError("; and ".join(parts), subject=where)

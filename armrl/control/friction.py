@@ -143,8 +143,11 @@ def friction_into(tau, dq_ref, theta, smoothing):
         tau[j] += theta[0, j] * np.tanh(dq_ref[j] / smoothing) + theta[1, j] * dq_ref[j]
 
 
+# A compiled kernel (Numba), exempt from the complexity rule as the kernel modules are: one flat
+# loop over the joints and the recursive least squares' loops, which Numba compiles into one
+# function. Its exemption is its own (this noqa), not the file's: the class above is Python.
 @numba.njit(cache=True)
-def identify_into(tau, dq_ref, joint, lambda1, theta, cov, state, bounds, settings, period, memory):  # noqa: C901, D417
+def identify_into(tau, dq_ref, joint, lambda1, theta, cov, state, bounds, settings, period, memory):  # noqa: C901
     """One step of the identification, then :func:`friction_into`.
 
     The sample is the previous step's: the torque it applied beyond the rigid-body
@@ -160,8 +163,8 @@ def identify_into(tau, dq_ref, joint, lambda1, theta, cov, state, bounds, settin
         joint: the controller step's rows (:mod:`armrl.control.step_kernel`), the previous
             step's ``E``, ``S``, ``FEEDFORWARD``, ``TAU``.
         lambda1: ``λ1`` ``(n, n)``.
-        theta, cov: the parameters ``(3, n)`` and their covariances ``(n, 3, 3)`` (per
-            squared sample noise).
+        theta: the parameters ``(3, n)``: Coulomb [N m], viscous [N m s/rad], a constant [N m].
+        cov: their covariances ``(n, 3, 3)`` (per squared sample noise).
         state: ``(STATE_ROWS, n)``, the previous reference velocity.
         bounds: the projection's lower and upper bounds ``(2, 3, n)``.
         settings: ``(SETTINGS,)``, see the module's names.

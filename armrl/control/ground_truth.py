@@ -46,13 +46,15 @@ def _spd(name: str, a: np.ndarray, n: int) -> np.ndarray:
     elif a.ndim == 1 and a.size == n:
         a = np.diag(a)
     if a.shape != (n, n):
-        raise ArmrlError(f"exact_cost: {name} must be ({n}, {n}) for this robot, got {a.shape}")
+        raise ArmrlError(
+            f"{name} must be ({n}, {n}) for this robot, got {a.shape}", subject="exact_cost"
+        )
     if not np.allclose(a, a.T, atol=1e-12 * max(1.0, np.abs(a).max())):
-        raise ArmrlError(f"exact_cost: {name} must be symmetric")
+        raise ArmrlError(f"{name} must be symmetric", subject="exact_cost")
     lam = np.linalg.eigvalsh(a).min()
     if lam <= 0:
         raise ArmrlError(
-            f"exact_cost: {name} must be positive definite; smallest eigenvalue {lam:.4g}"
+            f"{name} must be positive definite; smallest eigenvalue {lam:.4g}", subject="exact_cost"
         )
     return a
 
@@ -76,8 +78,9 @@ def exact_cost(robot: Robot | int, P, lambda1, R) -> ExactCost:
     smallest = float(np.linalg.eigvalsh(0.5 * (schur + schur.T)).min())
     if smallest <= 0:
         raise ArmrlError(
-            "exact_cost: Q is not positive definite: 2 (P lambda1 + lambda1' P) - 4 P R P has "
-            f"smallest eigenvalue {smallest:.4g}; use a smaller R or P, or a larger lambda1"
+            "Q is not positive definite: 2 (P lambda1 + lambda1' P) - 4 P R P has "
+            f"smallest eigenvalue {smallest:.4g}; use a smaller R or P, or a larger lambda1",
+            subject="exact_cost",
         )
     Q = np.block([[2.0 * (P @ lam + lam.T @ P), -2.0 * P], [-2.0 * P, np.linalg.inv(R)]])
     Q = 0.5 * (Q + Q.T)

@@ -126,39 +126,41 @@ def _file(module: str) -> Path:
 
 
 @cache
-def _definitions(module: str) -> dict[str, list[ast.stmt]]:  # noqa: C901
+def _definitions(module: str) -> dict[str, list[ast.stmt]]:
     """The module's top-level statements that bind each name (inside ``if`` and ``try`` too)."""
-    tree = ast.parse(_file(module).read_bytes())
     out: dict[str, list[ast.stmt]] = {}
-
-    def bind(name: str, node: ast.stmt) -> None:
+    for name, node in _bindings(ast.parse(_file(module).read_bytes()).body):
         out.setdefault(name, []).append(node)
-
-    def visit(body: list[ast.stmt]) -> None:  # noqa: C901
-        for node in body:
-            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
-                bind(node.name, node)
-            elif isinstance(node, ast.Import | ast.ImportFrom):
-                for alias in node.names:
-                    bind((alias.asname or alias.name).partition(".")[0], node)
-            elif isinstance(node, ast.Assign | ast.AnnAssign | ast.AugAssign):
-                targets = node.targets if isinstance(node, ast.Assign) else [node.target]
-                for target in targets:
-                    for leaf in ast.walk(target):
-                        if isinstance(leaf, ast.Name):
-                            bind(leaf.id, node)
-            elif isinstance(node, ast.If | ast.With):
-                visit(node.body)
-                visit(getattr(node, "orelse", []))
-            elif isinstance(node, ast.Try):
-                visit(node.body)
-                for handler in node.handlers:
-                    visit(handler.body)
-                visit(node.orelse)
-                visit(node.finalbody)
-
-    visit(tree.body)
     return out
+
+
+def _bindings(body: list[ast.stmt]):
+    """``(name, statement)`` for each name a statement of ``body`` binds, in the file's order."""
+    for node in body:
+        yield from ((name, node) for name in _bound(node))
+        yield from _bindings(_inner(node))
+
+
+def _bound(node: ast.stmt) -> list[str]:
+    """The names a definition, an import or an assignment binds (none for other statements)."""
+    if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
+        return [node.name]
+    if isinstance(node, ast.Import | ast.ImportFrom):
+        return [(alias.asname or alias.name).partition(".")[0] for alias in node.names]
+    if isinstance(node, ast.Assign | ast.AnnAssign | ast.AugAssign):
+        targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+        return [leaf.id for t in targets for leaf in ast.walk(t) if isinstance(leaf, ast.Name)]
+    return []
+
+
+def _inner(node: ast.stmt) -> list[ast.stmt]:
+    """The statements an ``if``, ``with`` or ``try`` holds, in the file's order."""
+    if isinstance(node, ast.If | ast.With):
+        return [*node.body, *getattr(node, "orelse", [])]
+    if isinstance(node, ast.Try):
+        handlers = [inner for handler in node.handlers for inner in handler.body]
+        return [*node.body, *handlers, *node.orelse, *node.finalbody]
+    return []
 
 
 def _used(node: ast.stmt) -> set[str]:

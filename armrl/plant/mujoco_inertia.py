@@ -15,7 +15,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from armrl.core.errors import ArmrlError
+from armrl.core.errors import ArmrlError, EngineError
 from armrl.robot.model import joint_ranges
 
 
@@ -46,7 +46,7 @@ def compile_error(exc: ValueError, xml: str, label: str) -> ArmrlError:
     named = re.search(r"Element name '([^']*)'", text)
     if "balanceinertia" not in text:
         where = f", element '{named[1]}'" if named else ""
-        return ArmrlError(f"engine mujoco: MuJoCo cannot compile {label} ({first}{where})")
+        return EngineError("mujoco", f"MuJoCo cannot compile {label} ({first}{where})")
     links = [named[1]] if named else unbalanced_links(xml)
     moments = principal_moments(xml)
     said = ", ".join(
@@ -56,11 +56,12 @@ def compile_error(exc: ValueError, xml: str, label: str) -> ArmrlError:
         )  # fmt: skip
         for name in links
     )
-    return ArmrlError(
-        f"engine mujoco: link {said} of {label} breaks the triangle inequality of inertia "
+    return EngineError(
+        "mujoco",
+        f"link {said} of {label} breaks the triangle inequality of inertia "
         "(A + B >= C), which MuJoCo requires and Pinocchio does not; correct its <inertia>, "
         "or set [simulation] balance_inertia = true to let MuJoCo balance it (the summary's "
-        "balanced_inertia reports the change in M(q))"
+        "balanced_inertia reports the change in M(q))",
     )
 
 

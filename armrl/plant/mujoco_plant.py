@@ -1,7 +1,7 @@
 """A second plant: the same robot simulated by MuJoCo, to check the controller against.
 
-An MJCF robot is MuJoCo's own file (:func:`armrl.robot.mjcf.dynamics_spec`: its options and
-inertias, without geometry or actuators). For a URDF, MuJoCo compiles the robot's own URDF
+An MJCF robot is MuJoCo's own file (:func:`armrl.robot.mujoco_model.dynamics_spec`: its options
+and inertias, without geometry or actuators). For a URDF, MuJoCo compiles the robot's own URDF
 (its visual and collision geometry left out: contacts are off), with the bodies of fixed joints
 kept as bodies (``fusestatic`` off), the inertias of the URDF (not from geometry), the locked
 joints removed at their values, and the joint limits off unless ``simulation.joint_limits`` asks
@@ -26,10 +26,10 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pinocchio as pin
 
-from armrl.core.errors import ArmrlError
+from armrl.core.errors import ArmrlError, EngineError
 from armrl.plant.mujoco_inertia import balance_report, compile_error
 from armrl.plant.pinocchio_plant import Plant
-from armrl.robot.mjcf import dynamics_spec
+from armrl.robot.mujoco_model import dynamics_spec
 
 #: The friction loss's constraint, made as stiff as MuJoCo allows so that it approximates the dry
 #: friction of the Pinocchio plant: a time constant of two plant steps, critically damped
@@ -44,13 +44,13 @@ def import_mujoco():
     try:
         import mujoco
     except ImportError:
-        raise ArmrlError(
-            "engine mujoco: MuJoCo is not installed; install it with `pip install mujoco`"
+        raise EngineError(
+            "mujoco", "MuJoCo is not installed; install it with `pip install mujoco`"
         ) from None
     return mujoco
 
 
-def _mujoco_urdf(xml: str, limits: bool) -> str:  # noqa: C901
+def _mujoco_urdf(xml: str, limits: bool) -> str:
     """The URDF as MuJoCo's plant reads it.
 
     Without visual and collision elements (no mesh files needed), without the ``<mimic>`` tags
@@ -65,17 +65,7 @@ def _mujoco_urdf(xml: str, limits: bool) -> str:  # noqa: C901
                 link.remove(element)
         tensor = link.find("inertial/inertia")
         if tensor is not None:
-            keys = ("ixx", "iyy", "izz")
-            trace = sum(float(tensor.get(k, 0.0)) for k in keys)
-            if trace > 0:
-                values = {k: float(tensor.get(k, 0.0)) for k in ("ixy", "ixz", "iyz")}
-                values.update({k: float(tensor.get(k, 0.0)) for k in keys})
-                full = np.array([[values["ixx"], values["ixy"], values["ixz"]],
-                                 [values["ixy"], values["iyy"], values["iyz"]],
-                                 [values["ixz"], values["iyz"], values["izz"]]])  # fmt: skip
-                if np.linalg.eigvalsh(full)[0] <= 1e-9 * trace:
-                    for k in keys:
-                        tensor.set(k, repr(values[k] + 1e-9 * trace))
+            _make_definite(tensor)
     for joint in root.findall("joint"):
         for mimic in joint.findall("mimic"):
             joint.remove(mimic)
@@ -86,9 +76,25 @@ def _mujoco_urdf(xml: str, limits: bool) -> str:  # noqa: C901
     return ET.tostring(root, encoding="unicode")
 
 
+def _make_definite(tensor: ET.Element) -> None:
+    """Add 1e-9 of its trace to the diagonal of an ``<inertia>`` that is only semi-definite."""
+    keys = ("ixx", "iyy", "izz")
+    trace = sum(float(tensor.get(k, 0.0)) for k in keys)
+    if trace <= 0:
+        return
+    values = {k: float(tensor.get(k, 0.0)) for k in ("ixy", "ixz", "iyz")}
+    values.update({k: float(tensor.get(k, 0.0)) for k in keys})
+    full = np.array([[values["ixx"], values["ixy"], values["ixz"]],
+                     [values["ixy"], values["iyy"], values["iyz"]],
+                     [values["ixz"], values["iyz"], values["izz"]]])  # fmt: skip
+    if np.linalg.eigvalsh(full)[0] <= 1e-9 * trace:
+        for k in keys:
+            tensor.set(k, repr(values[k] + 1e-9 * trace))
+
+
 def _missing(name: str, label: str, known) -> ArmrlError:
     """The one line for a joint of the robot that MuJoCo's model of it does not have."""
-    return ArmrlError(f"engine mujoco: MuJoCo's model of {label} has no joint {name!r} (it has "
+    return EngineError("mujoco", f"MuJoCo's model of {label} has no joint {name!r} (it has "
                       f"{', '.join(repr(k) for k in known) or 'none'})")  # fmt: skip
 
 
@@ -178,7 +184,7 @@ class MujocoPlant(Plant):
         """Each of the robot's joints in MuJoCo: its id, and where it sits in ``qpos``, ``qvel``."""
         m, mujoco = self._m, self._mujoco
         if m.nv != n:
-            raise ArmrlError(f"engine mujoco: MuJoCo has {m.nv} joints where Pinocchio has {n}")
+            raise EngineError("mujoco", f"MuJoCo has {m.nv} joints where Pinocchio has {n}")
         self._joints = joint_ids(mujoco, m, self.robot.joint_names, self.robot.source.label)
         self._qpos = np.array([m.jnt_qposadr[i] for i in self._joints])
         self._dof = np.array([m.jnt_dofadr[i] for i in self._joints])

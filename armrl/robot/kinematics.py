@@ -63,7 +63,7 @@ class Kinematics:
         """
         if frame not in self.frames:
             raise RobotError(
-                f"{self.label}: no frame {frame!r}; its frames are {', '.join(self.frames)}"
+                self.label, f"no frame {frame!r}; its frames are {', '.join(self.frames)}"
             )
         return self.model.getFrameId(frame)
 

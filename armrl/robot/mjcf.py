@@ -1,4 +1,4 @@
-"""MJCF files: MuJoCo's robot models, read as MuJoCo reads them, for both engines.
+"""MJCF robots: read as MuJoCo reads them, checked, and given to both engines.
 
 MuJoCo is the authority on what an MJCF file means: it compiles the file (``<include>``,
 ``<default>`` classes, ``<compiler angle>``, ``meshdir``/``assetdir``), and each joint's range,
@@ -8,9 +8,11 @@ expanded, asset folders made absolute), and is checked against MuJoCo's when the
 the joint order, ``M(q)`` and gravity at sampled configurations.
 
 Only fixed-base arms are accepted: a free joint, a ball joint that is not locked, a joint spring,
-an equality constraint or a tendon that couples moving joints, or an actuator that drives
-anything but one joint, is refused in one line that names it and what to lock. What is done to
-the file's text first is :mod:`armrl.robot.mjcf_text`'s.
+an equality constraint or a tendon that couples moving joints, an actuator that drives
+anything but one joint, or a moving body whose inertia MuJoCo would take from its geoms, is
+refused in one line that names it and what to change. What is done to the file's text first is
+:mod:`armrl.robot.mjcf_text`'s; MuJoCo's side (the compiled model, the plant's model) is
+:mod:`armrl.robot.mujoco_model`'s.
 """
 
 from __future__ import annotations
@@ -23,92 +25,18 @@ from pathlib import Path
 import numpy as np
 
 from armrl.core.errors import RobotError
-from armrl.robot.mjcf_text import check_inertia, expand, without_geometry
+from armrl.robot.mjcf_text import expand, without_geometry
+from armrl.robot.mujoco_model import (
+    compile_spec,
+    dynamics_spec,
+    first_line,
+    import_mujoco,
+    read_spec,
+)
 from armrl.robot.urdf import DEGREES_LIKE, UNBOUNDED_MARK, JointInfo
 
 #: ``M(q)`` and ``G(q)`` of Pinocchio's parse and MuJoCo's must agree to this, relative.
 AGREEMENT_RTOL = 1e-8
-
-
-def _mujoco(where: str):
-    try:
-        import mujoco
-    except ImportError:
-        raise RobotError(f"{where}: MJCF robots need MuJoCo: pip install mujoco") from None
-    return mujoco
-
-
-def _first_line(exc: Exception) -> str:
-    text = str(exc).strip()
-    return text.splitlines()[0] if text else type(exc).__name__
-
-
-def _spec(mujoco, xml: str, where: str):
-    try:
-        return mujoco.MjSpec.from_string(xml)
-    except ValueError as exc:
-        raise RobotError(f"{where}: MuJoCo cannot read it ({_first_line(exc)})") from exc
-
-
-#: What a plant's model leaves out of an MJCF: all but bodies, joints, inertias and options.
-DROPPED = ("actuators", "sensors", "equalities", "tendons", "keys", "pairs", "excludes", "geoms",
-           "meshes", "skins", "hfields", "textures", "materials", "sites")  # fmt: skip
-
-
-def dynamics_spec(mujoco, xml: str, where: str, locked: dict[str, float] | None = None):
-    """The model as a plant simulates it: no geometry, actuator, sensor, equality or key.
-
-    Its bodies keep the file's inertias (and no gravity compensation); the joints in ``locked``
-    are removed, their bodies held where the joint is at its value. The geometry is removed, so
-    no mesh file is needed.
-    """
-    spec = _spec(mujoco, xml, where)
-    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
-    for group in DROPPED:
-        for item in list(getattr(spec, group)):
-            spec.delete(item)
-    for body in spec.bodies:  # the file's gravity compensation is the controller's job here
-        body.gravcomp = 0.0
-    spec.option.density = spec.option.viscosity = 0.0  # no fluid forces: neither model has them
-    spec.option.wind = np.zeros(3)
-    if locked:
-        _hold(mujoco, spec, locked, where)
-    return spec
-
-
-def _hold(mujoco, spec, locked: dict[str, float], where: str) -> None:
-    """Remove the locked joints of ``spec``, each body fixed where its joint holds it."""
-    model = _compile(spec, where)
-    for name, value in locked.items():
-        joint = spec.joint(name)
-        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
-        body = joint.parent
-        bid = model.jnt_bodyid[jid]
-        pos, quat = model.body_pos[bid].copy(), model.body_quat[bid].copy()
-        value = value - model.qpos0[model.jnt_qposadr[jid]]  # from the joint's ref position
-        if model.jnt_type[jid] == mujoco.mjtJoint.mjJNT_SLIDE:
-            rot = np.zeros(9)
-            mujoco.mju_quat2Mat(rot, quat)
-            pos = pos + rot.reshape(3, 3) @ (value * model.jnt_axis[jid])
-        elif model.jnt_type[jid] == mujoco.mjtJoint.mjJNT_HINGE and value != 0.0:
-            turn, rot = np.zeros(4), np.zeros(9)
-            mujoco.mju_axisAngle2Quat(turn, model.jnt_axis[jid], value)
-            mujoco.mju_quat2Mat(rot, quat)
-            anchor = model.jnt_pos[jid]  # the body turns about the joint's anchor
-            turned = np.zeros(9)
-            mujoco.mju_quat2Mat(turned, turn)
-            pos = pos + rot.reshape(3, 3) @ (anchor - turned.reshape(3, 3) @ anchor)
-            mujoco.mju_mulQuat(quat, quat.copy(), turn)
-        body.pos, body.quat = pos, quat
-        body.alt.type = mujoco.mjtOrientation.mjORIENTATION_QUAT
-        spec.delete(joint)
-
-
-def _compile(spec, where: str):
-    try:
-        return spec.compile()
-    except ValueError as exc:
-        raise RobotError(f"{where}: MuJoCo cannot compile it ({_first_line(exc)})") from exc
 
 
 def read_mjcf(source, lock: tuple[str, ...] = ()):
@@ -124,16 +52,16 @@ def read_mjcf(source, lock: tuple[str, ...] = ()):
         RobotError: a malformed or unsupported file, naming what and how to fix it.
     """
     where = f"MJCF {source.label}"
-    mujoco = _mujoco(where)
+    mujoco = import_mujoco(where)
     base = source.urdf.parent if source.urdf is not None else Path.cwd()
     xml = expand(source.text, base, where)
     check_inertia(xml, where)
-    bare = _compile(_spec(mujoco, without_geometry(xml), where), where)  # actuators and all
+    bare = compile_spec(read_spec(mujoco, without_geometry(xml), where), where)  # actuators and all
     names = [mujoco.mj_id2name(bare, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(bare.njnt)]
     for j, name in enumerate(names):
         if not name:
             body = mujoco.mj_id2name(bare, mujoco.mjtObj.mjOBJ_BODY, bare.jnt_bodyid[j])
-            raise RobotError(f"{where}: a joint of body '{body}' has no name; name it")
+            raise RobotError(where, f"a joint of body '{body}' has no name; name it")
     locked = {name: _lock_value(bare, j) for j, name in enumerate(names)
               if any(fnmatch.fnmatchcase(name, p) for p in lock)}  # fmt: skip
     _check_structure(mujoco, bare, names, locked, where)
@@ -141,9 +69,43 @@ def read_mjcf(source, lock: tuple[str, ...] = ()):
     joints = [_joint(mujoco, bare, j, name, where if radian else None)
               for j, name in enumerate(names) if name not in locked]  # fmt: skip
     if not joints:
-        raise RobotError(f"{where}: no movable joints")
+        raise RobotError(where, "no movable joints")
     gravity_off = bare.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_GRAVITY
     return xml, joints, locked, np.zeros(3) if gravity_off else bare.opt.gravity.copy()
+
+
+def check_inertia(xml: str, where: str) -> None:
+    """Refuse a moving body whose inertia MuJoCo would take from its geoms.
+
+    armrl needs each moving body's ``<inertial>`` stated: its Pinocchio model reads no geometry,
+    and its plants need no mesh file.
+    """
+    root = ET.fromstring(xml)
+    from_geoms = any(c.get("inertiafromgeom") == "true" for c in root.findall("compiler"))
+
+    def inside(element: ET.Element, tag: str):  # children, and those of <frame> children
+        for child in element:
+            if child.tag == tag:
+                yield child
+            elif child.tag == "frame":
+                yield from inside(child, tag)
+
+    def walk(body: ET.Element, moving: bool) -> None:
+        moving = moving or any(True for _ in inside(body, "joint")) or (
+            any(True for _ in inside(body, "freejoint")))  # fmt: skip
+        has_geom = any(True for _ in inside(body, "geom"))
+        if moving and has_geom and (from_geoms or body.find("inertial") is None):
+            raise RobotError(
+                where,
+                f"body '{body.get('name', '?')}' takes its inertia from its geoms; armrl "
+                "needs each moving body's <inertial> stated: write it into the file",
+            )
+        for child in inside(body, "body"):
+            walk(child, moving)
+
+    for world in root.findall("worldbody"):
+        for body in inside(world, "body"):
+            walk(body, False)
 
 
 def _lock_value(model, j: int) -> float:
@@ -154,89 +116,134 @@ def _lock_value(model, j: int) -> float:
     return float(min(max(0.0, lo), hi))
 
 
-def _check_structure(mujoco, model, names: list[str], locked: dict, where: str) -> None:  # noqa: C901, PLR0912
+def _check_structure(mujoco, model, names: list[str], locked: dict, where: str) -> None:
     """Refuse what a fixed-base chain of one-coordinate joints cannot be."""
-    obj = mujoco.mjtObj
     moving = [j for j, name in enumerate(names) if name not in locked]
     for j in moving:
-        kind = model.jnt_type[j]
-        if kind == mujoco.mjtJoint.mjJNT_FREE:
-            raise RobotError(
-                f"{where}: joint '{names[j]}' is a free joint; armrl controls fixed-base arms: "
-                "delete it (the base is then welded to the world)"
-            )
-        if kind == mujoco.mjtJoint.mjJNT_BALL:
-            raise RobotError(
-                f"{where}: joint '{names[j]}' is a ball joint; armrl models one coordinate per "
-                f'joint: lock it (scenario key lock = ["{names[j]}"])'
-            )
-        if model.jnt_stiffness[j] != 0.0:
-            raise RobotError(
-                f"{where}: joint '{names[j]}' has a spring (stiffness "
-                f"{model.jnt_stiffness[j]:g}); armrl's plants model no joint springs: remove it, "
-                f'or lock the joint (scenario key lock = ["{names[j]}"])'
-            )
+        _check_joint(mujoco, model, j, names[j], where)
     bodies = model.jnt_bodyid[moving]
     for b in np.unique(bodies):
         if np.count_nonzero(bodies == b) > 1:
             both = [names[j] for j in moving if model.jnt_bodyid[j] == b]
             raise RobotError(
-                f"{where}: body '{mujoco.mj_id2name(model, obj.mjOBJ_BODY, b)}' has the joints "
+                where,
+                f"body '{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b)}' has the joints "
                 f"{both}; armrl takes one joint per body (Pinocchio's MJCF parser merges them): "
-                "put each in a body of its own, or lock all but one"
+                "put each in a body of its own, or lock all but one",
+                joint=both[0],
             )
-    moved_by = _joints_moving_bodies(model)
-    free = {j for j in moving}
+    couplings = _Couplings(mujoco, model, names, set(moving), where)
+    couplings.check_equalities()
+    couplings.check_tendons()
+    couplings.check_actuators()
 
-    def tendon_joints(t: int) -> set[int]:
+
+def _check_joint(mujoco, model, j: int, name: str, where: str) -> None:
+    """Refuse a moving joint that is free, a ball, or has a spring."""
+    kind = model.jnt_type[j]
+    if kind == mujoco.mjtJoint.mjJNT_FREE:
+        raise RobotError(
+            where,
+            f"joint '{name}' is a free joint; armrl controls fixed-base arms: "
+            "delete it (the base is then welded to the world)",
+            joint=name,
+        )
+    if kind == mujoco.mjtJoint.mjJNT_BALL:
+        raise RobotError(
+            where,
+            f"joint '{name}' is a ball joint; armrl models one coordinate per "
+            f'joint: lock it (scenario key lock = ["{name}"])',
+            joint=name,
+        )
+    if model.jnt_stiffness[j] != 0.0:
+        raise RobotError(
+            where,
+            f"joint '{name}' has a spring (stiffness "
+            f"{model.jnt_stiffness[j]:g}); armrl's plants model no joint springs: remove it, "
+            f'or lock the joint (scenario key lock = ["{name}"])',
+            joint=name,
+        )
+
+
+class _Couplings:
+    """The refusals of what couples moving joints: equalities, tendons, actuators."""
+
+    def __init__(self, mujoco, model, names: list[str], free: set[int], where: str):
+        self.mujoco, self.model, self.names, self.free, self.where = (
+            mujoco, model, names, free, where)  # fmt: skip
+        self.moved_by = _joints_moving_bodies(model)
+
+    def _label(self, kind, i: int, default: str) -> str:
+        return self.mujoco.mj_id2name(self.model, kind, i) or default
+
+    def tendon_joints(self, t: int) -> set[int]:
+        """The joints tendon ``t`` spans: its joints, and those moving the sites it runs over."""
+        model, wrap = self.model, self.mujoco.mjtWrap
         found = set()
         for w in range(model.tendon_adr[t], model.tendon_adr[t] + model.tendon_num[t]):
-            if model.wrap_type[w] == mujoco.mjtWrap.mjWRAP_JOINT:
+            if model.wrap_type[w] == wrap.mjWRAP_JOINT:
                 found.add(int(model.wrap_objid[w]))
-            elif model.wrap_type[w] == mujoco.mjtWrap.mjWRAP_SITE:
-                found |= moved_by[model.site_bodyid[model.wrap_objid[w]]]
+            elif model.wrap_type[w] == wrap.mjWRAP_SITE:
+                found |= self.moved_by[model.site_bodyid[model.wrap_objid[w]]]
         return found
 
-    def refuse(what: str, joints: set[int]) -> None:
-        listed = sorted(names[j] for j in joints & free)
+    def refuse(self, what: str, joints: set[int]) -> None:
+        """Refuse ``what`` if it couples any moving joint of ``joints``."""
+        listed = sorted(self.names[j] for j in joints & self.free)
         if listed:
             raise RobotError(
-                f"{where}: {what} couples joints {', '.join(map(repr, listed))}; armrl does not "
-                f"model coupled joints: lock them (scenario key lock = {listed!r})"
+                self.where,
+                f"{what} couples joints {', '.join(map(repr, listed))}; armrl does not "
+                f"model coupled joints: lock them (scenario key lock = {listed!r})",
+                joint=listed[0],
             )
 
-    for e in range(model.neq):
-        label = mujoco.mj_id2name(model, obj.mjOBJ_EQUALITY, e) or f"#{e}"
+    def equality_joints(self, e: int) -> set[int]:
+        """The joints equality constraint ``e`` couples (every joint for a kind not known)."""
+        model, eq = self.model, self.mujoco.mjtEq
         kind, a, b = model.eq_type[e], model.eq_obj1id[e], model.eq_obj2id[e]
-        if kind == mujoco.mjtEq.mjEQ_JOINT:
-            joints = {int(a)} | ({int(b)} if b >= 0 else set())
-        elif kind == mujoco.mjtEq.mjEQ_TENDON:
-            joints = tendon_joints(a) | (tendon_joints(b) if b >= 0 else set())
-        elif kind in (mujoco.mjtEq.mjEQ_CONNECT, mujoco.mjtEq.mjEQ_WELD):
-            if model.eq_objtype[e] == obj.mjOBJ_SITE:
+        if kind == eq.mjEQ_JOINT:
+            return {int(a)} | ({int(b)} if b >= 0 else set())
+        if kind == eq.mjEQ_TENDON:
+            return self.tendon_joints(a) | (self.tendon_joints(b) if b >= 0 else set())
+        if kind in (eq.mjEQ_CONNECT, eq.mjEQ_WELD):
+            if model.eq_objtype[e] == self.mujoco.mjtObj.mjOBJ_SITE:
                 a, b = model.site_bodyid[a], model.site_bodyid[b] if b >= 0 else 0
-            joints = moved_by[a] ^ moved_by[max(int(b), 0)]
-        else:
-            joints = set(range(model.njnt))
-        refuse(f"equality constraint '{label}'", joints)
-    for t in range(model.ntendon):
-        used = (model.tendon_stiffness[t] > 0 or np.any(model.tendon_damping[t] > 0)
-                or model.tendon_limited[t])  # fmt: skip
-        if used:
-            refuse(f"tendon '{mujoco.mj_id2name(model, obj.mjOBJ_TENDON, t) or t}'",
-                   tendon_joints(t))  # fmt: skip
-    for a in range(model.nu):
-        label = mujoco.mj_id2name(model, obj.mjOBJ_ACTUATOR, a) or f"#{a}"
-        kind = model.actuator_trntype[a]
-        if kind == mujoco.mjtTrn.mjTRN_TENDON:
-            tendon = model.actuator_trnid[a, 0]
-            refuse(f"actuator '{label}' (through a tendon)", tendon_joints(tendon))
-        elif kind != mujoco.mjtTrn.mjTRN_JOINT and free:
-            through = mujoco.mjtTrn(kind).name.removeprefix("mjTRN_").lower()
-            raise RobotError(
-                f"{where}: actuator '{label}' drives a {through}, not a joint; armrl applies "
-                'joint torques: remove it, or give it a joint transmission (joint="...")'
-            )
+            return self.moved_by[a] ^ self.moved_by[max(int(b), 0)]
+        return set(range(model.njnt))
+
+    def check_equalities(self) -> None:
+        """Refuse an equality constraint that couples moving joints."""
+        for e in range(self.model.neq):
+            label = self._label(self.mujoco.mjtObj.mjOBJ_EQUALITY, e, f"#{e}")
+            self.refuse(f"equality constraint '{label}'", self.equality_joints(e))
+
+    def check_tendons(self) -> None:
+        """Refuse a tendon with a spring, damping or a limit that couples moving joints."""
+        model = self.model
+        for t in range(model.ntendon):
+            used = (model.tendon_stiffness[t] > 0 or np.any(model.tendon_damping[t] > 0)
+                    or model.tendon_limited[t])  # fmt: skip
+            if used:
+                label = self._label(self.mujoco.mjtObj.mjOBJ_TENDON, t, str(t))
+                self.refuse(f"tendon '{label}'", self.tendon_joints(t))
+
+    def check_actuators(self) -> None:
+        """Refuse an actuator through a tendon coupling moving joints, or on no joint."""
+        model, trn = self.model, self.mujoco.mjtTrn
+        for a in range(model.nu):
+            label = self._label(self.mujoco.mjtObj.mjOBJ_ACTUATOR, a, f"#{a}")
+            kind = model.actuator_trntype[a]
+            if kind == trn.mjTRN_TENDON:
+                tendon = model.actuator_trnid[a, 0]
+                self.refuse(f"actuator '{label}' (through a tendon)", self.tendon_joints(tendon))
+            elif kind != trn.mjTRN_JOINT and self.free:
+                through = trn(kind).name.removeprefix("mjTRN_").lower()
+                raise RobotError(
+                    self.where,
+                    f"actuator '{label}' drives a {through}, not a joint; armrl applies "
+                    'joint torques: remove it, or give it a joint transmission (joint="...")',
+                )
 
 
 def _joints_moving_bodies(model) -> list[set[int]]:
@@ -259,11 +266,13 @@ def _joint(mujoco, model, j: int, name: str, radian_file: str | None) -> JointIn
     lower, upper = model.jnt_range[j] if limited else (-np.inf, np.inf)
     if radian_file and not slide and DEGREES_LIKE < max(abs(lower), abs(upper)) < UNBOUNDED_MARK:
         raise RobotError(
-            f"{radian_file}: joint '{name}' has range [{lower:g}, {upper:g}] rad, more than two "
+            radian_file,
+            f"joint '{name}' has range [{lower:g}, {upper:g}] rad, more than two "
             'turns: the numbers look like degrees in a file whose <compiler angle="radian">; '
             "write them "
             f"in radians ([{np.radians(lower):.4g}, {np.radians(upper):.4g}]) or set "
-            'angle="degree" (MuJoCo\'s default)'
+            'angle="degree" (MuJoCo\'s default)',
+            joint=name,
         )
     dof = model.jnt_dofadr[j]
     effort, source = _effort(mujoco, model, j)
@@ -320,7 +329,7 @@ def pinocchio_model(xml: str, where: str, gravity: np.ndarray):
         try:
             model = pin.buildModelFromMJCF(str(path))
         except (RuntimeError, ValueError, IndexError) as exc:
-            raise RobotError(f"{where}: Pinocchio cannot build it ({_first_line(exc)})") from exc
+            raise RobotError(where, f"Pinocchio cannot build it ({first_line(exc)})") from exc
     model.gravity.linear = np.asarray(gravity, float)
     return model
 
@@ -334,11 +343,11 @@ def check_agreement(robot, configs: np.ndarray) -> None:
     import pinocchio as pin
 
     where = f"MJCF {robot.source.label}"
-    mujoco = _mujoco(where)
-    model = _compile(dynamics_spec(mujoco, robot.xml, where, robot.locked), where)
+    mujoco = import_mujoco(where)
+    model = compile_spec(dynamics_spec(mujoco, robot.xml, where, robot.locked), where)
     order = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(model.njnt)]
     if order != list(robot.joint_names):
-        raise RobotError(f"{where}: Pinocchio reads the joints in the order {robot.joint_names}, "
+        raise RobotError(where, f"Pinocchio reads the joints in the order {robot.joint_names}, "
                          f"MuJoCo in {tuple(order)}")  # fmt: skip
     model.dof_armature[:] = robot.model.armature  # the file's, or what replaced it
     data = mujoco.MjData(model)
@@ -355,8 +364,9 @@ def check_agreement(robot, configs: np.ndarray) -> None:
             if np.abs(mine - theirs).max() > AGREEMENT_RTOL * scale:
                 k = np.unravel_index(np.argmax(np.abs(mine - theirs)), np.shape(mine))
                 raise RobotError(
-                    f"{where}: Pinocchio's and MuJoCo's {what} differ at q = "
+                    where,
+                    f"Pinocchio's and MuJoCo's {what} differ at q = "
                     f"{np.round(q, 3).tolist()} (entry {tuple(map(int, k))}: {mine[k]:.6g} "
                     f"against {theirs[k]:.6g}); armrl reads what both parsers read alike: "
-                    "bodies with <inertial>, one joint per body, no <frame>"
+                    "bodies with <inertial>, one joint per body, no <frame>",
                 )

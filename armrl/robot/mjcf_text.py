@@ -1,9 +1,10 @@
 """MJCF text: includes inlined, asset folders made absolute and checked, geometry left out.
 
-What armrl does to an MJCF file before MuJoCo or Pinocchio reads it (:mod:`armrl.robot.mjcf`): every
+What armrl does to an MJCF file's text before MuJoCo or Pinocchio reads it
+(:mod:`armrl.robot.mjcf`), so that the text alone is the robot wherever it is read: every
 ``<include>`` inlined (found from the main file's folder, as MuJoCo finds it), ``meshdir``,
-``texturedir`` and ``assetdir`` made absolute, every asset file checked to lie inside its folder,
-and a moving body whose inertia MuJoCo would take from its geoms refused.
+``texturedir`` and ``assetdir`` made absolute, every asset file checked to lie inside its folder;
+and the text without its geometry, for the models that read no mesh.
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ def expand(text: str, base: Path, where: str) -> str:
     """
     root = _parse(text, where)
     if root.tag != "mujoco":
-        raise RobotError(f"{where}: the root element is <{root.tag}>, expected <mujoco>")
+        raise RobotError(where, f"the root element is <{root.tag}>, expected <mujoco>")
     _inline(root, base, where, seen=())
     worlds = root.findall("worldbody")
     for world in worlds[1:]:  # MuJoCo merges them; Pinocchio reads the first only
@@ -51,8 +52,9 @@ def expand(text: str, base: Path, where: str) -> str:
         root.remove(world)
     for frame in root.iter("frame"):
         raise RobotError(
-            f"{where}: a <frame> ({frame.get('name') or 'unnamed'}) is not read by Pinocchio's "
-            "MJCF parser; fold its pos/quat into the bodies it holds"
+            where,
+            f"a <frame> ({frame.get('name') or 'unnamed'}) is not read by Pinocchio's "
+            "MJCF parser; fold its pos/quat into the bodies it holds",
         )
     compilers = root.findall("compiler") or [ET.SubElement(root, "compiler")]
     for compiler in compilers:
@@ -89,18 +91,19 @@ def _check_asset_files(root: ET.Element, base: Path, where: str) -> None:
     for tag, name, folder, path in asset_files(root, base):
         if not path.is_relative_to(folder):
             raise RobotError(
-                f"{where}: {tag} file '{name}' lies outside its folder {folder}; armrl reads "
-                "no file outside a model's asset folders: move it there"
+                where,
+                f"{tag} file '{name}' lies outside its folder {folder}; armrl reads "
+                "no file outside a model's asset folders: move it there",
             )
 
 
 def _parse(text: str, where: str) -> ET.Element:
     if "<!ENTITY" in text:
-        raise RobotError(f"{where}: XML entities are not allowed; expand them by hand")
+        raise RobotError(where, "XML entities are not allowed; expand them by hand")
     try:
         return ET.fromstring(text.encode("utf-8"))
     except ET.ParseError as exc:
-        raise RobotError(f"{where}: not well-formed XML ({exc})") from exc
+        raise RobotError(where, f"not well-formed XML ({exc})") from exc
 
 
 def _inline(element: ET.Element, base: Path, where: str, seen: tuple[Path, ...]) -> None:
@@ -110,56 +113,23 @@ def _inline(element: ET.Element, base: Path, where: str, seen: tuple[Path, ...])
             continue
         name = child.get("file")
         if not name:
-            raise RobotError(f"{where}: an <include> has no file attribute")
+            raise RobotError(where, "an <include> has no file attribute")
         path = (base / name).resolve()
         if path in seen:
-            raise RobotError(f"{where}: <include file='{name}'> includes itself")
+            raise RobotError(where, f"<include file='{name}'> includes itself")
         try:
             text = path.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
-            raise RobotError(f"{where}: <include file='{name}'>: cannot read {path} "
+            raise RobotError(where, f"<include file='{name}'>: cannot read {path} "
                              f"({exc.__class__.__name__})") from None  # fmt: skip
         included = _parse(text, f"{where} (include {name})")
         if included.tag != "mujoco":
-            raise RobotError(f"{where}: included file {name} has root <{included.tag}>, "
+            raise RobotError(where, f"included file {name} has root <{included.tag}>, "
                              "expected <mujoco>")  # fmt: skip
         _inline(included, path.parent, where, (*seen, path))  # nested: from its own folder
         element.remove(child)
         for offset, grandchild in enumerate(included):
             element.insert(k + offset, grandchild)
-
-
-def check_inertia(xml: str, where: str) -> None:
-    """Refuse a moving body whose inertia MuJoCo would take from its geoms.
-
-    armrl needs each moving body's ``<inertial>`` stated: its Pinocchio model reads no geometry,
-    and its plants need no mesh file.
-    """
-    root = ET.fromstring(xml)
-    from_geoms = any(c.get("inertiafromgeom") == "true" for c in root.findall("compiler"))
-
-    def inside(element: ET.Element, tag: str):  # children, and those of <frame> children
-        for child in element:
-            if child.tag == tag:
-                yield child
-            elif child.tag == "frame":
-                yield from inside(child, tag)
-
-    def walk(body: ET.Element, moving: bool) -> None:
-        moving = moving or any(True for _ in inside(body, "joint")) or (
-            any(True for _ in inside(body, "freejoint")))  # fmt: skip
-        has_geom = any(True for _ in inside(body, "geom"))
-        if moving and has_geom and (from_geoms or body.find("inertial") is None):
-            raise RobotError(
-                f"{where}: body '{body.get('name', '?')}' takes its inertia from its geoms; armrl "
-                "needs each moving body's <inertial> stated: write it into the file"
-            )
-        for child in inside(body, "body"):
-            walk(child, moving)
-
-    for world in root.findall("worldbody"):
-        for body in inside(world, "body"):
-            walk(body, False)
 
 
 def without_geometry(xml: str) -> str:

@@ -257,18 +257,18 @@ def load_robot(
         model = pin.buildModelFromXML(xml) if full is None else full
         unread = [name for name in locked if not model.existJointName(name)]
         if unread:
-            raise RobotError(f"{where}: Pinocchio's parse has no joint {unread[0]!r} to lock")
+            raise RobotError(where, f"Pinocchio's parse has no joint {unread[0]!r} to lock")
         if locked:  # held at their values, the bodies they carry merged into their parents
             model = pin.buildReducedModel(model, *lock_configuration(model, locked))
     except (RuntimeError, ValueError) as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise RobotError(f"{where}: Pinocchio cannot build it ({first})") from exc
+        raise RobotError(where, f"Pinocchio cannot build it ({first})") from exc
     if model.nq != model.nv or model.nv != len(joints):
-        raise RobotError(f"{where}: expected one coordinate per joint, got nq={model.nq}")
+        raise RobotError(where, f"expected one coordinate per joint, got nq={model.nq}")
     order = [model.names[i] for i in range(1, model.njoints)]
     by_name = {j.name: j for j in joints}
     if set(order) != set(by_name):
-        raise RobotError(f"{where}: Pinocchio reads the joints {order}, expected {list(by_name)}")
+        raise RobotError(where, f"Pinocchio reads the joints {order}, expected {list(by_name)}")
     joints = [by_name[name] for name in order]
     if source.format == "mjcf":  # MuJoCo's reading of the armature is the one both engines use
         model.armature = np.array([j.armature for j in joints])
@@ -301,8 +301,8 @@ def _armature(value, n: int, label: str) -> np.ndarray:
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
     if arr.shape != (n,) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
-        raise RobotError(f"{label}: armature must be one number >= 0 or {n} of them (one per "
-                         f"moving joint), got {value!r}")  # fmt: skip
+        raise RobotError(label, f"armature must be one number >= 0 or {n} of them (one per "
+                         f"moving joint), got {value!r}", argument="armature")  # fmt: skip
     return arr
 
 
@@ -322,7 +322,9 @@ def _check_mass_matrix(robot: Robot, samples: int = 8) -> None:
             joint = robot.joint_names[int(np.argmax(np.abs(vec[:, 0])))]
             where = f"{robot.source.format.upper()} {robot.source.label}"
             raise RobotError(
-                f"{where}: joint '{joint}' moves no mass (M(q) is singular at "
+                where,
+                f"joint '{joint}' moves no mass (M(q) is singular at "
                 f"q = {np.round(q, 3).tolist()}); give the links it moves a positive mass or "
-                "inertia, or lock it (scenario key lock, or load_robot(..., lock=[...]))"
+                "inertia, or lock it (scenario key lock, or load_robot(..., lock=[...]))",
+                joint=joint,
             )

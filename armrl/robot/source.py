@@ -100,7 +100,7 @@ def split_ref(ref: str) -> tuple[str, dict[str, str]]:
     for token in rest:
         name, sep, value = token.partition(":=")
         if not sep or not name:
-            raise RobotError(f"robot '{ref}': '{token}' is not a xacro argument name:=value")
+            raise RobotError(f"robot '{ref}'", f"'{token}' is not a xacro argument name:=value")
         args[name] = value
     return head, args
 
@@ -145,7 +145,9 @@ def _xacro(path: Path, args: dict[str, str], dirs: list[Path]) -> str:
     try:
         from xacrodoc import XacroDoc
     except ImportError:
-        raise RobotError(f"robot {path}: xacro files need xacrodoc: pip install xacrodoc") from None
+        raise RobotError(
+            f"robot {path}", "xacro files need xacrodoc: pip install xacrodoc"
+        ) from None
     from armrl.robot.xacro_sandbox import refusal, restricted
 
     _finder(path.parent, dirs)
@@ -156,10 +158,10 @@ def _xacro(path: Path, args: dict[str, str], dirs: list[Path]) -> str:
     except Exception as exc:  # xacro raises many kinds; all mean the file cannot be compiled
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         first = refusal(exc) or first
-        raise RobotError(f"robot {path}: xacro cannot compile it ({first})") from exc
+        raise RobotError(f"robot {path}", f"xacro cannot compile it ({first})") from exc
 
 
-def resolve_robot(ref: str | Path, package_dirs=()) -> RobotSource:  # noqa: C901
+def resolve_robot(ref: str | Path, package_dirs=()) -> RobotSource:
     """Find and read the URDF of a name, a URDF or xacro file (with arguments), or URDF text.
 
     Args:
@@ -178,36 +180,44 @@ def resolve_robot(ref: str | Path, package_dirs=()) -> RobotSource:  # noqa: C90
             return RobotSource(None, ref, (), "mjcf")
         return RobotSource(None, ref, _package_roots(ref, None, dirs))
     if ref == "paper_arm":
-        path, dirs = PAPER_ARM, [PAPER_ARM.parent, *dirs]
-    elif ref in EXAMPLE_ROBOTS:
-        share = example_robot_data_share()
-        if share is None:
-            raise RobotError(
-                f"robot '{ref}': example-robot-data is not installed; "
-                "run `pip install example-robot-data`"
-            )
+        return _read_file(PAPER_ARM, [PAPER_ARM.parent, *dirs])
+    if ref in EXAMPLE_ROBOTS:
+        share = _example_robot_share(ref)
         folder, rel = EXAMPLE_ROBOTS[ref]
-        path, dirs = share / "example-robot-data" / "robots" / folder / rel, [share, *dirs]
-    else:
-        head, args = split_ref(ref)
-        path = Path(head)
-        if not path.is_file():
-            names = ", ".join(["paper_arm", *EXAMPLE_ROBOTS])
-            raise RobotError(
-                f"robot '{ref}': no such URDF file (or .xacro, or MJCF), and not a known robot "
-                f"name ({names})"
-            )
-        if path.suffix == ".xacro":
-            text = _xacro(path, args, dirs)
-            roots = _package_roots(text, path.parent, [path.parent, *dirs])
-            return RobotSource(path, text, roots)
-        if args:
-            raise RobotError(f"robot '{ref}': arguments name:=value are for xacro files only")
-        dirs = [path.parent.resolve(), *dirs]
+        return _read_file(share / "example-robot-data" / "robots" / folder / rel, [share, *dirs])
+    head, args = split_ref(ref)
+    path = Path(head)
+    if not path.is_file():
+        names = ", ".join(["paper_arm", *EXAMPLE_ROBOTS])
+        raise RobotError(
+            f"robot '{ref}'",
+            f"no such URDF file (or .xacro, or MJCF), and not a known robot name ({names})",
+        )
+    if path.suffix == ".xacro":
+        text = _xacro(path, args, dirs)
+        return RobotSource(path, text, _package_roots(text, path.parent, [path.parent, *dirs]))
+    if args:
+        raise RobotError(f"robot '{ref}'", "arguments name:=value are for xacro files only")
+    return _read_file(path, [path.parent.resolve(), *dirs])
+
+
+def _example_robot_share(name: str) -> Path:
+    """example-robot-data's ``share`` folder, refused in one line where it is not installed."""
+    share = example_robot_data_share()
+    if share is None:
+        raise RobotError(
+            f"robot '{name}'",
+            "example-robot-data is not installed; run `pip install example-robot-data`",
+        )
+    return share
+
+
+def _read_file(path: Path, dirs: list[Path]) -> RobotSource:
+    """A URDF or MJCF file's robot; its ``package://`` files found in ``dirs``."""
     try:
         text = path.read_bytes().decode("utf-8")
     except (OSError, UnicodeDecodeError) as exc:
-        raise RobotError(f"URDF {path}: cannot be read ({exc})") from exc
+        raise RobotError(f"URDF {path}", f"cannot be read ({exc})") from exc
     if is_mjcf(text):  # its includes inlined: the text alone is the robot (a sweep's workers)
         return RobotSource(path, inline_includes(text, path.parent, f"MJCF {path}"), (), "mjcf")
     return RobotSource(path, text, _package_roots(text, path.parent, dirs))

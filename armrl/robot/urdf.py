@@ -49,7 +49,7 @@ def lock_value(joint: ET.Element, where: str) -> float:
     try:
         lo, hi = float(limit.get("lower", "-inf")), float(limit.get("upper", "inf"))
     except ValueError as exc:
-        raise RobotError(f"{where}: joint '{name}': its limits are not numbers") from exc
+        raise RobotError(where, f"joint '{name}': its limits are not numbers", joint=name) from exc
     return min(max(0.0, lo), hi)
 
 
@@ -74,7 +74,7 @@ def mimic_group(root: ET.Element, name: str) -> list[str]:
     return [j.get("name") for j in root.findall("joint") if top(j.get("name")) == group]
 
 
-def parse_urdf(  # noqa: C901, PLR0912, PLR0915
+def parse_urdf(
     source: RobotSource, lock: tuple[str, ...] = ()
 ) -> tuple[str, list[JointInfo], dict[str, float]]:
     """Read the URDF, check it, and return Pinocchio-ready XML, the joints and the locked ones.
@@ -85,94 +85,128 @@ def parse_urdf(  # noqa: C901, PLR0912, PLR0915
     reduced model, and not in the joint list.
     """
     where = f"URDF {source.label}"
-    raw = source.text.encode("utf-8")
-    if b"<!ENTITY" in raw:
-        raise RobotError(f"{where}: XML entities are not allowed in a URDF; expand them by hand")
-    try:
-        root = ET.fromstring(raw)
-    except ET.ParseError as exc:
-        raise RobotError(f"{where}: not well-formed XML ({exc})") from exc
-    if root.tag != "robot":
-        raise RobotError(f"{where}: the root element is <{root.tag}>, expected <robot>")
+    root = _robot_element(source.text, where)
     links = {link.get("name") for link in root.findall("link")}
     if not links:
-        raise RobotError(f"{where}: no <link> elements")
+        raise RobotError(where, "no <link> elements")
     for link in root.findall("link"):
         _check_inertial(where, link)
     problems = [p for j in root.findall("joint") if (p := _limit_problem(j))]
     if problems:  # every joint whose limits are wrong, not the first only
-        raise RobotError(f"{where}: " + "; ".join(problems))
+        raise RobotError(where, "; ".join(problems))
     joints: list[JointInfo] = []
     locked: dict[str, float] = {}
     for joint in root.findall("joint"):
+        if _check_joint(joint, links, where) == "fixed":
+            continue
         name = joint.get("name", "?")
-        kind = joint.get("type", "")
-        if kind not in SUPPORTED_JOINTS:
-            raise RobotError(
-                f"{where}: joint '{name}' has type '{kind}'; armrl supports fixed-base chains of "
-                f"{', '.join(SUPPORTED_JOINTS)} joints"
-            )
-        for tag in ("parent", "child"):
-            el = joint.find(tag)
-            link = el.get("link") if el is not None else None
-            if link not in links:
-                raise RobotError(f"{where}: joint '{name}' names {tag} link '{link}', not defined")
-        if kind == "fixed":
+        if any(fnmatch.fnmatchcase(name, pattern) for pattern in lock):
+            locked.update([_locked(joint, links, where)])
             continue
-        locking = any(fnmatch.fnmatchcase(name, pattern) for pattern in lock)
-        mimic = joint.find("mimic")
-        if mimic is not None and not locking:
-            coupled = json.dumps(mimic_group(root, name))
-            raise RobotError(
-                f"{where}: joint '{name}' mimics joint '{mimic.get('joint')}'; armrl does not "
-                f"model coupled joints: lock every joint of the coupling (scenario key lock = "
-                f"{coupled}, or load_robot(..., lock={coupled}))"
-            )
-        if locking:
-            if name in links:  # a joint named as a link: Pinocchio's reduced model cannot tell
-                # their frames apart (stack-of-tasks/pinocchio#2313); the locked one is renamed
-                name = f"{name} (locked joint)"
-                joint.set("name", name)
-            locked[name] = lock_value(joint, where)
-            if kind == "continuous":
-                joint.set("type", "revolute")
-                joint.append(ET.Element("limit", lower="-1e30", upper="1e30", effort="inf",
-                                        velocity="inf"))  # fmt: skip
-            continue
-        limit = joint.find("limit")
-        dyn = joint.find("dynamics")
-
-        def attr(el, key, default, joint_name=name):
-            try:
-                return float(el.get(key, default)) if el is not None else float(default)
-            except ValueError as exc:
-                raise RobotError(
-                    f"{where}: joint '{joint_name}': {key}='{el.get(key)}' is not a number"
-                ) from exc
-
-        lower, upper = attr(limit, "lower", "-inf"), attr(limit, "upper", "inf")
-        if kind == "continuous":
-            lower, upper = -np.inf, np.inf
-            joint.set("type", "revolute")
-            if limit is None:
-                limit = ET.SubElement(joint, "limit", effort="inf", velocity="inf")
-            limit.set("lower", "-1e30")
-            limit.set("upper", "1e30")
-        joints.append(
-            JointInfo(
-                name=name,
-                kind=kind,
-                lower=lower,
-                upper=upper,
-                effort=attr(limit, "effort", "inf"),
-                velocity=attr(limit, "velocity", "inf"),
-                damping=attr(dyn, "damping", 0.0),
-                friction=attr(dyn, "friction", 0.0),
-            )
-        )
+        if joint.find("mimic") is not None:
+            raise _mimic_refusal(root, joint, where)
+        joints.append(_joint_info(joint, where))
     if not joints:
-        raise RobotError(f"{where}: no movable joints")
+        raise RobotError(where, "no movable joints")
     return ET.tostring(root, encoding="unicode"), joints, locked
+
+
+def _robot_element(text: str, where: str) -> ET.Element:
+    """The ``<robot>`` element of a URDF's text; no XML entities."""
+    raw = text.encode("utf-8")
+    if b"<!ENTITY" in raw:
+        raise RobotError(where, "XML entities are not allowed in a URDF; expand them by hand")
+    try:
+        root = ET.fromstring(raw)
+    except ET.ParseError as exc:
+        raise RobotError(where, f"not well-formed XML ({exc})") from exc
+    if root.tag != "robot":
+        raise RobotError(where, f"the root element is <{root.tag}>, expected <robot>")
+    return root
+
+
+def _check_joint(joint: ET.Element, links: set[str], where: str) -> str:
+    """A joint's type, refused where armrl does not support it or a link it names is missing."""
+    name, kind = joint.get("name", "?"), joint.get("type", "")
+    if kind not in SUPPORTED_JOINTS:
+        raise RobotError(
+            where,
+            f"joint '{name}' has type '{kind}'; armrl supports fixed-base chains of "
+            f"{', '.join(SUPPORTED_JOINTS)} joints",
+            joint=name,
+        )
+    for tag in ("parent", "child"):
+        el = joint.find(tag)
+        link = el.get("link") if el is not None else None
+        if link not in links:
+            raise RobotError(
+                where, f"joint '{name}' names {tag} link '{link}', not defined", joint=name
+            )
+    return kind
+
+
+def _mimic_refusal(root: ET.Element, joint: ET.Element, where: str) -> RobotError:
+    """The one line for a joint that mimics another and is not locked."""
+    name = joint.get("name", "?")
+    coupled = json.dumps(mimic_group(root, name))
+    return RobotError(
+        where,
+        f"joint '{name}' mimics joint '{joint.find('mimic').get('joint')}'; armrl does not "
+        f"model coupled joints: lock every joint of the coupling (scenario key lock = "
+        f"{coupled}, or load_robot(..., lock={coupled}))",
+        joint=name,
+    )
+
+
+def _locked(joint: ET.Element, links: set[str], where: str) -> tuple[str, float]:
+    """A locked joint's name and value (:func:`lock_value`), its element made Pinocchio's.
+
+    A joint named as a link is renamed: Pinocchio's reduced model cannot tell their frames apart
+    (stack-of-tasks/pinocchio#2313). A continuous one becomes revolute, unbounded.
+    """
+    name = joint.get("name", "?")
+    if name in links:
+        name = f"{name} (locked joint)"
+        joint.set("name", name)
+    value = lock_value(joint, where)
+    if joint.get("type") == "continuous":
+        joint.set("type", "revolute")
+        joint.append(ET.Element("limit", lower="-1e30", upper="1e30", effort="inf",
+                                velocity="inf"))  # fmt: skip
+    return name, value
+
+
+def _joint_info(joint: ET.Element, where: str) -> JointInfo:
+    """A movable joint's limits and friction; a continuous one made revolute, unbounded."""
+    name, kind = joint.get("name", "?"), joint.get("type", "")
+    limit, dyn = joint.find("limit"), joint.find("dynamics")
+
+    def attr(el, key, default):
+        try:
+            return float(el.get(key, default)) if el is not None else float(default)
+        except ValueError as exc:
+            raise RobotError(
+                where, f"joint '{name}': {key}='{el.get(key)}' is not a number", joint=name
+            ) from exc
+
+    lower, upper = attr(limit, "lower", "-inf"), attr(limit, "upper", "inf")
+    if kind == "continuous":
+        lower, upper = -np.inf, np.inf
+        joint.set("type", "revolute")
+        if limit is None:
+            limit = ET.SubElement(joint, "limit", effort="inf", velocity="inf")
+        limit.set("lower", "-1e30")
+        limit.set("upper", "1e30")
+    return JointInfo(
+        name=name,
+        kind=kind,
+        lower=lower,
+        upper=upper,
+        effort=attr(limit, "effort", "inf"),
+        velocity=attr(limit, "velocity", "inf"),
+        damping=attr(dyn, "damping", 0.0),
+        friction=attr(dyn, "friction", 0.0),
+    )
 
 
 def _check_inertial(where: str, link: ET.Element) -> None:
@@ -187,9 +221,9 @@ def _check_inertial(where: str, link: ET.Element) -> None:
         keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
         i = {k: float(inertia.get(k, 0.0)) for k in keys} if inertia is not None else None
     except (TypeError, ValueError) as exc:
-        raise RobotError(f"{where}: link '{name}': inertial values are not numbers") from exc
+        raise RobotError(where, f"link '{name}': inertial values are not numbers") from exc
     if m < 0.0:  # zero is fine: frames, flanges and welded bases carry none (as in Pinocchio)
-        raise RobotError(f"{where}: link '{name}' has mass {m:g}; a mass must be >= 0")
+        raise RobotError(where, f"link '{name}' has mass {m:g}; a mass must be >= 0")
     if i is not None:
         inertia_matrix = np.array(
             [
@@ -200,7 +234,7 @@ def _check_inertial(where: str, link: ET.Element) -> None:
         )
         if np.linalg.eigvalsh(inertia_matrix).min() < 0.0:
             raise RobotError(
-                f"{where}: link '{name}' has an inertia tensor that is not positive semi-definite"
+                where, f"link '{name}' has an inertia tensor that is not positive semi-definite"
             )
 
 

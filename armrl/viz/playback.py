@@ -82,7 +82,8 @@ def visual_model(robot: Robot) -> pin.GeometryModel:
 def _mjcf_visual_model(robot: Robot) -> pin.GeometryModel:
     """The visual geometry of an MJCF robot (its meshes and MuJoCo's primitive shapes).
 
-    The file's asset folders were checked when it was loaded (:func:`armrl.robot.mjcf.expand`).
+    The file's asset folders were checked when it was loaded
+    (:func:`armrl.robot.mjcf_text.expand`).
     """
     for tag, name, _, file in asset_files(ET.fromstring(robot.xml), Path.cwd()):
         if not file.is_file():

@@ -124,8 +124,8 @@ def monomials(n: int, of, degrees, times=None) -> list[str]:  # noqa: C901
         TermError: an unknown variable or a degree out of range.
     """
     if isinstance(of, str) or not isinstance(of, list | tuple) or not of:
-        raise TermError(f"monomials: 'of' must be a list of variables such as [\"e\", \"s\"], "
-                        f"got {of!r}")  # fmt: skip
+        raise TermError(f"'of' must be a list of variables such as [\"e\", \"s\"], "
+                        f"got {of!r}", subject="monomials")  # fmt: skip
     names = []
     for item in of:
         if item in FAMILIES:
@@ -134,21 +134,22 @@ def monomials(n: int, of, degrees, times=None) -> list[str]:  # noqa: C901
                 re.sub(r"^\D+", "", item)) <= n:  # fmt: skip
             names.append(item)
         else:
-            raise TermError(f"monomials: unknown variable {item!r} in 'of'; use e, s, q, qr, dqr "
-                            f"or one of them with a joint number from 1 to {n}")  # fmt: skip
+            raise TermError(f"unknown variable {item!r} in 'of'; use e, s, q, qr, dqr or one of "
+                            f"them with a joint number from 1 to {n}",
+                            subject="monomials")  # fmt: skip
     if not isinstance(degrees, list | tuple) or not degrees or not all(
             type(d) is int and 1 <= d <= MAX_EXPONENT for d in degrees):  # fmt: skip
-        raise TermError(f"monomials: 'degrees' must be a list of whole numbers from 1 to "
-                        f"{MAX_EXPONENT}, got {degrees!r}")  # fmt: skip
+        raise TermError(f"'degrees' must be a list of whole numbers from 1 to "
+                        f"{MAX_EXPONENT}, got {degrees!r}", subject="monomials")  # fmt: skip
     if times not in (None, "M"):
-        raise TermError(f"monomials: 'times' can only be \"M\", got {times!r}")
+        raise TermError(f"'times' can only be \"M\", got {times!r}", subject="monomials")
     if times == "M" and list(degrees) != [2]:
-        raise TermError("monomials: times = \"M\" pairs degree-2 monomials x_i y_j with M_ij; "
-                        "give degrees = [2]")  # fmt: skip
+        raise TermError("times = \"M\" pairs degree-2 monomials x_i y_j with M_ij; "
+                        "give degrees = [2]", subject="monomials")  # fmt: skip
     count = sum(math.comb(len(names) + d - 1, d) for d in degrees)
     if count > MAX_TERMS:
-        raise TermError(f"monomials: they give {count:,} terms; a basis has at most {MAX_TERMS} "
-                        "terms; give fewer variables or lower degrees")  # fmt: skip
+        raise TermError(f"they give {count:,} terms; a basis has at most {MAX_TERMS} terms; "
+                        "give fewer variables or lower degrees", subject="monomials")  # fmt: skip
     terms = []
     for degree in degrees:
         for combo in itertools.combinations_with_replacement(names, degree):
@@ -290,7 +291,7 @@ class PolynomialBasis:
                 terms += monomials(robot.nv, spec.get("of"), spec.get("degrees"),
                                    spec.get("times"))  # fmt: skip
             except TermError as exc:
-                rd.fail(f"{where}.monomials", str(exc).removeprefix("monomials: "))
+                rd.fail(f"{where}.monomials", exc.problem)
         listed = got.get("terms", [])
         if isinstance(listed, str) or not isinstance(listed, list):
             rd.fail(f"{where}.terms", f"must be a list of expressions, got {listed!r}")
