@@ -30,7 +30,7 @@ from armrl.robot.mujoco_model import (
     compile_spec,
     dynamics_spec,
     first_line,
-    import_mujoco,
+    mujoco_module,
     read_spec,
 )
 from armrl.robot.urdf import DEGREES_LIKE, UNBOUNDED_MARK, JointInfo
@@ -52,7 +52,7 @@ def read_mjcf(source, lock: tuple[str, ...] = ()):
         RobotError: a malformed or unsupported file, naming what and how to fix it.
     """
     where = f"MJCF {source.label}"
-    mujoco = import_mujoco(where)
+    mujoco = mujoco_module(where)
     base = source.urdf.parent if source.urdf is not None else Path.cwd()
     xml = expand(source.text, base, where)
     check_inertia(xml, where)
@@ -343,7 +343,7 @@ def check_agreement(robot, configs: np.ndarray) -> None:
     import pinocchio as pin
 
     where = f"MJCF {robot.source.label}"
-    mujoco = import_mujoco(where)
+    mujoco = mujoco_module(where)
     model = compile_spec(dynamics_spec(mujoco, robot.xml, where, robot.locked), where)
     order = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(model.njnt)]
     if order != list(robot.joint_names):

@@ -13,8 +13,8 @@ import numpy as np
 from armrl.core.errors import RobotError
 
 
-def import_mujoco(where: str):
-    """The ``mujoco`` module, or a :class:`RobotError` saying how to install it."""
+def mujoco_module(where: str):
+    """The ``mujoco`` module, or a :class:`RobotError` of robot ``where`` saying how to get it."""
     try:
         import mujoco
     except ImportError:
