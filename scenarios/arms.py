@@ -20,7 +20,9 @@ import armrl
 from armrl.commands.sweep import parse_seeds, sweep
 from armrl.core.errors import ArmrlError
 from armrl.results.summary import Summary
+from armrl.results.tracking import late_start
 from armrl.robot.source import example_robot_data_share
+from armrl.scenario.files import parse_file
 from armrl.sim.simulate import check_reference_at_start
 
 #: The arms the docs' tables cover (docs/concepts/gains.md, docs/concepts/real-loop.md): names,
@@ -75,7 +77,7 @@ def row(arm: str, summaries: list[Summary], refused: int = 0) -> str:
     learned = [s.learning for s in summaries if s.learning is not None]
     stab = sum(lr.branch == "stabilizing" for lr in learned)
     settle = [s.tracking.settle_time_s for s in summaries]
-    late = [max(s.tracking.max_abs_error_after_5s_rad or [np.nan]) for s in summaries]
+    late = [max(s.tracking.max_abs_error_late_rad or [np.nan]) for s in summaries]
     peak = [max(s.peak_torque_over_effort or [np.nan]) for s in summaries]
     clipped = sum(s.clipped_steps for s in summaries)
     weights = [lr.max_weight_error for lr in learned if lr.max_weight_error is not None]
@@ -98,8 +100,9 @@ def main() -> None:
     args = parser.parse_args()
     seeds = parse_seeds(args.seeds)
     out = Path(args.out) / Path(args.scenario).stem / args.engine
+    late = late_start(parse_file(args.scenario).get("expect"))  # [s] the late window's start
     print(
-        "| robot | DOF | ok | stabilizing | settled by [s] | max \\|e\\| after 5 s [rad] "
+        f"| robot | DOF | ok | stabilizing | settled by [s] | max \\|e\\| after {late:g} s [rad] "
         "| peak \\|τ\\| / effort | steps clipped | max weight error: median, max |"
     )
     print("|---|---|---|---|---|---|---|---|---|")

@@ -4,8 +4,8 @@
                                 [--seconds 30] [--seed 0]
 
 One Markdown row per arm: whether its URDF (or the scenario) gives the joints friction, the
-largest |q_mujoco - q_pinocchio| over the run [rad], and each engine's max |e| after 5 s (worst
-joint) [rad].
+largest |q_mujoco - q_pinocchio| over the run [rad], and each engine's max |e| over the late
+window (``[expect] late_start``, 5 s by default; worst joint) [rad].
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import numpy as np
 from arms import ARMS, robot_of
 
 import armrl
+from armrl.results.tracking import late_start
 from armrl.scenario.files import parse_file
 
 TRACK = Path(__file__).parent / "track.toml"
@@ -37,7 +38,7 @@ def row(scenario: Path, arm: str, seconds: float, seed: int) -> str:
     )
     friction = " and ".join(w for w, on in (("URDF", urdf), ("scenario", extra)) if on) or "none"
     apart = np.abs(runs[0].q - runs[1].q).max()
-    late = [max(r.summary.tracking.max_abs_error_after_5s_rad or [np.nan]) for r in runs]
+    late = [max(r.summary.tracking.max_abs_error_late_rad or [np.nan]) for r in runs]
     return f"| {arm} | {friction} | {apart:.1e} | {late[0]:.2e} | {late[1]:.2e} |"
 
 
@@ -48,9 +49,10 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=30.0)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
+    late = f"after {late_start(parse_file(args.scenario).get('expect')):g} s"
     print(
         "| robot | friction | max \\|q_mujoco − q_pinocchio\\| [rad] "
-        "| max \\|e\\| after 5 s, Pinocchio [rad] | max \\|e\\| after 5 s, MuJoCo [rad] |"
+        f"| max \\|e\\| {late}, Pinocchio [rad] | max \\|e\\| {late}, MuJoCo [rad] |"
     )
     print("|---|---|---|---|---|")
     for arm in args.arms.split(","):

@@ -31,7 +31,8 @@ def row(case: int, summary: Summary) -> dict:
         "max_weight_error": learned.max_weight_error if learned else None,
         "settle_time_s": tr.settle_time_s,
         "rms_error_rad": tr.rms_error_rad,
-        "max_abs_error_after_5s_rad": tr.max_abs_error_after_5s_rad,
+        "max_abs_error_late_rad": tr.max_abs_error_late_rad,
+        "late_start_s": tr.late_start_s,
         "max_abs_error_after_probe_rad": tr.max_abs_error_after_probe_rad,
         "duration_s": summary.duration_s,
         "wall_time_s": summary.wall_time_s,
@@ -70,17 +71,18 @@ def main() -> None:
             sweep(HERE / f"paper_case{case}.toml", seeds, folder, workers=args.workers,
                   overrides=overrides, progress=False)  # fmt: skip
             rows += [row(case, Summary.load(folder / "seeds" / f"{s}.json")) for s in seeds]
+    late = ", ".join(sorted({f"{r['late_start_s']:g}" for r in rows}))  # [s] the window's start
     print(
         "| case | mode | seed | status | branch | max weight error | settle [s] "
-        "| max e after 5 s, per joint [rad] | RMS e [rad] | max e after probe, per joint [rad] "
-        "| wall [s] |"
+        f"| max e after {late} s, per joint [rad] | RMS e [rad] "
+        "| max e after probe, per joint [rad] | wall [s] |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(
             f"| {r['case']} | {r['mode']} | {r['seed']} | {r['status']} | {r['branch']} "
             f"| {_fmt(r['max_weight_error'], '.1e')} | {_fmt(r['settle_time_s'], '.2f')} "
-            f"| {_fmt(r['max_abs_error_after_5s_rad'], '.4f')} "
+            f"| {_fmt(r['max_abs_error_late_rad'], '.4f')} "
             f"| {_fmt(r['rms_error_rad'], '.4f')} "
             f"| {_fmt(r['max_abs_error_after_probe_rad'], '.4f')} | {r['wall_time_s']:.1f} |"
         )

@@ -137,7 +137,7 @@ def test_torque_is_drawn_against_each_joints_effort_limits():
 def test_the_printout_keeps_significant_digits_and_names_the_worst_joint(track_runs):
     s = track_runs["same"].summary
     tracking = dataclasses.replace(
-        s.tracking, rms_error_rad=3.1e-5, max_abs_error_after_5s_rad=[2e-5, 4.2e-5]
+        s.tracking, rms_error_rad=3.1e-5, max_abs_error_late_rad=[2e-5, 4.2e-5]
     )
     text = "\n".join(run_lines(dataclasses.replace(s, tracking=tracking)))
     assert "RMS error 3.1e-05 rad" in text and "0.0000" not in text

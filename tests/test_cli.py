@@ -32,7 +32,7 @@ TRACKING_KEYS = {
     "max_abs_error_rad",
     "max_abs_error_after_probe_rad",
     "max_abs_error_last_half_rad",
-    "max_abs_error_after_5s_rad",
+    "max_abs_error_late_rad",
 }
 NPZ_KEYS = {
     "t",

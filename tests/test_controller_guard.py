@@ -30,7 +30,7 @@ def test_a_start_at_rest_off_the_reference_leaves_no_bias():
     # the start asks for more than the 1000 N m actuators: clipped, and degraded for it alone
     assert s["clipped_steps"] > 0 and s["status"] == "degraded", s["message"]
     assert len(s["status_reasons"]) == 1 and "clipped the torque" in s["status_reasons"][0]
-    assert max(s["tracking"]["max_abs_error_after_5s_rad"]) <= 1e-3
+    assert max(s["tracking"]["max_abs_error_late_rad"]) <= 1e-3
 
 
 def test_a_reset_while_the_arm_moves_leaves_no_bias():
@@ -45,7 +45,7 @@ def test_a_reset_while_the_arm_moves_leaves_no_bias():
 
     s = armrl.simulate(sc, controller=controller, on_sample=at_sample, progress=False).summary
     assert reset and reset[0] > 1.0
-    assert max(s.to_dict()["tracking"]["max_abs_error_after_5s_rad"]) <= 1e-3
+    assert max(s.to_dict()["tracking"]["max_abs_error_late_rad"]) <= 1e-3
 
 
 def _braked_step(watchdog: bool, nan_weights: bool = False):

@@ -61,9 +61,7 @@ def test_faults_not_shipped_behave_the_same(faults):
     s = armrl.simulate(unbound, progress=False).summary.to_dict()
     assert s["status"] == "ok", s["message"]
     assert s["tracking"]["settle_time_s"] is not None and s["tracking"]["settle_time_s"] < 10.0
-    assert (
-        max(s["tracking"]["max_abs_error_after_5s_rad"]) <= 0.045
-    )  # the shipped files' worst bound
+    assert max(s["tracking"]["max_abs_error_late_rad"]) <= 0.045  # the shipped files' worst bound
 
 
 def test_saturation_without_anti_windup_is_reported_as_it_goes():

@@ -121,7 +121,7 @@ def test_ground_truth_tracks_within_a_milliradian(robot):
         armrl.load_scenario(SCENARIOS / "ground_truth.toml", robot=robot), progress=False
     ).summary.to_dict()
     assert s["status"] == "ok" and s["branch"] == "stabilizing"
-    assert max(s["tracking"]["max_abs_error_after_5s_rad"]) <= 0.001
+    assert max(s["tracking"]["max_abs_error_late_rad"]) <= 0.001
     assert max(s["peak_torque_over_effort"]) <= 1.0 and s["clipped_steps"] == 0
     assert s["max_weight_error"] <= 1e-6
 
@@ -142,6 +142,6 @@ def test_track_holds_its_bars_on_the_ur5():
         armrl.load_scenario(SCENARIOS / "track.toml"), progress=False
     ).summary.to_dict()
     assert s["status"] == "ok" and s["tracking"]["settle_time_s"] <= 1.0
-    assert max(s["tracking"]["max_abs_error_after_5s_rad"]) <= 0.005
+    assert max(s["tracking"]["max_abs_error_late_rad"]) <= 0.005
     assert max(s["peak_torque_over_effort"]) <= 1.0 and s["clipped_steps"] == 0
     assert s["max_weight_error"] <= 1e-6

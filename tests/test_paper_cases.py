@@ -3,7 +3,7 @@
 import pytest
 
 SETTLE_BAR = {1: 4.0, 2: None, 3: 5.0}  # [s]
-AFTER_5S_BAR = {1: 0.03, 2: 0.015, 3: 0.021}  # [rad] max |e| of every joint over t >= 5 s
+LATE_BAR = {1: 0.03, 2: 0.015, 3: 0.021}  # [rad] max |e| of every joint over t >= late_start (5 s)
 AFTER_PROBE_BAR = {1: 0.026, 2: 0.013, 3: 0.018}  # [rad] over t >= 100 s, the probe off
 
 
@@ -27,7 +27,7 @@ def test_tracking(case_run):
     if SETTLE_BAR[case] is not None:
         assert tr["settle_time_s"] <= SETTLE_BAR[case]
     # per joint, over windows that do not depend on the settle time (README, "Results")
-    assert max(tr["max_abs_error_after_5s_rad"]) <= AFTER_5S_BAR[case]
+    assert max(tr["max_abs_error_late_rad"]) <= LATE_BAR[case]
     assert max(tr["max_abs_error_after_probe_rad"]) <= AFTER_PROBE_BAR[case]
 
 

@@ -219,7 +219,7 @@ def test_track_real_loop_meets_its_bars(tmp_path):
     assert done.returncode == 0, done.stderr
     s = armrl.Summary.load(tmp_path / "summary.json")
     assert s.status == "ok" and s.expectations.holds, s.expectations
-    assert max(s.tracking.max_abs_error_after_5s_rad) <= 0.01
+    assert max(s.tracking.max_abs_error_late_rad) <= 0.01
     assert max(s.peak_torque_over_effort) <= 1.0 and s.clipped_steps == 0
     assert s.learning.max_weight_error <= 1e-6
     sensors = s.sensors

@@ -24,7 +24,7 @@ def test_a_xacro_robot_from_a_description_package_runs_track_toml(tmp_path):
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "ok" and s["branch"] == "stabilizing"
     assert s["duration_s"] == 30.0 and s["tracking"]["settle_time_s"] <= 1.0
-    assert max(s["tracking"]["max_abs_error_after_5s_rad"]) <= 0.005  # [rad], every joint
+    assert max(s["tracking"]["max_abs_error_late_rad"]) <= 0.005  # [rad], every joint
     assert max(s["peak_torque_over_effort"]) <= 1.0 and s["clipped_steps"] == 0
     assert s["max_weight_error"] <= 1e-6
     assert (out / "playback.html").stat().st_size > 100_000  # its package:// mesh was found

@@ -166,11 +166,11 @@ def test_what_counts_as_a_learning_that_did_not_converge(case1_short):
 
 def test_an_unmet_expectation_is_degraded():
     table = _table("paper_case1.toml", duration=6.0)
-    table["expect"] = {"max_abs_error_after_5s_rad": 1e-9}
+    table["expect"] = {"max_abs_error_late_rad": 1e-9}
     s = _run(table)
     assert not s.expectations.holds and s.status == "degraded", s.message
     (reason,) = _reasons(s, "[expect] not met: ")
-    assert "max_abs_error_after_5s_rad = [" in reason and "(bound 1e-09)" in reason
+    assert "max_abs_error_late_rad = [" in reason and "(bound 1e-09)" in reason
 
 
 def test_case1_states_no_torque_limit_and_its_printout_says_so(case1_short):

@@ -54,7 +54,7 @@ def test_the_summary_is_the_forward_kinematics_of_result_npz(link2_run):
     _, _, summary, arrays = link2_run
     ts = summary["task_space"]
     assert ts["frame"] == "link2" and ts["reference_residual"] is None
-    assert ts["after_5s"] is None and ts["after_probe"] is None  # a 1.5 s run has neither
+    assert ts["late"] is None and ts["after_probe"] is None  # a 1.5 s run has neither
     p, rot = _poses(arrays["q"], "link2")
     p_ref, rot_ref = _poses(arrays["q_ref"], "link2")
     distance = 1e3 * np.linalg.norm(p - p_ref, axis=1)  # [mm]
@@ -118,14 +118,14 @@ def test_no_error_is_zero_and_a_known_error_is_measured_exactly():
     rot = Rotation.random(t.size, random_state=3).as_matrix()
     p = np.random.default_rng(3).normal(size=(t.size, 3))
     same = task_space("tool0", t, (p, rot), (p.copy(), rot.copy()), 10.0, None)
-    for window in (same.last_half, same.after_5s):
+    for window in (same.last_half, same.late):
         assert dataclasses.astuple(window)[1:] == (0.0, 0.0, 0.0, 0.0)
     assert same.max_position_error_mm == same.max_orientation_error_deg == 0.0
     turn = Rotation.from_rotvec(np.radians(2.0) * np.array([2.0, -1.0, 2.0]) / 3.0).as_matrix()
     off = task_space("tool0", t, (p + [3e-4, 4e-4, 0.0], rot @ turn), (p, rot), 10.0, 2.0)
-    assert off.after_probe.start_s == 2.0 and off.after_5s.start_s == 5.0
+    assert off.after_probe.start_s == 2.0 and off.late.start_s == 5.0
     assert off.last_half.start_s == 5.0
-    for window in (off.after_probe, off.last_half, off.after_5s):
+    for window in (off.after_probe, off.last_half, off.late):
         assert window.max_position_error_mm == pytest.approx(0.5, abs=1e-12)
         assert window.rms_position_error_mm == pytest.approx(0.5, abs=1e-12)
         assert window.max_orientation_error_deg == pytest.approx(2.0, abs=1e-12)
@@ -161,7 +161,7 @@ def test_the_tool_frame_by_default_and_the_references_ik_residual_copied(monkeyp
     assert ts.frame == "tool" and ts.reference_residual == residual
     assert Summary.from_dict(json.loads(summary.to_json())).task_space == ts
     late = TaskWindow(5.0, 0.0123, 0.00412, 0.00107, 0.0005)
-    summary = dataclasses.replace(summary, task_space=dataclasses.replace(ts, after_5s=late))
+    summary = dataclasses.replace(summary, task_space=dataclasses.replace(ts, late=late))
     line = (
         "  tool: max 0.0123 mm, rms 0.00412 mm, max 0.00107 deg after 5 s; the reference's IK "
         "residual 0.00025 mm, 1.5e-05 deg"

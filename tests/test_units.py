@@ -97,7 +97,7 @@ def test_settle_band_is_each_joint_s_own():
     t = np.linspace(0.0, 1.0, 11)
     e = np.zeros((11, 2))
     e[:, 1] = 0.02  # [m]: inside 0.05 but outside a lift's 0.01 m band
-    assert tracking_metrics(t, e, 1.0, None)["settle_time_s"] == 0.0
+    assert tracking_metrics(t, e, 1.0, None, np.full(2, SETTLE_BAND_RAD))["settle_time_s"] == 0.0
     banded = tracking_metrics(t, e, 1.0, None, np.array([SETTLE_BAND_RAD, SETTLE_BAND_M]))
     assert banded["settle_time_s"] is None
 

@@ -29,7 +29,6 @@ import numpy as np
 
 from armrl.control.reference import anchor_at_start
 from armrl.results.result import save_result
-from armrl.results.tracking import SETTLE_THRESHOLD
 from armrl.scenario import Scenario, controller_robot
 from armrl.sim.build import build_controller, scenario_reference
 from armrl.sim.simulate import simulate
@@ -125,7 +124,8 @@ def run_controller(scenario: Scenario, kind: str, out: Path | None = None) -> Ba
         "rms_error_rad": tr.rms_error_rad,
         "settle_time_s": tr.settle_time_s,
         "max_abs_error_last_half_rad": tr.max_abs_error_last_half_rad,
-        "max_abs_error_after_5s_rad": tr.max_abs_error_after_5s_rad,
+        "max_abs_error_late_rad": tr.max_abs_error_late_rad,
+        "late_start_s": tr.late_start_s,
         "peak_torque_Nm": s.peak_torque_Nm,
         # the task-space frame's position error [mm] over the last half (None: no frame)
         "frame": s.task_space.frame if s.task_space else None,
@@ -212,7 +212,8 @@ def error_figure(runs: list[BaselineRun], title: str):
     fig, ax = plt.subplots(figsize=(9, 4.5), layout="constrained")
     for i, run in enumerate(runs):
         ax.semilogy(run.t, run.error_norm + 1e-12, lw=1, color=f"C{i}", label=run.row["controller"])
-    ax.axhline(SETTLE_THRESHOLD, color="grey", ls=":", lw=1)
+    for band in sorted(set(runs[0].row.get("settle_band") or ())):  # the joints' own bands
+        ax.axhline(band, color="grey", ls=":", lw=1)
     units = (runs[0].row.get("joint_units") or {}).get("position") or ["rad"]
     unit = " and ".join(dict.fromkeys(units))  # the norm's: rad, m, or both for a mixed arm
     title = f"{title}: tracking error by controller"

@@ -31,7 +31,7 @@ import numpy as np
 from armrl.core.errors import ArmrlError, WorkerFailure
 from armrl.core.memory import check_run
 from armrl.results.summary import Summary
-from armrl.results.tracking import worst
+from armrl.results.tracking import late_start, worst
 from armrl.results.writing import atomic_write, json_bytes
 from armrl.sim.summarize import package_dirs, scenario_hash
 
@@ -44,7 +44,7 @@ COLUMNS = (
     "rms_error_rad",
     "max_abs_error_after_probe_rad",
     "max_abs_error_last_half_rad",
-    "max_abs_error_after_5s_rad",
+    "max_abs_error_late_rad",
     "cost_u",
     "wall_time_s",
 )
@@ -232,6 +232,7 @@ def sweep(
     summary = summarize_sweep(rows, len(seeds))
     summary["scenario"] = str(path)
     summary["overrides"] = overrides
+    summary["late_start_s"] = late_start(scenario.expect)  # [s] max_abs_error_late_rad's window
     text = json_bytes(summary)
     atomic_write(out / "sweep_summary.json", lambda fh: fh.write(text))
     return summary

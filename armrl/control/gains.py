@@ -48,7 +48,7 @@ import scipy.linalg
 from armrl.control.effort_check import ADVICE, check_effort
 from armrl.control.reference import sample_times
 from armrl.control.reference_torque import model_torque, read_along, workspace
-from armrl.robot.model import Robot, joint_ranges
+from armrl.robot.model import Robot
 
 GAMMA1_MARGIN = 1.5  # γ1 over the right-hand side of (27)
 POLE_RATIO = 10.0  # fast sliding pole over λ2
@@ -271,7 +271,7 @@ def design_gains(  # noqa: PLR0915
     T = period
     times = sample_times(reference, horizon, T)  # by the reference's time scale, not the run's
     along = read_along(reference, times)  # (q, q̇, q̈), each (K, n): read once
-    lo, hi = workspace(along[0], joint_ranges(robot), start_range)
+    lo, hi = workspace(along[0], robot, start_range)
     configs = np.random.default_rng(seed).uniform(lo, hi, size=(samples, n))
     masses = [robot.mass_matrix(q) for q in configs]
     inertia = np.array([1.0 / np.diag(np.linalg.inv(M)) for M in masses])  # (K, n)

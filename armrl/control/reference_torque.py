@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from armrl.robot.model import Robot
-
-WORKSPACE_MARGIN = 0.2  # [rad] around what the reference sweeps
+from armrl.robot.model import Robot, joint_ranges
 
 
 def read_along(reference, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -49,15 +47,19 @@ def model_torque(robot: Robot, reference, times: np.ndarray, samples, lag: np.nd
     )
 
 
-def workspace(q: np.ndarray, ranges, start=None):
-    """Per-joint ``(low, high)`` of the configurations the design samples.
+def workspace(q: np.ndarray, robot: Robot, start=None):
+    """Per-joint ``(low, high)`` ``(n,)`` of the configurations the design samples.
 
     What the reference sweeps, ``q`` ``(K, n)`` (:func:`read_along`), and the start range,
-    widened by :data:`WORKSPACE_MARGIN` and kept inside the joint ranges.
+    widened by each joint's ``workspace_margin`` in its unit (0.2 rad, 0.04 m:
+    :mod:`armrl.robot.units`) and kept inside the joint ranges
+    (:func:`armrl.robot.model.joint_ranges`).
     """
     lo, hi = q.min(axis=0), q.max(axis=0)
     if start is not None:
         lo, hi = np.minimum(lo, start[0]), np.maximum(hi, start[1])
-    lo = np.maximum(lo - WORKSPACE_MARGIN, ranges[0])
-    hi = np.minimum(hi + WORKSPACE_MARGIN, ranges[1])
+    margin = np.array([u.workspace_margin for u in robot.units])
+    ranges = joint_ranges(robot)
+    lo = np.maximum(lo - margin, ranges[0])
+    hi = np.minimum(hi + margin, ranges[1])
     return lo, hi

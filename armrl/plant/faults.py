@@ -1,10 +1,10 @@
 """Faults injected between the plant and the controller, and in the plant itself.
 
 Sensor noise on the measured ``q`` and ``q̇`` (Gaussian, seeded), a delay of whole controller
-samples on the torque, saturation at the URDF's effort limits, a payload added to the last
-link at a given time, and a NaN injected once: into one joint's position reading, or into one of
-the controller's critic weights (a corrupted memory). The controller sees only the corrupted
-measurements; it is not told.
+samples on the torque, saturation at the URDF's effort limits, a payload added to a link (the
+tool frame's by default) at a given time, and a NaN injected once: into one joint's position
+reading, or into one of the controller's critic weights (a corrupted memory). The controller
+sees only the corrupted measurements; it is not told.
 """
 
 from __future__ import annotations
@@ -25,8 +25,11 @@ class FaultSpec:
         sensor_noise_q: standard deviation of the noise on each measured ``q_j`` [rad or m].
         sensor_noise_dq: standard deviation on each measured ``q̇_j`` [rad/s or m/s].
         torque_saturation: clip the applied torque to the URDF's effort limits.
-        payload_mass: mass added to the last link, at its joint's origin [kg].
+        payload_mass: mass added to ``payload_link``'s body, at its joint's origin [kg].
         payload_time: when the payload is added [s].
+        payload_link: the frame whose body carries the payload (a link, or a fixed child of one
+            such as ``tool0``); None: the robot's tool frame
+            (:attr:`armrl.robot.kinematics.Kinematics.tool_frame`).
         actuator_delay_steps: controller samples between computing a torque and applying it.
         nan_measurement_time: [s] the first sample at or after it reads NaN for one joint's
             position (the joint drawn from the run's seed); None: never.
@@ -39,6 +42,7 @@ class FaultSpec:
     torque_saturation: bool = False
     payload_mass: float = 0.0
     payload_time: float = 0.0
+    payload_link: str | None = None
     actuator_delay_steps: int = 0
     nan_measurement_time: float | None = None
     nan_weight_time: float | None = None
@@ -69,6 +73,9 @@ class Faults:
         self._queue = deque([np.zeros(n)] * spec.actuator_delay_steps)
         self._limit = plant.robot.effort
         self._payload_due = spec.payload_mass > 0
+        kinematics = plant.robot.kinematics
+        self._payload_link = spec.payload_link or kinematics.tool_frame
+        self._payload_body = kinematics.body(self._payload_link)
         self.saturated_steps = 0
         draw = rng(seed, Stream.FAULT_INJECTION)
         self._nan_joint = int(draw.integers(n))
@@ -108,7 +115,7 @@ class Faults:
     def actuate(self, t: float, tau: np.ndarray) -> np.ndarray:
         """The torque the actuators apply at ``t`` [s] when the controller asks for ``tau``."""
         if self._payload_due and t >= self.spec.payload_time:
-            self.plant.add_payload(self.spec.payload_mass)
+            self.plant.add_payload(self.spec.payload_mass, self._payload_body)
             self._payload_due = False
         if self.spec.actuator_delay_steps:
             self._queue.append(tau)
@@ -127,6 +134,7 @@ class Faults:
         """
         return {
             **{k: getattr(self.spec, k) for k in FaultSpec.__dataclass_fields__},
+            "payload_link": self._payload_link,
             "saturation_time_s": (self.saturated_steps + controller_clipped_steps) * self.period,
             "injected": self.injected,
         }

@@ -231,11 +231,12 @@ class MujocoPlant(Plant):
             report["note"] = "static friction above Coulomb is not modelled (one level)"
         return report
 
-    def add_payload(self, mass: float) -> None:
-        """Add ``mass`` [kg] at the last joint's origin, in MuJoCo and in the scoring model."""
-        super().add_payload(mass)
+    def add_payload(self, mass: float, body: int) -> None:
+        """Add ``mass`` [kg] at Pinocchio joint ``body``'s origin, in MuJoCo and in scoring."""
+        super().add_payload(mass, body)
         mujoco, m = self._mujoco, self._m
-        b = m.jnt_bodyid[self._joints[-1]]  # the last joint's body, as in the Pinocchio plant
+        joint = self.robot.joint_names.index(self.robot.model.names[body])
+        b = m.jnt_bodyid[self._joints[joint]]  # that joint's body, as in the Pinocchio plant
         rot = np.zeros(9)
         mujoco.mju_quat2Mat(rot, m.body_iquat[b])
         rot = rot.reshape(3, 3)

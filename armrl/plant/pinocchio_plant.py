@@ -91,10 +91,9 @@ class Plant:
         """Pinocchio's version."""
         return pin.__version__
 
-    def add_payload(self, mass: float) -> None:
-        """Add a point-like ``mass`` [kg] to the last body, at its joint's origin."""
+    def add_payload(self, mass: float, body: int) -> None:
+        """Add a point-like ``mass`` [kg] to the body of Pinocchio joint ``body``, at its origin."""
         model = self.robot.model
-        body = model.njoints - 1
         model.inertias[body] = model.inertias[body] + pin.Inertia(
             mass, np.zeros(3), 1e-6 * mass * np.eye(3)
         )

@@ -19,7 +19,6 @@ from matplotlib.figure import Figure
 
 from armrl.results.result import Result
 from armrl.results.task_figure import has_task_space, task_space
-from armrl.results.tracking import LATE_START, SETTLE_THRESHOLD
 
 
 def _joints(result: Result) -> tuple[list[str], list[str], list[str]]:
@@ -52,9 +51,9 @@ def error_panel(ax, result: Result, joints=None, envelope: float | None = None) 
     """``|e|`` of ``joints`` (all by default) on a log axis, the windows' maxima, the settle bar.
 
     Each window of :data:`armrl.results.tracking.WINDOWS` the run has is drawn as the joint's
-    maximum over its span (last half dashed, after 5 s dotted), so the summary's figures are on the
-    plot. ``envelope`` [s]: draw the running maximum over that time instead of ``|e|`` itself,
-    one distinct line per joint.
+    maximum over its span (last half dashed, the late window dotted), so the summary's figures are
+    on the plot. ``envelope`` [s]: draw the running maximum over that time instead of ``|e|``
+    itself, one distinct line per joint.
     """
     names, units, _ = _joints(result)
     joints = range(len(names)) if joints is None else joints
@@ -62,7 +61,7 @@ def error_panel(ax, result: Result, joints=None, envelope: float | None = None) 
     tr, duration = result.summary.tracking, result.summary.requested_duration_s
     windows = (
         (tr.max_abs_error_last_half_rad, 0.5 * duration, "--"),
-        (tr.max_abs_error_after_5s_rad, LATE_START, ":"),
+        (tr.max_abs_error_late_rad, tr.late_start_s, ":"),
     )
     shown = _envelope(t, e, envelope) if envelope else e
     floor = np.finfo(float).tiny
@@ -73,14 +72,16 @@ def error_panel(ax, result: Result, joints=None, envelope: float | None = None) 
         for values, start, style in windows:
             if values is not None and t.size:
                 ax.hlines(values[j], start, t[-1], colors=colour, linestyles=style, lw=1.3)
-    bands = tr.settle_band or [SETTLE_THRESHOLD] * len(names)
-    for band in sorted({float(bands[j]) for j in joints}):  # each joint's own settle band
+    bands = tr.settle_band or []  # (an old summary may not state them)
+    for band in sorted({float(bands[j]) for j in joints if j < len(bands)}):  # each joint's own
         ax.axhline(band, color="grey", ls="-.", lw=1)
     ax.set_ylim(*_error_limits(e))
 
 
-def _error_note() -> str:
-    return "|e|, log axis; settle band -.; maxima: last half --, after 5 s :"
+def _error_note(result: Result) -> str:
+    late = result.summary.tracking.late_start_s
+    tail = f", after {late:g} s :" if late is not None else ""
+    return f"|e|, log axis; settle band -.; maxima: last half --{tail}"
 
 
 def tracking(result: Result) -> Figure:
@@ -98,15 +99,15 @@ def tracking(result: Result) -> Figure:
         ax = axes[j, 1]
         error_panel(ax, result, joints=[j])
         ax.set_ylabel(f"|e| [{units[j]}]", fontsize=8)
-        late = result.summary.tracking.max_abs_error_after_5s_rad
-        if late is not None:
-            band = (result.summary.tracking.settle_band or [SETTLE_THRESHOLD] * n)[j]
-            ax.text(0.01, 0.04, f"{names[j]}: max |e| after 5 s {late[j]:.3g} {units[j]} "
-                    f"(settle band {band:g})",
+        tr = result.summary.tracking
+        if tr.max_abs_error_late_rad is not None and tr.settle_band:
+            ax.text(0.01, 0.04, f"{names[j]}: max |e| after {tr.late_start_s:g} s "
+                    f"{tr.max_abs_error_late_rad[j]:.3g} {units[j]} "
+                    f"(settle band {tr.settle_band[j]:g})",
                     transform=ax.transAxes, fontsize=7, va="bottom",
                     bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})  # fmt: skip
     axes[0, 0].set_title("position (reference dashed)", fontsize=9)
-    axes[0, 1].set_title(_error_note(), fontsize=8)
+    axes[0, 1].set_title(_error_note(result), fontsize=8)
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
     settle = result.summary.tracking.settle_time_s
@@ -243,7 +244,7 @@ def dashboard(result: Result) -> Figure:
     ax.legend(fontsize=7, loc="upper right")
     ax = axes[0, 1]
     error_panel(ax, result, envelope=0.25)
-    ax.set_title(_error_note().replace("|e|", "|e| (max over 0.25 s)"), fontsize=9)
+    ax.set_title(_error_note(result).replace("|e|", "|e| (max over 0.25 s)"), fontsize=9)
     ax.legend(fontsize=7, loc="lower right", ncol=min(n, 4))
     ax = axes[1, 0]
     for j in range(n):

@@ -34,11 +34,11 @@ def _position_units(s: Summary) -> list[str]:
 def worst_joint(s: Summary) -> str | None:
     """The joint whose max ``|e|`` over a window is furthest out of its settle band, in its unit.
 
-    The window after 5 s where the run has one, else the last half of the run.
+    The late window where the run has one, else the last half of the run.
     """
     tr = s.tracking
     for values, window in (
-        (tr.max_abs_error_after_5s_rad, "after 5 s"),
+        (tr.max_abs_error_late_rad, f"after {_g(tr.late_start_s)} s"),
         (tr.max_abs_error_last_half_rad, "over the last half"),
     ):
         if values:  # the joint furthest out of its settle band (rad and m do not compare)
@@ -93,7 +93,7 @@ def _peak(s: Summary, what: str, peak, limit, units) -> str | None:
 def task_space_line(s: Summary) -> str | None:
     """The frame's position and orientation error after the start-up, on one line.
 
-    After 5 s where the run has that window, else over the last half; the reference's own
+    Over the late window where the run has it, else over the last half; the reference's own
     inverse kinematics residual where it states one. None for a run without a window.
     """
     ts = s.task_space

@@ -35,8 +35,9 @@ class Tracking:
 
     Scalars [s] or [rad]; the windows are one maximum per joint ``(n,)``, each in its joint's
     unit (``units``: ``"rad"``, or ``"m"`` for a prismatic joint; the ``_rad`` of the key names
-    is the revolute joints'), None where the run has no such window. ``settle_band`` ``(n,)``:
-    each joint's band [rad or m] that ``settle_time_s`` is measured against.
+    is the revolute joints'), None where the run has no such window. ``late_start_s`` [s]: where
+    the late window starts (``[expect] late_start``). ``settle_band`` ``(n,)``: each joint's band
+    [rad or m] that ``settle_time_s`` is measured against (``[expect] settle_band``).
     """
 
     settle_time_s: float | None = None
@@ -44,7 +45,8 @@ class Tracking:
     max_abs_error_rad: float | None = None
     max_abs_error_after_probe_rad: list[float] | None = None
     max_abs_error_last_half_rad: list[float] | None = None
-    max_abs_error_after_5s_rad: list[float] | None = None
+    max_abs_error_late_rad: list[float] | None = None
+    late_start_s: float | None = None
     settle_band: list[float] | None = None
     units: list[str] | None = None
 
@@ -80,7 +82,7 @@ class TaskSpace:
     max_orientation_error_deg: float | None = None
     after_probe: TaskWindow | None = None
     last_half: TaskWindow | None = None
-    after_5s: TaskWindow | None = None
+    late: TaskWindow | None = None
     reference_residual: dict | None = None
 
     @classmethod
@@ -89,7 +91,7 @@ class TaskSpace:
         if data is None:
             return None
         values = {k: data.get(k) for k in _fields(cls)}
-        for key in ("after_probe", "last_half", "after_5s"):
+        for key in ("after_probe", "last_half", "late"):
             values[key] = _build(TaskWindow, values[key])
         return cls(**values)
 
@@ -204,6 +206,7 @@ class FaultReport:
     nan_measurement_time: float | None = None
     nan_weight_time: float | None = None
     injected: list[dict] | None = None
+    payload_link: str | None = None  # the frame whose body the payload goes on
 
 
 @dataclass(frozen=True)

@@ -54,7 +54,8 @@ def task_space(result: Result) -> Figure:
     ax = fig.add_subplot(grid[1, :])
     err = position_error_mm(p, p_ref)
     ax.semilogy(t, np.maximum(err, np.finfo(float).tiny), color="C3", lw=0.8)
-    windows = ((ts.last_half, "--", "last half"), (ts.after_5s, ":", "after 5 s"))
+    late = f"after {ts.late.start_s:g} s" if ts.late is not None else ""
+    windows = ((ts.last_half, "--", "last half"), (ts.late, ":", late))
     for window, style, label in windows:
         if window is not None and t.size:
             ax.hlines(window.max_position_error_mm, window.start_s, t[-1], colors="k",

@@ -3,7 +3,7 @@
 The poses come as arrays (the forward kinematics is the caller's): positions ``(T, 3)`` [m] and
 rotations ``(T, 3, 3)`` in the base frame, of the plant (at the logged ``q``) and of the
 reference (at the logged ``q_ref``). The windows are the joints' (:data:`~armrl.results.tracking.
-WINDOWS`): after the probe, the last half of the run, after 5 s.
+WINDOWS`): after the probe, the last half of the run, and the late window (``t ≥ late``).
 """
 
 from __future__ import annotations
@@ -60,6 +60,7 @@ def task_space(
     duration: float,
     probe_until: float | None,
     reference_residual: dict | None = None,
+    late: float = LATE_START,
 ) -> TaskSpace:
     """The :class:`TaskSpace` figures of ``frame`` over a run.
 
@@ -72,6 +73,7 @@ def task_space(
         duration: the requested run [s] (its last half is the window's, as for the joints).
         probe_until: [s] where the probe stops, None where it lasts the whole run.
         reference_residual: the reference's own inverse kinematics residual, copied.
+        late: [s] the late window's start (the joints' ``late_start_s``).
     """
     t = np.asarray(t, float)
     if t.size == 0:
@@ -84,13 +86,13 @@ def task_space(
         max_orientation_error_deg=float(ang.max()),
         after_probe=_window(t, pos, ang, probe_until),
         last_half=_window(t, pos, ang, 0.5 * duration),
-        after_5s=_window(t, pos, ang, LATE_START if duration > LATE_START else None),
+        late=_window(t, pos, ang, late if duration > late else None),
         reference_residual=reference_residual,
     )
 
 
 def late_window(ts: TaskSpace) -> tuple[TaskWindow | None, str]:
-    """The window a run is judged by, and how to say it: after 5 s, else the last half."""
-    if ts.after_5s is not None:
-        return ts.after_5s, "after 5 s"
+    """The window a run is judged by, and how to say it: the late one, else the last half."""
+    if ts.late is not None:
+        return ts.late, f"after {ts.late.start_s:g} s"
     return ts.last_half, "over the last half"

@@ -1,8 +1,11 @@
 """Tracking figures of a run, per joint and over stated windows, and the checks of ``[expect]``.
 
-Every window bound here can fail: ``settle_time_s`` says *when* tracking settled below
-:data:`SETTLE_THRESHOLD`, and the per-joint maxima say how close it tracked over windows that do
-not depend on it: after the probe stops, over the last half of the run, and after 5 s.
+Every window bound here can fail: ``settle_time_s`` says *when* tracking settled inside each
+joint's settle band, and the per-joint maxima say how close it tracked over windows that do not
+depend on it: after the probe stops, over the last half of the run, and late in the run (from
+``[expect] late_start``). The scenario's ``[expect]`` states the band and the late window's start
+(:func:`settle_band`, :func:`late_start`); each joint's band defaults to its units' (0.05 rad,
+0.01 m: :mod:`armrl.robot.units`).
 """
 
 from __future__ import annotations
@@ -10,22 +13,34 @@ from __future__ import annotations
 import numpy as np
 
 from armrl.results.summary import Check
+from armrl.robot.units import JointUnits
 
-SETTLE_THRESHOLD = 0.05  # [rad] |e_j| below which a revolute joint counts as settled
-# (a prismatic joint's band, in m, is armrl.robot.units.SETTLE_BAND_M; Robot.units gives
-# each joint's)
-LATE_START = 5.0  # [s] start of the ``after_5s`` window
+LATE_START = 5.0  # [s] the late window's start where ``[expect] late_start`` states none
 
 #: Per-joint windows: key in ``summary["tracking"]`` → what the window is.
 WINDOWS = {
     "max_abs_error_after_probe_rad": "t ≥ probe.until (None while the probe lasts the whole run)",
     "max_abs_error_last_half_rad": "the last half of the run",
-    "max_abs_error_after_5s_rad": "t ≥ 5 s (None for runs of 5 s or less)",
+    "max_abs_error_late_rad": "t ≥ late_start_s (None for runs no longer than it)",
 }
 
 #: Keys ``[expect]`` may bound: the scalars, then the per-joint windows (a number bounds every
 #: joint, a list one bound per joint).
 SCALARS = ("settle_time_s", "rms_error_rad", "max_abs_error_rad")
+
+#: Keys of ``[expect]`` that say how the figures are measured, not bounds on them.
+MEASURES = ("settle_band", "late_start")
+
+
+def late_start(expect: dict | None) -> float:
+    """The late window's start [s]: ``[expect] late_start``, else :data:`LATE_START`."""
+    return float((expect or {}).get("late_start", LATE_START))
+
+
+def settle_band(expect: dict | None, units: list[JointUnits]) -> np.ndarray:
+    """Each joint's settle band ``(n,)`` in its unit: ``[expect] settle_band``, else its units'."""
+    stated = (expect or {}).get("settle_band")
+    return np.array([u.settle_band for u in units] if stated is None else stated, float)
 
 
 def _window_max(t: np.ndarray, abs_e: np.ndarray, start: float | None) -> list[float] | None:
@@ -43,24 +58,25 @@ def tracking_metrics(
     e: np.ndarray,
     duration: float,
     probe_until: float | None,
-    band: np.ndarray | None = None,
+    band: np.ndarray,
+    late: float = LATE_START,
 ) -> dict:
     """Tracking figures from the per-step errors ``e`` ``(K, n)`` at times ``t`` ``(K,)`` [s].
 
     ``settle_time_s`` is the first time after which every ``|e_j| ≤ band_j`` for the rest of the
     run (0 if it always was; None if it never settles); ``band`` ``(n,)`` is each joint's settle
-    band in its own unit (None: :data:`SETTLE_THRESHOLD` for every joint, 0.05 rad);
-    ``rms_error_rad`` is over ``t ≥
-    settle_time_s``; ``max_abs_error_rad`` over the whole run. The windows of :data:`WINDOWS`
-    give one maximum per joint. ``duration`` [s] is what was asked for: a run that stopped early
-    has no "last half" beyond what it computed, so the window is that of the requested run.
+    band in its own unit (:func:`settle_band`); ``rms_error_rad`` is over ``t ≥ settle_time_s``;
+    ``max_abs_error_rad`` over the whole run. The windows of :data:`WINDOWS` give one maximum per
+    joint, the late one over ``t ≥ late`` [s] (``late_start_s``, stated with the figures).
+    ``duration`` [s] is what was asked for: a run that stopped early has no "last half" beyond
+    what it computed, so the window is that of the requested run.
     """
     empty = {key: None for key in (*SCALARS, *WINDOWS)}
     if e.shape[0] == 0:
-        return empty
+        return {**empty, "late_start_s": late}
     abs_e = np.abs(e)
     emax = abs_e.max(axis=1)
-    band = np.full(e.shape[1], SETTLE_THRESHOLD) if band is None else np.asarray(band, float)
+    band = np.asarray(band, float)
     inside = np.all(abs_e <= band, axis=1)  # NaN counts as outside
     above = np.nonzero(~inside)[0]
     settle = rms = None
@@ -74,9 +90,8 @@ def tracking_metrics(
         "max_abs_error_rad": float(emax.max()),
         "max_abs_error_after_probe_rad": _window_max(t, abs_e, probe_until),
         "max_abs_error_last_half_rad": _window_max(t, abs_e, 0.5 * duration),
-        "max_abs_error_after_5s_rad": _window_max(
-            t, abs_e, LATE_START if duration > LATE_START else None
-        ),
+        "max_abs_error_late_rad": _window_max(t, abs_e, late if duration > late else None),
+        "late_start_s": late,
     }
 
 
@@ -94,16 +109,18 @@ def check_expectations(expect: dict, status: str, tracking) -> dict | None:
     not exist for the run (a window it never reached) does not hold.
 
     Args:
-        expect: the scenario's bounds.
+        expect: the scenario's ``[expect]``.
         status: the run's status.
         tracking: its :class:`armrl.results.summary.Tracking`.
 
-    Returns ``{"holds": bool, "checks": {key: Check}}``, or None without bounds.
+    Returns ``{"holds": bool, "checks": {key: Check}}``, or None without bounds (the keys of
+    :data:`MEASURES` are none).
     """
-    if not expect:
+    bounds = {key: bound for key, bound in (expect or {}).items() if key not in MEASURES}
+    if not bounds:
         return None
     checks = {}
-    for key, bound in expect.items():
+    for key, bound in bounds.items():
         if key == "status":
             value, ok = status, status == bound
         else:

@@ -67,6 +67,16 @@ class Kinematics:
             )
         return self.model.getFrameId(frame)
 
+    def body(self, frame: str) -> int:
+        """The Pinocchio joint whose body carries ``frame`` (a link, or a fixed child of one).
+
+        0 (the universe) for a frame fixed to the base, which no joint moves.
+
+        Raises:
+            RobotError: no frame of that name.
+        """
+        return int(self.model.frames[self.frame_id(frame)].parentJoint)
+
     def frame_pose(self, q: np.ndarray, frame: str) -> tuple[np.ndarray, np.ndarray]:
         """The frame's position ``(3,)`` [m] and rotation ``(3, 3)`` in the base frame at ``q``."""
         fid = self.frame_id(frame)

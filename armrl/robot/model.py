@@ -213,10 +213,14 @@ class Robot:
 
 
 def joint_ranges(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
-    """``(lower, upper)`` of each joint, with unbounded ones taken as ``[-π, π]``, ``(n,)``."""
+    """``(lower, upper)`` of each joint ``(n,)``; an unbounded one's is ``±`` its half range.
+
+    That is its units' ``unbounded_half_range``: π rad, 0.6 m (:mod:`armrl.robot.units`).
+    """
     lo, hi = robot.lower.copy(), robot.upper.copy()
     unbounded = ~np.isfinite(lo) | ~np.isfinite(hi) | (hi <= lo)
-    lo[unbounded], hi[unbounded] = -np.pi, np.pi
+    half = np.array([u.unbounded_half_range for u in robot.units])
+    lo[unbounded], hi[unbounded] = -half[unbounded], half[unbounded]
     return lo, hi
 
 

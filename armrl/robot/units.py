@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 
 @dataclass(frozen=True)
 class JointUnits:
@@ -20,7 +22,9 @@ class JointUnits:
     effort: str  # "N m" or "N"
     damping: str  # "N m s/rad" or "N s/m"
     inertia: str  # "kg m^2" or "kg": what M_jj is
-    settle_band: float  # [position unit] |e_j| below which the joint counts as settled
+    settle_band: float  # [position unit] |e_j| below which the joint counts as settled (default)
+    workspace_margin: float  # [position unit] the gain design's samples past what q_ref sweeps
+    unbounded_half_range: float  # [position unit] a joint without stated limits: ± this
 
     def as_dict(self) -> dict:
         """``{"position", "velocity", "effort", "damping"}``: the units a report names."""
@@ -32,14 +36,22 @@ class JointUnits:
         return self.kind == "prismatic"
 
 
-#: The settle bands: 0.05 rad for a revolute joint; 0.01 m for a prismatic one (0.05 rad moves
-#: the end of a 0.2 m link by 1 cm).
+#: The settle bands (``[expect] settle_band`` by default): 0.05 rad for a revolute joint; for a
+#: prismatic one what that angle moves the end of a 0.2 m link by, 0.01 m.
 SETTLE_BAND_RAD = 0.05  # [rad]
 SETTLE_BAND_M = 0.01  # [m]
+#: How far past what the reference sweeps the gain design samples the inertia: 0.2 rad, 0.04 m.
+WORKSPACE_MARGIN_RAD = 0.2  # [rad]
+WORKSPACE_MARGIN_M = 0.04  # [m]
+#: The range taken for a joint whose limits are not stated: one turn, ±π rad; ±0.6 m (about π rad
+#: at the end of a 0.2 m link).
+UNBOUNDED_RAD = np.pi  # [rad]
+UNBOUNDED_M = 0.6  # [m]
 
 REVOLUTE = JointUnits("revolute", "rad", "rad/s", "rad/s^2", "N m", "N m s/rad", "kg m^2",
-                      SETTLE_BAND_RAD)  # fmt: skip
-PRISMATIC = JointUnits("prismatic", "m", "m/s", "m/s^2", "N", "N s/m", "kg", SETTLE_BAND_M)
+                      SETTLE_BAND_RAD, WORKSPACE_MARGIN_RAD, UNBOUNDED_RAD)  # fmt: skip
+PRISMATIC = JointUnits("prismatic", "m", "m/s", "m/s^2", "N", "N s/m", "kg", SETTLE_BAND_M,
+                       WORKSPACE_MARGIN_M, UNBOUNDED_M)  # fmt: skip
 
 
 def joint_units(kind: str) -> JointUnits:

@@ -219,9 +219,9 @@ def resolve(table: dict, source: str, robot: Robot) -> Scenario:
         probe=read_probe(rd, got.get("probe", {})),
         uncertainty=uncertainty,
         n=robot.nv,
-        faults=read_faults(rd, got.get("faults", {})),
+        faults=read_faults(rd, got.get("faults", {}), robot),
         sensors=sensors,
-        expect=read_expect(rd, got.get("expect", {}), robot.nv),
+        expect=read_expect(rd, got.get("expect", {}), robot),
         table=table,
         model=robot,
     )

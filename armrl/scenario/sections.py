@@ -5,6 +5,8 @@ Simulation, initial state, uncertainty, probe, sensors, faults and expectations.
 
 from __future__ import annotations
 
+import re
+
 from armrl.core.errors import ArmrlError
 from armrl.plant.engines import ENGINES, check_engine
 from armrl.plant.faults import FaultSpec
@@ -95,9 +97,17 @@ def read_initial(rd: Reader, value, robot: Robot) -> InitialSpec:
     return InitialSpec(**got)
 
 
-def read_faults(rd: Reader, value) -> FaultSpec:
-    """The ``[faults]`` table."""
+def read_faults(rd: Reader, value, robot: Robot) -> FaultSpec:
+    """The ``[faults]`` table; ``payload_link`` one of the robot's frames that a joint moves."""
     nonneg = lambda k, v: rd.number(k, v, nonnegative=True)  # noqa: E731
+
+    def moving(key, v):
+        frame = rd.choice(key, v, robot.frames)
+        if robot.kinematics.body(frame) == 0:
+            rd.fail(key, f"{frame!r} is fixed to the base; name a link a joint moves, e.g. "
+                    f"{robot.tool_frame!r}")  # fmt: skip
+        return frame
+
     got = rd.keys(
         "faults",
         value,
@@ -107,6 +117,7 @@ def read_faults(rd: Reader, value) -> FaultSpec:
             "torque_saturation": rd.boolean,
             "payload_mass": nonneg,
             "payload_time": nonneg,
+            "payload_link": moving,
             "actuator_delay_steps": lambda k, v: rd.integer(k, v, low=0, high=1000),
             "nan_measurement_time": nonneg,
             "nan_weight_time": nonneg,
@@ -143,18 +154,38 @@ def read_sensors(rd: Reader, value, controller_rate: float) -> SensorSpec:
     return spec
 
 
-def read_expect(rd: Reader, value, n: int) -> dict:
-    """Bounds on the run's figures: a number, or for a per-joint window one bound per joint."""
+def read_expect(rd: Reader, value, robot: Robot) -> dict:
+    """Bounds on the run's figures, and how they are measured (``settle_band``, ``late_start``).
+
+    A bound is a number, or for a per-joint window one bound per joint. ``settle_band`` is one
+    band per joint, each in its unit, or a number for every joint (refused for a robot with joints
+    of both kinds, rad and m); it is kept ``(n,)``.
+    """
+    n, table = robot.nv, rd.table("expect", value)
+    for key in table:  # a window's start in the name, as files had it: say what it is now
+        old = re.fullmatch(r"max_abs_error_after_(\d+(?:\.\d+)?)s_rad", str(key))
+        if old:
+            rd.fail(f"expect.{key}", f"is now max_abs_error_late_rad, with late_start = "
+                    f"{old[1]} [s] (the window's start, 5 by default)")  # fmt: skip
 
     def per_joint(key, v):
         if isinstance(v, list):
             return rd.vector(key, v, n, nonnegative=True).tolist()
         return rd.number(key, v, nonnegative=True)
 
+    def band(key, v):
+        kinds = {u.position for u in robot.units}
+        if not isinstance(v, list) and len(kinds) > 1:
+            rd.fail(key, f"give one band per joint, each in its unit ({', '.join(sorted(kinds))})"
+                    f"; got the number {v!r}")  # fmt: skip
+        return rd.vector(key, v, n, positive=True).tolist()
+
     spec = {key: (lambda k, v: rd.number(k, v, nonnegative=True)) for key in SCALARS}
     spec.update({key: per_joint for key in WINDOWS})
     spec["status"] = lambda k, v: rd.choice(k, v, ("ok", "degraded", "diverged"))
-    return rd.keys("expect", value, spec)
+    spec["settle_band"] = band
+    spec["late_start"] = lambda k, v: rd.number(k, v, nonnegative=True)
+    return rd.keys("expect", table, spec)
 
 
 def read_probe(rd: Reader, value) -> ProbeSpec:

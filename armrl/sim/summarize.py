@@ -28,7 +28,7 @@ from armrl.results.summary import (
     Tracking,
     WeightStart,
 )
-from armrl.results.tracking import tracking_metrics
+from armrl.results.tracking import late_start, settle_band, tracking_metrics
 from armrl.results.writing import json_ready
 from armrl.sim.build import point_terms, sample_points
 from armrl.sim.parts import part
@@ -171,11 +171,11 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
     probe_on = probe.amplitude > 0 and bool(probe.frequencies) and learned is not None
     robot = scenario.model
     units, names = robot.units, list(robot.joint_names)
-    band = [u.settle_band for u in units]
+    band, late = settle_band(scenario.expect, units), late_start(scenario.expect)
     probe_until = probe.until if probe_on and probe.until < scenario.duration else None
     tracking = Tracking(
-        **tracking_metrics(log.t_fast, log.e, scenario.duration, probe_until, np.array(band)),
-        settle_band=band,
+        **tracking_metrics(log.t_fast, log.e, scenario.duration, probe_until, band, late),
+        settle_band=band.tolist(),
         units=[u.position for u in units],
     )
     status, message = run["status"], run["message"]
@@ -229,7 +229,7 @@ def summarize(scenario, controller, log: RunLog, run: dict, wall0: float) -> Sum
         if condition is None
         else GainCondition(**condition, units=[u.effort for u in units]),
         tracking=tracking,
-        task_space=task_space_summary(scenario, log, probe_until),
+        task_space=task_space_summary(scenario, log, probe_until, late),
         peak_torque_Nm=_floats(peak),
         effort_Nm=_floats(effort),
         effort_source=[j.effort_source for j in scenario.model.joints],
@@ -272,8 +272,7 @@ def identified_friction(controller, plant: dict | None) -> dict | None:
 
 def _track_text(tracking: Tracking, names: list[str]) -> str:
     """What tracking reached, each joint's error in its own unit (rad, or m for a lift)."""
-    units = tracking.units or ["rad"] * len(names)
-    band = tracking.settle_band or [0.05] * len(names)
+    units, band = tracking.units, tracking.settle_band
     if tracking.settle_time_s is None:
         bands = ", ".join(dict.fromkeys(f"{b:g} {u}" for b, u in zip(band, units, strict=True)))
         return f"tracking never settled inside the settle band ({bands} per joint)"

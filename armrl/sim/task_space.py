@@ -24,13 +24,14 @@ def reference_residual(scenario) -> dict | None:
     return None if residual is None else dict(residual)
 
 
-def task_space_summary(scenario, log: RunLog, probe_until: float | None) -> TaskSpace:
+def task_space_summary(scenario, log: RunLog, probe_until: float | None, late: float) -> TaskSpace:
     """The task-space figures of a finished run; the frame's positions are kept in ``log``.
 
     Args:
         scenario: the scenario run.
         log: its logs, finished (:meth:`RunLog.finish`); :meth:`RunLog.frame_paths` is filled.
         probe_until: [s] where the probe stops, None where it lasts the whole run.
+        late: [s] the late window's start (``[expect] late_start``).
     """
     frame = task_frame(scenario)
     arrays = log.arrays()
@@ -46,4 +47,5 @@ def task_space_summary(scenario, log: RunLog, probe_until: float | None) -> Task
         scenario.duration,
         probe_until,
         reference_residual(scenario),
+        late,
     )

@@ -6,6 +6,7 @@ import numpy as np
 
 from armrl.control.basis.base import PAIRS, Point
 from armrl.core.kinds import NoParameters
+from armrl.robot.model import joint_ranges
 
 
 class InertiaBasis(NoParameters):
@@ -52,8 +53,10 @@ class InertiaBasis(NoParameters):
     def for_robot(cls, robot, samples: int = 32, seed: int = 0) -> InertiaBasis:
         """The basis without the s-terms whose ``M_ij`` vanishes at ``samples`` configurations."""
         rng = np.random.default_rng(seed)
-        lo = np.clip(robot.lower, -np.pi, np.pi)
-        hi = np.clip(robot.upper, -np.pi, np.pi)
+        lo, hi = joint_ranges(robot)  # a prismatic joint's own [m]; a revolute one within a turn
+        turn = np.array([not u.prismatic for u in robot.units])
+        lo = np.where(turn, np.clip(robot.lower, -np.pi, np.pi), lo)
+        hi = np.where(turn, np.clip(robot.upper, -np.pi, np.pi), hi)
         peak = np.zeros((robot.nv, robot.nv))
         for _ in range(samples):
             peak = np.maximum(peak, np.abs(robot.mass_matrix(rng.uniform(lo, hi))))
