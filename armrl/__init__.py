@@ -4,6 +4,7 @@ from armrl.control.basis import PolynomialBasis
 from armrl.control.gains import GainDesign, design_gains
 from armrl.control.ground_truth import ExactCost, exact_cost
 from armrl.core.errors import ArmrlError, RobotError, ScenarioError
+from armrl.results.log_summary import summarize_log
 from armrl.results.result import Result
 from armrl.results.summary import Summary
 from armrl.robot.model import Robot, load_robot
@@ -42,4 +43,5 @@ __all__ = [
     "scenario_from_dict",
     "scenario_reference",
     "simulate",
+    "summarize_log",
 ]

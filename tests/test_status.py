@@ -111,11 +111,10 @@ def test_the_oscillation_figures_tell_a_cycle_from_noise_and_from_a_transient():
 
     period, steps = 1e-3, 2000
     t = np.arange(steps) * period
-    lam, effort, names = np.eye(1), np.array([100.0]), ["j"]
-    zero = np.zeros((steps, 1))
+    effort, names = np.array([100.0]), ["j"]
 
-    def report(ve, tau):  # a velocity error ė (e = 0, so s = ė) and a torque, (K, 1)
-        return oscillation.oscillation_report(zero, ve, tau, lam, period, effort, names)
+    def report(ve, tau):  # a velocity error ė and a torque, (K, 1)
+        return oscillation.oscillation_report(ve, tau, period, effort, names)
 
     tone = 0.05 * np.sin(2 * np.pi * 125.0 * t)[:, None]  # [rad/s]: 0.035 rad/s RMS
     cycle = report(tone, 5.0 * tone / 0.05)  # and a 5 N m torque line, 5 % of effort
@@ -132,8 +131,7 @@ def test_the_oscillation_figures_tell_a_cycle_from_noise_and_from_a_transient():
     slow = 0.5 * np.sin(2 * np.pi * 1.0 * t)[:, None]
     assert report(slow, 50.0 * slow)["oscillating"] == []
     # half a second or less of run is not measured
-    assert oscillation.oscillation_report(zero[:900], tone[:900], tone[:900], lam, period,
-                                          effort, names) is None  # fmt: skip
+    assert report(tone[:900], tone[:900]) is None
 
 
 def test_a_learning_that_did_not_converge_is_degraded():

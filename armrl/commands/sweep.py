@@ -224,15 +224,20 @@ def sweep(
     if bar is not None:
         bar.close()
     rows = [_row(Summary.load(folder / f"{s}.json")) for s in seeds]
+    # [s] late_start_s: the window of max_abs_error_late_rad
+    about = {"scenario": str(path), "overrides": overrides,
+             "late_start_s": late_start(scenario.expect)}  # fmt: skip
+    return _write_tables(out, rows, len(seeds), about)
+
+
+def _write_tables(out: Path, rows: list[dict], requested: int, about: dict) -> dict:
+    """Write ``sweep.csv`` and ``sweep_summary.json`` (and ``about``) from the seeds' rows."""
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=COLUMNS, lineterminator="\n")
     writer.writeheader()
     writer.writerows(rows)
     atomic_write(out / "sweep.csv", lambda fh: fh.write(buffer.getvalue().encode()))
-    summary = summarize_sweep(rows, len(seeds))
-    summary["scenario"] = str(path)
-    summary["overrides"] = overrides
-    summary["late_start_s"] = late_start(scenario.expect)  # [s] max_abs_error_late_rad's window
+    summary = {**summarize_sweep(rows, requested), **about}
     text = json_bytes(summary)
     atomic_write(out / "sweep_summary.json", lambda fh: fh.write(text))
     return summary

@@ -74,22 +74,26 @@ def _strongest_line(x: np.ndarray, period: float) -> tuple[np.ndarray, np.ndarra
     return np.sqrt(2.0 * share) * rms, frequency, share
 
 
+def _line_figures(x: np.ndarray, period: float) -> tuple[np.ndarray, ...]:
+    """Per column of ``x`` ``(2K, n)``: the figures of its last ``K`` samples, high-passed.
+
+    Their RMS, their strongest line's amplitude, frequency [Hz] and share, and the second
+    half's RMS over the first's.
+    """
+    count = x.shape[0] // 2
+    high = _high_pass(x, period)[-count:]
+    line, hz, share = _strongest_line(high, period)
+    return np.sqrt(np.mean(high**2, axis=0)), line, hz, share, _sustain(high)
+
+
 def oscillation_report(
-    e: np.ndarray,
-    s: np.ndarray,
-    tau: np.ndarray,
-    lambda1: np.ndarray,
-    period: float,
-    effort_scale: np.ndarray,
-    names,
+    velocity_error: np.ndarray, tau: np.ndarray, period: float, effort_scale: np.ndarray, names
 ) -> dict | None:
     """The figures of the module's docstring, and the joints that oscillate.
 
     Args:
-        e: the per-step tracking error ``(K, n)`` [rad or m].
-        s: the per-step sliding variable ``(K, n)`` [rad/s or m/s].
+        velocity_error: the per-step ``ė = s - λ1 e`` ``(K, n)`` [rad/s or m/s].
         tau: the per-step torque ``(K, n)`` [N m or N].
-        lambda1: ``λ1`` ``(n, n)`` [1/s].
         period: the controller's period [s].
         effort_scale: each joint's effort scale ``(n,)`` [N m or N].
         names: the joints' names ``(n,)``.
@@ -102,38 +106,27 @@ def oscillation_report(
     joints that oscillate, by name); None where the window is shorter than :data:`SHORTEST` or
     not finite.
     """
-    steps = e.shape[0]
+    steps = velocity_error.shape[0]
     count = min(int(round(WINDOW / period)), steps // 2)
-    if count * period < SHORTEST - 1e-9:
-        return None
     recent = slice(steps - 2 * count, steps)  # the window, after as long a lead-in
-    e, s, tau = e[recent], s[recent], tau[recent]
-    if not (np.all(np.isfinite(e)) and np.all(np.isfinite(s)) and np.all(np.isfinite(tau))):
+    dv, tau = velocity_error[recent], tau[recent]
+    if count * period < SHORTEST - 1e-9 or not np.all(np.isfinite(dv) & np.isfinite(tau)):
         return None
-    velocity_error = s - e @ np.asarray(lambda1).T
-    dv = _high_pass(velocity_error, period)[-count:]
-    dv_rms = np.sqrt(np.mean(dv**2, axis=0))
-    _, dv_hz, dv_share = _strongest_line(dv, period)
-    torque = _high_pass(tau, period)[-count:]
-    line, hz, share = _strongest_line(torque, period)
+    dv_rms, _, dv_hz, dv_share, dv_sustain = _line_figures(dv, period)
+    _, line, hz, share, torque_sustain = _line_figures(tau, period)
     line = line / np.asarray(effort_scale, float)
-    dv_sustain, torque_sustain = _sustain(dv), _sustain(torque)
     moving = (dv_rms > VELOCITY_RMS) & (dv_share >= TONAL_SHARE) & (dv_sustain >= SUSTAINED)
     pushed = (line > TORQUE_LINE) & (share >= TONAL_SHARE) & (torque_sustain >= SUSTAINED)
-    over = moving | pushed
+    figures = {"velocity_error_rms": dv_rms, "velocity_error_hz": dv_hz,
+               "velocity_error_share": dv_share, "velocity_error_sustain": dv_sustain,
+               "torque_line": line, "torque_line_hz": hz, "torque_line_share": share,
+               "torque_sustain": torque_sustain}  # fmt: skip
     return {
         "window_s": count * period,
-        "velocity_error_rms": [float(v) for v in dv_rms],
-        "velocity_error_hz": [float(v) for v in dv_hz],
-        "velocity_error_share": [float(v) for v in dv_share],
-        "velocity_error_sustain": [float(v) for v in dv_sustain],
-        "torque_line": [float(v) for v in line],
-        "torque_line_hz": [float(v) for v in hz],
-        "torque_line_share": [float(v) for v in share],
-        "torque_sustain": [float(v) for v in torque_sustain],
+        **{key: [float(v) for v in value] for key, value in figures.items()},
         "velocity_error_rms_limit": VELOCITY_RMS,
         "torque_line_limit": TORQUE_LINE,
         "tonal_share": TONAL_SHARE,
         "sustained": SUSTAINED,
-        "oscillating": [names[j] for j in np.nonzero(over)[0]],
+        "oscillating": [names[j] for j in np.nonzero(moving | pushed)[0]],
     }

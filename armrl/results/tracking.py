@@ -40,7 +40,8 @@ def late_start(expect: dict | None) -> float:
 def settle_band(expect: dict | None, units: list[JointUnits]) -> np.ndarray:
     """Each joint's settle band ``(n,)`` in its unit: ``[expect] settle_band``, else its units'."""
     stated = (expect or {}).get("settle_band")
-    return np.array([u.settle_band for u in units] if stated is None else stated, float)
+    band = [u.settle_band for u in units] if stated is None else stated
+    return np.broadcast_to(np.asarray(band, float), (len(units),)).copy()
 
 
 def _window_max(t: np.ndarray, abs_e: np.ndarray, start: float | None) -> list[float] | None:

@@ -89,8 +89,9 @@ def judge(scenario, controller, log: RunLog, run: dict, learned: Learning | None
     finished = run["status"] in ("ok", "degraded")
     oscillation = None
     if finished:
-        oscillation = oscillation_report(log.e, log.s, log.tau, scenario.controller.lambda1,
-                                         period, robot.effort_scale(), names)  # fmt: skip
+        velocity_error = log.s - log.e @ np.asarray(scenario.controller.lambda1).T  # ė
+        oscillation = oscillation_report(velocity_error, log.tau, period, robot.effort_scale(),
+                                         names)  # fmt: skip
     reasons = [run["message"]] if run["status"] == "degraded" else []  # the watchdog's
     reasons.append(clip_reason(run["clipped_steps"], run.get("saturated_steps", 0), period))
     reasons.append(effort_reason(log.tau, robot.effort, names, [u.effort for u in robot.units]))
