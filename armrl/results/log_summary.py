@@ -132,7 +132,7 @@ def summarize_log(
     given = {"q": q, "dq": dq, "tau": tau, "q_ref": q_ref, "dq_ref": dq_ref}
     t, log, velocity_ref = _checked(t, given, robot.nv)
     period = float(np.median(np.diff(t)))
-    e, duration = log["q_ref"] - log["q"], t.size * period
+    e, duration = log["q_ref"] - log["q"], round(t.size * period, 9)  # [s], to the ns
     late = late_start(expect)
     ts, *frames = _task_space(robot, t, log["q"], log["q_ref"], duration, late, frame)
     oscillation = oscillation_report(velocity_ref - log["dq"], log["tau"], period,
