@@ -15,6 +15,7 @@ import armrl
 from armrl.control.reference_torque import workspace
 from armrl.plant.engines import make_plant
 from armrl.plant.faults import Faults, FaultSpec
+from armrl.plant.sensors import SensorSpec, coarse_encoders
 from armrl.results.summary import TaskSpace, Tracking
 from armrl.robot.model import joint_ranges
 from armrl.sim.build import scenario_disturbance
@@ -108,8 +109,12 @@ def test_an_unbounded_prismatic_joint_is_not_taken_as_plus_minus_pi_metres(tmp_p
     text = text.replace(stated, '<limit lower="0" upper="0" effort="60"')  # the lift: unbounded
     path = tmp_path / "arm.urdf"
     path.write_text(text)
-    lo, hi = joint_ranges(armrl.load_robot(path))
+    robot = armrl.load_robot(path)
+    lo, hi = joint_ranges(robot)
     assert (lo[1], hi[1]) == (-0.6, 0.6)  # [m], not ±π m
+    # an encoder of 2 cm reads that range in 60 counts (in 2π m it would read 314)
+    [(key, problem)] = coarse_encoders(SensorSpec(linear_resolution=0.02), robot)
+    assert key == "linear_resolution" and "'lift' would read its range of 1.2 m in 60" in problem
 
 
 class _Recorder:

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from armrl.core.seeds import Stream, rng
+from armrl.robot.model import joint_ranges
 
 VELOCITY_SOURCES = ("measured", "difference", "filtered")
 FILTERS = ("butterworth",)
@@ -213,12 +214,13 @@ MIN_COUNTS_PER_RANGE = 100  # an encoder reads a joint's range in at least this 
 def coarse_encoders(spec: SensorSpec, robot) -> list[tuple[str, str]]:
     """Encoders coarser than 1/100 of their joint's range: ``(key, problem)`` per joint.
 
-    The range is ``upper - lower`` (a full turn for an unbounded joint), in the joint's unit;
-    the list is empty where every encoder is fine enough.
+    The range is ``upper - lower`` (for an unbounded joint that of
+    :func:`armrl.robot.model.joint_ranges`: a full turn, 1.2 m), in the joint's unit; the list is
+    empty where every encoder is fine enough.
     """
     resolution = encoder_resolution(spec, tuple(j.kind for j in robot.joints))
-    lo, hi = robot.lower, robot.upper
-    span = np.where(np.isfinite(hi - lo) & (hi > lo), hi - lo, 2.0 * np.pi)
+    lo, hi = joint_ranges(robot)
+    span = hi - lo
     out = []
     for j in np.nonzero(resolution * MIN_COUNTS_PER_RANGE > span)[0]:
         unit = robot.units[j].position
