@@ -37,8 +37,9 @@ def worst_joint(s: Summary) -> str | None:
     The late window where the run has one, else the last half of the run.
     """
     tr = s.tracking
+    late = f"after {tr.late_start_s:g} s" if tr.late_start_s is not None else None
     for values, window in (
-        (tr.max_abs_error_late_rad, f"after {_g(tr.late_start_s)} s"),
+        (tr.max_abs_error_late_rad, late),
         (tr.max_abs_error_last_half_rad, "over the last half"),
     ):
         if values:  # the joint furthest out of its settle band (rad and m do not compare)
