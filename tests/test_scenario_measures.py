@@ -16,7 +16,7 @@ from armrl.control.reference_torque import workspace
 from armrl.plant.engines import make_plant
 from armrl.plant.faults import Faults, FaultSpec
 from armrl.plant.sensors import SensorSpec, coarse_encoders
-from armrl.results.summary import TaskSpace, Tracking
+from armrl.results.summary import Summary, TaskSpace, Tracking
 from armrl.robot.model import joint_ranges
 from armrl.sim.build import scenario_disturbance
 
@@ -153,3 +153,9 @@ def test_the_payload_goes_on_the_link_the_scenario_names():
         _case1(1.0, faults={"payload_mass": 2.0, "payload_link": "no_such_link"})
     with pytest.raises(armrl.ScenarioError, match="is fixed to the base"):
         _case1(1.0, faults={"payload_mass": 2.0, "payload_link": scenario.model.frames[0]})
+
+
+def test_a_summary_that_names_the_window_by_its_start_reads_as_the_late_window():
+    old = Summary.from_dict({"tracking": {"max_abs_error_after_5s_rad": [1e-3, 2e-3]}})
+    assert old.tracking.max_abs_error_late_rad == [1e-3, 2e-3]
+    assert old.tracking.late_start_s == 5.0

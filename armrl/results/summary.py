@@ -325,7 +325,7 @@ class Summary:
         values["learning"] = Learning.from_dict(data)
         values["plant_check"] = _build(PlantCheck, values["plant_check"])
         values["rise_gain_condition"] = _build(GainCondition, values["rise_gain_condition"])
-        values["tracking"] = _build(Tracking, values["tracking"] or {})
+        values["tracking"] = _build(Tracking, _named_window(values["tracking"] or {}))
         values["task_space"] = TaskSpace.from_dict(values["task_space"])
         values["faults"] = _build(FaultReport, values["faults"])
         values["expectations"] = Expectations.from_dict(values["expectations"])
@@ -340,6 +340,14 @@ class Summary:
     def load(cls, path: str | Path) -> Summary:
         """Read a ``summary.json``."""
         return cls.from_dict(json.loads(Path(path).read_text(encoding="utf-8")))
+
+
+def _named_window(tracking: dict) -> dict:
+    """``tracking`` of a file naming the late window by its start (5 s): as the late window."""
+    old = tracking.get("max_abs_error_after_5s_rad")
+    if old is None or "max_abs_error_late_rad" in tracking:
+        return tracking
+    return {**tracking, "max_abs_error_late_rad": old, "late_start_s": 5.0}  # [s] from the name
 
 
 #: The learning figures, at the top level of ``summary.json``.
