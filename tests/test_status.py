@@ -111,11 +111,10 @@ def test_the_oscillation_figures_tell_a_cycle_from_noise_and_from_a_transient():
 
     period, steps = 1e-3, 2000
     t = np.arange(steps) * period
-    lam, effort, names = np.eye(1), np.array([100.0]), ["j"]
-    zero = np.zeros((steps, 1))
+    effort, names = np.array([100.0]), ["j"]
 
-    def report(ve, tau):  # a velocity error ė (e = 0, so s = ė) and a torque, (K, 1)
-        return oscillation.oscillation_report(zero, ve, tau, lam, period, effort, names)
+    def report(ve, tau):  # a velocity error ė and a torque, (K, 1)
+        return oscillation.oscillation_report(ve, tau, period, effort, names)
 
     tone = 0.05 * np.sin(2 * np.pi * 125.0 * t)[:, None]  # [rad/s]: 0.035 rad/s RMS
     cycle = report(tone, 5.0 * tone / 0.05)  # and a 5 N m torque line, 5 % of effort
@@ -132,8 +131,7 @@ def test_the_oscillation_figures_tell_a_cycle_from_noise_and_from_a_transient():
     slow = 0.5 * np.sin(2 * np.pi * 1.0 * t)[:, None]
     assert report(slow, 50.0 * slow)["oscillating"] == []
     # half a second or less of run is not measured
-    assert oscillation.oscillation_report(zero[:900], tone[:900], tone[:900], lam, period,
-                                          effort, names) is None  # fmt: skip
+    assert report(tone[:900], tone[:900]) is None
 
 
 def test_a_learning_that_did_not_converge_is_degraded():
@@ -166,11 +164,11 @@ def test_what_counts_as_a_learning_that_did_not_converge(case1_short):
 
 def test_an_unmet_expectation_is_degraded():
     table = _table("paper_case1.toml", duration=6.0)
-    table["expect"] = {"max_abs_error_after_5s_rad": 1e-9}
+    table["expect"] = {"max_abs_error_late_rad": 1e-9}
     s = _run(table)
     assert not s.expectations.holds and s.status == "degraded", s.message
     (reason,) = _reasons(s, "[expect] not met: ")
-    assert "max_abs_error_after_5s_rad = [" in reason and "(bound 1e-09)" in reason
+    assert "max_abs_error_late_rad = [" in reason and "(bound 1e-09)" in reason
 
 
 def test_case1_states_no_torque_limit_and_its_printout_says_so(case1_short):

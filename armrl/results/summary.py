@@ -35,8 +35,9 @@ class Tracking:
 
     Scalars [s] or [rad]; the windows are one maximum per joint ``(n,)``, each in its joint's
     unit (``units``: ``"rad"``, or ``"m"`` for a prismatic joint; the ``_rad`` of the key names
-    is the revolute joints'), None where the run has no such window. ``settle_band`` ``(n,)``:
-    each joint's band [rad or m] that ``settle_time_s`` is measured against.
+    is the revolute joints'), None where the run has no such window. ``late_start_s`` [s]: where
+    the late window starts (``[expect] late_start``). ``settle_band`` ``(n,)``: each joint's band
+    [rad or m] that ``settle_time_s`` is measured against (``[expect] settle_band``).
     """
 
     settle_time_s: float | None = None
@@ -44,7 +45,8 @@ class Tracking:
     max_abs_error_rad: float | None = None
     max_abs_error_after_probe_rad: list[float] | None = None
     max_abs_error_last_half_rad: list[float] | None = None
-    max_abs_error_after_5s_rad: list[float] | None = None
+    max_abs_error_late_rad: list[float] | None = None
+    late_start_s: float | None = None
     settle_band: list[float] | None = None
     units: list[str] | None = None
 
@@ -80,7 +82,7 @@ class TaskSpace:
     max_orientation_error_deg: float | None = None
     after_probe: TaskWindow | None = None
     last_half: TaskWindow | None = None
-    after_5s: TaskWindow | None = None
+    late: TaskWindow | None = None
     reference_residual: dict | None = None
 
     @classmethod
@@ -89,7 +91,7 @@ class TaskSpace:
         if data is None:
             return None
         values = {k: data.get(k) for k in _fields(cls)}
-        for key in ("after_probe", "last_half", "after_5s"):
+        for key in ("after_probe", "last_half", "late"):
             values[key] = _build(TaskWindow, values[key])
         return cls(**values)
 
@@ -204,6 +206,7 @@ class FaultReport:
     nan_measurement_time: float | None = None
     nan_weight_time: float | None = None
     injected: list[dict] | None = None
+    payload_link: str | None = None  # the frame whose body the payload goes on
 
 
 @dataclass(frozen=True)
@@ -322,7 +325,7 @@ class Summary:
         values["learning"] = Learning.from_dict(data)
         values["plant_check"] = _build(PlantCheck, values["plant_check"])
         values["rise_gain_condition"] = _build(GainCondition, values["rise_gain_condition"])
-        values["tracking"] = _build(Tracking, values["tracking"] or {})
+        values["tracking"] = _build(Tracking, _named_window(values["tracking"] or {}))
         values["task_space"] = TaskSpace.from_dict(values["task_space"])
         values["faults"] = _build(FaultReport, values["faults"])
         values["expectations"] = Expectations.from_dict(values["expectations"])
@@ -337,6 +340,14 @@ class Summary:
     def load(cls, path: str | Path) -> Summary:
         """Read a ``summary.json``."""
         return cls.from_dict(json.loads(Path(path).read_text(encoding="utf-8")))
+
+
+def _named_window(tracking: dict) -> dict:
+    """``tracking`` of a file naming the late window by its start (5 s): as the late window."""
+    old = tracking.get("max_abs_error_after_5s_rad")
+    if old is None or "max_abs_error_late_rad" in tracking:
+        return tracking
+    return {**tracking, "max_abs_error_late_rad": old, "late_start_s": 5.0}  # [s] from the name
 
 
 #: The learning figures, at the top level of ``summary.json``.
