@@ -17,6 +17,7 @@ import numba
 import numpy as np
 
 from armrl.core.kinds import MotionContext, Registry
+from armrl.core.schema import Function, PerJoint, Section, key, parse, per_joint
 from armrl.robot.model import joint_ranges
 
 #: The reference kinds a scenario can name (``[reference] kind``).
@@ -28,6 +29,8 @@ PER_PERIOD = 1000
 MAX_PERIODS = 20
 #: The most samples read of a reference without a time scale of its own (past it, they spread).
 MAX_SAMPLES = 200_000
+#: Shares of each joint's range, one or one per joint.
+Fractions = per_joint(ge=0.0, le=1.0)
 
 
 @REFERENCES.register
@@ -51,6 +54,29 @@ class Sinusoid:
 
     kind = "sinusoid"
 
+    class Params(Section):
+        """The keys of ``[reference] kind = "sinusoid"``."""
+
+        amplitude: PerJoint | None = key(
+            None,
+            doc="`q_ref = offset + amplitude sin(frequency t + phase)`; required, or "
+            "`amplitude_fraction`",
+            unit="rad",
+        )
+        amplitude_fraction: Fractions | None = key(
+            None,
+            doc="share of each joint's range swept: `amplitude = ½ f (upper − lower)`",
+            excludes=("amplitude",),
+        )
+        frequency: PerJoint = key(doc="angular frequency", unit="rad/s")
+        phase: PerJoint = key(0.0, doc="phase", unit="rad")
+        offset: PerJoint = key(0.0, doc="centre", unit="rad")
+        offset_fraction: Fractions | None = key(
+            None,
+            doc="centre in the range: `lower + f (upper − lower)`; unbounded joints: [−π, π]",
+            excludes=("offset",),
+        )
+
     @classmethod
     def read(cls, rd, where: str, table: dict, robot) -> dict:
         """Amplitude and frequency (required), phase and offset (0), each ``(n,)``.
@@ -60,28 +86,22 @@ class Sinusoid:
         where in the range it is centred (``lower + f (upper - lower)``); unbounded joints:
         ``[-π, π]``.
         """
+        params = parse(cls.Params, table, rd.source, where)
         n = robot.nv
-        for key in ("amplitude_fraction", "offset_fraction"):
-            if key in table:
-                frac = rd.vector(f"{where}.{key}", table.pop(key), n, nonnegative=True)
-                if np.any(frac > 1):
-                    rd.fail(f"{where}.{key}", f"must be in [0, 1], got {frac.tolist()}")
-                plain = key.removesuffix("_fraction")
-                if plain in table:
-                    rd.fail(f"{where}.{key}", f"give {key} or {plain}, not both")
-                lo, hi = joint_ranges(robot)
-                table[plain] = (
-                    0.5 * frac * (hi - lo) if plain == "amplitude" else lo + frac * (hi - lo)
-                )
-        vec = lambda k, v: rd.vector(k, v, n)  # noqa: E731
-        got = rd.keys(
-            where, table, dict.fromkeys(("amplitude", "frequency", "phase", "offset"), vec)
-        )
-        if "amplitude" not in got or "frequency" not in got:
-            rd.fail(where, "a sinusoid needs amplitude and frequency")
-        got.setdefault("phase", np.zeros(n))
-        got.setdefault("offset", np.zeros(n))
-        return got
+        vector = lambda name: rd.vector(f"{where}.{name}", getattr(params, name), n)  # noqa: E731
+        lo, hi = joint_ranges(robot)
+        if params.amplitude_fraction is not None:
+            amplitude = 0.5 * vector("amplitude_fraction") * (hi - lo)
+        elif params.amplitude is not None:
+            amplitude = vector("amplitude")
+        else:
+            rd.fail(f"{where}.amplitude", "is required for a sinusoid (or amplitude_fraction)")
+        if params.offset_fraction is not None:
+            offset = lo + vector("offset_fraction") * (hi - lo)
+        else:
+            offset = vector("offset")
+        return {"amplitude": amplitude, "frequency": vector("frequency"),
+                "phase": vector("phase"), "offset": offset}  # fmt: skip
 
     def centre(self) -> np.ndarray:
         """The configuration the reference moves about, ``(n,)``: its offset."""
@@ -147,13 +167,16 @@ class Step:
 
     kind = "step"
 
+    class Params(Section):
+        """The keys of ``[reference] kind = "step"``."""
+
+        value: PerJoint = key(doc="the constant reference", unit="rad")
+
     @classmethod
     def read(cls, rd, where: str, table: dict, robot) -> dict:
-        """``value`` (required)."""
-        got = rd.keys(where, table, {"value": lambda k, v: rd.vector(k, v, robot.nv)})
-        if "value" not in got:
-            rd.fail(f"{where}.value", "is required for a step")
-        return got
+        """``value`` (required), ``(n,)``."""
+        params = parse(cls.Params, table, rd.source, where)
+        return {"value": rd.vector(f"{where}.value", params.value, robot.nv)}
 
     def centre(self) -> np.ndarray:
         """The step's value, ``(n,)``."""
@@ -194,13 +217,19 @@ class CustomReference:
 
     kind = "custom"
 
+    class Params(Section):
+        """The keys of ``[reference] kind = "custom"`` (a scenario given in Python)."""
+
+        trajectory: Function = key(doc="`t -> (q_ref, dq_ref, ddq_ref)`, each (n,)")
+        exosystem: Function | None = key(
+            None, doc="the reference's exosystem, for the learning's reference states"
+        )
+
     @classmethod
     def read(cls, rd, where: str, table: dict, robot) -> dict:
         """``trajectory`` (required) and ``exosystem``: callables, from a scenario dict."""
-        got = rd.keys(where, table, {"trajectory": rd.function, "exosystem": rd.function})
-        if "trajectory" not in got:
-            rd.fail(f"{where}.trajectory", "is required for a custom reference")
-        return got
+        params = parse(cls.Params, table, rd.source, where)
+        return {k: v for k, v in params if v is not None}
 
     def centre(self) -> np.ndarray:
         """``q_ref(0)``, ``(n,)``."""

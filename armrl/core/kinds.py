@@ -1,7 +1,8 @@
 """Registries of the kinds a scenario names by ``kind``: references, disturbances and bases.
 
-A kind is one class. It states its name as ``kind``, reads its own scenario table with
-``read(rd, where, table, robot) -> params`` (checked values, ``rd`` a
+A kind is one class. It states its name as ``kind``, declares its own keys as ``Params`` (a
+:class:`armrl.core.schema.Section`; a kind without one reads any keys its ``read`` knows), reads
+its own scenario table with ``read(rd, where, table, robot) -> params`` (checked values, ``rd`` a
 :class:`armrl.scenario.reader.Reader`, ``where`` the table's key path, ``robot`` the model the
 values are resolved against), and is built by ``build(params, context)`` where it needs more than
 its params (by default ``cls(**params)``): for a disturbance the context is a
@@ -20,6 +21,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from armrl.core.schema import Section, parse
 
 
 @dataclass(frozen=True)
@@ -68,10 +71,13 @@ class MotionContext:
 class NoParameters:
     """Base of a kind whose table has no keys of its own (``read`` refuses any)."""
 
+    class Params(Section):
+        """No keys of its own."""
+
     @classmethod
     def read(cls, rd, where: str, table: dict, robot) -> dict:
         """No keys."""
-        rd.keys(where, table, {})
+        parse(cls.Params, table, rd.source, where)
         return {}
 
 
