@@ -260,13 +260,13 @@ MALFORMED = [
      "reference.points[1]: joint 'joint2' at 9 rad is above its upper limit"),
     ("neither", "hold = 1.0", "waypoints need points (joint coordinates) or points_fraction"),
     ("both", "points = [[0.1, 0.2]]\npoints_fraction = [0.5]",
-     "reference.points_fraction: give points or points_fraction, not both"),
+     "reference.points_fraction: give points_fraction or points, not both"),
     ("fraction", "points_fraction = [[0.5, 1.5]]", "reference.points_fraction[0]: entry 1 is 1.5"),
     ("hold", "points = [[0.1, 0.2]]\nhold = -1", "reference.hold: must be >= 0"),
     ("repeat", 'points = [[0.1, 0.2]]\nrepeat = "yes"', "reference.repeat: must be true, false"),
-    ("velocity 0", "points = [[0.1, 0.2]]\nvelocity_fraction = 0", "must be > 0"),
+    ("velocity 0", "points = [[0.1, 0.2]]\nvelocity_fraction = 0", "must be in (0, 1], got 0"),
     ("velocity 2", "points = [[0.1, 0.2]]\nvelocity_fraction = 2", "must be in (0, 1]"),
-    ("jerk", "points = [[0.1, 0.2]]\njerk = [1.0, 0.0]", "reference.jerk: every entry must be > 0"),
+    ("jerk", "points = [[0.1, 0.2]]\njerk = [1.0, 0.0]", "reference.jerk[1]: must be > 0, got 0"),
     ("unknown", "points = [[0.1, 0.2]]\nspeed = 1.0", "reference.speed: unknown key"),
 ]  # fmt: skip
 

@@ -13,16 +13,25 @@ velocity limits and the acceleration and jerk limits stated, or derived from the
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Annotated
 
 import numpy as np
+from pydantic import Field
 
 from armrl.control.motion.spline import JointSpline
 from armrl.control.motion.timing import rest_to_rest
 from armrl.control.reference import REFERENCES, MotionContext
+from armrl.core.schema import Number, Section, checked, key, parse, per_joint
 from armrl.robot.model import Robot, joint_ranges
 
-DEFAULT_HOLD = 0.5  # [s] at rest at each point
-DEFAULT_VELOCITY_FRACTION = 0.5  # of each joint's velocity limit
+#: The JSON forms of ``points`` (lists of numbers, one per joint) and ``points_fraction`` (a
+#: point may be one number); :func:`read_points` checks them against the robot.
+POINTS = {"type": "array", "items": {"type": "array", "items": {"type": "number"}}}
+_SHARE = {"type": "number", "minimum": 0, "maximum": 1}
+POINT_FRACTIONS = {
+    "type": "array",
+    "items": {"anyOf": [_SHARE, {"type": "array", "items": _SHARE}]},
+}
 #: The velocity limit taken for a joint whose URDF states none: π rad/s for a revolute joint (the
 #: UR and xArm arms' own), 0.5 m/s for a prismatic one.
 UNSTATED_VELOCITY = {"revolute": np.pi, "prismatic": 0.5}  # [rad/s], [m/s]
@@ -55,47 +64,86 @@ class Waypoints(JointSpline):
     reads_context = True
     starts_on_reference = True
 
+    class Params(Section):
+        """The keys of ``[reference] kind = "waypoints"``."""
+
+        points: checked(POINTS) = key(
+            None,
+            doc="the points in joint coordinates (m for a prismatic joint), each inside the "
+            "joint limits; the motion goes from the run's start (`[initial] q` where it is "
+            "fixed, else the first point, where the run then starts) through each, at rest at "
+            "each; required, or `points_fraction`",
+            unit="rad",
+        )
+        points_fraction: checked(POINT_FRACTIONS) = key(
+            None,
+            doc="the points as shares of each joint's range (`lower + f (upper − lower)`; "
+            "unbounded joints: [−π, π]); a point given as one number is that share of every "
+            "joint's range",
+            excludes=("points",),
+        )
+        hold: Number = key(
+            0.5,
+            doc="time at rest at the start, before the first move (a loop: at the end of each "
+            "pass), and at each point",
+            unit="s",
+            ge=0,
+        )
+        repeat: bool | Annotated[int, Field(ge=0)] = key(
+            False,
+            doc="`true`: back to the run's start and through the points again, for ever; a "
+            "number: that many passes more, each from the start; `false`: stay at the last point",
+        )
+        velocity_fraction: Number = key(
+            0.5,
+            doc="share of each joint's URDF velocity limit the moves keep within (π rad/s, or "
+            "0.5 m/s, where the URDF states none)",
+            gt=0,
+            le=1,
+        )
+        acceleration: per_joint(gt=0) | None = key(
+            None,
+            doc="acceleration limit per joint; by default each joint reaches its velocity in one "
+            "time `T ≥ 0.1 s`, the least at which `Σ_k max|M_jk| a_k ≤ 0.4 (effort_j − "
+            "max|τ_j|)` along the moves for every joint, `τ` the gravity, Coriolis and "
+            "centrifugal torques and friction at the moves' top speed",
+            unit="rad/s²",
+        )
+        jerk: per_joint(gt=0) | None = key(
+            None,
+            doc="jerk limit per joint; by default the acceleration limit over 0.1 s",
+            unit="rad/s³",
+        )
+
     @classmethod
     def read(cls, rd, where: str, table: dict, robot: Robot, context: MotionContext) -> dict:
         """The knots of the motion the table states, timed here (once, before the run).
 
-        Keys: ``points`` or ``points_fraction`` (one of them), ``hold``, ``repeat``,
-        ``velocity_fraction``, ``acceleration``, ``jerk``. The motion starts at
-        ``context.start`` where the run fixes it, else on the first point.
+        Keys: :class:`Params`. The motion starts at ``context.start`` where the run fixes it,
+        else on the first point.
         """
+        params = parse(cls.Params, table, rd.source, where)
         n = robot.nv
-        if "points" in table and "points_fraction" in table:
-            rd.fail(f"{where}.points_fraction", "give points or points_fraction, not both")
-        positive = lambda k, v: rd.vector(k, v, n, positive=True)  # noqa: E731
-        got = rd.keys(
-            where,
-            table,
-            {
-                "points": lambda k, v: read_points(rd, k, v, n),
-                "points_fraction": lambda k, v: read_fractions(rd, k, v, robot),
-                "hold": lambda k, v: rd.number(k, v, nonnegative=True),
-                "repeat": lambda k, v: read_repeat(rd, k, v),
-                "velocity_fraction": lambda k, v: read_velocity_fraction(rd, k, v),
-                "acceleration": positive,
-                "jerk": positive,
-            },
-        )
-        if "points" not in got and "points_fraction" not in got:
+        if params.points is not None:
+            points = read_points(rd, f"{where}.points", params.points, n)
+        elif params.points_fraction is not None:
+            points = read_fractions(rd, f"{where}.points_fraction", params.points_fraction, robot)
+        else:
             rd.fail(where, "waypoints need points (joint coordinates) or points_fraction")
-        points = got["points"] if "points" in got else got["points_fraction"]
         check_limits(rd, f"{where}.points", points, robot)
         start = points[0] if context.start is None else np.asarray(context.start, float)
-        velocity = got.get("velocity_fraction", DEFAULT_VELOCITY_FRACTION) * velocity_limits(robot)
+        velocity = params.velocity_fraction * velocity_limits(robot)
         path = np.vstack([start, points])
-        derived = derived_limits(robot, path, velocity)
-        acceleration = got.get("acceleration", derived[0])
-        jerk = got.get("jerk", derived[1])
-        repeat = got.get("repeat", 0)
-        hold = got.get("hold", DEFAULT_HOLD)
+        acceleration, jerk = derived_limits(robot, path, velocity)
+        if params.acceleration is not None:
+            acceleration = rd.vector(f"{where}.acceleration", params.acceleration, n)
+        if params.jerk is not None:
+            jerk = rd.vector(f"{where}.jerk", params.jerk, n)
+        repeat = True if params.repeat is True else int(params.repeat)
         limits = (velocity, acceleration, jerk)
-        route = _route(path, repeat, limits, hold, context)
+        route = _route(path, repeat, limits, params.hold, context)
         try:
-            times, q, dq, ddq = rest_to_rest(route, *limits, hold, context.period)
+            times, q, dq, ddq = rest_to_rest(route, *limits, params.hold, context.period)
         except ValueError as exc:
             rd.fail(where, str(exc))
         return {
@@ -194,23 +242,6 @@ def check_limits(rd, key: str, points: np.ndarray, robot: Robot) -> None:
                 side = "below its lower" if x < lo else "above its upper"
                 rd.fail(f"{key}[{i}]", f"joint '{robot.joint_names[j]}' at {x:g} {unit} is {side} "
                         f"limit ({lo:g} to {hi:g} {unit}); move the point inside")  # fmt: skip
-
-
-def read_repeat(rd, key: str, value) -> bool | int:
-    """``true`` (loop for ever), ``false`` or a whole number of further passes."""
-    if isinstance(value, bool):
-        return True if value else 0
-    if not isinstance(value, int):
-        rd.fail(key, f"must be true, false or a whole number of passes, got {value!r}")
-    return rd.integer(key, value, low=0)
-
-
-def read_velocity_fraction(rd, key: str, value) -> float:
-    """A number in ``(0, 1]``."""
-    value = rd.number(key, value, positive=True)
-    if value > 1:
-        rd.fail(key, f"must be in (0, 1] (a share of the URDF's velocity limits), got {value:g}")
-    return value
 
 
 def velocity_limits(robot: Robot) -> np.ndarray:
