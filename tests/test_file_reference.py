@@ -260,7 +260,7 @@ BAD = {  # name: (reference keys, file name, file contents (text, bytes or array
                            "reference.columns: maps a CSV's columns"),
     "smoothing with dq": ('path = "rec.npz"\nsmoothing = 1e-5', "rec.npz", _npz(dq=Q),
                           "smoothing is for positions alone"),
-    "no path": ("loop = true", None, None, "reference.path: is required for a file reference"),
+    "no path": ("loop = true", None, None, "reference.path: is required"),
     "negative smoothing": ('path = "rec.csv"\nsmoothing = -1.0', "rec.csv", _csv_text(_lines()),
                            "reference.smoothing: must be >= 0"),
     "a jump": ('path = "rec.csv"', "rec.csv", _edit(10, 1, "1.5"),

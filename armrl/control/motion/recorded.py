@@ -31,6 +31,7 @@ from armrl.control.motion.recording import Recording, read_recording
 from armrl.control.motion.spline import JointSpline
 from armrl.control.reference import REFERENCES
 from armrl.control.velocity_check import ROUNDING as VELOCITY_ROUNDING
+from armrl.core.schema import Number, Section, key, parse
 
 #: How far [rad or m] a looped file's last row may be from its first (beyond ``3 σ`` smoothing).
 LOOP_GAP = 1e-6
@@ -59,25 +60,49 @@ class RecordedMotion(JointSpline):
     reads_context = True
     starts_on_reference = True
 
+    class Params(Section):
+        """The keys of ``[reference] kind = "file"``."""
+
+        path: str = key(
+            doc="a recorded joint motion: a CSV (a header of `t` [s] and the joints' names, in "
+            "any order, one row per sample) or an NPZ (`t` (T,) [s], `q` (T, n) in the robot's "
+            "joint order, optional `dq`, `ddq` (T, n) and `centre` (n,)); relative to the "
+            "scenario file's folder (from Python, the working folder); any sample rate, the "
+            "times shifted so the first row is at t = 0; the run starts on its first point "
+            "unless `[initial]` gives `q`"
+        )
+        columns: dict[str, str] = key(
+            {},
+            doc="a CSV's headers mapped to what they are: `t`, a joint's name, or `\"\"` to "
+            'ignore the column, e.g. `{ time = "t", j1 = "panda_joint1", gripper = "" }`; '
+            "a header not mapped is itself `t` or a joint's name, any other is refused",
+        )
+        smoothing: Number = key(
+            0.0,
+            doc="0: the quintic spline through the positions; σ > 0: the smoothest quintic "
+            "spline whose RMS distance from each joint's positions is σ (for a quantised "
+            "recording, `Δ/√12` for a step `Δ`); positions alone",
+            unit="rad",
+            ge=0,
+        )
+        loop: bool = key(
+            False,
+            doc="past the last row: `false` holds the last point at rest, `true` starts again "
+            "(the last row must repeat the first; the spline is periodic, so q̇ and q̈ stay "
+            "continuous)",
+        )
+
     @classmethod
     def read(cls, rd, where: str, table: dict, robot, context) -> dict:
-        """``path`` (required), ``columns``, ``smoothing`` [rad] (0), ``loop`` (false)."""
-        got = rd.keys(where, table, {
-            "path": rd.string,
-            "columns": lambda k, v: _columns(rd, k, v),
-            "smoothing": lambda k, v: rd.number(k, v, nonnegative=True),
-            "loop": rd.boolean,
-        })  # fmt: skip
-        if "path" not in got:
-            rd.fail(f"{where}.path", "is required for a file reference: a CSV or NPZ recording")
-        path = Path(got["path"]).expanduser()
+        """The knots of the file's motion: :class:`Params`, the file read and checked."""
+        params = parse(cls.Params, table, rd.source, where)
+        path = Path(params.path).expanduser()
         if not path.is_absolute():
             path = (context.folder or Path.cwd()) / path
         fail = lambda problem, key="path": rd.fail(f"{where}.{key}", problem)  # noqa: E731
-        rec = read_recording(path, robot.joint_names, got.get("columns", {}), fail)
+        rec = read_recording(path, robot.joint_names, params.columns, fail)
         _check_limits(rec, robot, fail)
-        smoothing, loop = got.get("smoothing", 0.0), got.get("loop", False)
-        q, dq, ddq = fit(rec, smoothing, loop, fail)
+        q, dq, ddq = fit(rec, params.smoothing, params.loop, fail)
         if context.velocity_limits == "refuse":
             _check_speed(rec, dq, robot, fail)
         return {
@@ -85,7 +110,7 @@ class RecordedMotion(JointSpline):
             "q": q,
             "dq": dq,
             "ddq": ddq,
-            "after": "loop" if loop else "hold",
+            "after": "loop" if params.loop else "hold",
             "centre_at": rec.centre,
             "file": rec.name,
             "deviation": float(np.abs(q - rec.q).max()),
@@ -99,13 +124,6 @@ class RecordedMotion(JointSpline):
     def slower(self) -> str:
         """What to do about a motion faster than a joint's velocity limit."""
         return f"slow the motion of {self.file} (stretch its times)"
-
-
-def _columns(rd, key: str, value) -> dict:
-    table = rd.table(key, value)
-    for head, meaning in table.items():
-        rd.string(f"{key}.{head}", meaning)
-    return dict(table)
 
 
 def _check_limits(rec: Recording, robot, fail) -> None:
@@ -136,7 +154,7 @@ def _check_speed(rec: Recording, dq: np.ndarray, robot, fail) -> None:
              'set controller.velocity_limits = "warn" to run it anyway')  # fmt: skip
 
 
-def fit(rec: Recording, smoothing: float, loop: bool, fail):  # noqa: C901
+def fit(rec: Recording, smoothing: float, loop: bool, fail):
     """The knots ``(q, q̇, q̈)``, each ``(T, n)``, of a recording's rows (see the module).
 
     Args:
@@ -145,6 +163,32 @@ def fit(rec: Recording, smoothing: float, loop: bool, fail):  # noqa: C901
             interpolates them.
         loop: the motion repeats (the last row repeats the first).
         fail: called with a one-line problem; it raises.
+    """
+    given = _check_rows(rec, smoothing, fail)
+    if loop:
+        _check_loop(rec, max(LOOP_GAP, 3.0 * smoothing), fail)
+    periodic = "periodic" if loop else None
+    if given == "q, dq and ddq":
+        return rec.q.copy(), rec.dq, rec.ddq
+    if given == "q and dq":
+        dq = rec.dq.copy()
+        if loop:
+            dq[-1] = dq[0]
+        return (
+            rec.q.copy(),
+            dq,
+            make_interp_spline(rec.t, dq, k=3, axis=0, bc_type=periodic)(rec.t, 1),
+        )
+    q = rec.q.copy()
+    if loop:
+        q[-1] = q[0]
+    return _positions_fit(rec.t, q, smoothing, loop)
+
+
+def _check_rows(rec: Recording, smoothing: float, fail) -> str:
+    """What the recording gives (``"q"``, ``"q and dq"``, ``"q, dq and ddq"``), checked.
+
+    Refused: ``ddq`` without ``dq``, too few rows for the spline, smoothing of velocities.
     """
     given = "q, dq and ddq" if rec.ddq is not None else "q and dq" if rec.dq is not None else "q"
     if rec.ddq is not None and rec.dq is None:
@@ -157,21 +201,13 @@ def fit(rec: Recording, smoothing: float, loop: bool, fail):  # noqa: C901
     if smoothing > 0 and given != "q":
         fail(f"{rec.name} gives {given}: smoothing is for positions alone; set smoothing = 0 "
              "or give q alone")  # fmt: skip
-    t, q = rec.t, rec.q.copy()
-    if loop:
-        _check_loop(rec, max(LOOP_GAP, 3.0 * smoothing), fail)
-    periodic = "periodic" if loop else None
-    if given == "q, dq and ddq":
-        return q, rec.dq, rec.ddq
-    if given == "q and dq":
-        dq = rec.dq.copy()
-        if loop:
-            dq[-1] = dq[0]
-        return q, dq, make_interp_spline(t, dq, k=3, axis=0, bc_type=periodic)(t, 1)
-    if loop:
-        q[-1] = q[0]
+    return given
+
+
+def _positions_fit(t: np.ndarray, q: np.ndarray, smoothing: float, loop: bool):
+    """``(q, q̇, q̈)`` ``(T, n)`` of the quintic through (σ = 0) or near (σ > 0) positions."""
     if smoothing == 0:
-        spline = make_interp_spline(t, q, k=5, axis=0, bc_type=periodic)
+        spline = make_interp_spline(t, q, k=5, axis=0, bc_type="periodic" if loop else None)
         return spline(t), spline(t, 1), spline(t, 2)
     out = np.empty((3, *q.shape))
     for j in range(q.shape[1]):
