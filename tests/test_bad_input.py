@@ -195,11 +195,11 @@ CASES = [
         "reference.blend: must be >= 0",
     ),
     (
-        "sum without parts",
+        "sum with a typo for parts",
         scenario_case(
             'kind = "sinusoid"\namplitude = [50.0, 50.0]', 'kind = "sum"\nx = [50.0, 50.0]'
         ),
-        "disturbance.parts: a sum needs a list",
+        "disturbance.x: unknown key; known keys here are: kind, parts",
     ),
     (
         "effort fraction and value",

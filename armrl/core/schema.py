@@ -201,7 +201,8 @@ def _wording(error: dict, field) -> str:
     if kind in ("too_short", "too_long"):
         least = "at least" if kind == "too_short" else "at most"
         count = ctx.get("min_length" if kind == "too_short" else "max_length")
-        return f"must have {least} {count} entries, got {len(value)}: {value!r}"
+        entries = "entry" if count == 1 else "entries"
+        return f"must have {least} {count} {entries}, got {len(value)}: {value!r}"
     if kind in _TYPES:
         return f"must be {_TYPES[kind]}, got {type(value).__name__} {value!r}"
     return f"{error['msg'][0].lower()}{error['msg'][1:]}, got {value!r}"

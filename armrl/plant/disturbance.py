@@ -9,21 +9,32 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Annotated
 
 import numpy as np
+from pydantic import Field
 
 from armrl.core.kinds import NoParameters, Registry, RunContext
 from armrl.core.memory import FLOAT, require
+from armrl.core.schema import Function, Number, PerJoint, Section, key, parse
 from armrl.core.seeds import PART_OFFSET, Stream, rng
 
 #: The disturbance kinds a scenario can name (``[disturbance] kind``).
 DISTURBANCES = Registry("disturbance")
 
 
-def _vectors(rd, where: str, table: dict, robot, keys, fractions=()) -> dict:
-    """Read the ``(n,)`` vectors ``keys`` of a table (``KEY_effort_fraction`` for ``fractions``)."""
-    rd.effort_fractions(where, table, fractions, robot)
-    return rd.keys(where, table, {k: lambda k, v: rd.vector(k, v, robot.nv) for k in keys})
+def _torques(rd, where: str, params, robot, name: str) -> np.ndarray | None:
+    """``params.name`` as ``(n,)`` [N m], or its ``name_effort_fraction`` times the joints' efforts.
+
+    None where neither is given.
+    """
+    fraction = getattr(params, f"{name}_effort_fraction")
+    if fraction is not None:
+        key = f"{where}.{name}_effort_fraction"
+        fraction = rd.vector(key, fraction, robot.nv)
+        return rd.product(key, fraction, robot.effort_scale(), "the joints' efforts")
+    value = getattr(params, name)
+    return None if value is None else rd.vector(f"{where}.{name}", value, robot.nv)
 
 
 @DISTURBANCES.register
@@ -41,21 +52,45 @@ class SinusoidalDisturbance:
 
     kind = "sinusoid"
 
+    class Params(Section):
+        """The keys of ``[disturbance] kind = "sinusoid"``."""
+
+        amplitude: PerJoint | None = key(
+            None,
+            doc="`d = offset + amplitude sin(frequency t + phase)`; required, or "
+            "`amplitude_effort_fraction`",
+            unit="N m",
+        )
+        amplitude_effort_fraction: PerJoint | None = key(
+            None,
+            doc="`amplitude` as a fraction of each joint's effort limit (of its largest gravity "
+            "torque where the URDF states none)",
+            excludes=("amplitude",),
+        )
+        frequency: PerJoint = key(1.0, doc="angular frequency", unit="rad/s")
+        phase: PerJoint = key(0.0, doc="phase", unit="rad")
+        offset: PerJoint = key(0.0, doc="constant part", unit="N m")
+        offset_effort_fraction: PerJoint | None = key(
+            None, doc="`offset` as a fraction of each joint's effort", excludes=("offset",)
+        )
+
     @classmethod
     def read(cls, rd, where: str, table: dict, robot) -> dict:
         """Amplitude (required), frequency (1), phase and offset (0), each ``(n,)``.
 
         Amplitude and offset may be given as ``*_effort_fraction``.
         """
-        keys = ("amplitude", "frequency", "phase", "offset")
-        got = _vectors(rd, where, table, robot, keys, ("amplitude", "offset"))
-        if "amplitude" not in got:
-            rd.fail(f"{where}.amplitude", "is required for a sinusoid")
-        n = robot.nv
-        got.setdefault("frequency", np.ones(n))
-        got.setdefault("phase", np.zeros(n))
-        got.setdefault("offset", np.zeros(n))
-        return got
+        params = parse(cls.Params, table, rd.source, where)
+        amplitude = _torques(rd, where, params, robot, "amplitude")
+        if amplitude is None:
+            rd.fail(f"{where}.amplitude", "is required for a sinusoid (or "
+                    "amplitude_effort_fraction)")  # fmt: skip
+        return {
+            "amplitude": amplitude,
+            "frequency": rd.vector(f"{where}.frequency", params.frequency, robot.nv),
+            "phase": rd.vector(f"{where}.phase", params.phase, robot.nv),
+            "offset": _torques(rd, where, params, robot, "offset"),
+        }
 
     def __call__(self, t: float) -> np.ndarray:
         """``d(t)``, ``(n,)`` [N m]."""
@@ -107,19 +142,42 @@ class RandomDisturbance:
         gen = rng(seed, Stream.DISTURBANCE)
         self._levels = gen.uniform(self.low, self.high, size=(count, self.low.size))
 
+    class Params(Section):
+        """The keys of ``[disturbance] kind = "random"``."""
+
+        low: PerJoint | None = key(
+            None,
+            doc="lower end of the uniform levels; required, or `low_effort_fraction`",
+            unit="N m",
+        )
+        high: PerJoint | None = key(
+            None, doc="upper end; required, or `high_effort_fraction`", unit="N m"
+        )
+        low_effort_fraction: PerJoint | None = key(
+            None, doc="`low` as a fraction of each joint's effort", excludes=("low",)
+        )
+        high_effort_fraction: PerJoint | None = key(
+            None, doc="`high` as a fraction of each joint's effort", excludes=("high",)
+        )
+        hold: Number = key(
+            doc="a new level every `hold`, reached along a raised cosine (so `ḋ` is bounded)",
+            unit="s",
+            gt=0,
+        )
+
     @classmethod
     def read(cls, rd, where: str, table: dict, robot) -> dict:
         """``low``, ``high`` (or their ``_effort_fraction``) and ``hold`` [s], all required."""
-        hold = table.pop("hold", None)
-        got = _vectors(rd, where, table, robot, ("low", "high"), ("low", "high"))
-        if hold is not None:
-            got["hold"] = rd.number(f"{where}.hold", hold, positive=True)
-        for key in ("low", "high", "hold"):
-            if key not in got:
-                rd.fail(f"{where}.{key}", "is required for a random disturbance")
+        params = parse(cls.Params, table, rd.source, where)
+        got = {"low": _torques(rd, where, params, robot, "low"),
+               "high": _torques(rd, where, params, robot, "high")}  # fmt: skip
+        for name, value in got.items():
+            if value is None:
+                rd.fail(f"{where}.{name}", "is required for a random disturbance (or "
+                        f"{name}_effort_fraction)")  # fmt: skip
         if np.any(got["low"] > got["high"]):
             rd.fail(f"{where}.low", f"must not exceed high; got {got['low'].tolist()}")
-        return got
+        return {**got, "hold": params.hold}
 
     @classmethod
     def build(cls, params: dict, run: RunContext) -> RandomDisturbance:
@@ -164,13 +222,15 @@ class CustomDisturbance:
 
     kind = "custom"
 
+    class Params(Section):
+        """The keys of ``[disturbance] kind = "custom"`` (a scenario given in Python)."""
+
+        function: Function = key(doc="`t -> d(t)`, (n,) [N m]")
+
     @classmethod
     def read(cls, rd, where: str, table: dict, robot) -> dict:
         """``function`` (required), a callable ``t -> d`` from a scenario dict."""
-        got = rd.keys(where, table, {"function": rd.function})
-        if "function" not in got:
-            rd.fail(f"{where}.function", "is required for a custom disturbance")
-        return got
+        return {"function": parse(cls.Params, table, rd.source, where).function}
 
     def __call__(self, t: float) -> np.ndarray:
         """``d(t)``, ``(n,)`` [N m]."""
@@ -219,17 +279,21 @@ class SumDisturbance:
 
     kind = "sum"
 
+    class Params(Section):
+        """The keys of ``[disturbance] kind = "sum"``."""
+
+        parts: Annotated[list[dict], Field(min_length=1)] = key(
+            doc="the disturbance tables to add (`[[disturbance.parts]]`), each of a kind"
+        )
+
     @classmethod
     def read(cls, rd, where: str, table: dict, robot) -> dict:
         """``parts``: a list of disturbance tables (``[[disturbance.parts]]``)."""
-        parts = table.pop("parts", None)
-        if not isinstance(parts, list) or not parts:
-            rd.fail(f"{where}.parts", "a sum needs a list of disturbance tables ([[...parts]])")
-        rd.leftovers(where, table, ("kind", "parts"))
+        params = parse(cls.Params, table, rd.source, where)
         return {
             "parts": tuple(
                 read_disturbance(rd, f"{where}.parts[{k}]", part, robot)
-                for k, part in enumerate(parts)
+                for k, part in enumerate(params.parts)
             )
         }
 

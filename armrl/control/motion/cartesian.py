@@ -13,14 +13,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Annotated, Literal
 
 import numpy as np
+from pydantic import Field
 
 from armrl.control.motion.inverse_kinematics import IkFailure, Targets, solve_knots
 from armrl.control.motion.pose_file import PoseFileError, read_pose_file
 from armrl.control.motion.spline import JointSpline
 from armrl.control.motion.task_paths import Circle, Polyline, PoseSamples
 from armrl.control.reference import REFERENCES
+from armrl.core.schema import Number, PerJoint, Section, key, parse
 from armrl.robot.model import joint_ranges
 
 #: The most the quintic pieces may put the frame off its path, position [m] ...
@@ -29,19 +32,19 @@ RESIDUAL_POSITION = 1e-6
 RESIDUAL_ORIENTATION = 1e-5
 #: Times the knots' spacing is halved, at most, to bring the residual within those.
 MAX_HALVINGS = 6
-#: A line's default acceleration [m/s²] and jerk [m/s³] along it.
-LINE_ACCELERATION, LINE_JERK = 1.0, 10.0
+#: A point in the base frame ``[x, y, z]`` [m].
+Point = Annotated[list[Number], Field(min_length=3, max_length=3)]
 
-#: Each shape's keys, and those it requires.
+#: Each shape's keys (``"all"``: every shape's), and those it requires.
 SHAPE_KEYS = {
     "circle": ("center", "radius", "normal", "period", "phase"),
     "line": ("points", "speed", "acceleration", "jerk"),
     "polyline": ("points", "speed", "acceleration", "jerk"),
     "poses": ("path",),
 }
+SHAPE_KEYS["all"] = tuple(dict.fromkeys(k for keys in SHAPE_KEYS.values() for k in keys))
 REQUIRED = {"circle": ("center", "radius", "period"), "line": ("points", "speed"),
             "polyline": ("points", "speed"), "poses": ("path",)}  # fmt: skip
-SHAPES = tuple(SHAPE_KEYS)
 
 
 @REFERENCES.register
@@ -70,15 +73,75 @@ class Cartesian(JointSpline):
     reads_context = True
     starts_on_reference = True
 
+    class Params(Section):
+        """The keys of ``[reference] kind = "cartesian"``: the path's shape and its keys."""
+
+        shape: Literal["circle", "line", "polyline", "poses"] = key(
+            doc="the frame's path in the base frame; its joint motion is solved by inverse "
+            "kinematics (pink) before the run and checked by forward kinematics at every "
+            "controller period"
+        )
+        orientation: Literal["start", "free"] = key(
+            "start",
+            doc='`"start"`: the frame keeps its orientation at the start (or the poses '
+            'file\'s, where it gives one); `"free"`: position only',
+        )
+        start: PerJoint | None = key(
+            None,
+            doc="where the inverse kinematics starts, where `[initial]` fixes no `q`; refused "
+            "with `[initial] q`; by default `[initial] q`, else the middle of each joint's range",
+            unit="rad",
+        )
+        center: Point | None = key(
+            None,
+            doc="circle (required): `p(t) = center + radius (cos(2πt/period + phase) u + "
+            "sin(2πt/period + phase) v)`",
+            unit="m",
+        )
+        radius: Number | None = key(None, doc="circle (required): its radius", unit="m", gt=0)
+        normal: Point = key(
+            [0.0, 0.0, 1.0],
+            doc="circle: the normal to its plane (any length but 0); `u` is the base x axis "
+            "projected on the plane (y where x is normal to it), `v = normal × u`",
+            unit="1",
+        )
+        period: Number | None = key(
+            None, doc="circle (required): the time of one turn", unit="s", gt=0
+        )
+        phase: Number = key(0.0, doc="circle: the angle at `t = 0`", unit="rad")
+        points: list[Point] | None = key(
+            None,
+            doc="line (required): two points; polyline (required): two or more, the frame at "
+            "rest at each",
+            unit="m",
+        )
+        speed: Number | None = key(
+            None,
+            doc="line, polyline (required): the most speed along the line, each straight piece "
+            "timed from rest to rest by Ruckig",
+            unit="m/s",
+            gt=0,
+        )
+        acceleration: Number = key(
+            1.0, doc="line, polyline: the most acceleration along the line", unit="m/s²", gt=0
+        )
+        jerk: Number = key(
+            10.0, doc="line, polyline: the most jerk along the line", unit="m/s³", gt=0
+        )
+        path: str | None = key(
+            None,
+            doc="poses (required): a CSV with a header `t, x, y, z` [s, m] and optionally `qx, "
+            "qy, qz, qw`, any order, relative to the scenario's folder; a quintic spline "
+            "through the positions, at rest at the first and last",
+        )
+
     @classmethod
     def read(cls, rd, where: str, table: dict, robot, context) -> dict:
-        """``shape`` and its keys, ``orientation`` (``"start"`` or ``"free"``), ``start``."""
-        shape = table.pop("shape", None)
-        shape = None if shape is None else rd.choice(f"{where}.shape", shape, SHAPES)
-        free = rd.choice(f"{where}.orientation", table.pop("orientation", "start"),
-                         ("start", "free")) == "free"  # fmt: skip
-        q0 = _start(rd, where, table, robot, context)
-        target = _read_path(rd, where, shape, table, context)
+        """The knots of the joint motion along the path :class:`Params` states."""
+        params = parse(cls.Params, table, rd.source, where)
+        free = params.orientation == "free"
+        q0 = _start(rd, where, params.start, robot, context)
+        target = _read_path(rd, where, params, context)
         held = None
         if not free and target.turn(np.zeros(1)) is None:
             held = robot.frame_pose(q0, context.frame)[1]
@@ -113,12 +176,12 @@ class Cartesian(JointSpline):
         return self.target.at(t)[0], _rotations(self.target, self.held, self.free, t)
 
 
-def _start(rd, where, table, robot, context) -> np.ndarray:
+def _start(rd, where, start, robot, context) -> np.ndarray:
     """Where the IK starts: the run's initial ``q``, else ``start``, else mid-range, ``(n,)``."""
-    if "start" in table:
+    if start is not None:
         if context.start is not None:
             rd.fail(f"{where}.start", "the run starts at [initial] q; give one of them")
-        q0 = rd.vector(f"{where}.start", table.pop("start"), robot.nv)
+        q0 = rd.vector(f"{where}.start", start, robot.nv)
         lo, hi = robot.lower, robot.upper
         out = np.flatnonzero((q0 < lo) | (q0 > hi))
         if out.size:
@@ -132,36 +195,43 @@ def _start(rd, where, table, robot, context) -> np.ndarray:
     return 0.5 * (lo + hi)
 
 
-def _read_path(rd, where, shape, table, context):  # noqa: C901
-    """The analytic path of ``shape`` from its keys; another shape's keys are refused."""
-    number = lambda k, v: rd.number(k, v)  # noqa: E731
-    positive = lambda k, v: rd.number(k, v, positive=True)  # noqa: E731
-    point = lambda k, v: rd.array(k, v, (3,))  # noqa: E731
-    points = lambda k, v: rd.array(k, v, (len(v) if isinstance(v, list) and v else 1, 3))  # noqa: E731
-    got = rd.keys(where, table, {"center": point, "radius": positive, "normal": point,
-                                 "period": positive, "phase": number, "points": points,
-                                 "speed": positive, "acceleration": positive,
-                                 "jerk": positive, "path": rd.string})  # fmt: skip
-    if shape is None:
-        rd.fail(f"{where}.shape", f"is required: one of {', '.join(SHAPES)}")
-    for key in got:
-        if key not in SHAPE_KEYS[shape]:
-            rd.fail(f"{where}.{key}", f"is not a key of a {shape}; its keys are "
-                                      f"{', '.join(SHAPE_KEYS[shape])}")  # fmt: skip
-    for key in REQUIRED[shape]:
-        if key not in got:
-            rd.fail(f"{where}.{key}", f"is required for a {shape}")
-    if shape == "circle":
-        normal = got.pop("normal", np.array([0.0, 0.0, 1.0]))
-        if np.linalg.norm(normal) < 1e-9:
-            rd.fail(f"{where}.normal", f"must not be zero, got {normal.tolist()}")
-        return Circle(normal=normal / np.linalg.norm(normal), **got)
-    if shape in ("line", "polyline"):
-        _check_points(rd, f"{where}.points", got["points"], shape)
-        got.setdefault("acceleration", LINE_ACCELERATION)
-        got.setdefault("jerk", LINE_JERK)
-        return Polyline(period=context.period, **got)
-    file = Path(got["path"]).expanduser()
+def _read_path(rd, where, params, context):
+    """The analytic path of ``params.shape`` from its keys; another shape's keys are refused."""
+    shape = params.shape
+    given = [k for k in SHAPE_KEYS["all"] if k in params.model_fields_set]
+    for name in given:
+        if name not in SHAPE_KEYS[shape]:
+            rd.fail(f"{where}.{name}", f"is not a key of a {shape}; its keys are "
+                                       f"{', '.join(SHAPE_KEYS[shape])}")  # fmt: skip
+    for name in REQUIRED[shape]:
+        if getattr(params, name) is None:
+            rd.fail(f"{where}.{name}", f"is required for a {shape}")
+    return {"circle": _circle, "line": _polyline, "polyline": _polyline, "poses": _poses}[shape](
+        rd, where, params, context
+    )
+
+
+def _circle(rd, where, params, context) -> Circle:
+    """The circle of the keys; its normal not zero."""
+    normal = np.array(params.normal, dtype=float)
+    if np.linalg.norm(normal) < 1e-9:
+        rd.fail(f"{where}.normal", f"must not be zero, got {normal.tolist()}")
+    return Circle(center=np.array(params.center, dtype=float), radius=params.radius,
+                  normal=normal / np.linalg.norm(normal), period=params.period,
+                  phase=params.phase)  # fmt: skip
+
+
+def _polyline(rd, where, params, context) -> Polyline:
+    """The line or polyline of the keys, timed at the controller's period."""
+    points = np.array(params.points, dtype=float).reshape(-1, 3)
+    _check_points(rd, f"{where}.points", points, params.shape)
+    return Polyline(points=points, speed=params.speed, acceleration=params.acceleration,
+                    jerk=params.jerk, period=context.period)  # fmt: skip
+
+
+def _poses(rd, where, params, context) -> PoseSamples:
+    """The poses of the file ``path`` (relative to the scenario's folder)."""
+    file = Path(params.path).expanduser()
     if not file.is_absolute() and context.folder is not None:
         file = context.folder / file
     try:

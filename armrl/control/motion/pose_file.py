@@ -21,7 +21,7 @@ class PoseFileError(ValueError):
     """A pose file that cannot be read; its message names the row or column and the fix."""
 
 
-def read_pose_file(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:  # noqa: C901, PLR0912
+def read_pose_file(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """``(t (K,) [s], p (K, 3) [m], quaternions (K, 4) (qx, qy, qz, qw) or None)``.
 
     Raises:
@@ -29,6 +29,19 @@ def read_pose_file(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | Non
             non-finite value, time not strictly increasing or negative, fewer than two rows, a
             zero quaternion.
     """
+    rows = _rows(path)
+    header = _header(path, rows[0])
+    values = _values(path, header, rows[1:])
+    col = {name: values[:, j] for j, name in enumerate(header)}
+    t = _times(path, col["t"])
+    p = np.column_stack([col[c] for c in POSITION_COLUMNS[1:]])
+    if QUATERNION_COLUMNS[0] not in col:
+        return t, p, None
+    return t, p, _quaternions(path, np.column_stack([col[c] for c in QUATERNION_COLUMNS]))
+
+
+def _rows(path: Path) -> list[list[str]]:
+    """The file's rows of text, at least its header."""
     try:
         with open(path, newline="", encoding="utf-8") as handle:
             rows = list(csv.reader(handle))
@@ -38,7 +51,12 @@ def read_pose_file(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | Non
         raise PoseFileError(f"{path} cannot be read ({exc})") from None
     if not rows:
         raise PoseFileError(f"{path} is empty; it needs a header t, x, y, z and rows of poses")
-    header = [name.strip() for name in rows[0]]
+    return rows
+
+
+def _header(path: Path, row: list[str]) -> list[str]:
+    """The columns' names: each known once, the positions' all, the quaternion's all or none."""
+    header = [name.strip() for name in row]
     known = POSITION_COLUMNS + QUATERNION_COLUMNS
     for name in header:
         if name not in known or header.count(name) > 1:
@@ -47,13 +65,17 @@ def read_pose_file(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | Non
                                 f"{', '.join(POSITION_COLUMNS)} and optionally "
                                 f"{', '.join(QUATERNION_COLUMNS)}")  # fmt: skip
     missing = [c for c in POSITION_COLUMNS if c not in header]
-    quats = [c for c in QUATERNION_COLUMNS if c in header]
-    if quats and len(quats) < 4:
+    if any(c in header for c in QUATERNION_COLUMNS):
         missing += [c for c in QUATERNION_COLUMNS if c not in header]
     if missing:
         raise PoseFileError(f"{path}: no column {', '.join(missing)} in its header")
-    values = np.empty((len(rows) - 1, len(header)))
-    for i, row in enumerate(rows[1:]):
+    return header
+
+
+def _values(path: Path, header: list[str], rows: list[list[str]]) -> np.ndarray:
+    """The rows' numbers ``(K, columns)``, ``K >= 2``."""
+    values = np.empty((len(rows), len(header)))
+    for i, row in enumerate(rows):
         if len(row) != len(header):
             raise PoseFileError(f"{path}, row {i + 2}: {len(row)} values for {len(header)} "
                                 "columns")  # fmt: skip
@@ -61,8 +83,11 @@ def read_pose_file(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | Non
             values[i, j] = _number(path, i + 2, header[j], text)
     if len(values) < 2:
         raise PoseFileError(f"{path}: {len(values)} poses; a path needs two or more rows")
-    col = {name: values[:, j] for j, name in enumerate(header)}
-    t = col["t"]
+    return values
+
+
+def _times(path: Path, t: np.ndarray) -> np.ndarray:
+    """The times ``(K,)`` [s]: from 0 or later, strictly increasing."""
     if t[0] < 0:
         raise PoseFileError(f"{path}, row 2: time {t[0]:g} s is negative; start at t >= 0")
     bad = np.flatnonzero(np.diff(t) <= 0)
@@ -70,17 +95,18 @@ def read_pose_file(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | Non
         i = int(bad[0]) + 1
         raise PoseFileError(f"{path}, row {i + 2}: time {t[i]:g} s does not come after "
                             f"{t[i - 1]:g} s; times must increase strictly")  # fmt: skip
-    p = np.column_stack([col[c] for c in POSITION_COLUMNS[1:]])
-    if not quats:
-        return t, p, None
-    quat = np.column_stack([col[c] for c in QUATERNION_COLUMNS])
+    return t
+
+
+def _quaternions(path: Path, quat: np.ndarray) -> np.ndarray:
+    """The quaternions ``(K, 4)`` normalised, with one sign along the path; none zero."""
     norms = np.linalg.norm(quat, axis=1)
     if np.any(norms < 1e-9):
         i = int(np.flatnonzero(norms < 1e-9)[0])
         raise PoseFileError(f"{path}, row {i + 2}: the quaternion is zero; give a rotation")
     quat = quat / norms[:, None]
     flips = np.concatenate([[1.0], np.cumprod(np.sign(np.sum(quat[1:] * quat[:-1], axis=1)))])
-    return t, p, quat * np.where(flips == 0, 1.0, flips)[:, None]  # one sign along the path
+    return quat * np.where(flips == 0, 1.0, flips)[:, None]  # one sign along the path
 
 
 def _number(path: Path, row: int, column: str, text: str) -> float:
