@@ -6,6 +6,7 @@ import numba
 import numpy as np
 
 from armrl.control.basis.base import PAPER, Point
+from armrl.core.schema import Section, parse
 
 
 class PaperBasis:
@@ -19,10 +20,13 @@ class PaperBasis:
     compiled = (PAPER, np.zeros((2, 0), dtype=np.int64), False)  # paper_terms, in the step
     names = ("e1^2", "e1 e2", "e2^2", "s1^2", "s1^2 cos q2", "s1 s2", "s1 s2 cos q2", "s2^2")
 
+    class Params(Section):
+        """No keys of its own."""
+
     @classmethod
     def read(cls, rd, where: str, table: dict, robot) -> dict:
         """No keys; the robot must have two joints."""
-        rd.keys(where, table, {})
+        parse(cls.Params, table, rd.source, where)
         if robot.nv != 2:
             rd.fail(where, f"'paper' is the 2-DOF basis (30); this robot has {robot.nv} joints")
         return {}

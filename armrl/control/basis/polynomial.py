@@ -22,6 +22,7 @@ import numpy as np
 
 from armrl.control.basis.base import Point
 from armrl.core.errors import ArmrlError
+from armrl.core.schema import Section, checked, key, parse
 
 if TYPE_CHECKING:  # SymPy is imported where a basis is written out, not with armrl
     import sympy as sp
@@ -32,6 +33,11 @@ FAMILIES = ("e", "s", "q", "qr", "dqr")
 MAX_TERM_LENGTH = 400  # characters
 MAX_EXPONENT = 12
 MAX_TERMS = 1000  # a basis's functions: each is differentiated and compiled
+#: The JSON form of ``monomials``: a family ``{of, degrees, times}``, or a list of them.
+_FAMILY = {"type": "object", "properties": {"of": {"type": "array"},
+           "degrees": {"type": "array"}, "times": {"enum": ["M"]}},
+           "required": ["of", "degrees"], "additionalProperties": False}  # fmt: skip
+_FAMILIES = {"anyOf": [_FAMILY, {"type": "array", "items": _FAMILY}]}
 
 
 def _symbols(n: int) -> dict[str, sp.Symbol]:
@@ -67,49 +73,81 @@ def parse_term(text, symbols: dict[str, sp.Symbol]) -> sp.Expr:
     return _build(tree.body, text, symbols)
 
 
-def _build(node, text: str, symbols):  # noqa: C901, PLR0912
+def _build(node, text: str, symbols):
+    """The SymPy expression of a node of a term's tree, checked by its kind (:data:`_NODES`)."""
+    build = _NODES.get(type(node))
+    expr = build(node, text, symbols) if build is not None else None
+    if expr is None:
+        what = type(node).__name__
+        raise TermError(f"term {text!r}: '{ast.unparse(node)}' ({what}) is not allowed; a term "
+                        "uses numbers, symbols, + - * / ^ and " + ", ".join(FUNCTIONS))  # fmt: skip
+    return expr
+
+
+def _binary(node: ast.BinOp, text: str, symbols):
+    """``+ - * / ^`` of two terms; a division by zero or an exponent out of range refused."""
     import sympy as sp
 
-    ops = {ast.Add: sp.Add, ast.Mult: sp.Mul}
-    if isinstance(node, ast.BinOp) and type(node.op) in (ast.Add, ast.Mult, ast.Sub, ast.Div,
-                                                         ast.Pow):  # fmt: skip
-        left, right = _build(node.left, text, symbols), _build(node.right, text, symbols)
-        if isinstance(node.op, ast.Sub):
-            return left - right
-        if isinstance(node.op, ast.Div):
-            if right == 0:
-                raise TermError(f"term {text!r}: divides by zero")
-            return left / right
-        if isinstance(node.op, ast.Pow):
-            if not (right.is_Integer and 0 <= int(right) <= MAX_EXPONENT):
-                raise TermError(f"term {text!r}: an exponent must be a whole number from 0 to "
-                                f"{MAX_EXPONENT}")  # fmt: skip
-            return left ** int(right)
-        return ops[type(node.op)](left, right)
-    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
-        value = _build(node.operand, text, symbols)
-        return -value if isinstance(node.op, ast.USub) else value
-    if isinstance(node, ast.Constant) and type(node.value) in (int, float):
-        if not np.isfinite(node.value):
-            raise TermError(f"term {text!r}: {node.value} is not a finite number")
-        return sp.Integer(node.value) if isinstance(node.value, int) else sp.Float(node.value)
-    if isinstance(node, ast.Name):
-        if node.id not in symbols:
-            raise TermError(f"term {text!r}: unknown symbol '{node.id}'; the symbols are e1.., "
-                            "s1.., q1.., qr1.., dqr1.. and M11.. (joints from 1)")  # fmt: skip
-        return symbols[node.id]
-    if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and not node.keywords
-            and len(node.args) == 1):  # fmt: skip
-        if node.func.id not in FUNCTIONS:
-            raise TermError(f"term {text!r}: function '{node.func.id}' is not one of "
-                            f"{', '.join(FUNCTIONS)}")  # fmt: skip
-        return getattr(sp, node.func.id)(_build(node.args[0], text, symbols))
-    what = type(node).__name__
-    raise TermError(f"term {text!r}: '{ast.unparse(node)}' ({what}) is not allowed; a term uses "
-                    "numbers, symbols, + - * / ^ and " + ", ".join(FUNCTIONS))  # fmt: skip
+    if type(node.op) not in (ast.Add, ast.Mult, ast.Sub, ast.Div, ast.Pow):
+        return None
+    left, right = _build(node.left, text, symbols), _build(node.right, text, symbols)
+    if isinstance(node.op, ast.Div) and right == 0:
+        raise TermError(f"term {text!r}: divides by zero")
+    if isinstance(node.op, ast.Pow) and not (right.is_Integer and 0 <= int(right) <= MAX_EXPONENT):
+        raise TermError(f"term {text!r}: an exponent must be a whole number from 0 to "
+                        f"{MAX_EXPONENT}")  # fmt: skip
+    if isinstance(node.op, ast.Pow):
+        return left ** int(right)
+    ops = {ast.Add: sp.Add, ast.Mult: sp.Mul, ast.Sub: lambda a, b: a - b,
+           ast.Div: lambda a, b: a / b}  # fmt: skip
+    return ops[type(node.op)](left, right)
 
 
-def monomials(n: int, of, degrees, times=None) -> list[str]:  # noqa: C901
+def _unary(node: ast.UnaryOp, text: str, symbols):
+    """``-x`` and ``+x``."""
+    if not isinstance(node.op, ast.USub | ast.UAdd):
+        return None
+    value = _build(node.operand, text, symbols)
+    return -value if isinstance(node.op, ast.USub) else value
+
+
+def _constant(node: ast.Constant, text: str, symbols):
+    """A finite number (not ``True``, not a string)."""
+    import sympy as sp
+
+    if type(node.value) not in (int, float):
+        return None
+    if not np.isfinite(node.value):
+        raise TermError(f"term {text!r}: {node.value} is not a finite number")
+    return sp.Integer(node.value) if isinstance(node.value, int) else sp.Float(node.value)
+
+
+def _name(node: ast.Name, text: str, symbols):
+    """A symbol of the state."""
+    if node.id not in symbols:
+        raise TermError(f"term {text!r}: unknown symbol '{node.id}'; the symbols are e1.., "
+                        "s1.., q1.., qr1.., dqr1.. and M11.. (joints from 1)")  # fmt: skip
+    return symbols[node.id]
+
+
+def _call(node: ast.Call, text: str, symbols):
+    """One of :data:`FUNCTIONS` of one argument."""
+    import sympy as sp
+
+    if not (isinstance(node.func, ast.Name) and not node.keywords and len(node.args) == 1):
+        return None
+    if node.func.id not in FUNCTIONS:
+        raise TermError(f"term {text!r}: function '{node.func.id}' is not one of "
+                        f"{', '.join(FUNCTIONS)}")  # fmt: skip
+    return getattr(sp, node.func.id)(_build(node.args[0], text, symbols))
+
+
+#: How each kind of node of a term's tree is built (any other kind is refused).
+_NODES = {ast.BinOp: _binary, ast.UnaryOp: _unary, ast.Constant: _constant, ast.Name: _name,
+          ast.Call: _call}  # fmt: skip
+
+
+def monomials(n: int, of, degrees, times=None) -> list[str]:
     """The monomials of the given total ``degrees`` in the variables ``of``, as terms.
 
     Args:
@@ -123,28 +161,8 @@ def monomials(n: int, of, degrees, times=None) -> list[str]:  # noqa: C901
     Raises:
         TermError: an unknown variable or a degree out of range.
     """
-    if isinstance(of, str) or not isinstance(of, list | tuple) or not of:
-        raise TermError(f"monomials: 'of' must be a list of variables such as [\"e\", \"s\"], "
-                        f"got {of!r}")  # fmt: skip
-    names = []
-    for item in of:
-        if item in FAMILIES:
-            names += [f"{item}{i}" for i in range(1, n + 1)]
-        elif isinstance(item, str) and re.fullmatch(r"(e|s|q|qr|dqr)[1-9][0-9]*", item) and int(
-                re.sub(r"^\D+", "", item)) <= n:  # fmt: skip
-            names.append(item)
-        else:
-            raise TermError(f"monomials: unknown variable {item!r} in 'of'; use e, s, q, qr, dqr "
-                            f"or one of them with a joint number from 1 to {n}")  # fmt: skip
-    if not isinstance(degrees, list | tuple) or not degrees or not all(
-            type(d) is int and 1 <= d <= MAX_EXPONENT for d in degrees):  # fmt: skip
-        raise TermError(f"monomials: 'degrees' must be a list of whole numbers from 1 to "
-                        f"{MAX_EXPONENT}, got {degrees!r}")  # fmt: skip
-    if times not in (None, "M"):
-        raise TermError(f"monomials: 'times' can only be \"M\", got {times!r}")
-    if times == "M" and list(degrees) != [2]:
-        raise TermError("monomials: times = \"M\" pairs degree-2 monomials x_i y_j with M_ij; "
-                        "give degrees = [2]")  # fmt: skip
+    names = _variables(n, of)
+    _check_degrees(degrees, times)
     count = sum(math.comb(len(names) + d - 1, d) for d in degrees)
     if count > MAX_TERMS:
         raise TermError(f"monomials: they give {count:,} terms; a basis has at most {MAX_TERMS} "
@@ -158,6 +176,37 @@ def monomials(n: int, of, degrees, times=None) -> list[str]:  # noqa: C901
                 term += f"*M{min(i, j, key=int)}{max(i, j, key=int)}"
             terms.append(term)
     return terms
+
+
+def _variables(n: int, of) -> list[str]:
+    """The symbols ``of`` names, in order: each family's ``n``, or a single symbol."""
+    if isinstance(of, str) or not isinstance(of, list | tuple) or not of:
+        raise TermError(f"monomials: 'of' must be a list of variables such as [\"e\", \"s\"], "
+                        f"got {of!r}")  # fmt: skip
+    names = []
+    for item in of:
+        single = isinstance(item, str) and re.fullmatch(r"(e|s|q|qr|dqr)[1-9][0-9]*", item)
+        if item in FAMILIES:
+            names += [f"{item}{i}" for i in range(1, n + 1)]
+        elif single and int(re.sub(r"^\D+", "", item)) <= n:
+            names.append(item)
+        else:
+            raise TermError(f"monomials: unknown variable {item!r} in 'of'; use e, s, q, qr, dqr "
+                            f"or one of them with a joint number from 1 to {n}")  # fmt: skip
+    return names
+
+
+def _check_degrees(degrees, times) -> None:
+    """Degrees: whole numbers from 1 to :data:`MAX_EXPONENT`; ``times``: None or ``"M"``."""
+    if not isinstance(degrees, list | tuple) or not degrees or not all(
+            type(d) is int and 1 <= d <= MAX_EXPONENT for d in degrees):  # fmt: skip
+        raise TermError(f"monomials: 'degrees' must be a list of whole numbers from 1 to "
+                        f"{MAX_EXPONENT}, got {degrees!r}")  # fmt: skip
+    if times not in (None, "M"):
+        raise TermError(f"monomials: 'times' can only be \"M\", got {times!r}")
+    if times == "M" and list(degrees) != [2]:
+        raise TermError("monomials: times = \"M\" pairs degree-2 monomials x_i y_j with M_ij; "
+                        "give degrees = [2]")  # fmt: skip
 
 
 def _counts(combo):
@@ -270,6 +319,30 @@ class PolynomialBasis:
         """The basis of :func:`monomials` (e.g. ``of=["e", "s"], degrees=[2, 4]``)."""
         return cls(monomials(n, of, degrees, times), n)
 
+    class Monomials(Section):
+        """A family of monomials (``[learning.basis] monomials``), checked by :func:`monomials`."""
+
+        of: checked({"type": "array", "items": {"type": "string"}}) = key(
+            doc="families `e`, `s`, `q`, `qr`, `dqr`, or single symbols (`e1`)"
+        )
+        degrees: checked({"type": "array", "items": {"type": "integer", "minimum": 1,
+                                                     "maximum": MAX_EXPONENT}}) = key(
+            doc="the degrees of the monomials"
+        )  # fmt: skip
+        times: checked({"enum": ["M"]}) = key(None, doc='`"M"`: each `x_i y_j` times `M_ij`')
+
+    class Params(Section):
+        """The keys of a basis written in the file (``kind = "polynomial"`` is implied)."""
+
+        terms: checked({"type": "array", "items": {"type": "string"}}) = key(
+            None, doc="the basis functions, as expressions"
+        )
+        monomials: checked(_FAMILIES) = key(
+            None,
+            doc="{ref}`families of monomials <scenario-learning-basis-monomials>`: a table, or "
+            "a list of tables",
+        )
+
     @classmethod
     def read(cls, rd, where: str, table: dict, robot) -> dict:
         """``terms`` and/or ``monomials`` (a table, or a list of tables), checked on ``robot``.
@@ -277,21 +350,11 @@ class PolynomialBasis:
         Terms that vanish at every sampled state of the robot, or that are linear combinations
         of the ones before them there, are refused by name.
         """
-        got = rd.keys(where, table, {"terms": lambda k, v: v, "monomials": lambda k, v: v})
-        if not got:
+        params = parse(cls.Params, table, rd.source, where)
+        if params.terms is None and params.monomials is None:
             rd.fail(where, "give terms = [...] and/or monomials = {of = [...], degrees = [...]}")
-        terms = []
-        families = got.get("monomials", [])
-        for k, family in enumerate(families if isinstance(families, list) else [families]):
-            spec = rd.keys(f"{where}.monomials" + (f"[{k}]" if isinstance(families, list) else ""),
-                           family, {"of": lambda k, v: v, "degrees": lambda k, v: v,
-                                    "times": lambda k, v: v})  # fmt: skip
-            try:
-                terms += monomials(robot.nv, spec.get("of"), spec.get("degrees"),
-                                   spec.get("times"))  # fmt: skip
-            except TermError as exc:
-                rd.fail(f"{where}.monomials", str(exc).removeprefix("monomials: "))
-        listed = got.get("terms", [])
+        terms = cls._read_monomials(rd, f"{where}.monomials", params.monomials, robot.nv)
+        listed = [] if params.terms is None else params.terms
         if isinstance(listed, str) or not isinstance(listed, list):
             rd.fail(f"{where}.terms", f"must be a list of expressions, got {listed!r}")
         terms += listed
@@ -302,6 +365,20 @@ class PolynomialBasis:
         except TermError as exc:
             rd.fail(where, str(exc))
         return {"terms": terms}
+
+    @classmethod
+    def _read_monomials(cls, rd, where: str, families, n: int) -> list[str]:
+        """The terms of ``families``: None, a table or a list of tables (:class:`Monomials`)."""
+        terms = []
+        many = isinstance(families, list)
+        for k, family in enumerate(families if many else [] if families is None else [families]):
+            key_path = where + (f"[{k}]" if many else "")
+            spec = parse(cls.Monomials, rd.table(key_path, family), rd.source, key_path)
+            try:
+                terms += monomials(n, spec.of, spec.degrees, spec.times)
+            except TermError as exc:
+                rd.fail(where, str(exc).removeprefix("monomials: "))
+        return terms
 
     @classmethod
     def build(cls, params: dict, robot) -> PolynomialBasis:
