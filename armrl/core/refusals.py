@@ -1,8 +1,8 @@
 """A scenario table's problem in one line, in the readers' words, from pydantic's errors.
 
 :func:`armrl.core.schema.parse` validates a table against its model; :func:`refusal` picks the
-first problem of the table and words it: an unknown key with the keys known, two keys one
-``excludes``, a list's wrong entry, a bound the value breaks, the forms a key may take.
+first problem of the table and words it: two keys one ``excludes``, an unknown key with the keys
+known, a list's wrong entry, a bound the value breaks, the forms a key may take.
 """
 
 from __future__ import annotations
@@ -26,22 +26,23 @@ def refusal(model, table: dict, errors: list[dict]) -> tuple[str, str] | None:
 
     ``model`` is the table's :class:`armrl.core.schema.Section`.
 
-    An unknown key comes first, its hint naming the model's keys and those the table's reader
-    took before (a :class:`armrl.scenario.reader.Table`'s ``asked``: ``kind``, ``blend``); then
-    a key given with one it ``excludes``; then the first key's error (``errors``, pydantic's):
+    A key given with one it ``excludes`` comes first; then an unknown key, its hint naming the
+    model's keys and those the table's reader took before (a
+    :class:`armrl.scenario.reader.Table`'s ``asked``: ``kind``, ``blend``); then the first
+    key's error (``errors``, pydantic's):
     a list's wrong entry where there is one, else a bound the value breaks, else the forms the
     key may take.
     """
-    for error in errors:
-        if error["type"] == "extra_forbidden":
-            asked = {k for k in getattr(table, "asked", ()) if isinstance(k, str)}
-            known = ", ".join(sorted(set(model.model_fields) | asked))
-            return str(error["loc"][0]), f"unknown key; known keys here are: {known}"
     for name, field in model.model_fields.items():
         extra = field.json_schema_extra if isinstance(field.json_schema_extra, dict) else {}
         other = next((k for k in extra.get("excludes", ()) if k in table), None)
         if name in table and other is not None:
             return name, f"give {name} or {other}, not both"
+    for error in errors:
+        if error["type"] == "extra_forbidden":
+            asked = {k for k in getattr(table, "asked", ()) if isinstance(k, str)}
+            known = ", ".join(sorted(set(model.model_fields) | asked))
+            return str(error["loc"][0]), f"unknown key; known keys here are: {known}"
     if not errors:
         return None
     mine = [e for e in errors if e["loc"][:1] == errors[0]["loc"][:1]]
