@@ -33,11 +33,6 @@ FAMILIES = ("e", "s", "q", "qr", "dqr")
 MAX_TERM_LENGTH = 400  # characters
 MAX_EXPONENT = 12
 MAX_TERMS = 1000  # a basis's functions: each is differentiated and compiled
-#: The JSON form of ``monomials``: a family ``{of, degrees, times}``, or a list of them.
-_FAMILY = {"type": "object", "properties": {"of": {"type": "array"},
-           "degrees": {"type": "array"}, "times": {"enum": ["M"]}},
-           "required": ["of", "degrees"], "additionalProperties": False}  # fmt: skip
-_FAMILIES = {"anyOf": [_FAMILY, {"type": "array", "items": _FAMILY}]}
 
 
 def _symbols(n: int) -> dict[str, sp.Symbol]:
@@ -217,6 +212,22 @@ def _power(name: str, k: int) -> str:
     return name if k == 1 else f"{name}^{k}"
 
 
+class Monomials(Section):
+    """A family of monomials (``[learning.basis] monomials``), checked by :func:`monomials`."""
+
+    of: checked({"type": "array", "items": {"type": "string"}}) = key(
+        doc="families `e`, `s`, `q`, `qr`, `dqr`, or single symbols (`e1`)"
+    )
+    degrees: checked(
+        {"type": "array", "items": {"type": "integer", "minimum": 1, "maximum": MAX_EXPONENT}}
+    ) = key(doc="the degrees of the monomials")
+    times: checked({"enum": ["M"]}) = key(None, doc='`"M"`: each `x_i y_j` times `M_ij`')
+
+
+#: The JSON form of one family (``monomials`` is one or a list of them).
+_FAMILY = Monomials.model_json_schema()
+
+
 class PolynomialBasis:
     """A basis of expressions in the augmented state (see the module's docstring).
 
@@ -319,17 +330,7 @@ class PolynomialBasis:
         """The basis of :func:`monomials` (e.g. ``of=["e", "s"], degrees=[2, 4]``)."""
         return cls(monomials(n, of, degrees, times), n)
 
-    class Monomials(Section):
-        """A family of monomials (``[learning.basis] monomials``), checked by :func:`monomials`."""
-
-        of: checked({"type": "array", "items": {"type": "string"}}) = key(
-            doc="families `e`, `s`, `q`, `qr`, `dqr`, or single symbols (`e1`)"
-        )
-        degrees: checked({"type": "array", "items": {"type": "integer", "minimum": 1,
-                                                     "maximum": MAX_EXPONENT}}) = key(
-            doc="the degrees of the monomials"
-        )  # fmt: skip
-        times: checked({"enum": ["M"]}) = key(None, doc='`"M"`: each `x_i y_j` times `M_ij`')
+    Monomials = Monomials
 
     class Params(Section):
         """The keys of a basis written in the file (``kind = "polynomial"`` is implied)."""
@@ -337,7 +338,7 @@ class PolynomialBasis:
         terms: checked({"type": "array", "items": {"type": "string"}}) = key(
             None, doc="the basis functions, as expressions"
         )
-        monomials: checked(_FAMILIES) = key(
+        monomials: checked({"anyOf": [_FAMILY, {"type": "array", "items": _FAMILY}]}) = key(
             None,
             doc="{ref}`families of monomials <scenario-learning-basis-monomials>`: a table, or "
             "a list of tables",
