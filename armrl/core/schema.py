@@ -12,11 +12,13 @@ them.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Annotated, Any, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, WithJsonSchema
 
 from armrl.core.errors import ScenarioError
+from armrl.core.refusals import plain, refusal
 
 #: A finite number (an integer is one too; ``true`` is not).
 Number = Annotated[float, Field(allow_inf_nan=False)]
@@ -77,18 +79,29 @@ def parse(model: type[S], table: dict, source: str, where: str) -> S:
         ScenarioError: naming the key's path, the value, what is allowed.
     """
     try:
-        return model.model_validate(dict(table))
+        params, errors = model.model_validate({k: plain(v) for k, v in table.items()}), []
     except ValidationError as exc:
-        error = exc.errors()[0]
-        path = ".".join(str(part) for part in (where, *error["loc"]) if part != "")
-        raise ScenarioError(source, path, _problem(model, error)) from None
+        params, errors = None, exc.errors()
+    refused = refusal(model, table, errors)
+    if refused is not None:
+        path = ".".join(part for part in (where, refused[0]) if part)
+        raise ScenarioError(source, path.replace(".[", "["), refused[1])
+    return params
 
 
-def _problem(model: type[Section], error: dict) -> str:
-    """One line for a pydantic error: what is wrong with the value and what is allowed."""
-    if error["type"] == "extra_forbidden":
-        known = ", ".join(sorted(model.model_fields))
-        return f"unknown key; known keys here are: {known}"
-    if error["type"] == "missing":
-        return "is required"
-    return f"{error['msg'].lower()}, got {error.get('input')!r}"
+# ------------------------------------------------ forms of the kinds' keys
+
+
+#: A callable (only a scenario given in Python holds one; a file cannot).
+Function = Annotated[Callable, WithJsonSchema({"description": "a callable, in Python only"})]
+
+
+def per_joint(**limits: Any) -> Any:
+    """The form :data:`PerJoint` with each entry within ``limits`` (``gt=0``, ``ge=0, le=1``)."""
+    entry = Annotated[float, Field(allow_inf_nan=False, **limits)]
+    return entry | list[entry]
+
+
+def checked(schema: dict) -> Any:
+    """A value its kind checks itself (a basis's terms), described to editors by ``schema``."""
+    return Annotated[Any, WithJsonSchema(schema)]
