@@ -12,6 +12,10 @@ valid in scenario files::
     class Ramp:
         kind = "ramp"
         ...
+
+A kind declares its keys as ``Params``, a :class:`~armrl.core.schema.Section`: the reference
+documentation and the JSON Schema of the scenario list them (:meth:`Registry.params`). A kind
+without one reads its table itself and is an open table in the JSON Schema.
 """
 
 from __future__ import annotations
@@ -20,6 +24,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from armrl.core.schema import Section, section_schema
 
 
 @dataclass(frozen=True)
@@ -101,6 +107,38 @@ class Registry:
 
     def __getitem__(self, kind: str) -> type:
         return self._classes[kind]
+
+    def params(self, kind: str):
+        """The :class:`~armrl.core.schema.Section` of ``kind``'s own keys (its ``Params``), or
+        None where the kind reads its table itself."""
+        params = getattr(self._classes[kind], "Params", None)
+        return params if isinstance(params, type) and issubclass(params, Section) else None
+
+    def schema(self, shared: type[Section], default: str | None = None, complete=True) -> dict:
+        """The JSON Schema of a table of one of these kinds: one branch per kind.
+
+        Each branch is ``kind`` (that kind's name) with the keys ``shared`` declares for every
+        kind and the kind's own ``Params``; a kind without ``Params`` is an open table (any
+        other key). The branch of ``default`` does not need ``kind``. ``complete=False``: a
+        table of a file that extends another (:func:`~armrl.core.schema.section_schema`).
+        """
+        branches = []
+        for kind in self.names():
+            schema = section_schema(shared, complete)
+            schema["properties"]["kind"] = {"const": kind}
+            params = self.params(kind)
+            if params is not None:
+                own = section_schema(params, complete)
+                schema["properties"].update(own.get("properties", {}))
+                schema["required"] = own.get("required", [])
+                schema["allOf"] = own.get("allOf", [])
+            else:
+                schema.pop("additionalProperties", None)
+            if kind != default:
+                schema["required"] = [*schema.get("required", []), "kind"]
+            branches.append({k: v for k, v in schema.items() if v or k == "properties"})
+        doc = (shared.__doc__ or self.what).strip().splitlines()[0]
+        return {"type": "object", "description": doc, "anyOf": branches}
 
     def build(self, kind: str, params: dict, context):
         """The object of ``kind`` built from its ``params`` (and ``context``, where it asks)."""

@@ -14,12 +14,37 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from armrl.core.schema import Section, defaults_of, key, number
 from armrl.core.seeds import Stream, rng
+
+_NonNegative = number(ge=0)
+
+
+class FaultKeys(Section):
+    """The keys of ``[faults]``: what goes wrong in a run."""
+
+    sensor_noise_q: _NonNegative = key(0.0, unit="rad", doc="standard deviation of Gaussian "
+                                       "noise on measured `q`")  # fmt: skip
+    sensor_noise_dq: _NonNegative = key(0.0, unit="rad/s", doc="standard deviation on measured "
+                                        "`q̇`")  # fmt: skip
+    torque_saturation: bool = key(False, doc="clip the applied torque at the URDF's effort "
+                                  "limits")  # fmt: skip
+    payload_mass: _NonNegative = key(0.0, unit="kg", doc="mass added to the last link, unknown "
+                                     "to the controller")  # fmt: skip
+    payload_time: _NonNegative = key(0.0, unit="s", doc="when the payload is added")
+    actuator_delay_steps: int = key(0, ge=0, le=1000, doc="controller samples between "
+                                    "computing a torque and applying it")  # fmt: skip
+    nan_measurement_time: _NonNegative | None = key(None, unit="s", doc="one joint's position "
+                                                    "reads NaN for one sample (the joint "
+                                                    "drawn)")  # fmt: skip
+    nan_weight_time: _NonNegative | None = key(None, unit="s", doc="one critic weight (drawn) "
+                                               "becomes NaN")  # fmt: skip
 
 
 @dataclass(frozen=True)
+@defaults_of(FaultKeys)
 class FaultSpec:
-    """What goes wrong in a run.
+    """What goes wrong in a run (its defaults are :class:`FaultKeys`').
 
     Attributes:
         sensor_noise_q: standard deviation of the noise on each measured ``q_j`` [rad or m].
@@ -34,14 +59,14 @@ class FaultSpec:
             weights (drawn) becomes NaN; None: never.
     """
 
-    sensor_noise_q: float = 0.0
-    sensor_noise_dq: float = 0.0
-    torque_saturation: bool = False
-    payload_mass: float = 0.0
-    payload_time: float = 0.0
-    actuator_delay_steps: int = 0
-    nan_measurement_time: float | None = None
-    nan_weight_time: float | None = None
+    sensor_noise_q: float
+    sensor_noise_dq: float
+    torque_saturation: bool
+    payload_mass: float
+    payload_time: float
+    actuator_delay_steps: int
+    nan_measurement_time: float | None
+    nan_weight_time: float | None
 
     @property
     def any(self) -> bool:

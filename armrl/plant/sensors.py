@@ -20,9 +20,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
+from armrl.core.schema import Section, defaults_of, key, number
 from armrl.core.seeds import Stream, rng
 
 VELOCITY_SOURCES = ("measured", "difference", "filtered")
@@ -65,9 +67,37 @@ def cutoff_candidates(rate: float) -> tuple[float, ...]:
     return kept or tuple(limit * c / CUTOFFS[0] for c in CUTOFFS)
 
 
+_NonNegative = number(ge=0)
+_Cutoff = number(gt=0)
+_Jitter = number(ge=0, le=0.49)
+_Missed = number(ge=0, le=0.5)
+
+
+class SensorKeys(Section):
+    """The keys of ``[sensors]``: encoders, the velocity the controller reads, the clock."""
+
+    encoder_counts: int = key(0, ge=0, le=2**40, unit="counts/rev",
+                              doc="encoder resolution of revolute joints (0: exact)")  # fmt: skip
+    linear_resolution: _NonNegative = key(0.0, unit="m", doc="per count, prismatic joints "
+                                          "(0: exact)")  # fmt: skip
+    velocity: Literal[VELOCITY_SOURCES] = key("measured", doc="the plant's velocity, a backward "
+                                              "difference, or the difference low-passed")  # fmt: skip
+    velocity_filter: Literal[FILTERS] = key("butterworth", doc='the low-pass of `"filtered"`')
+    velocity_filter_order: int = key(1, ge=1, le=4, doc="its order")
+    velocity_cutoff: _Cutoff | Literal["auto"] = key(
+        "auto", unit="Hz", doc='the filter\'s cut-off, below half the controller rate; `"auto"` '
+        "chooses one per joint with the gains"
+    )  # fmt: skip
+    jitter: _Jitter = key(0.0, doc="half-width of the sample-time jitter, a fraction of the "
+                          "period")  # fmt: skip
+    missed_samples: _Missed = key(0.0, doc="probability that a sample is missed (the driver "
+                                  "holds the torque)")  # fmt: skip
+
+
 @dataclass(frozen=True)
+@defaults_of(SensorKeys, velocity_cutoff=None)
 class SensorSpec:
-    """The ``[sensors]`` table.
+    """The ``[sensors]`` table, resolved (its defaults are :class:`SensorKeys`').
 
     Attributes:
         encoder_counts: counts per revolution of a revolute joint's encoder (0: exact positions).
@@ -82,14 +112,14 @@ class SensorSpec:
         missed_samples: probability that a sample is missed, in ``[0, 0.5]``.
     """
 
-    encoder_counts: int = 0
-    linear_resolution: float = 0.0  # [m]
-    velocity: str = "measured"
-    velocity_filter: str = "butterworth"
-    velocity_filter_order: int = 1
-    velocity_cutoff: float | tuple[float, ...] | None = None  # [Hz]; None: "auto"
-    jitter: float = 0.0
-    missed_samples: float = 0.0
+    encoder_counts: int
+    linear_resolution: float  # [m]
+    velocity: str
+    velocity_filter: str
+    velocity_filter_order: int
+    velocity_cutoff: float | tuple[float, ...] | None  # [Hz]; None: "auto"
+    jitter: float
+    missed_samples: float
 
     @property
     def reads_differently(self) -> bool:

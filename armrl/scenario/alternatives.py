@@ -12,43 +12,46 @@ with its own name, as the readers refuse the file read.
 
 from __future__ import annotations
 
+from armrl.control.reference import REFERENCES
 from armrl.core.errors import ScenarioError
+from armrl.core.kinds import Registry
+from armrl.core.schema import Section, exclusions
+from armrl.plant.disturbance import DISTURBANCES
+from armrl.scenario.models import SECTIONS
 
 _EFFORT = "_effort_fraction"
 
+
+def _groups(model: type[Section]) -> tuple:
+    """The groups of forms of one value a section's keys declare: exclusions and ``one_of``."""
+    groups = [((a,), (b,)) for a, b, _ in exclusions(model)]
+    groups += [tuple((k,) for k in group) for group in model.one_of]
+    return tuple(groups)
+
+
+def _kind_groups(registry: Registry, stated: tuple) -> tuple:
+    """The groups of a kind-bearing section: its kinds' own exclusions, and ``stated``."""
+    groups = list(stated)
+    for kind in registry.names():
+        params = registry.params(kind)
+        groups += [g for g in (_groups(params) if params is not None else ()) if g not in groups]
+    return tuple(groups)
+
+
 #: Per section: groups of forms of one value, each form the keys that state it together. A file
-#: that states a key of one form of a group states none of the group's other forms.
+#: that states a key of one form of a group states none of the group's other forms. The plain
+#: sections' groups are their models' exclusions (:mod:`armrl.scenario.models`); a kind's are
+#: its ``Params``' (and those stated here for the kinds that read their own tables).
 ALTERNATIVES: dict[str, tuple[tuple[tuple[str, ...], ...], ...]] = {
-    "initial": ((("q_range",), ("q_range_fraction",)),),
-    "reference": (
+    **{name: _groups(model) for name, model in SECTIONS.items() if _groups(model)},
+    "reference": _kind_groups(REFERENCES, (
         (("amplitude",), ("amplitude_fraction",)),
         (("offset",), ("offset_fraction",)),
         (("points",), ("points_fraction",)),
-    ),
-    "disturbance": tuple(((k,), (k + _EFFORT,)) for k in ("amplitude", "offset", "low", "high")),
-    "uncertainty": tuple(
-        ((k,), (k + _EFFORT,))
-        for k in (
-            "viscous_friction",
-            "coulomb_friction",
-            "unstated_viscous_friction",
-            "unstated_coulomb_friction",
-        )
-    ),  # fmt: skip
-    "cost": (
-        (("R",), ("R_bandwidth",)),
-        (("Q",), ("P",), ("P_per_inertia",)),
-    ),
-    "controller": (
-        (("ks",), ("rise_bandwidth",)),
-        (("gamma1",), ("gamma1_per_inertia",)),
-        (  # designed gains (a stated lambda1 is kept by either), or gains set by hand
-            ("gains", "gain_margin", "model_error", "lambda1_max", "gain_schedule"),
-            ("lambda2", "ks", "gamma1", "rise_bandwidth", "gamma1_per_inertia"),
-        ),
-    ),
-    "learning": ((("warm_start_gain",), ("warm_start_bandwidth",)),),
-}
+    )),
+    "disturbance": _kind_groups(DISTURBANCES, tuple(
+        ((k,), (k + _EFFORT,)) for k in ("amplitude", "offset", "low", "high"))),
+}  # fmt: skip
 
 #: Sections whose ``kind`` decides their other keys, and the default kind: an extending file that
 #: names another kind replaces the base's table whole.

@@ -18,29 +18,15 @@ from pathlib import Path
 import numpy as np
 
 from armrl.core.errors import ScenarioError
+from armrl.core.schema import default_of, parse
 from armrl.robot.source import is_urdf_text
 from armrl.scenario.alternatives import check_forms, merge
+from armrl.scenario.models import MODES, TopLevel
 from armrl.scenario.reader import Reader
 
-MODES = ("default", "paper")
-SECTIONS = (
-    "simulation",
-    "initial",
-    "reference",
-    "disturbance",
-    "cost",
-    "controller",
-    "learning",
-    "probe",
-    "uncertainty",
-    "sensors",
-    "faults",
-    "expect",
-)
-TOP_LEVEL = (
-    "name", "robot", "lock", "package_dirs", "armature", "duration", "seed", "mode", *SECTIONS
-)  # fmt: skip
-REQUIRED = ("robot", "duration", "reference", "cost", "controller", "learning")
+#: The tables of a scenario file, in the order of its top level's keys.
+SECTIONS = tuple(k for k, v in TopLevel.model_fields.items() if v.annotation is dict)
+TOP_LEVEL = tuple(TopLevel.model_fields)
 #: The values a caller may replace (the CLI's flags); ``engine`` is ``simulation.engine``.
 OVERRIDABLE = ("seed", "duration", "mode", "name", "robot", "engine")
 
@@ -128,7 +114,7 @@ def parse_file(path: str | Path, overrides: dict | None = None) -> dict:
     return parse_dict(data, source, overrides=overrides)
 
 
-def parse_dict(  # noqa: C901
+def parse_dict(
     data: dict, source: str = "<dict>", base_dir: Path | None = None, overrides: dict | None = None
 ) -> dict:
     """Check a scenario's top level and return its tables (a new dict) with ``overrides`` on top.
@@ -138,7 +124,19 @@ def parse_dict(  # noqa: C901
     rd = Reader(source)
     data = dict(rd.table("scenario", data))
     _absolute_paths(data, Path(base_dir or "."))
-    for key, value in (overrides or {}).items():
+    _override(rd, data, overrides or {})
+    if "extends" in data:
+        rd.fail("extends", "names a base file: only a scenario file can extend one")
+    data.setdefault("name", Path(source).stem)
+    parse(TopLevel, data, source, "")
+    for name in ("lock", "seed", "mode"):
+        data.setdefault(name, default_of(TopLevel, name))
+    return data
+
+
+def _override(rd: Reader, data: dict, overrides: dict) -> None:
+    """Replace the values ``overrides`` names (``engine``: ``simulation.engine``), in place."""
+    for key, value in overrides.items():
         if key not in OVERRIDABLE:
             rd.fail(key, f"only {', '.join(OVERRIDABLE)} can be replaced")
         if key == "robot":
@@ -148,25 +146,6 @@ def parse_dict(  # noqa: C901
                                   "engine": value}  # fmt: skip
             continue
         data[key] = value
-    rd.leftovers("", {k: v for k, v in data.items() if k not in TOP_LEVEL}, TOP_LEVEL)
-    for key in REQUIRED:
-        if key not in data:
-            rd.fail(key, "is required")
-    rd.string("robot", data["robot"])
-    lock = data.setdefault("lock", [])
-    if not isinstance(lock, list) or not all(isinstance(p, str) for p in lock):
-        rd.fail("lock", f"must be a list of joint-name patterns, got {lock!r}")
-    dirs = data.get("package_dirs", [])
-    if not isinstance(dirs, list) or not all(isinstance(d, str) for d in dirs):
-        rd.fail("package_dirs", f"must be a list of folders, got {dirs!r}")
-    rd.string("name", data.setdefault("name", Path(source).stem))
-    rd.number("duration", data["duration"], positive=True)
-    rd.integer("seed", data.setdefault("seed", 0), low=0, high=2**32 - 1)
-    rd.choice("mode", data.setdefault("mode", "default"), MODES)
-    for section in SECTIONS:
-        if section in data:
-            rd.table(section, data[section])
-    return data
 
 
 def _plain(value, key: str):

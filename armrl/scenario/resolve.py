@@ -150,6 +150,44 @@ def _motion_context(got: dict, source: str, initial, simulation) -> MotionContex
     )
 
 
+def _starts_on_reference(initial: InitialSpec, reference: ReferenceSpec, table: dict):
+    """A motion starts where it begins unless ``[initial]`` says where the robot is."""
+    if getattr(REFERENCES[reference.kind], "starts_on_reference", False) and (
+        "q" not in table.get("initial", {})
+    ):
+        return dataclasses.replace(initial, on_reference=True)
+    return initial
+
+
+def _read_sensors(rd: Reader, table: dict, simulation: SimulationSpec, robot: Robot):
+    """``[sensors]``, its encoders fine enough for the robot's joints (every joint named)."""
+    sensors = read_sensors(rd, table.get("sensors", {}), simulation.controller_rate)
+    coarse = coarse_encoders(sensors, robot)
+    if coarse:
+        keys = " and ".join(dict.fromkeys(f"sensors.{key}" for key, _ in coarse))
+        rd.fail(keys, "the encoders are too coarse: " + "; ".join(p for _, p in coarse))
+    return sensors
+
+
+def _chosen_cutoff(sensors: SensorSpec, ctrl: ControllerSpec, rate: float) -> SensorSpec:
+    """``velocity_cutoff = "auto"``: the design's cut-offs, else the default one (at ``rate``)."""
+    if not sensors.auto_cutoff:
+        return sensors
+    chosen = ctrl.design.velocity_cutoff if ctrl.design is not None else None
+    fallback = min(DEFAULT_CUTOFF, widest_cutoff(rate))  # [Hz]
+    return dataclasses.replace(sensors, velocity_cutoff=chosen or fallback)
+
+
+def _learning(rd: Reader, table: dict, robot: Robot, ctrl: ControllerSpec, reference):
+    """``(Q, R, learning)``: the cost, and the learning with the ground truth's weights."""
+    Q, R, exact = read_cost(rd, table["cost"], robot, ctrl, reference)
+    learning = read_learning(rd, table["learning"], robot, reference)
+    named = isinstance(learning.basis, BasisSpec) and learning.basis.kind == "inertia"
+    if learning.exact_weights is None and exact is not None and named:
+        learning = dataclasses.replace(learning, exact_weights=exact)
+    return Q, R, learning
+
+
 def resolve(table: dict, source: str, robot: Robot) -> Scenario:
     """Resolve a scenario's parsed ``table`` against ``robot`` (loaded with its locked joints).
 
@@ -157,71 +195,36 @@ def resolve(table: dict, source: str, robot: Robot) -> Scenario:
         ScenarioError: any missing, unknown or invalid key of a section.
     """
     rd = Reader(source)
-    got = table  # each reader works on a copy of its section
-    simulation = read_simulation(rd, got.get("simulation", {}))
-    initial = read_initial(rd, got.get("initial", {}), robot)
-    duration = float(got["duration"])
-    reference = read_reference(rd, "reference", got["reference"], robot,
-                               _motion_context(got, source, initial, simulation))  # fmt: skip
-    if getattr(REFERENCES[reference.kind], "starts_on_reference", False) and (
-        "q" not in got.get("initial", {})
-    ):
-        # a motion starts where it begins unless [initial] says where the robot is
-        initial = dataclasses.replace(initial, on_reference=True)
-    disturbance = read_disturbance(rd, "disturbance", got.get("disturbance", {}), robot)
-    uncertainty = read_uncertainty(rd, got.get("uncertainty", {}), robot)
-    if duration < 1.0 / simulation.controller_rate:  # [s]: not one step
-        rd.fail(
-            "duration",
-            f"must be at least one controller period, 1/{simulation.controller_rate:g} s; "
-            f"got {duration:g} s",
-        )
-    sensors = read_sensors(rd, got.get("sensors", {}), simulation.controller_rate)
-    coarse = coarse_encoders(sensors, robot)
-    if coarse:  # every joint named, not just the first
-        keys = " and ".join(dict.fromkeys(f"sensors.{key}" for key, _ in coarse))
-        rd.fail(keys, "the encoders are too coarse: " + "; ".join(p for _, p in coarse))
+    simulation = read_simulation(rd, table.get("simulation", {}))
+    initial = read_initial(rd, table.get("initial", {}), robot)
+    duration = float(table["duration"])
+    context = _motion_context(table, source, initial, simulation)
+    reference = read_reference(rd, "reference", table["reference"], robot, context)
+    initial = _starts_on_reference(initial, reference, table)
+    disturbance = read_disturbance(rd, "disturbance", table.get("disturbance", {}), robot)
+    uncertainty = read_uncertainty(rd, table.get("uncertainty", {}), robot)
+    rate = simulation.controller_rate  # [Hz]
+    if duration < 1.0 / rate:  # [s]: not one step
+        rd.fail("duration", f"must be at least one controller period, 1/{rate:g} s; "
+                f"got {duration:g} s")  # fmt: skip
+    sensors = _read_sensors(rd, table, simulation, robot)
     auto = {  # what gains = "auto" designs from: the controller's model, not the plant
         "model": scaled(robot, uncertainty),
         "disturbance": disturbance,
-        "period": 1.0 / simulation.controller_rate,
+        "period": 1.0 / rate,
         "horizon": duration,
         "start_range": start_range(initial),
         "sensors": sensors,
         "kinds": tuple(j.kind for j in robot.joints),
     }
-    ctrl = read_controller(rd, got["controller"], robot, reference, auto)
-    if sensors.auto_cutoff:
-        chosen = ctrl.design.velocity_cutoff if ctrl.design is not None else None
-        fallback = min(DEFAULT_CUTOFF, widest_cutoff(simulation.controller_rate))  # [Hz]
-        sensors = dataclasses.replace(sensors, velocity_cutoff=chosen or fallback)
-    Q, R, exact = read_cost(rd, got["cost"], robot, ctrl, reference)
-    learning = read_learning(rd, got["learning"], robot, reference)
-    named = isinstance(learning.basis, BasisSpec) and learning.basis.kind == "inertia"
-    if learning.exact_weights is None and exact is not None and named:
-        learning = dataclasses.replace(learning, exact_weights=exact)
+    ctrl = read_controller(rd, table["controller"], robot, reference, auto)
+    Q, R, learning = _learning(rd, table, robot, ctrl, reference)
     return Scenario(
-        name=got["name"],
-        source=source,
-        robot=got["robot"],
-        lock=tuple(got["lock"]),
-        duration=duration,
-        seed=got["seed"],
-        mode=got["mode"],
-        simulation=simulation,
-        initial=initial,
-        reference=reference,
-        disturbance=disturbance,
-        Q=Q,
-        R=R,
-        controller=ctrl,
-        learning=learning,
-        probe=read_probe(rd, got.get("probe", {})),
-        uncertainty=uncertainty,
-        n=robot.nv,
-        faults=read_faults(rd, got.get("faults", {})),
-        sensors=sensors,
-        expect=read_expect(rd, got.get("expect", {}), robot.nv),
-        table=table,
-        model=robot,
-    )
+        name=table["name"], source=source, robot=table["robot"], lock=tuple(table["lock"]),
+        duration=duration, seed=table["seed"], mode=table["mode"], simulation=simulation,
+        initial=initial, reference=reference, disturbance=disturbance, Q=Q, R=R,
+        controller=ctrl, learning=learning, probe=read_probe(rd, table.get("probe", {})),
+        uncertainty=uncertainty, n=robot.nv, faults=read_faults(rd, table.get("faults", {})),
+        sensors=_chosen_cutoff(sensors, ctrl, rate),
+        expect=read_expect(rd, table.get("expect", {}), robot.nv), table=table, model=robot,
+    )  # fmt: skip

@@ -1,38 +1,28 @@
 """Readers of the scenario's plain sections, resolved against the robot.
 
-Simulation, initial state, uncertainty, probe, sensors, faults and expectations.
+Simulation, initial state, uncertainty, probe, sensors, faults and expectations: each table is
+parsed by its model (:mod:`armrl.scenario.models`) and its values resolved against the robot.
 """
 
 from __future__ import annotations
 
+import numpy as np
+
 from armrl.core.errors import ArmrlError
-from armrl.plant.engines import ENGINES, check_engine
-from armrl.plant.faults import FaultSpec
-from armrl.plant.sensors import FILTERS, VELOCITY_SOURCES, SensorSpec, widest_cutoff
-from armrl.results.tracking import SCALARS, WINDOWS
+from armrl.core.schema import parse
+from armrl.plant.engines import check_engine
+from armrl.plant.faults import FaultKeys, FaultSpec
+from armrl.plant.sensors import SensorKeys, SensorSpec, widest_cutoff
+from armrl.results.tracking import WINDOWS
 from armrl.robot.model import Robot, joint_ranges
+from armrl.scenario.models import Expect, Initial, Probe, Simulation, Uncertainty
 from armrl.scenario.reader import Reader
 from armrl.scenario.specs import InitialSpec, ProbeSpec, SimulationSpec, UncertaintySpec
 
 
 def read_simulation(rd: Reader, value) -> SimulationSpec:
     """The ``[simulation]`` table; the periods must divide each other."""
-    got = rd.keys(
-        "simulation",
-        value,
-        {
-            "dt": lambda k, v: rd.number(k, v, positive=True),
-            "controller_rate": lambda k, v: rd.number(k, v, positive=True),
-            "integrator": lambda k, v: rd.choice(k, v, ("rk4", "euler")),
-            "log_rate": lambda k, v: rd.number(k, v, positive=True),
-            "max_speed": lambda k, v: rd.number(k, v, positive=True),
-            "engine": lambda k, v: rd.choice(k, v, tuple(ENGINES)),
-            "joint_limits": rd.boolean,
-            "balance_inertia": rd.boolean,
-            "mujoco_friction": lambda k, v: rd.choice(k, v, ("stiff", "default")),
-        },
-    )
-    spec = SimulationSpec(**got)
+    spec = SimulationSpec(**dict(parse(Simulation, value, rd.source, "simulation")))
     if spec.joint_limits and spec.engine != "mujoco":
         rd.fail("simulation.joint_limits", 'needs engine = "mujoco" (the Pinocchio plant has none)')
     if spec.balance_inertia and spec.engine != "mujoco":
@@ -57,80 +47,44 @@ def read_simulation(rd: Reader, value) -> SimulationSpec:
     return spec
 
 
-def _random_or_vector(rd: Reader, n: int):
-    def read(key, value):
-        if isinstance(value, str) and value == "random":
-            return None
-        return rd.vector(key, value, n)
-
-    return read
+def _start(rd: Reader, key: str, value, n: int):
+    """A stated ``(n,)`` start, or None for ``"random"``."""
+    return None if isinstance(value, str) else rd.vector(f"initial.{key}", value, n)
 
 
 def read_initial(rd: Reader, value, robot: Robot) -> InitialSpec:
     """The ``[initial]`` table: vectors, ``"random"`` in ranges, or ``q = "reference"``."""
-    n = robot.nv
-    table = rd.table("initial", value)
-    if "q_range_fraction" in table:  # of each joint's range: (low (n,), high (n,))
-        if "q_range" in table:
-            rd.fail("initial.q_range_fraction", "give q_range_fraction or q_range, not both")
-        f0, f1 = rd.interval("initial.q_range_fraction", table.pop("q_range_fraction"))
+    got = parse(Initial, value, rd.source, "initial")
+    q_range = rd.interval("initial.q_range", got.q_range)  # checked where the start is not drawn
+    if got.q_range_fraction is not None:  # of each joint's range: (low (n,), high (n,))
+        f0, f1 = rd.interval("initial.q_range_fraction", got.q_range_fraction)
         if f0 < 0 or f1 > 1:
             rd.fail("initial.q_range_fraction", f"must lie in [0, 1], got {[f0, f1]}")
         lo, hi = joint_ranges(robot)
-        table["q_range"] = (lo + f0 * (hi - lo), lo + f1 * (hi - lo))
-    ranges = {  # checked, and unused where the start is not drawn (a base file may give them)
-        "q_range": lambda k, v: v if isinstance(v, tuple) else rd.interval(k, v),
-        "dq_range": rd.interval,
-    }
-    if isinstance(table.get("q"), str) and table["q"] == "reference":
-        table.pop("q")
-        if table.pop("dq", "reference") != "reference":
+        q_range = (lo + f0 * (hi - lo), lo + f1 * (hi - lo))
+    dq_range = rd.interval("initial.dq_range", got.dq_range)
+    if got.q == "reference":
+        if got.dq != "reference" and "dq" in got.model_fields_set:
             rd.fail("initial.dq", 'is set by q = "reference"; remove it (or say "reference")')
-        return InitialSpec(on_reference=True, **rd.keys("initial", table, ranges))
-    got = rd.keys(
-        "initial",
-        table,
-        {"q": _random_or_vector(rd, n), "dq": _random_or_vector(rd, n), **ranges},
-    )
-    return InitialSpec(**got)
+        return InitialSpec(q=None, dq=None, q_range=q_range, dq_range=dq_range,
+                           on_reference=True)  # fmt: skip
+    if got.dq == "reference":
+        rd.fail("initial.dq", 'can be "reference" only with q = "reference"')
+    n = robot.nv
+    return InitialSpec(q=_start(rd, "q", got.q, n), dq=_start(rd, "dq", got.dq, n),
+                       q_range=q_range, dq_range=dq_range)  # fmt: skip
 
 
 def read_faults(rd: Reader, value) -> FaultSpec:
     """The ``[faults]`` table."""
-    nonneg = lambda k, v: rd.number(k, v, nonnegative=True)  # noqa: E731
-    got = rd.keys(
-        "faults",
-        value,
-        {
-            "sensor_noise_q": nonneg,
-            "sensor_noise_dq": nonneg,
-            "torque_saturation": rd.boolean,
-            "payload_mass": nonneg,
-            "payload_time": nonneg,
-            "actuator_delay_steps": lambda k, v: rd.integer(k, v, low=0, high=1000),
-            "nan_measurement_time": nonneg,
-            "nan_weight_time": nonneg,
-        },
-    )
-    return FaultSpec(**got)
+    return FaultSpec(**dict(parse(FaultKeys, value, rd.source, "faults")))
 
 
 def read_sensors(rd: Reader, value, controller_rate: float) -> SensorSpec:
     """The ``[sensors]`` table (``controller_rate`` [Hz] bounds the filter's cut-off)."""
-    got = rd.keys(
-        "sensors",
-        value,
-        {
-            "encoder_counts": lambda k, v: rd.integer(k, v, low=0, high=2**40),
-            "linear_resolution": lambda k, v: rd.number(k, v, nonnegative=True),
-            "velocity": lambda k, v: rd.choice(k, v, VELOCITY_SOURCES),
-            "velocity_filter": lambda k, v: rd.choice(k, v, FILTERS),
-            "velocity_filter_order": lambda k, v: rd.integer(k, v, low=1, high=4),
-            "velocity_cutoff": lambda k, v: None if v == "auto" else rd.number(k, v, positive=True),
-            "jitter": lambda k, v: rd.number(k, v, nonnegative=True, high=0.49),
-            "missed_samples": lambda k, v: rd.number(k, v, nonnegative=True, high=0.5),
-        },
-    )
+    got = dict(parse(SensorKeys, value, rd.source, "sensors"))
+    if got["velocity_cutoff"] == "auto":
+        got["velocity_cutoff"] = None
     spec = SensorSpec(**got)
     cutoff = spec.velocity_cutoff
     if spec.velocity == "filtered" and cutoff is not None and cutoff >= 0.5 * controller_rate:
@@ -145,58 +99,31 @@ def read_sensors(rd: Reader, value, controller_rate: float) -> SensorSpec:
 
 def read_expect(rd: Reader, value, n: int) -> dict:
     """Bounds on the run's figures: a number, or for a per-joint window one bound per joint."""
-
-    def per_joint(key, v):
-        if isinstance(v, list):
-            return rd.vector(key, v, n, nonnegative=True).tolist()
-        return rd.number(key, v, nonnegative=True)
-
-    spec = {key: (lambda k, v: rd.number(k, v, nonnegative=True)) for key in SCALARS}
-    spec.update({key: per_joint for key in WINDOWS})
-    spec["status"] = lambda k, v: rd.choice(k, v, ("ok", "degraded", "diverged"))
-    return rd.keys("expect", value, spec)
+    got = parse(Expect, value, rd.source, "expect").given()
+    for key in WINDOWS:
+        if isinstance(got.get(key), list):
+            got[key] = rd.vector(f"expect.{key}", got[key], n, nonnegative=True).tolist()
+    return {k: got[k] for k in Expect.model_fields if k in got}
 
 
 def read_probe(rd: Reader, value) -> ProbeSpec:
     """The ``[probe]`` table."""
-    got = rd.keys(
-        "probe",
-        value,
-        {
-            "amplitude": lambda k, v: rd.number(k, v, nonnegative=True),
-            "frequencies": lambda k, v: tuple(
-                rd.array(k, v, (len(v) if isinstance(v, list) else 1,)).tolist()
-            ),
-            "until": lambda k, v: rd.number(k, v, nonnegative=True),
-        },
-    )
+    got = dict(parse(Probe, value, rd.source, "probe"))
+    frequencies = got["frequencies"]
+    got["frequencies"] = tuple(float(f) for f in np.atleast_1d(frequencies))
     return ProbeSpec(**got)
 
 
 def read_uncertainty(rd: Reader, value, robot: Robot) -> UncertaintySpec:
     """The ``[uncertainty]`` table (frictions also as ``*_effort_fraction``)."""
-    n = robot.nv
-    table = rd.table("uncertainty", value)
-    frictions = ("viscous_friction", "coulomb_friction")
-    unstated = tuple(f"unstated_{k}" for k in frictions)
-    rd.effort_fractions("uncertainty", table, frictions + unstated, robot)
-
-    def vector(key, value):
-        return rd.vector(key, value, n, nonnegative=True)
-
-    def scale(key, value):
-        return rd.number(key, value, nonnegative=True)
-
-    got = rd.keys(
-        "uncertainty",
-        table,
-        {
-            "mass_scale": lambda k, v: rd.number(k, v, positive=True),
-            "inertia_scale": lambda k, v: rd.number(k, v, positive=True),
-            **{k: vector for k in frictions + unstated},
-            **{f"{k}_scale": scale for k in frictions},
-            "static_friction_ratio": lambda k, v: rd.number(k, v, low=1.0),
-            "stribeck_velocity": lambda k, v: rd.number(k, v, positive=True),
-        },
-    )
+    got = dict(parse(Uncertainty, value, rd.source, "uncertainty"))
+    for name in [k for k in got if k.endswith("_friction")]:
+        fraction = got.pop(f"{name}_effort_fraction")
+        where = f"uncertainty.{name}"
+        if fraction is not None:
+            frac = rd.vector(where + "_effort_fraction", fraction, robot.nv)
+            got[name] = rd.product(where + "_effort_fraction", frac, robot.effort_scale(),
+                                   "the joints' efforts")  # fmt: skip
+        elif got[name] is not None:
+            got[name] = rd.vector(where, got[name], robot.nv, nonnegative=True)
     return UncertaintySpec(**got)

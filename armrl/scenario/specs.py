@@ -3,6 +3,8 @@
 Every value here is checked and resolved against the robot (fractions of joint ranges, per-inertia
 gains, ``P → Q``, ``gains = "auto"``). The reference and disturbance specs live with their kinds
 (:class:`armrl.control.reference.ReferenceSpec`, :class:`armrl.plant.disturbance.DisturbanceSpec`).
+The defaults of the keys are their models' (:mod:`armrl.scenario.models`), where the resolved
+value has another form (``"random"``: None) that form.
 """
 
 from __future__ import annotations
@@ -12,8 +14,12 @@ from typing import Any
 
 import numpy as np
 
+from armrl.core.schema import defaults_of
+from armrl.scenario.models import Controller, Initial, Learning, Probe, Simulation, Uncertainty
+
 
 @dataclass(frozen=True)
+@defaults_of(Simulation)
 class SimulationSpec:
     """Time steps.
 
@@ -36,18 +42,19 @@ class SimulationSpec:
             settings (what a MuJoCo user has). The Pinocchio plant does not read it.
     """
 
-    dt: float = 0.001
-    controller_rate: float = 1000.0
-    integrator: str = "rk4"
-    log_rate: float = 100.0
-    max_speed: float = 1e3
-    engine: str = "pinocchio"
-    joint_limits: bool = False
-    balance_inertia: bool = False
-    mujoco_friction: str = "stiff"
+    dt: float
+    controller_rate: float
+    integrator: str
+    log_rate: float
+    max_speed: float
+    engine: str
+    joint_limits: bool
+    balance_inertia: bool
+    mujoco_friction: str
 
 
 @dataclass(frozen=True)
+@defaults_of(Initial, q=None, dq=None)
 class InitialSpec:
     """Initial joint state: explicit ``(n,)`` vectors, or ``None`` for uniform random draws.
 
@@ -60,14 +67,15 @@ class InitialSpec:
         dq_range: ``(low, high)`` of random ``q̇(0)`` [rad/s or m/s].
     """
 
-    q: np.ndarray | None = None
-    dq: np.ndarray | None = None
-    q_range: tuple[float, float] = (-1.0, 1.0)
-    dq_range: tuple[float, float] = (-1.0, 1.0)
-    on_reference: bool = False
+    q: np.ndarray | None
+    dq: np.ndarray | None
+    q_range: tuple[float, float]
+    dq_range: tuple[float, float]
+    on_reference: bool = False  # not a key: q = "reference"
 
 
 @dataclass(frozen=True)
+@defaults_of(Controller)
 class ControllerSpec:
     """Sliding variable and RISE gains.
 
@@ -107,25 +115,22 @@ class ControllerSpec:
     lambda2: np.ndarray
     ks: np.ndarray
     gamma1: np.ndarray
-    zeta1: float | None = None
-    zeta2: float | None = None
-    anti_windup: bool = True
-    watchdog: bool = True
-    watchdog_weight_limit: float = 1e8
-    joint_limits: bool = True
-    joint_limit_margin: float = 0.05
-    velocity_limits: str = "refuse"
-    position_limits: str = "refuse"
-    effort_limits: str = "refuse"
-    feedforward: str = "none"
-    design: Any = None
-
-
-#: How the extrapolation states' ``s`` is spread over the joints (:class:`LearningSpec`).
-BALANCES = ("inertia", "none")
+    zeta1: float | None
+    zeta2: float | None
+    anti_windup: bool
+    watchdog: bool
+    watchdog_weight_limit: float
+    joint_limits: bool
+    joint_limit_margin: float
+    velocity_limits: str
+    position_limits: str
+    effort_limits: str
+    feedforward: str
+    design: Any = None  # not a key: what gains = "auto" designed
 
 
 @dataclass(frozen=True)
+@defaults_of(Learning, initial_weights=None, basis=...)
 class LearningSpec:
     """Basis and actor–critic options.
 
@@ -170,32 +175,34 @@ class LearningSpec:
     ka2: float
     gamma0: np.ndarray
     phi1: float
-    initial_weights: np.ndarray | None = None
-    initial_weight_range: tuple[float, float] = (-1.0, 1.0)
-    exact_weights: np.ndarray | None = None
-    extrapolation_points: int = 30
-    extrapolation_batch: int = 30
-    extrapolation_range: tuple[float, float] = (0.5, 1.0)
-    extrapolation_balance: str = "inertia"
-    extrapolation_weight: float = 1.0
-    warm_start_gain: float | np.ndarray = 1.0
-    check_points: int = 200
-    normalize: bool = False
-    deploy_tolerance: float | None = None
-    projection_margin: float = 0.0
-    reset_keep: float = 0.0
+    initial_weights: np.ndarray | None
+    initial_weight_range: tuple[float, float]
+    exact_weights: np.ndarray | None
+    extrapolation_points: int
+    extrapolation_batch: int
+    extrapolation_range: tuple[float, float]
+    extrapolation_balance: str
+    extrapolation_weight: float
+    warm_start_gain: float | np.ndarray
+    check_points: int
+    normalize: bool
+    deploy_tolerance: float | None
+    projection_margin: float
+    reset_keep: float
 
 
 @dataclass(frozen=True)
+@defaults_of(Probe)
 class ProbeSpec:
     """Exploration: ``amplitude`` [N m] per sinusoid, ``frequencies`` [rad/s], ``until`` [s]."""
 
-    amplitude: float = 0.0
-    frequencies: tuple[float, ...] = ()
-    until: float = 0.0
+    amplitude: float
+    frequencies: tuple[float, ...]
+    until: float
 
 
 @dataclass(frozen=True)
+@defaults_of(Uncertainty)
 class UncertaintySpec:
     """How the controller's model and the plant differ.
 
@@ -214,13 +221,13 @@ class UncertaintySpec:
             Coulomb, ``f_c + (f_s - f_c) exp(-(q̇ / v_s)²)``.
     """
 
-    mass_scale: float = 1.0
-    inertia_scale: float = 1.0
-    viscous_friction: np.ndarray | None = None
-    coulomb_friction: np.ndarray | None = None
-    viscous_friction_scale: float = 1.0
-    coulomb_friction_scale: float = 1.0
-    unstated_viscous_friction: np.ndarray | None = None
-    unstated_coulomb_friction: np.ndarray | None = None
-    static_friction_ratio: float = 1.0
-    stribeck_velocity: float = 0.01
+    mass_scale: float
+    inertia_scale: float
+    viscous_friction: np.ndarray | None
+    coulomb_friction: np.ndarray | None
+    viscous_friction_scale: float
+    coulomb_friction_scale: float
+    unstated_viscous_friction: np.ndarray | None
+    unstated_coulomb_friction: np.ndarray | None
+    static_friction_ratio: float
+    stribeck_velocity: float
