@@ -1,5 +1,6 @@
 """The documentation cannot drift: its scenario reference, API entries and Python blocks."""
 
+import inspect
 import re
 import subprocess
 import sys
@@ -11,6 +12,7 @@ from conftest import ROOT, require_docs_extra
 
 import armrl
 from armrl import ScenarioError
+from armrl.core import schema
 
 sys.path.insert(0, str(ROOT / "docs" / "_ext"))
 import armrl_docs
@@ -27,38 +29,18 @@ def _hint(tables: dict) -> set[str]:
     return {k for k in known.split(", ") if k}
 
 
-def _accepted_by_the_readers() -> dict[str, set[str]]:
-    """Each table's keys, asked of the readers through ``scenario_from_dict`` alone."""
-    readers = ref._Readers()
-    base, robot = readers.base, readers.robot
-    out = {}
-    for name, path, content in ref.tables():
-        if not path:
-            keys = _hint({**base, "robot": robot, "lock": [], "frobnicate": 1}) | {"extends"}
-        elif path == "learning.basis.monomials":
-            table = {"monomials": {**content, "frobnicate": 1}}
-            keys = _hint({**ref._place(base, "learning.basis", table), "robot": robot,
-                          "lock": []})  # fmt: skip
-        else:
-            tables = ref._place(base, path, {**content, "frobnicate": 1})
-            keys = _hint({**tables, "robot": robot, "lock": []})
-            keys |= {"kind"} if path == "learning.basis" else set()
-        out[name] = keys
-    return out
-
-
-def _listed(reference: str) -> dict[str, set[str]]:
-    """The keys of each table of the generated reference, by the table's heading."""
+def _listed(reference: str) -> dict[str, dict[str, list[str]]]:
+    """The rows of each table of the generated reference, by the table's heading and key."""
     out, current = {}, None
     for line in reference.splitlines():
         heading = re.match(r"^## (.*)$", line)
         if heading:
             current = heading[1].replace("`", "").replace("[", "").replace("]", "")
             current = "top level" if current == "Top level" else current
-            out[current] = set()
+            out[current] = {}
         key = re.match(r"^\| `([^`]+)` \|", line)
         if key and current is not None:
-            out[current].add(key[1])
+            out[current][key[1]] = [c.strip() for c in line.strip("|").split(" | ")]
     return out
 
 
@@ -67,44 +49,71 @@ def reference() -> str:
     return ref.scenario_reference()
 
 
-def test_the_scenario_reference_lists_exactly_the_keys_the_readers_accept(reference):
-    accepted = _accepted_by_the_readers()
+def test_the_scenario_reference_lists_every_key_of_the_models(reference):
+    """Each table lists exactly its model's keys, each with its unit and its default."""
     listed = _listed(reference)
-    assert set(listed) == set(accepted)
-    for name, keys in accepted.items():
-        assert listed[name] == keys, name
-    assert len(accepted) >= 20 and sum(map(len, accepted.values())) > 150
+    tables = ref.tables()
+    assert set(listed) == {name for name, _, _ in tables}
+    for name, _, keys in tables:
+        assert set(listed[name]) == {key for key, _ in keys}, name
+        for key, model in keys:
+            cells = listed[name][key]
+            info = model.model_fields[key]
+            assert cells[3] == (schema.unit_of(model, key) or "—"), (name, key)
+            assert cells[4] == ref.default_text(model, key), (name, key)
+            assert cells[5] == info.description.replace("|", "\\|"), (name, key)
+    assert len(tables) >= 20 and sum(len(k) for _, _, k in tables) > 150
 
 
-def test_a_key_a_reader_accepts_without_a_description_stops_the_reference(monkeypatch):
-    resolve = armrl_docs.module("resolve")
-    original = resolve.read_probe
+def test_the_defaults_listed_are_the_values_a_scenario_resolves_to(reference):
+    """A default in the reference is what a file that leaves the key out runs with."""
+    listed = _listed(reference)
+    assert listed["simulation"]["dt"][4] == "0.001"
+    assert listed["controller"]["watchdog_weight_limit"][4] == "1e+08"
+    assert listed["learning"]["extrapolation_points"][4] == "30"
+    sc = armrl.load_scenario(ROOT / "scenarios" / "paper_case1.toml", duration=0.01)
+    for section in ("simulation", "probe", "faults"):
+        spec, model = getattr(sc, section), ref.module("models").SECTIONS[section]
+        given = sc.table.get(section, {})
+        for key in model.model_fields:
+            if key not in given:
+                assert listed[section][key][4] == ref.show(getattr(spec, key)) or (
+                    getattr(spec, key) is None and listed[section][key][4] == "—"
+                ) or (getattr(spec, key) == () and listed[section][key][4] == "[]"), key
 
-    def read_probe(rd, value):  # the probe's reader, with a key more
-        table = rd.table("probe", value)
-        table.pop("ramp_rate", None)
-        return original(rd, table)
 
-    monkeypatch.setattr(resolve, "read_probe", read_probe)
+def test_the_readers_name_the_keys_of_their_model_for_an_unknown_key():
+    """The readers parse through the models: an unknown key's hint is the model's key set."""
+    models = ref.module("models")
+    base = armrl.scenario.files.parse_file(ROOT / "scenarios" / "track.toml",
+                                           {"robot": "paper_arm", "duration": 1.0})  # fmt: skip
+    for section, model in models.SECTIONS.items():
+        table = {**base.get(section, {}), "frobnicate": 1}
+        assert _hint({**base, section: table}) == set(model.model_fields), section
+    assert _hint({**base, "frobnicate": 1}) == set(models.TopLevel.model_fields)
+
+
+def test_a_key_without_a_description_stops_the_reference(monkeypatch):
+    models = ref.module("models")
+
+    class Probe(models.Probe):
+        """``[probe]``, with a key more."""
+
+        ramp_rate: float = 0.0
+
+    monkeypatch.setitem(models.SECTIONS, "probe", Probe)
     with pytest.raises(RuntimeError, match="probe: ramp_rate has no description"):
-        ref.scenario_reference()
-
-
-def test_a_description_of_a_key_no_reader_accepts_stops_the_reference(monkeypatch, tmp_path):
-    text = ref.KEYS_FILE.read_text(encoding="utf-8")
-    stale = tmp_path / "keys.toml"
-    stale.write_text(text.replace("[probe]\n", '[probe]\nsweep = { doc = "gone" }\n'), "utf-8")
-    monkeypatch.setattr(ref, "KEYS_FILE", stale)
-    with pytest.raises(RuntimeError, match="probe: sweep is described but no reader accepts it"):
         ref.scenario_reference()
 
 
 def test_the_reference_gives_types_limits_and_units(reference):
     rows = {re.match(r"^\| `([^`]+)` \|", line)[1]: line for line in reference.splitlines()
-            if re.match(r"^\| `(dt|encoder_counts|velocity_filter_order)` \|", line)}  # fmt: skip
+            if re.match(r"^\| `(dt|encoder_counts|velocity_filter_order|q_range_fraction)` \|",
+                        line)}  # fmt: skip
     assert "| number | > 0 | s | 0.001 |" in rows["dt"]
     assert "| integer | ≥ 1, ≤ 4 |" in rows["velocity_filter_order"]
     assert "counts/rev" in rows["encoder_counts"]
+    assert "not with `q_range`" in rows["q_range_fraction"]
 
 
 def test_every_public_name_has_an_api_entry():
@@ -213,47 +222,14 @@ def test_a_misspelt_armrl_target_is_left_to_sphinx_to_report(target):
     assert _resolve(target) is None  # under -n, Sphinx warns about it (and -W fails the build)
 
 
-def test_the_gain_design_defaults_in_the_reference_are_design_gains_own(monkeypatch):
-    original = armrl.design_gains
-
-    def design_gains(*args, margin=3.0, model_error=0.15, lambda1_max=12.0, schedule=False, **kw):
-        return original(*args, margin=margin, model_error=model_error, lambda1_max=lambda1_max,
-                        schedule=schedule, **kw)  # fmt: skip
-
-    monkeypatch.setattr(armrl, "design_gains", design_gains)
-    design = r"^\| `(gain_margin|model_error|lambda1_max|gain_schedule)` \|"
-    lines = ref.scenario_reference().splitlines()
-    rows = {re.match(design, x)[1]: x.split(" | ")[4] for x in lines if re.match(design, x)}
-    assert rows == {"gain_margin": "3", "model_error": "0.15", "lambda1_max": "12",
-                    "gain_schedule": "false"}  # fmt: skip
-
-
-def test_the_hand_written_defaults_are_what_the_readers_do():
-    """A default the code states only inside a reader is written by hand: the readers agree."""
-    keys = tomllib.loads(ref.KEYS_FILE.read_text(encoding="utf-8"))
-    readers = ref._Readers()
-    tables = {k: v for k, v in readers.base.items() if k not in ("seed", "mode", "armature")}
-    tables |= {"robot": readers.robot, "lock": [],
-               "reference": {"kind": "sinusoid", "amplitude": 0.1, "frequency": 1.0},
-               "disturbance": {"kind": "sinusoid", "amplitude": 1.0}}  # fmt: skip
-    scenario = armrl.scenario_from_dict(tables)
-    reference, disturbance = scenario.reference.params, scenario.disturbance.params
-    resolved = {
-        ("top level", "seed"): scenario.seed,
-        ("top level", "mode"): f'"{scenario.mode}"',
-        ("reference.sinusoid", "phase"): reference["phase"],
-        ("reference.sinusoid", "offset"): reference["offset"],
-        ("reference", "blend"): scenario.reference.blend,
-        ("disturbance.sinusoid", "frequency"): disturbance["frequency"],
-        ("disturbance.sinusoid", "phase"): disturbance["phase"],
-        ("disturbance.sinusoid", "offset"): disturbance["offset"],
-    }
-    for (table, key), value in resolved.items():
-        written = keys[table][key]["default"]
-        if isinstance(value, str):
-            assert written == value, (table, key)
-        else:
-            assert np.all(np.asarray(value) == float(written)), (table, key, value, written)
+def test_the_gain_design_defaults_of_a_scenario_are_design_gains_own():
+    """A scenario passes its design options always; left out, they are design_gains' own."""
+    models = ref.module("models")
+    parameters = inspect.signature(armrl.design_gains).parameters
+    names = {"gain_margin": "margin", "model_error": "model_error",
+             "lambda1_max": "lambda1_max", "gain_schedule": "schedule"}  # fmt: skip
+    for key, name in names.items():
+        assert models.Controller.model_fields[key].default == parameters[name].default, key
 
 
 def test_every_engine_flag_of_the_cli_says_what_it_chooses():

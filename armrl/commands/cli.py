@@ -96,6 +96,12 @@ def _parser() -> argparse.ArgumentParser:
         "--deadline-seconds", type=float, default=150.0,
         help="simulated time of the paper's Case 1 whose every step is timed (0: none) [s]",
     )  # fmt: skip
+    sub.add_parser(
+        "schema", help="print the JSON Schema of a scenario file (for editors)",
+        description="Print the JSON Schema of a scenario file. Save it and begin a scenario "
+        "with a line `#:schema PATH`: an editor with TOML support (taplo, Even Better TOML) "
+        "then completes and checks its keys.",
+    )  # fmt: skip
     play = sub.add_parser("play", help="replay a saved run in a live Meshcat viewer")
     play.add_argument("run_dir", help="a folder written by `armrl run`")
     play.add_argument("--speed", type=float, default=1.0, help="playback speed (1 = real time)")
@@ -283,6 +289,13 @@ def _play(args) -> int:
     return 0
 
 
+def _schema() -> int:
+    from armrl.commands.schema import schema_text
+
+    sys.stdout.write(schema_text())
+    return 0
+
+
 def _terminated(signum, frame):
     raise SystemExit(128 + signum)
 
@@ -303,6 +316,8 @@ def main(argv: list[str] | None = None) -> int:
             return _sweep(args)
         if args.command == "compare":
             return _compare(args)
+        if args.command == "schema":
+            return _schema()
     except ArmrlError as exc:
         print(f"armrl: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

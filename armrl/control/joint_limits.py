@@ -21,10 +21,6 @@ import numpy as np
 
 from armrl.control.reference import Blend, reference_into
 
-#: The guard band inside each limit, a fraction of the joint's range.
-MARGIN = 0.05
-
-
 def bands(lower: np.ndarray, upper: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
     """``(low, high)`` ``(n,)``: the edges of the guard bands (``∓inf`` for unbounded joints)."""
     bounded = np.isfinite(lower) & np.isfinite(upper) & (upper > lower)

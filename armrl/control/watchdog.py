@@ -38,10 +38,6 @@ from armrl.control import step_kernel as sk
 from armrl.control.reference import Blend, reference_into
 from armrl.control.step_kernel import Joint, Scalar
 
-#: The default bound on the norm of the critic and actor weights together.
-WEIGHT_LIMIT = 1e8
-
-
 class Watchdog:
     """The checks of one controller; ``events`` says what it did, and when.
 
@@ -49,13 +45,14 @@ class Watchdog:
         limit: where the torque is clipped ``(n,)`` [N m or N] (``inf``: nowhere).
         effort: the URDF's effort limits ``(n,)`` [N m or N] (``inf``: none stated), which the
             actor's input must stay within; None: ``limit``.
-        weight_limit: largest norm of ``(Ŵc, Ŵa)`` taken as sound.
+        weight_limit: largest norm of ``(Ŵc, Ŵa)`` taken as sound (a scenario's
+            ``[controller] watchdog_weight_limit``).
         max_resets: resets of the learning after which it is frozen.
         snapshot: [s] between the copies of sound weights.
         hold: [s] a non-finite measurement is held before gravity compensation takes over.
     """
 
-    def __init__(self, limit: np.ndarray, weight_limit: float = WEIGHT_LIMIT, max_resets: int = 3,
+    def __init__(self, limit: np.ndarray, weight_limit: float, max_resets: int = 3,
                  snapshot: float = 1.0, effort: np.ndarray | None = None,
                  hold: float = 0.05):  # fmt: skip
         self.limit = np.asarray(limit, float)

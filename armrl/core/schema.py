@@ -310,7 +310,7 @@ def section_schema(model: type[Section], complete: bool = True) -> dict:
     schema = model.model_json_schema()
     schema.pop("title", None)
     for prop in schema.get("properties", {}).values():
-        prop.pop("title", None)
+        _no_null(prop)
     rules = [{"not": {"required": [a, b]}} for a, b, _ in exclusions(model)]
     for group in model.one_of:
         if complete:
@@ -322,3 +322,19 @@ def section_schema(model: type[Section], complete: bool = True) -> dict:
     if not complete:
         schema.pop("required", None)
     return schema
+
+
+def _no_null(prop: dict) -> None:
+    """A key's schema without pydantic's ``null`` branch (a file leaves the key out instead)."""
+    prop.pop("title", None)
+    if prop.get("unit") and prop.get("description"):
+        prop["description"] += f" [{prop['unit']}]"
+    if prop.get("default", 0) is None:
+        prop.pop("default")
+    branches = [b for b in prop.get("anyOf", ()) if b != {"type": "null"}]
+    if "anyOf" in prop:
+        prop.pop("anyOf")
+        if len(branches) == 1:
+            prop.update(branches[0])
+        else:
+            prop["anyOf"] = branches

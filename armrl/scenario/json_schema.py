@@ -39,8 +39,8 @@ def _sections(complete: bool) -> dict:
     out["learning"]["properties"]["basis"] = _basis(complete)
     out["reference"] = REFERENCES.schema(ReferenceShared, default="sinusoid", complete=complete)
     out["disturbance"] = DISTURBANCES.schema(DisturbanceShared, default="none", complete=complete)
-    for name, schema in out.items():
-        schema["description"] = TopLevel.model_fields[name].description
+    for name, model in SECTIONS.items():
+        out[name]["description"] = (model.__doc__ or name).strip().splitlines()[0]
     return out
 
 
@@ -61,8 +61,8 @@ def scenario_schema() -> dict:
     out = {
         "$schema": DIALECT,
         "title": "armrl scenario",
-        "description": "A scenario of armrl: what to simulate (`armrl run FILE`).",
         **schema,
+        "description": "A scenario of armrl: what to simulate (`armrl run FILE`).",
         "if": {"not": {"required": ["extends"]}},
         "then": {"$ref": "#/$defs/complete"},
         "$defs": {"complete": file_schema(complete=True)},

@@ -39,7 +39,13 @@ Gain = per_joint(gt=0, le=GAIN_CAP)
 
 
 class TopLevel(Section):
-    """The file's own keys; the tables are its sections (checked by their own models)."""
+    """The file's own keys; the tables are its sections (each with a model of its own).
+
+    The file's own keys; the tables below are its sections. `m_j = 1/(M⁻¹)_jj` at the
+    reference's centre, used by the per-inertia keys, is the inertia joint `j` moves on its own.
+    A scalar fills a vector, a vector fills a diagonal matrix. A file may begin with a line
+    `#:schema PATH`: the JSON Schema `armrl schema` prints, for an editor's completion.
+    """
 
     name: str | None = key(None, doc="the run's name (default: the file's stem)")
     robot: str = key(doc="a URDF, xacro (with `name:=value` arguments) or MJCF path relative "
@@ -321,7 +327,9 @@ def _expected(name: str, per: bool) -> tuple:
 Expect = create_model(
     "Expect",
     __base__=Section,
-    __doc__="``[expect]``: bounds a run should hold; the summary reports each.",
+    __doc__="``[expect]``: bounds a run should hold; the summary reports each.\n\n"
+    "Bounds a run should hold; the summary reports each (`expectations`). A per-joint window "
+    "takes a number for every joint or a list with one bound per joint.",
     **{name: _expected(name, False) for name in SCALARS},
     **{name: _expected(name, True) for name in WINDOWS},
     status=(Literal["ok", "degraded", "diverged"] | None, key(None, doc="the run's status")),

@@ -27,10 +27,12 @@ from armrl.control.reference import (
 from armrl.control.rise import Rise, RiseGains
 from armrl.control.warm_start import admissible_weights
 from armrl.control.watchdog import Watchdog
+from armrl.core.schema import default_of
 from armrl.core.seeds import Stream, rng
 from armrl.plant.disturbance import Disturbance, make_disturbance
 from armrl.robot.model import Robot
 from armrl.scenario import Scenario, controller_robot
+from armrl.scenario.models import Learning
 
 
 def initial_state(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
@@ -185,7 +187,7 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
 
     # States sampled near the reference: the extrapolation states of the default mode, and
     # where the basis is measured for normalisation and the warm start fitted.
-    count = learning.extrapolation_points or 30
+    count = learning.extrapolation_points or default_of(Learning, "extrapolation_points")
     samples = point_terms(
         scenario,
         robot,
