@@ -6,7 +6,6 @@ import subprocess
 import sys
 import tomllib
 
-import numpy as np
 import pytest
 from conftest import ROOT, require_docs_extra
 
@@ -77,9 +76,11 @@ def test_the_defaults_listed_are_the_values_a_scenario_resolves_to(reference):
         given = sc.table.get(section, {})
         for key in model.model_fields:
             if key not in given:
-                assert listed[section][key][4] == ref.show(getattr(spec, key)) or (
-                    getattr(spec, key) is None and listed[section][key][4] == "—"
-                ) or (getattr(spec, key) == () and listed[section][key][4] == "[]"), key
+                assert (
+                    listed[section][key][4] == ref.show(getattr(spec, key))
+                    or (getattr(spec, key) is None and listed[section][key][4] == "—")
+                    or (getattr(spec, key) == () and listed[section][key][4] == "[]")
+                ), key
 
 
 def test_the_readers_name_the_keys_of_their_model_for_an_unknown_key():

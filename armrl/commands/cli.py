@@ -96,17 +96,21 @@ def _parser() -> argparse.ArgumentParser:
         "--deadline-seconds", type=float, default=150.0,
         help="simulated time of the paper's Case 1 whose every step is timed (0: none) [s]",
     )  # fmt: skip
+    _add_play_and_schema(sub)
+    return parser
+
+
+def _add_play_and_schema(sub) -> None:
+    play = sub.add_parser("play", help="replay a saved run in a live Meshcat viewer")
+    play.add_argument("run_dir", help="a folder written by `armrl run`")
+    play.add_argument("--speed", type=float, default=1.0, help="playback speed (1 = real time)")
+    play.add_argument("--loop", action="store_true", help="repeat until interrupted")
     sub.add_parser(
         "schema", help="print the JSON Schema of a scenario file (for editors)",
         description="Print the JSON Schema of a scenario file. Save it and begin a scenario "
         "with a line `#:schema PATH`: an editor with TOML support (taplo, Even Better TOML) "
         "then completes and checks its keys.",
     )  # fmt: skip
-    play = sub.add_parser("play", help="replay a saved run in a live Meshcat viewer")
-    play.add_argument("run_dir", help="a folder written by `armrl run`")
-    play.add_argument("--speed", type=float, default=1.0, help="playback speed (1 = real time)")
-    play.add_argument("--loop", action="store_true", help="repeat until interrupted")
-    return parser
 
 
 def friction_line(s) -> str:
@@ -289,7 +293,7 @@ def _play(args) -> int:
     return 0
 
 
-def _schema() -> int:
+def _schema(args) -> int:
     from armrl.commands.schema import schema_text
 
     sys.stdout.write(schema_text())
@@ -305,19 +309,10 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if threading.current_thread() is threading.main_thread():  # cleanup runs as on an exit
         signal.signal(signal.SIGTERM, _terminated)
+    commands = {"run": _run, "play": _play, "bench": _bench, "sweep": _sweep,
+                "compare": _compare, "schema": _schema}  # fmt: skip
     try:
-        if args.command == "run":
-            return _run(args)
-        if args.command == "play":
-            return _play(args)
-        if args.command == "bench":
-            return _bench(args)
-        if args.command == "sweep":
-            return _sweep(args)
-        if args.command == "compare":
-            return _compare(args)
-        if args.command == "schema":
-            return _schema()
+        return commands[args.command](args)
     except ArmrlError as exc:
         print(f"armrl: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -327,7 +322,6 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("armrl: interrupted", file=sys.stderr)
         return 130
-    return 0
 
 
 if __name__ == "__main__":

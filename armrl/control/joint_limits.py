@@ -21,6 +21,7 @@ import numpy as np
 
 from armrl.control.reference import Blend, reference_into
 
+
 def bands(lower: np.ndarray, upper: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
     """``(low, high)`` ``(n,)``: the edges of the guard bands (``∓inf`` for unbounded joints)."""
     bounded = np.isfinite(lower) & np.isfinite(upper) & (upper > lower)

@@ -38,6 +38,7 @@ from armrl.control import step_kernel as sk
 from armrl.control.reference import Blend, reference_into
 from armrl.control.step_kernel import Joint, Scalar
 
+
 class Watchdog:
     """The checks of one controller; ``events`` says what it did, and when.
 

@@ -109,8 +109,10 @@ class Registry:
         return self._classes[kind]
 
     def params(self, kind: str):
-        """The :class:`~armrl.core.schema.Section` of ``kind``'s own keys (its ``Params``), or
-        None where the kind reads its table itself."""
+        """The :class:`~armrl.core.schema.Section` of ``kind``'s own keys (its ``Params``).
+
+        None where the kind reads its table itself (it has no ``Params``).
+        """
         params = getattr(self._classes[kind], "Params", None)
         return params if isinstance(params, type) and issubclass(params, Section) else None
 
@@ -136,7 +138,9 @@ class Registry:
                 schema.pop("additionalProperties", None)
             if kind != default:
                 schema["required"] = [*schema.get("required", []), "kind"]
-            branches.append({k: v for k, v in schema.items() if v or k == "properties"})
+            branches.append(
+                {k: v for k, v in schema.items() if v not in ([], {}) or k == "properties"}
+            )
         doc = (shared.__doc__ or self.what).strip().splitlines()[0]
         return {"type": "object", "description": doc, "anyOf": branches}
 

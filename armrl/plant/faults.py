@@ -23,22 +23,24 @@ _NonNegative = number(ge=0)
 class FaultKeys(Section):
     """The keys of ``[faults]``: what goes wrong in a run."""
 
-    sensor_noise_q: _NonNegative = key(0.0, unit="rad", doc="standard deviation of Gaussian "
-                                       "noise on measured `q`")  # fmt: skip
-    sensor_noise_dq: _NonNegative = key(0.0, unit="rad/s", doc="standard deviation on measured "
-                                        "`q̇`")  # fmt: skip
-    torque_saturation: bool = key(False, doc="clip the applied torque at the URDF's effort "
-                                  "limits")  # fmt: skip
-    payload_mass: _NonNegative = key(0.0, unit="kg", doc="mass added to the last link, unknown "
-                                     "to the controller")  # fmt: skip
+    sensor_noise_q: _NonNegative = key(
+        0.0, unit="rad", doc="standard deviation of Gaussian noise on measured `q`"
+    )
+    sensor_noise_dq: _NonNegative = key(0.0, unit="rad/s", doc="standard deviation on measured `q̇`")
+    torque_saturation: bool = key(False, doc="clip the applied torque at the URDF's effort limits")
+    payload_mass: _NonNegative = key(
+        0.0, unit="kg", doc="mass added to the last link, unknown to the controller"
+    )
     payload_time: _NonNegative = key(0.0, unit="s", doc="when the payload is added")
-    actuator_delay_steps: int = key(0, ge=0, le=1000, doc="controller samples between "
-                                    "computing a torque and applying it")  # fmt: skip
-    nan_measurement_time: _NonNegative | None = key(None, unit="s", doc="one joint's position "
-                                                    "reads NaN for one sample (the joint "
-                                                    "drawn)")  # fmt: skip
-    nan_weight_time: _NonNegative | None = key(None, unit="s", doc="one critic weight (drawn) "
-                                               "becomes NaN")  # fmt: skip
+    actuator_delay_steps: int = key(
+        0, ge=0, le=1000, doc="controller samples between computing a torque and applying it"
+    )
+    nan_measurement_time: _NonNegative | None = key(
+        None, unit="s", doc="one joint's position reads NaN for one sample (the joint drawn)"
+    )
+    nan_weight_time: _NonNegative | None = key(
+        None, unit="s", doc="one critic weight (drawn) becomes NaN"
+    )
 
 
 @dataclass(frozen=True)

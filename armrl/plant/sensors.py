@@ -76,22 +76,27 @@ _Missed = number(ge=0, le=0.5)
 class SensorKeys(Section):
     """The keys of ``[sensors]``: encoders, the velocity the controller reads, the clock."""
 
-    encoder_counts: int = key(0, ge=0, le=2**40, unit="counts/rev",
-                              doc="encoder resolution of revolute joints (0: exact)")  # fmt: skip
-    linear_resolution: _NonNegative = key(0.0, unit="m", doc="per count, prismatic joints "
-                                          "(0: exact)")  # fmt: skip
-    velocity: Literal[VELOCITY_SOURCES] = key("measured", doc="the plant's velocity, a backward "
-                                              "difference, or the difference low-passed")  # fmt: skip
+    encoder_counts: int = key(
+        0, ge=0, le=2**40, unit="counts/rev", doc="encoder resolution of revolute joints (0: exact)"
+    )
+    linear_resolution: _NonNegative = key(
+        0.0, unit="m", doc="per count, prismatic joints (0: exact)"
+    )
+    velocity: Literal[VELOCITY_SOURCES] = key(
+        "measured", doc="the plant's velocity, a backward difference, or the difference low-passed"
+    )
     velocity_filter: Literal[FILTERS] = key("butterworth", doc='the low-pass of `"filtered"`')
     velocity_filter_order: int = key(1, ge=1, le=4, doc="its order")
     velocity_cutoff: _Cutoff | Literal["auto"] = key(
-        "auto", unit="Hz", doc='the filter\'s cut-off, below half the controller rate; `"auto"` '
-        "chooses one per joint with the gains"
-    )  # fmt: skip
-    jitter: _Jitter = key(0.0, doc="half-width of the sample-time jitter, a fraction of the "
-                          "period")  # fmt: skip
-    missed_samples: _Missed = key(0.0, doc="probability that a sample is missed (the driver "
-                                  "holds the torque)")  # fmt: skip
+        "auto",
+        unit="Hz",
+        doc='the filter\'s cut-off, below half the controller rate; `"auto"` '
+        "chooses one per joint with the gains",
+    )
+    jitter: _Jitter = key(0.0, doc="half-width of the sample-time jitter, a fraction of the period")
+    missed_samples: _Missed = key(
+        0.0, doc="probability that a sample is missed (the driver holds the torque)"
+    )
 
 
 @dataclass(frozen=True)
@@ -144,8 +149,8 @@ class SensorSpec:
         if self.encoder_counts:
             out["encoder_resolution_rad"] = 2.0 * np.pi / self.encoder_counts
         if self.velocity != "filtered":
-            for key in ("velocity_filter", "velocity_filter_order", "velocity_cutoff"):
-                out.pop(key)
+            for name in ("velocity_filter", "velocity_filter_order", "velocity_cutoff"):
+                out.pop(name)
         return out
 
 

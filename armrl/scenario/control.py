@@ -195,8 +195,8 @@ def read_learning(rd: Reader, value, robot: Robot, reference) -> LearningSpec:
         got[name] = None if value in (unknown, None) else rd.vector(f"learning.{name}", value, size)
     got["initial_weight_range"] = rd.interval("learning.initial_weight_range",
                                               got["initial_weight_range"])  # fmt: skip
-    got["extrapolation_range"] = tuple(rd.vector("learning.extrapolation_range",
-                                                 got["extrapolation_range"], 2).tolist())  # fmt: skip
+    spread = rd.vector("learning.extrapolation_range", got["extrapolation_range"], 2)
+    got["extrapolation_range"] = tuple(spread.tolist())
     if got["extrapolation_points"] == "auto":
         got["extrapolation_points"] = max(default_of(Learning, "extrapolation_points"), 4 * size)
     bandwidth = got.pop("warm_start_bandwidth")

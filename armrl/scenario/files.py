@@ -21,7 +21,7 @@ from armrl.core.errors import ScenarioError
 from armrl.core.schema import default_of, parse
 from armrl.robot.source import is_urdf_text
 from armrl.scenario.alternatives import check_forms, merge
-from armrl.scenario.models import MODES, TopLevel
+from armrl.scenario.models import TopLevel
 from armrl.scenario.reader import Reader
 
 #: The tables of a scenario file, in the order of its top level's keys.
