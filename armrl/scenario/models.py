@@ -324,8 +324,8 @@ class Learning(Section):
         doc=(
             '`"inertia"`: a lighter joint\'s `s` is sampled wider, by `sqrt(m_max / m_j)` (`m_j` '
             "the mean `M_jj` over the sampled reference states), to the same kinetic energy as "
-            "the heaviest joint's, so that a light wrist's weights show in the Bellman error (the check "
-            'states likewise); `"none"`: one half-width for all'
+            "the heaviest joint's, so that a light wrist's weights show in the Bellman error (the "
+            'check states likewise); `"none"`: one half-width for all'
         ),
     )
     extrapolation_weight: number(gt=0) = key(
