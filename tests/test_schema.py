@@ -214,3 +214,42 @@ def test_the_parsing_names_the_key_the_value_and_what_is_allowed(section, table,
     with pytest.raises(ScenarioError) as err:
         parse(model, table, "<t>", section)
     assert needle in str(err.value) and len(str(err.value).splitlines()) == 1
+
+
+def _without_learning(tmp_path):
+    text = TRACK.read_text(encoding="utf-8")
+    tables = tomllib.loads(text)
+    kept = {k: v for k, v in tables.items() if k not in ("cost", "learning")}
+    kept.update(duration=0.05, robot="paper_arm", lock=[])
+    kept["initial"] = {"q": [0.1, -0.1], "dq": [0.0, 0.0]}
+    return kept
+
+
+def test_a_scenario_without_cost_and_learning_runs_a_controller_that_does_not_learn(tmp_path):
+    import numpy as np
+    import tomli_w
+
+    from armrl.sim.simulate import simulate
+
+    tables = _without_learning(tmp_path)
+    sc = armrl.scenario_from_dict(tables)
+    assert sc.learning is None and sc.Q is None and sc.R is None
+
+    class Hold:
+        """A PD controller of one's own: no cost, no learning."""
+
+        def step(self, t, q, dq):
+            return -200.0 * np.asarray(q) - 20.0 * np.asarray(dq)
+
+    result = simulate(sc, controller=Hold())
+    assert result.summary.learning is None and result.summary.cost_u is None
+    assert result.t.size > 0 and np.all(np.isfinite(result.q))
+    scenario = tmp_path / "hold.toml"
+    scenario.write_text(tomli_w.dumps(tables), encoding="utf-8")
+    out = tmp_path / "out"
+    done = cli_in_process("run", str(scenario), "--out", str(out), "--no-figures", "--no-html")
+    assert done.returncode == 2 and not out.exists()
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "learning: is required by armrl's controller" in lines[0], lines
+    with pytest.raises(ScenarioError, match=r"cost: is required with \[learning\]"):
+        armrl.scenario_from_dict({**tables, "learning": {"kc": 1.0}})

@@ -78,7 +78,7 @@ def check_run(scenario, *, effective: bool = False, time_steps: bool = False, ru
     substeps = round(1.0 / (sim.controller_rate * sim.dt))
     steps = int(scenario.duration // (substeps * sim.dt) + 1)  # at least simulate's count
     n, spec = scenario.n, scenario.sensors
-    weights = int(scenario.learning.gamma0.shape[0])
+    weights = int(scenario.learning.gamma0.shape[0]) if scenario.learning is not None else 0
     extra = (n if effective else 0) + bool(spec.jitter) + 1.125 * bool(spec.missed_samples)
     arrays = run_bytes(steps, round(sim.controller_rate / sim.log_rate), n, weights,
                        extra_per_step=extra + time_steps)  # fmt: skip

@@ -32,7 +32,8 @@ from armrl.plant.disturbance import DisturbanceSpec
 from armrl.plant.faults import FaultSpec
 from armrl.robot.model import Robot, load_robot
 from armrl.scenario.control import scaled
-from armrl.scenario.files import MODES, parse_dict, parse_file, scenario_toml
+from armrl.scenario.files import parse_dict, parse_file, scenario_toml
+from armrl.scenario.models import MODES
 from armrl.scenario.reader import Reader
 from armrl.scenario.resolve import Scenario, resolve
 from armrl.scenario.sampled import REFERENCE_FILE, writable_tables

@@ -78,9 +78,17 @@ class TopLevel(Section):
     initial: dict = key({}, doc="{ref}`initial state <scenario-initial>`")
     reference: dict = key(doc="{ref}`the reference <scenario-reference-sinusoid>`")
     disturbance: dict = key({}, doc="{ref}`the disturbance d(t) <scenario-disturbance-none>`")
-    cost: dict = key(doc="{ref}`the cost <scenario-cost>`")
+    cost: dict | None = key(
+        None, doc="{ref}`the cost <scenario-cost>` (required with `[learning]`)"
+    )
     controller: dict = key(doc="{ref}`gains and the controller's options <scenario-controller>`")
-    learning: dict = key(doc="{ref}`the basis and the actor–critic <scenario-learning>`")
+    learning: dict | None = key(
+        None,
+        doc="{ref}`the basis and the actor–critic "
+        "<scenario-learning>`; without it, the scenario is for a "
+        "controller of your own that does not learn "
+        "(`simulate(scenario, controller=...)`)",
+    )
     probe: dict = key({}, doc="{ref}`exploration <scenario-probe>`")
     uncertainty: dict = key(
         {}, doc="{ref}`model error and the plant's friction <scenario-uncertainty>`"

@@ -67,10 +67,10 @@ class Scenario:
     initial: InitialSpec
     reference: ReferenceSpec
     disturbance: DisturbanceSpec
-    Q: np.ndarray  # (2n, 2n)
-    R: np.ndarray  # (n, n)
+    Q: np.ndarray | None  # (2n, 2n); None: no [cost]
+    R: np.ndarray | None  # (n, n)
     controller: ControllerSpec
-    learning: LearningSpec
+    learning: LearningSpec | None  # None: no [learning], for a controller that does not learn
     probe: ProbeSpec
     uncertainty: UncertaintySpec
     n: int = 0
@@ -179,8 +179,18 @@ def _chosen_cutoff(sensors: SensorSpec, ctrl: ControllerSpec, rate: float) -> Se
 
 
 def _learning(rd: Reader, table: dict, robot: Robot, ctrl: ControllerSpec, reference):
-    """``(Q, R, learning)``: the cost, and the learning with the ground truth's weights."""
+    """``(Q, R, learning)``: the cost, and the learning with the ground truth's weights.
+
+    Without ``[learning]`` the learning is None (a scenario for a controller that does not
+    learn), and without ``[cost]`` too, ``Q`` and ``R``.
+    """
+    if "cost" not in table:
+        if "learning" in table:
+            rd.fail("cost", "is required with [learning] (the cost the learning minimises)")
+        return None, None, None
     Q, R, exact = read_cost(rd, table["cost"], robot, ctrl, reference)
+    if "learning" not in table:
+        return Q, R, None
     learning = read_learning(rd, table["learning"], robot, reference)
     named = isinstance(learning.basis, BasisSpec) and learning.basis.kind == "inertia"
     if learning.exact_weights is None and exact is not None and named:

@@ -27,6 +27,7 @@ from armrl.control.reference import (
 from armrl.control.rise import Rise, RiseGains
 from armrl.control.warm_start import admissible_weights
 from armrl.control.watchdog import Watchdog
+from armrl.core.errors import ScenarioError
 from armrl.core.schema import default_of
 from armrl.core.seeds import Stream, rng
 from armrl.plant.disturbance import Disturbance, make_disturbance
@@ -172,6 +173,10 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
     vectors from the weights closest to their draws whose policy is the admissible ``u0 = -k0 s``
     (:func:`armrl.control.warm_start.admissible_weights`).
     """
+    if scenario.learning is None:
+        raise ScenarioError(scenario.source, "learning", "is required by armrl's controller; "
+                            "a scenario without it runs a controller of your own "
+                            "(simulate(scenario, controller=...))")  # fmt: skip
     robot = controller_robot(scenario)
     n = scenario.n
     learning, ctrl = scenario.learning, scenario.controller
