@@ -11,6 +11,7 @@ import pytest
 from conftest import ROOT, SCENARIOS, cli_in_process
 
 import armrl
+from armrl.control.reference import ReferenceShared
 from armrl.core.errors import ScenarioError
 from armrl.core.kinds import Registry
 from armrl.core.schema import Section, exclusions, key, number, parse
@@ -18,7 +19,7 @@ from armrl.plant.faults import FaultKeys, FaultSpec
 from armrl.plant.sensors import SensorKeys, SensorSpec
 from armrl.scenario import files, specs
 from armrl.scenario.json_schema import scenario_schema
-from armrl.scenario.models import SECTIONS, Controller, Learning, ReferenceShared
+from armrl.scenario.models import SECTIONS, Controller, Learning
 
 sys.path.insert(0, str(ROOT / "docs" / "_ext"))
 import scenario_reference as ref

@@ -16,6 +16,7 @@ from math import lcm
 import numba
 import numpy as np
 
+from armrl.core import schema
 from armrl.core.kinds import MotionContext, Registry
 from armrl.robot.model import joint_ranges
 
@@ -244,6 +245,32 @@ class ReferenceSpec:
     frame: str = ""
 
 
+_NonNegative = schema.number(ge=0)
+
+
+class ReferenceShared(schema.Section):
+    """The keys of ``[reference]`` whatever its kind."""
+
+    kind: str = schema.key(
+        "sinusoid",
+        doc="the reference's kind (a registered kind: {doc}`../guide/scenarios` adds one)",
+    )
+    blend: _NonNegative = schema.key(
+        0.0,
+        unit="s",
+        doc="start at the measured state and join the nominal reference over this time (quintic)",
+    )
+    frame: str | None = schema.key(
+        None,
+        doc=(
+            "the robot's frame the reference is judged at in task space (and a Cartesian path "
+            "moves): one of its links or their fixed children; by default `tool0`, `*_tcp`, "
+            "`tcp`, `tool`, `ee_link`, `*end_effector`, `*_eef` or `*_ee` where the robot has "
+            "one, else the link of its deepest joint"
+        ),
+    )
+
+
 def read_reference(rd, where: str, value, robot, context: MotionContext | None = None):
     """The :class:`ReferenceSpec` of a scenario table (kind ``sinusoid`` by default).
 
@@ -251,11 +278,13 @@ def read_reference(rd, where: str, value, robot, context: MotionContext | None =
     unknown frame is refused with the robot's frames listed.
     """
     table = rd.table(where, value)
-    blend = rd.number(f"{where}.blend", table.pop("blend", 0.0), nonnegative=True)
-    kind = rd.choice(f"{where}.kind", table.pop("kind", "sinusoid"), REFERENCES.names())
+    stated = {k: table.pop(k) for k in ReferenceShared.model_fields if k in table}
+    shared = schema.parse(ReferenceShared, stated, rd.source, where)
+    blend = shared.blend
+    kind = rd.choice(f"{where}.kind", shared.kind, REFERENCES.names())
     frame = robot.tool_frame
-    if "frame" in table:
-        frame = rd.choice(f"{where}.frame", table.pop("frame"), robot.frames)
+    if shared.frame is not None:
+        frame = rd.choice(f"{where}.frame", shared.frame, robot.frames)
     cls = REFERENCES[kind]
     if getattr(cls, "reads_context", False):
         context = context or MotionContext(None, None, 1e-3, 0.0)

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from armrl.core import schema
 from armrl.core.kinds import NoParameters, Registry, RunContext
 from armrl.core.memory import FLOAT, require
 from armrl.core.seeds import PART_OFFSET, Stream, rng
@@ -291,10 +292,20 @@ class DisturbanceSpec:
     params: dict = field(default_factory=dict)
 
 
+class DisturbanceShared(schema.Section):
+    """The keys of ``[disturbance]`` whatever its kind."""
+
+    kind: str = schema.key(
+        "none", doc="the disturbance's kind (a registered kind); the plant gets `τ − d(t)`"
+    )
+
+
 def read_disturbance(rd, where: str, value, robot) -> DisturbanceSpec:
     """The :class:`DisturbanceSpec` of a scenario table ``value`` (kind ``none`` by default)."""
     table = rd.table(where, value)
-    kind = rd.choice(f"{where}.kind", table.pop("kind", "none"), DISTURBANCES.names())
+    stated = {k: table.pop(k) for k in DisturbanceShared.model_fields if k in table}
+    shared = schema.parse(DisturbanceShared, stated, rd.source, where)
+    kind = rd.choice(f"{where}.kind", shared.kind, DISTURBANCES.names())
     return DisturbanceSpec(kind, DISTURBANCES[kind].read(rd, where, table, robot))
 
 

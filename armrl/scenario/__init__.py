@@ -51,9 +51,7 @@ SCENARIO_FILE = "scenario.toml"
 
 
 def _resolved(table: dict, source: str) -> Scenario:
-    armature = table.get("armature")
-    if armature is not None and not isinstance(armature, int | float | list):
-        Reader(source).fail("armature", f"must be a number or a list, got {armature!r}")
+    armature = table.get("armature")  # checked with the top level (parse_dict)
     try:
         robot = load_robot(
             table["robot"],

@@ -11,17 +11,10 @@ from __future__ import annotations
 import copy
 
 from armrl.control.basis import BASES
-from armrl.control.reference import REFERENCES
+from armrl.control.reference import REFERENCES, ReferenceShared
 from armrl.core.schema import section_schema
-from armrl.plant.disturbance import DISTURBANCES
-from armrl.scenario.models import (
-    SECTIONS,
-    BasisShared,
-    DisturbanceShared,
-    Learning,
-    ReferenceShared,
-    TopLevel,
-)
+from armrl.plant.disturbance import DISTURBANCES, DisturbanceShared
+from armrl.scenario.models import SECTIONS, BasisShared, Learning, TopLevel
 
 DIALECT = "https://json-schema.org/draft/2020-12/schema"
 

@@ -5,8 +5,9 @@ One :class:`~armrl.core.schema.Section` per table: the top level, ``[simulation]
 ``[expect]``. ``[sensors]`` and ``[faults]`` are declared beside their specs
 (:class:`armrl.plant.sensors.SensorKeys`, :class:`armrl.plant.faults.FaultKeys`); the keys of a
 reference, disturbance or basis kind are its ``Params`` (:mod:`armrl.core.kinds`), and the keys a
-kind-bearing table shares whatever its kind are :class:`ReferenceShared`,
-:class:`DisturbanceShared` and :class:`BasisShared`.
+kind-bearing table shares whatever its kind are
+:class:`~armrl.control.reference.ReferenceShared`,
+:class:`~armrl.plant.disturbance.DisturbanceShared` and :class:`BasisShared`.
 
 The readers (:mod:`armrl.scenario.sections`, :mod:`armrl.scenario.control`) parse a table with
 :func:`~armrl.core.schema.parse` and then resolve its values against the robot.
@@ -474,37 +475,6 @@ SECTIONS: dict[str, type[Section]] = {
     "faults": FaultKeys,
     "expect": Expect,
 }
-
-
-class ReferenceShared(Section):
-    """The keys of ``[reference]`` whatever its kind."""
-
-    kind: str = key(
-        "sinusoid",
-        doc="the reference's kind (a registered kind: {doc}`../guide/scenarios` adds one)",
-    )
-    blend: number(ge=0) = key(
-        0.0,
-        unit="s",
-        doc="start at the measured state and join the nominal reference over this time (quintic)",
-    )
-    frame: str | None = key(
-        None,
-        doc=(
-            "the robot's frame the reference is judged at in task space (and a Cartesian path "
-            "moves): one of its links or their fixed children; by default `tool0`, `*_tcp`, `tcp`, "
-            "`tool`, `ee_link`, `*end_effector`, `*_eef` or `*_ee` where the robot has one, else "
-            "the link of its deepest joint"
-        ),
-    )
-
-
-class DisturbanceShared(Section):
-    """The keys of ``[disturbance]`` whatever its kind."""
-
-    kind: str = key(
-        "none", doc="the disturbance's kind (a registered kind); the plant gets `τ − d(t)`"
-    )
 
 
 class BasisShared(Section):

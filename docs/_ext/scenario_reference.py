@@ -18,11 +18,12 @@ from typing import Annotated, Any, Literal, Union, get_args, get_origin
 from armrl_docs import module
 from pydantic_core import PydanticUndefined
 
-#: The registries of the kind-bearing tables: ``(table, module, registry, shared keys, default)``.
+#: The kind-bearing tables: ``(table, module of the registry, registry, module and name of the
+#: keys every kind shares)``.
 KINDS = (
-    ("reference", "reference", "REFERENCES", "ReferenceShared"),
-    ("disturbance", "disturbance", "DISTURBANCES", "DisturbanceShared"),
-    ("learning.basis", "basis", "BASES", "BasisShared"),
+    ("reference", "reference", "REFERENCES", "reference", "ReferenceShared"),
+    ("disturbance", "disturbance", "DISTURBANCES", "disturbance", "DisturbanceShared"),
+    ("learning.basis", "basis", "BASES", "models", "BasisShared"),
 )
 
 # ---------------------------------------------------------------- the tables
@@ -35,10 +36,10 @@ def tables() -> list[tuple[str, str, list]]:
     for section in module("files").SECTIONS:
         if section in models.SECTIONS:
             out.append((section, section, _keys(models.SECTIONS[section])))
-        for path, where, registry, shared in KINDS:
+        for path, where, registry, home, shared in KINDS:
             if path.split(".")[0] == section:
                 out += _kind_tables(path, getattr(module(where), registry),
-                                    getattr(models, shared))  # fmt: skip
+                                    getattr(module(home), shared))  # fmt: skip
     return out
 
 
@@ -62,10 +63,10 @@ def _note(name: str) -> str:
     found = re.match(r"^(.*) \((.*)\)$", name)
     if found:
         path, kind = found.groups()
-        where, registry = next((w, r) for p, w, r, _ in KINDS if p == path)
+        where, registry = next((w, r) for p, w, r, _, _ in KINDS if p == path)
         model = getattr(module(where), registry).params(kind)
         if model is None:
-            return "This kind reads its table itself (it declares no `Params`): see its own page."
+            return "This kind reads its table itself (it declares no `Params`)."
     lines = inspect.cleandoc(model.__doc__ or "").splitlines()[1:] if model is not None else []
     return " ".join(line.strip() for line in lines if line.strip())
 
