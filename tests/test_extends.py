@@ -91,7 +91,8 @@ def test_each_declared_pair_is_refused_by_its_reader(section, group):
     """The forms merged as alternatives are the ones the section readers refuse together."""
     base = armrl.load_scenario(TRACK, robot="paper_arm", duration=1.0).table
     values = {"q_range": [-0.1, 0.1], "q_range_fraction": [0.4, 0.6], "gains": "auto",
-              "gain_margin": 4.0, "Q": 1.0, "P": 1.0, "P_per_inertia": 1.0}  # fmt: skip
+              "gain_margin": 4.0, "gain_schedule": True, "Q": 1.0, "P": 1.0,
+              "P_per_inertia": 1.0}  # fmt: skip
     table = {k: dict(v) if isinstance(v, dict) else v for k, v in base.items()}
     if section == "disturbance":
         table["disturbance"] = {"kind": "random" if "low" in group[0][0] or "high" in

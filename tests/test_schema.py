@@ -105,7 +105,8 @@ def _pairs():
             yield pytest.param(section, model, name, other, why, id=f"{section}.{name}-{other}")
 
 
-SAMPLES = {"gains": "auto", "q_range_fraction": [0.2, 0.8], "q_range": [-1.0, 1.0]}
+SAMPLES = {"gains": "auto", "gain_schedule": True, "q_range_fraction": [0.2, 0.8],
+           "q_range": [-1.0, 1.0]}  # fmt: skip
 
 
 @pytest.mark.parametrize("section, model, name, other, why", list(_pairs()))

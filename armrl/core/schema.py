@@ -178,6 +178,22 @@ def parse(model: type[S], table: dict, source: str, where: str) -> S:
         raise ScenarioError(
             source, where, f"must be a table of keys, got {type(table).__name__} {table!r}"
         )
+    data = {k: plain(v) if isinstance(k, str) and k in model.model_fields else v
+            for k, v in table.items()}  # fmt: skip
+    try:
+        parsed, errors = model.model_validate(data), []
+    except ValidationError as exc:
+        parsed, errors = None, sorted(exc.errors(), key=lambda e: _RANK.get(e["type"], 1))
+    if errors and errors[0]["type"] != "missing":  # an unknown key, then a wrong value
+        _refuse(model, table, data, errors, source, where)
+    _check_forms(model, table, source, where)
+    if errors:  # a required key left out
+        _refuse(model, table, data, errors, source, where)
+    return parsed
+
+
+def _check_forms(model: type[Section], table: dict, source: str, where: str) -> None:
+    """Refuse two keys one excludes, and a group of :attr:`Section.one_of` not given once."""
     for name, other, why in exclusions(model):
         if name in table and other in table:
             problem = why or f"give {name} or {other}, not both"
@@ -188,20 +204,18 @@ def parse(model: type[S], table: dict, source: str, where: str) -> S:
             both = f" (not both {given[0]} and {given[1]})" if given else ""
             raise ScenarioError(source, _path(where, group[0]),
                                 f"give exactly one of {_and(group)}{both}")  # fmt: skip
-    data = {k: plain(v) if isinstance(k, str) and k in model.model_fields else v
-            for k, v in table.items()}  # fmt: skip
-    try:
-        return model.model_validate(data)
-    except ValidationError as exc:
-        errors = sorted(exc.errors(), key=lambda e: _RANK.get(e["type"], 1))
-        field = errors[0]["loc"][0] if errors[0]["loc"] else ""
-        mine = [e for e in errors if e["loc"] and e["loc"][0] == field] or errors[:1]
-        known = set(model.model_fields) | {k for k in getattr(table, "asked", ()) if
-                                           isinstance(k, str)}  # fmt: skip
-        info = model.model_fields.get(field)
-        allowed = describe(info.annotation) if info is not None else ""
-        problem = _problem(mine, data.get(field), known, allowed)
-        raise ScenarioError(source, _path(where, str(field)), problem) from None
+
+
+def _refuse(model, table, data, errors, source, where):
+    """Raise the :class:`ScenarioError` of the first of pydantic's ``errors``."""
+    field = errors[0]["loc"][0] if errors[0]["loc"] else ""
+    mine = [e for e in errors if e["loc"] and e["loc"][0] == field] or errors[:1]
+    known = set(model.model_fields) | {k for k in getattr(table, "asked", ()) if
+                                       isinstance(k, str)}  # fmt: skip
+    info = model.model_fields.get(field)
+    allowed = describe(info.annotation) if info is not None else ""
+    problem = _problem(mine, data.get(field), known, allowed)
+    raise ScenarioError(source, _path(where, str(field)), problem)
 
 
 #: The order the errors of a table are told in: an unknown key first (a typo is why a key seems
