@@ -9,6 +9,7 @@ leave out what its base states (no key is required of it), one that does not mus
 from __future__ import annotations
 
 import copy
+import re
 
 from armrl.control.basis import BASES
 from armrl.control.reference import REFERENCES, ReferenceShared
@@ -63,14 +64,24 @@ def scenario_schema() -> dict:
     return _hoisted(out)
 
 
+def _plain_text(text: str) -> str:
+    """A description as an editor shows it: the docs' cross-references as their text."""
+    text = re.sub(r"\{(?:ref|doc)\}`([^`<]*?)\s*(?:<[^>]*>)?`", r"\1", text)
+    return text.replace("``", "`")
+
+
 def _hoisted(schema: dict) -> dict:
-    """``schema`` with every nested ``$defs`` moved to the root (where ``$ref`` looks)."""
+    """``schema`` with every nested ``$defs`` moved to the root (where ``$ref`` looks), and the
+    descriptions as plain text.
+    """
     schema = copy.deepcopy(schema)
     found: dict = {}
 
     def walk(node):
         if isinstance(node, dict):
             found.update(node.pop("$defs", {}) if node is not schema else {})
+            if isinstance(node.get("description"), str):
+                node["description"] = _plain_text(node["description"])
             for value in node.values():
                 walk(value)
         elif isinstance(node, list):

@@ -20,12 +20,11 @@ INTERNAL = {
     "files": "armrl.scenario.files",  # SECTIONS: the file's tables, in order
     "models": "armrl.scenario.models",  # the keys of the file's own tables
     "schema": "armrl.core.schema",  # Section, exclusions, units
-    "resolve": "armrl.scenario.resolve",  # resolve(): every section's reader
     "specs": "armrl.scenario.specs",  # the sections' resolved dataclasses
-    "sensors": "armrl.plant.sensors",  # SensorSpec
-    "faults": "armrl.plant.faults",  # FaultSpec
-    "reference": "armrl.control.reference",  # REFERENCES
-    "disturbance": "armrl.plant.disturbance",  # DISTURBANCES
+    "sensors": "armrl.plant.sensors",  # SensorKeys, SensorSpec
+    "faults": "armrl.plant.faults",  # FaultKeys, FaultSpec
+    "reference": "armrl.control.reference",  # REFERENCES, ReferenceShared
+    "disturbance": "armrl.plant.disturbance",  # DISTURBANCES, DisturbanceShared
     "basis": "armrl.control.basis",  # BASES
 }
 
