@@ -71,8 +71,9 @@ def _plain_text(text: str) -> str:
 
 
 def _hoisted(schema: dict) -> dict:
-    """``schema`` with every nested ``$defs`` moved to the root (where ``$ref`` looks), and the
-    descriptions as plain text.
+    """``schema`` with its nested ``$defs`` at the root and its descriptions as plain text.
+
+    ``$ref`` looks for a definition at the root of the document.
     """
     schema = copy.deepcopy(schema)
     found: dict = {}
