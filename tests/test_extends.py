@@ -5,7 +5,9 @@ import pytest
 from conftest import SCENARIOS
 
 import armrl
+from armrl.control.reference import REFERENCES
 from armrl.core.errors import ScenarioError
+from armrl.plant.disturbance import DISTURBANCES
 from armrl.scenario.alternatives import ALTERNATIVES
 from armrl.scenario.files import parse_file
 
@@ -91,18 +93,24 @@ def test_each_declared_pair_is_refused_by_its_reader(section, group):
     """The forms merged as alternatives are the ones the section readers refuse together."""
     base = armrl.load_scenario(TRACK, robot="paper_arm", duration=1.0).table
     values = {"q_range": [-0.1, 0.1], "q_range_fraction": [0.4, 0.6], "gains": "auto",
-              "gain_margin": 4.0, "Q": 1.0, "P": 1.0, "P_per_inertia": 1.0}  # fmt: skip
+              "gain_margin": 4.0, "gain_schedule": True, "Q": 1.0, "P": 1.0,
+              "P_per_inertia": 1.0}  # fmt: skip
     table = {k: dict(v) if isinstance(v, dict) else v for k, v in base.items()}
-    if section == "disturbance":
-        table["disturbance"] = {"kind": "random" if "low" in group[0][0] or "high" in
-                                group[0][0] else "sinusoid", "hold": 0.5}  # fmt: skip
-        table["disturbance"].update({"low": -1.0, "high": 1.0, "amplitude": 1.0})
+    registry = {"reference": REFERENCES, "disturbance": DISTURBANCES}.get(section)
+    if registry is not None:  # the kind whose own keys the group is
+        kind = next(k for k in registry.names() if registry.params(k) is not None
+                    and all(f[0] in registry.params(k).model_fields for f in group))  # fmt: skip
+        table[section] = {"kind": kind}
+        if kind == "random":
+            table[section].update({"low": -1.0, "high": 1.0, "hold": 0.5})
+        if kind == "sinusoid" and section == "disturbance":
+            table[section].update({"amplitude": 1.0})
+        if kind == "sinusoid" and section == "reference":
+            table[section].update({"frequency": 1.0})
     if section == "controller":
         table["controller"] = {"lambda1": 5.0, "lambda2": 1.0, "ks": 20.0, "gamma1": 2.0}
     if section == "cost":
         table["cost"] = {"R": 0.1}
-    if section == "reference" and group[0] == ("points",):
-        table["reference"] = {"kind": "waypoints"}
     for form in group[:2]:
         table[section][form[0]] = values.get(form[0], 1.0)
     with pytest.raises(ScenarioError, match="not both|exactly one of|designed by|applies to"):

@@ -32,7 +32,8 @@ from armrl.plant.disturbance import DisturbanceSpec
 from armrl.plant.faults import FaultSpec
 from armrl.robot.model import Robot, load_robot
 from armrl.scenario.control import scaled
-from armrl.scenario.files import MODES, parse_dict, parse_file, scenario_toml
+from armrl.scenario.files import parse_dict, parse_file, scenario_toml
+from armrl.scenario.models import MODES
 from armrl.scenario.reader import Reader
 from armrl.scenario.resolve import Scenario, resolve
 from armrl.scenario.sampled import REFERENCE_FILE, writable_tables
@@ -50,9 +51,7 @@ SCENARIO_FILE = "scenario.toml"
 
 
 def _resolved(table: dict, source: str) -> Scenario:
-    armature = table.get("armature")
-    if armature is not None and not isinstance(armature, int | float | list):
-        Reader(source).fail("armature", f"must be a number or a list, got {armature!r}")
+    armature = table.get("armature")  # checked with the top level (parse_dict)
     try:
         robot = load_robot(
             table["robot"],

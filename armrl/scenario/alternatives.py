@@ -12,46 +12,38 @@ with its own name, as the readers refuse the file read.
 
 from __future__ import annotations
 
+from armrl.control.reference import REFERENCES
 from armrl.core.errors import ScenarioError
+from armrl.core.kinds import Registry
+from armrl.core.schema import Section, exclusions
+from armrl.plant.disturbance import DISTURBANCES
+from armrl.scenario.models import SECTIONS
 
-_EFFORT = "_effort_fraction"
 
-#: Per section: groups of forms of one value, each form the keys that state it together. A file
-#: that states a key of one form of a group states none of the group's other forms.
+def _groups(model: type[Section]) -> tuple:
+    """The groups of forms of one value a section's keys declare: exclusions and ``one_of``."""
+    groups = [((b,), (a,)) for a, b, _ in exclusions(model)]  # the base form first
+    groups += [tuple((k,) for k in group) for group in model.one_of]
+    return tuple(groups)
+
+
+def _kind_groups(registry: Registry) -> tuple:
+    """The groups of a kind-bearing section: its kinds' own exclusions (one of each pair)."""
+    groups: list = []
+    for kind in registry.names():
+        params = registry.params(kind)
+        for group in _groups(params) if params is not None else ():
+            if set(group) not in [set(g) for g in groups]:
+                groups.append(group)
+    return tuple(groups)
+
+
 ALTERNATIVES: dict[str, tuple[tuple[tuple[str, ...], ...], ...]] = {
-    "initial": ((("q_range",), ("q_range_fraction",)),),
-    "reference": (
-        (("amplitude",), ("amplitude_fraction",)),
-        (("offset",), ("offset_fraction",)),
-        (("points",), ("points_fraction",)),
-    ),
-    "disturbance": tuple(((k,), (k + _EFFORT,)) for k in ("amplitude", "offset", "low", "high")),
-    "uncertainty": tuple(
-        ((k,), (k + _EFFORT,))
-        for k in (
-            "viscous_friction",
-            "coulomb_friction",
-            "unstated_viscous_friction",
-            "unstated_coulomb_friction",
-        )
-    ),  # fmt: skip
-    "cost": (
-        (("R",), ("R_bandwidth",)),
-        (("Q",), ("P",), ("P_per_inertia",)),
-    ),
-    "controller": (
-        (("ks",), ("rise_bandwidth",)),
-        (("gamma1",), ("gamma1_per_inertia",)),
-        (  # designed gains (a stated lambda1 is kept by either), or gains set by hand
-            ("gains", "gain_margin", "model_error", "lambda1_max", "gain_schedule"),
-            ("lambda2", "ks", "gamma1", "rise_bandwidth", "gamma1_per_inertia"),
-        ),
-    ),
-    "learning": ((("warm_start_gain",), ("warm_start_bandwidth",)),),
+    **{name: _groups(model) for name, model in SECTIONS.items() if _groups(model)},
+    "reference": _kind_groups(REFERENCES),
+    "disturbance": _kind_groups(DISTURBANCES),
 }
 
-#: Sections whose ``kind`` decides their other keys, and the default kind: an extending file that
-#: names another kind replaces the base's table whole.
 KINDS = {"reference": "sinusoid", "disturbance": "none"}
 
 #: Keys whose value, a table, an extending file replaces whole rather than key by key.
