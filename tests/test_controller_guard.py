@@ -96,10 +96,8 @@ def test_a_sensor_dead_from_the_start_gets_gravity_at_the_reference_start():
 
 
 def test_the_gravity_holds_clip_counts_and_its_event_says_where_it_holds():
-    from armrl.control import step_kernel as sk
-
     controller = armrl.build_controller(_scenario("track.toml", 1.0, robot="ur5"))
-    controller.watchdog._joint[sk.Joint.LIMIT][:] = 1.0  # [N m]: below the arm's gravity torque
+    controller.torque_limit = np.ones(6)  # [N m]: below the arm's gravity torque
     q = np.full(6, np.nan)
     for k in range(60):  # 60 ms: past the 50 ms hold
         tau = controller.step(k * T, q, np.zeros(6))

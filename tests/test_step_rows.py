@@ -34,7 +34,7 @@ def test_a_step_writes_the_rows_it_names():
     controller = armrl.build_controller(scenario)
     q, dq = armrl.initial_state(scenario)
     tau = controller.step(0.0, q, dq)
-    joint, scalars = controller._joint, controller._scalars
+    joint, scalars = controller.step_state.joint, controller.step_state.scalars
     np.testing.assert_array_equal(joint[Joint.TAU], tau)
     np.testing.assert_array_equal(joint[Joint.E], joint[Joint.Q_REF] - q)
     assert scalars[Scalar.STEPS] == 1.0 and scalars[Scalar.T_LAST] == 0.0

@@ -122,9 +122,9 @@ def test_compare_table_names_the_worst_joint_in_its_unit():
 def test_watchdog_names_the_joint_and_its_unit(lift_run):
     scenario = lift_run[0]
     ctrl = armrl.build_controller(scenario)
-    joint = ctrl._joint
-    joint[sk.Joint.U_ACTOR] = [0.0, 1e4, 0.0]  # [N] on the lift, past its 60 N
     q = np.clip(np.zeros(3), ctrl.robot.lower, ctrl.robot.upper)
+    ctrl.step(0.0, q, np.zeros(3))
+    ctrl.step_state.joint[sk.Joint.U_ACTOR] = [0.0, 1e4, 0.0]  # [N] on the lift, past its 60 N
     ctrl.watchdog.act(safety.ACTOR_PAST_EFFORT, 0.1, q, np.zeros(3), ctrl.robot.mass_matrix(q))
     reason = ctrl.watchdog.events[-1]["reason"]
     assert "of joint 'lift'" in reason and "60 N" in reason and "N m" not in reason

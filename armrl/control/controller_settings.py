@@ -1,6 +1,7 @@
 """The controller's settings a user may change between steps.
 
-Each is written into the compiled step's buffers, from the next step on.
+Each is written into the compiled step's arrays (the controller's ``step_state``), from the next
+step on.
 """
 
 from __future__ import annotations
@@ -25,11 +26,11 @@ class ControllerSettings:
 
         The watchdog's freeze sets it False.
         """
-        return bool(self._scalars[Scalar.LEARN] != 0.0)
+        return bool(self.step_state.scalars[Scalar.LEARN] != 0.0)
 
     @learn.setter
     def learn(self, on: bool) -> None:
-        self._scalars[Scalar.LEARN] = float(_flag("learn", on))
+        self.step_state.scalars[Scalar.LEARN] = float(_flag("learn", on))
 
     @property
     def actor(self) -> bool:
@@ -38,11 +39,11 @@ class ControllerSettings:
         Where a deployment test is set, the input is applied only once the weights pass it. The
         watchdog's freeze sets it False.
         """
-        return bool(self._scalars[Scalar.ACTOR] != 0.0)
+        return bool(self.step_state.scalars[Scalar.ACTOR] != 0.0)
 
     @actor.setter
     def actor(self, on: bool) -> None:
-        self._scalars[Scalar.ACTOR] = float(_flag("actor", on))
+        self.step_state.scalars[Scalar.ACTOR] = float(_flag("actor", on))
         self._note_untested_actor()
 
     @property
@@ -51,7 +52,10 @@ class ControllerSettings:
 
         None: everywhere.
         """
-        half = (float(self._scalars[Scalar.HALF_E]), float(self._scalars[Scalar.HALF_S]))
+        half = (
+            float(self.step_state.scalars[Scalar.HALF_E]),
+            float(self.step_state.scalars[Scalar.HALF_S]),
+        )
         return None if half == (np.inf, np.inf) else half
 
     @trust_region.setter
@@ -62,7 +66,7 @@ class ControllerSettings:
                 "controller.trust_region: must be None or two half-widths (e [rad], s [rad/s]) "
                 f"above 0, got {half!r}"
             )
-        self._scalars[Scalar.HALF_E], self._scalars[Scalar.HALF_S] = a
+        self.step_state.scalars[Scalar.HALF_E], self.step_state.scalars[Scalar.HALF_S] = a
 
     @property
     def deploy_tolerance(self) -> float | None:
@@ -70,7 +74,7 @@ class ControllerSettings:
 
         None: no test, the input applied from the start (or from when ``actor`` is set True).
         """
-        tol = float(self._scalars[Scalar.DEPLOY_TOLERANCE])
+        tol = float(self.step_state.scalars[Scalar.DEPLOY_TOLERANCE])
         return None if tol == np.inf else tol
 
     @deploy_tolerance.setter
@@ -79,7 +83,9 @@ class ControllerSettings:
             raise ArmrlError(
                 f"controller.deploy_tolerance: must be None or a number above 0, got {tolerance!r}"
             )
-        self._scalars[Scalar.DEPLOY_TOLERANCE] = np.inf if tolerance is None else tolerance
+        self.step_state.scalars[Scalar.DEPLOY_TOLERANCE] = (
+            np.inf if tolerance is None else tolerance
+        )
         self._note_untested_actor()
 
     @property
@@ -102,30 +108,32 @@ class ControllerSettings:
                 f"joint, got {limit!r}"
             )
         self._own_limit = own
-        self._joint[Joint.LIMIT] = self._own_limit
+        limit = self.step_state.joint[Joint.LIMIT]
+        limit[:] = own
         if self._watchdog is not None:
-            np.minimum(self._own_limit, self._watchdog.limit, out=self._joint[Joint.LIMIT])
+            np.minimum(own, self._watchdog.limit, out=limit)
 
     @property
     def Q(self) -> np.ndarray:
         """The cost weight ``(2n, 2n)`` (read only: set a new one to change it)."""
-        view = self._Q.view()
+        view = self.step_state.Q.view()
         view.flags.writeable = False
         return view
 
     @Q.setter
     def Q(self, Q: np.ndarray) -> None:
         """Write ``Q`` into the step's, and the running cost of the extrapolation states."""
-        self._Q[:] = cost_weight(Q, self.robot.nv)
+        weight = self.step_state.Q
+        weight[:] = cost_weight(Q, self.robot.nv)
         terms = self.extrapolation
         if terms is not None:
-            r = np.array([0.5 * x @ self._Q @ x for x in terms.x])
-            self._per_state[PerState.R_COST, 1:] = r
+            r = np.array([0.5 * x @ weight @ x for x in terms.x])
+            self.step_state.per_state[PerState.R_COST, 1:] = r
             self.extrapolation = dataclasses.replace(terms, r=r)
 
     def _note_untested_actor(self) -> None:
         """Where the actor's input is on, without a test, and never applied: note its start."""
-        sc = self._scalars
+        sc = self.step_state.scalars
         if (
             sc[Scalar.ACTOR] != 0.0
             and sc[Scalar.DEPLOY_TOLERANCE] == np.inf

@@ -5,10 +5,11 @@ Each bounded joint has a guard band of ``margin`` of its range inside each limit
 - :func:`keep_inside` samples the nominal reference over the run; where it would enter a joint's
   band, the reference is held at the band's edge (:class:`WithinLimits`: its position stops
   there, its velocity and acceleration are zero while it does).
-- :class:`LimitBrake` acts in the controller's compiled step, before the torque is clipped to the
-  effort limits: a joint inside its band and moving towards the limit gets a damping torque
-  ``-k_j q̇_j`` that grows from 0 at the band's edge to the full ``k_j`` at the limit, ``k_j`` the
-  loop's proportional gain on that joint (``c M_jj`` scheduled, ``(Ks + I)_jj`` constant).
+- :class:`LimitBrake` acts in the controller's compiled step (which takes its rows), before the
+  torque is clipped to the effort limits: a joint inside its band and moving towards the limit
+  gets a damping torque ``-k_j q̇_j`` that grows from 0 at the band's edge to the full ``k_j`` at
+  the limit, ``k_j`` the loop's proportional gain on that joint (``c M_jj`` scheduled,
+  ``(Ks + I)_jj`` constant).
 
 Both are reported in the summary (``joint_limits``), with how far the plant's true state went
 past a limit.
@@ -121,19 +122,23 @@ class LimitBrake:
         self.rows[2] = np.where(bounded, margin * np.where(bounded, upper - lower, 0.0), 1.0)
         self.rows[3] = gain
         self.schedule = 0.0 if schedule is None else float(schedule)
+        self._counts = self.rows[4]  # :meth:`apply`'s, until a controller's step counts
 
-    def attach(self, rows: np.ndarray) -> None:
-        """Keep the rows in ``rows`` ``(5, n)``: the controller's, which its compiled step reads."""
-        rows[:] = self.rows
-        self.rows = rows
+    def attach(self, counts: np.ndarray) -> None:
+        """Read the steps braked per joint from ``counts`` ``(n,)``: the controller's step's.
+
+        The controller copies :attr:`rows` into its step, which brakes and counts there; the
+        brake only reads the count back.
+        """
+        self._counts = counts
 
     @property
     def slowed_steps(self) -> list[int]:
         """Steps in which each joint was braked ``(n,)``."""
-        return [int(v) for v in self.rows[4]]
+        return [int(v) for v in self._counts]
 
     def apply(self, q: np.ndarray, dq: np.ndarray, M: np.ndarray, tau: np.ndarray) -> None:
-        """Add the brake to ``tau`` in place."""
+        """Add the brake to ``tau`` in place: the brake alone, counted in its own rows."""
         brake(q, dq, M, tau, self.rows, self.schedule)
 
 

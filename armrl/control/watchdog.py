@@ -34,9 +34,7 @@ from __future__ import annotations
 import numpy as np
 
 from armrl.control import safety_kernel as safety
-from armrl.control import step_kernel as sk
 from armrl.control.reference import Blend, reference_into
-from armrl.control.step_kernel import Joint, Scalar
 
 #: The default bound on the norm of the critic and actor weights together.
 WEIGHT_LIMIT = 1e8
@@ -73,23 +71,15 @@ class Watchdog:
         self._on_gravity = False  # the held torque is the model's gravity torque
         self._gravity_clipped = False  # and the effort limits clipped it
 
-    def attach(self, controller, joint: np.ndarray, scalars: np.ndarray) -> None:
-        """Turn the checks of ``controller``'s compiled step on; keep its starting weights.
+    def attach(self, controller) -> None:
+        """Watch ``controller`` (its setter ``controller.watchdog`` calls this); keep its weights.
 
-        ``joint`` and ``scalars`` are its step's buffers. Its torque limit becomes the
-        lower of its own and ``limit``: one clip, RISE's integral held on the clipped joints and
-        the step counted, whatever path the torque took.
+        The controller writes the checks' settings (``limit``, ``effort``, ``weight_limit``,
+        ``snapshot``) into its step; the watchdog acts on it only through its methods.
         """
         self._controller = controller
-        self._joint, self._scalars, self._guard = joint, scalars, joint[Joint.GUARD :]
-        guard = self._guard
         self._start = controller.learner.weights[:2].copy()
         self._copies = [(0.0, self._start.copy()), (0.0, self._start.copy())]  # older, newer
-        np.minimum(joint[Joint.LIMIT], self.limit, out=joint[Joint.LIMIT])
-        guard[safety.EFFORT] = self.effort
-        scalars[Scalar.WATCH], scalars[Scalar.CHECK_LEARNING] = 1.0, 1.0
-        scalars[Scalar.WEIGHT_LIMIT2] = self.weight_limit**2
-        scalars[Scalar.NEXT_COPY] = self.snapshot
 
     @property
     def clipped_steps(self) -> int:
@@ -102,29 +92,26 @@ class Watchdog:
         The last torque sent, or after ``hold`` seconds the model's gravity torque at
         :meth:`pose`; one event for each hold.
         """
+        ctrl = self._controller
         self.held_samples += 1
-        steps = self._scalars[Scalar.STEPS]  # it moves only with a step that used its sample
-        last = self._guard[safety.LAST_TAU]
+        steps = ctrl.steps_taken  # it moves only with a step that used its sample
         if self._held_since is None or steps != self._held_at_step:
             self._held_since, self._held_at_step, self._on_gravity = t, steps, False
             self._event(t, "the measurement is not finite", "held the last torque")
-            return last.copy()
+            return ctrl.last_torque()
         event = self.events[-1]
         event["samples"] = event.get("samples", 1) + 1
         if t - self._held_since >= self.hold and not self._on_gravity:
             self._on_gravity = True
-            unread = not np.all(np.isfinite(self._guard[safety.Q_GOOD]))
+            unread = not np.all(np.isfinite(ctrl.last_reading()))
             event["action"] += (f"; after {self.hold:g} s, the model's gravity torque at each "
                                 "joint's last finite reading"
                                 + (" (the reference's start for joints never read)" if unread
                                    else ""))  # fmt: skip
-            limit = self._joint[Joint.LIMIT]
-            gravity = self._controller.robot.gravity(self.pose())
-            last[:] = np.clip(gravity, -limit, limit)
-            self._gravity_clipped = bool(np.any(last != gravity))
+            self._gravity_clipped = ctrl.hold_torque(ctrl.robot.gravity(self.pose()))
         if self._on_gravity and self._gravity_clipped:  # every clip counts
-            self._scalars[Scalar.CLIPPED] += 1
-        return last.copy()
+            ctrl.count_clipped()
+        return ctrl.last_torque()
 
     def pose(self) -> np.ndarray:
         """The configuration of the gravity hold ``(n,)``: each joint's last finite reading.
@@ -132,7 +119,7 @@ class Watchdog:
         A joint that has never read finite has been so since the first sample, and so has the
         hold: it takes the reference's position at that sample (where a run starts the arm).
         """
-        q = self._guard[safety.Q_GOOD].copy()
+        q = self._controller.last_reading()
         unread = ~np.isfinite(q)
         if unread.any():
             reference = self._controller.reference
@@ -143,63 +130,50 @@ class Watchdog:
         return q
 
     def act(self, code: int, t: float, q: np.ndarray, dq: np.ndarray, M: np.ndarray) -> None:
-        """Act on what the step found (a code of ``safety_kernel``); ``joint[TAU]`` in place."""
+        """Act on what the step found (a code of ``safety_kernel``) through the controller."""
+        ctrl = self._controller
         if code >= safety.SNAPSHOT:  # a sound step: the older copy moves up
             older = self._copies[0]
-            np.copyto(older[1], self._controller.learner.weights[:2])
+            np.copyto(older[1], ctrl.learner.weights[:2])
             self._copies = [self._copies[1], (float(t), older[1])]
-            self._scalars[Scalar.NEXT_COPY] = t + self.snapshot
+            ctrl.next_snapshot(t + self.snapshot)
             return
-        joint, scalars, guard = self._joint, self._scalars, self._guard
-        state = self._controller.rise.state
         if code != safety.TORQUE_NOT_FINITE:
-            u = joint[Joint.U_ACTOR]
-            j = int(np.argmax(np.abs(u) / self.effort))
-            if code == safety.ACTOR_PAST_EFFORT:  # in the joint's own unit: N m, or N for a lift
-                robot = self._controller.robot
-                unit = robot.units[j].effort
-                reason = (f"the actor asks {abs(u[j]):.4g} {unit} of joint "
-                          f"'{robot.joint_names[j]}', past its effort limit "
-                          f"{self.effort[j]:.4g} {unit}")  # fmt: skip
-            else:
-                reason = {
-                    safety.WEIGHTS_NOT_FINITE: "the learned weights are not finite",
-                    safety.WEIGHTS_TOO_LARGE: "the learned weights' norm exceeds "
-                    f"{self.weight_limit:g}",
-                }[code]
-            self._reset_learning(t, scalars, reason)
-            joint[Joint.TAU] = joint[Joint.EPS_HAT]  # RISE alone: f̂ + ε̂
-            joint[Joint.U_ACTOR] = 0.0
-            joint[Joint.U] = 0.0
-            scalars[Scalar.DELTA] = np.nan
-            code = sk.settle_torque(t, q, dq, M, joint, state, scalars) % safety.SNAPSHOT
+            self._reset_learning(t, self._reason(code, ctrl.last.u_actor))
+            code = ctrl.rise_alone(t, q, dq, M)
         if code == safety.TORQUE_NOT_FINITE:
-            np.copyto(state, guard[safety.RISE_SAVED :])
-            joint[Joint.TAU] = guard[safety.LAST_TAU]
+            ctrl.restore_rise()
             self._event(t, "the torque is not finite", "RISE restored to the sample before; "
                         "held the last torque")  # fmt: skip
 
-    def _reset_learning(self, t: float, scalars: np.ndarray, reason: str) -> None:
+    def _reason(self, code: int, u: np.ndarray) -> str:
+        """What is wrong with the learning, in words, for the actor's input ``u`` ``(n,)``."""
+        if code == safety.ACTOR_PAST_EFFORT:  # in the joint's own unit: N m, or N for a lift
+            j = int(np.argmax(np.abs(u) / self.effort))
+            robot = self._controller.robot
+            unit = robot.units[j].effort
+            return (f"the actor asks {abs(u[j]):.4g} {unit} of joint '{robot.joint_names[j]}', "
+                    f"past its effort limit {self.effort[j]:.4g} {unit}")  # fmt: skip
+        if code == safety.WEIGHTS_NOT_FINITE:
+            return "the learned weights are not finite"
+        return f"the learned weights' norm exceeds {self.weight_limit:g}"
+
+    def _reset_learning(self, t: float, reason: str) -> None:
         ctrl = self._controller
-        lc = ctrl.learner
         first = self.learning_resets == 0
         when, kept = self._copies[0] if first else (0.0, self._start)
-        lc.weights[:2] = kept
-        lc.reset_covariance()
-        ctrl.close_deployment()
+        ctrl.restore_learning(kept)
         self.learning_resets += 1
         restored = f"their copy of t = {when:.3f} s" if first else "the starting weights"
         if self.learning_resets >= self.max_resets:
-            scalars[Scalar.LEARN] = 0.0
-            scalars[Scalar.ACTOR] = 0.0
-            scalars[Scalar.CHECK_LEARNING] = 0.0
+            ctrl.freeze_learning()
             self.frozen_at = t
             action = (f"learning reset {self.learning_resets} times: frozen at the starting "
                       "weights, RISE alone from now on")  # fmt: skip
         else:
             action = f"weights restored to {restored}, Gamma to Gamma(0)" + (
                 "; RISE alone until they pass the deployment test again"
-                if np.isfinite(scalars[Scalar.DEPLOY_TOLERANCE])
+                if ctrl.deploy_tolerance is not None
                 else ""
             )
         self._event(t, reason, action)

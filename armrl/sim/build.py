@@ -7,6 +7,7 @@ branch is checked.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,6 +16,7 @@ from armrl.control.actor_critic import ActorCritic, LearningGains
 from armrl.control.adp_rise import AdpRiseController
 from armrl.control.basis import Point, make_basis, make_point
 from armrl.control.bellman import BellmanTerms, bellman_terms
+from armrl.control.controller_config import ControllerConfig
 from armrl.control.feedforward import ModelFeedforward
 from armrl.control.friction import IdentifyingFeedforward
 from armrl.control.joint_limits import LimitBrake, keep_inside
@@ -171,32 +173,62 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
     (:func:`armrl.control.warm_start.admissible_weights`).
     """
     robot = controller_robot(scenario)
-    n = scenario.n
     learning, ctrl = scenario.learning, scenario.controller
     reference, held = _followed(scenario, robot)
-    brake = None
-    if ctrl.joint_limits:
-        margin = ctrl.joint_limit_margin
-        schedule = ctrl.design.schedule / ctrl.design.period if _scheduled(ctrl) else None
-        names = [robot.joint_names[j] for j in held]
-        brake = LimitBrake(robot.lower, robot.upper, margin, ctrl.ks + 1.0, schedule, names)
     basis = make_basis(learning.basis, robot)
-    N = basis.size
-
     # States sampled near the reference: the extrapolation states of the default mode, and
     # where the basis is measured for normalisation and the warm start fitted.
     count = learning.extrapolation_points or 30
-    samples = point_terms(
-        scenario,
-        robot,
-        basis,
-        sample_points(scenario, robot, reference, count, rng(scenario.seed, Stream.EXTRAPOLATION)),
+    points = sample_points(
+        scenario, robot, reference, count, rng(scenario.seed, Stream.EXTRAPOLATION)
     )
-    scale = None
-    if learning.normalize:  # to unit RMS over the sampled states
-        rms = np.sqrt(np.mean(samples.values**2, axis=0))
-        scale = 1.0 / np.where(rms > 0, rms, 1.0)
+    samples = point_terms(scenario, robot, basis, points)
+    scale = _normalisation(samples) if learning.normalize else None
+    start = _start_weights(scenario, samples, scale, basis.size)
+    default = scenario.mode == "default"
+    extrapolation = samples if default and learning.extrapolation_points else None
+    config = ControllerConfig(
+        robot=robot,
+        lambda1=ctrl.lambda1,
+        Q=scenario.Q,
+        R=scenario.R,
+        basis=basis,
+        period=1.0 / scenario.simulation.controller_rate,
+        probe=_probe(scenario),
+        extrapolation=extrapolation,
+        batch=learning.extrapolation_batch,
+        feedforward=_feedforward(robot, ctrl.feedforward),
+        gain_schedule=_schedule(ctrl),
+        actor=actor,
+        trust_region=learning.extrapolation_range if default else None,
+        torque_limit=robot.effort if ctrl.anti_windup else None,
+        deploy_tolerance=learning.deploy_tolerance if default else None,
+    )
+    return AdpRiseController(
+        config,
+        reference=reference,
+        rise=Rise(RiseGains(ctrl.ks, ctrl.lambda2, ctrl.gamma1)),
+        learner=ActorCritic(
+            _learning_gains(scenario), start.start_critic_weights, start.start_actor_weights, scale
+        ),  # fmt: skip
+        limit_brake=_brake(scenario, robot, held),
+        watchdog=_watchdog(scenario, robot),
+        setup=dataclasses.replace(start, extrapolation_points=config.extrapolation_count),
+    )
 
+
+def _normalisation(samples: BellmanTerms) -> np.ndarray:
+    """The scale ``d`` ``(N,)`` that puts the basis at unit RMS over the sampled states."""
+    rms = np.sqrt(np.mean(samples.values**2, axis=0))
+    return 1.0 / np.where(rms > 0, rms, 1.0)
+
+
+def _start_weights(scenario: Scenario, samples: BellmanTerms, scale, N: int) -> Setup:
+    """The drawn (or given) weights and where learning starts from (``extrapolation_points`` 0).
+
+    In the default mode both start from the admissible warm start nearest their draws.
+    """
+    learning = scenario.learning
     gen = rng(scenario.seed, Stream.WEIGHTS)
     if learning.initial_weights is not None:
         wc0 = learning.initial_weights.copy()
@@ -204,12 +236,8 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
     else:
         wc0 = gen.uniform(*learning.initial_weight_range, size=N)
         wa0 = gen.uniform(*learning.initial_weight_range, size=N)
-
-    extrapolation, warm = None, None
-    wc, wa = wc0, wa0
+    wc, wa, warm = wc0, wa0, None
     if scenario.mode == "default":
-        if learning.extrapolation_points:
-            extrapolation = samples
         k0 = learning.warm_start_gain
         wc, res_c = admissible_weights(samples, scenario.R, wc0, k0, scale)
         wa, res_a = admissible_weights(samples, scenario.R, wa0, k0, scale)
@@ -220,8 +248,15 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
             "random draws whose policy is u0 (weights of functions of e alone are kept)",
             "fit_residual": max(res_c, res_a),
         }
+    return Setup(initial_critic_weights=wc0, initial_actor_weights=wa0,
+                 start_critic_weights=wc.copy(), start_actor_weights=wa.copy(), warm_start=warm,
+                 extrapolation_points=0)  # fmt: skip
 
-    gains = LearningGains(
+
+def _learning_gains(scenario: Scenario) -> LearningGains:
+    """The actor–critic's gains from ``[learning]`` (the projection in the default mode only)."""
+    learning = scenario.learning
+    return LearningGains(
         kc=learning.kc,
         nu=learning.nu,
         ka1=learning.ka1,
@@ -232,48 +267,38 @@ def build_controller(scenario: Scenario, *, actor: bool = True) -> AdpRiseContro
         projection_margin=learning.projection_margin if scenario.mode == "default" else 0.0,
         reset_keep=learning.reset_keep,
     )
-    sim = scenario.simulation
-    probe = None
-    if scenario.probe.amplitude > 0 and scenario.probe.frequencies:
-        p = scenario.probe
-        probe = Probe(ProbeConfig(p.amplitude, p.frequencies, p.until), n, scenario.seed)
-    controller = AdpRiseController(
-        robot=robot,
-        reference=reference,
-        lambda1=ctrl.lambda1,
-        rise=Rise(RiseGains(ctrl.ks, ctrl.lambda2, ctrl.gamma1)),
-        Q=scenario.Q,
-        R=scenario.R,
-        basis=basis,
-        learner=ActorCritic(gains, wc, wa, scale),
-        period=1.0 / sim.controller_rate,
-        probe=probe,
-        extrapolation=extrapolation,
-        actor=actor,
-        trust_region=learning.extrapolation_range if scenario.mode == "default" else None,
-        batch=learning.extrapolation_batch,
-        torque_limit=robot.effort if ctrl.anti_windup else None,
-        watchdog=Watchdog(
-            robot.effort if ctrl.anti_windup else np.full(n, np.inf),
-            ctrl.watchdog_weight_limit,
-            effort=robot.effort,
-        )
-        if ctrl.watchdog
-        else None,
-        deploy_tolerance=learning.deploy_tolerance if scenario.mode == "default" else None,
-        feedforward=_feedforward(robot, ctrl.feedforward),
-        gain_schedule=ctrl.design.schedule / ctrl.design.period if _scheduled(ctrl) else None,
-        limit_brake=brake,
-        setup=Setup(
-            initial_critic_weights=wc0,
-            initial_actor_weights=wa0,
-            start_critic_weights=wc.copy(),
-            start_actor_weights=wa.copy(),
-            warm_start=warm,
-            extrapolation_points=0 if extrapolation is None else extrapolation.r.size,
-        ),
-    )
-    return controller
+
+
+def _probe(scenario: Scenario) -> Probe | None:
+    """The exploration signal of ``[probe]``, or None where it has no amplitude or frequency."""
+    p = scenario.probe
+    if not (p.amplitude > 0 and p.frequencies):
+        return None
+    return Probe(ProbeConfig(p.amplitude, p.frequencies, p.until), scenario.n, scenario.seed)
+
+
+def _brake(scenario: Scenario, robot: Robot, held: list[int]) -> LimitBrake | None:
+    """The joint-limit brake where ``controller.joint_limits`` asks for it, else None."""
+    ctrl = scenario.controller
+    if not ctrl.joint_limits:
+        return None
+    names = [robot.joint_names[j] for j in held]
+    return LimitBrake(robot.lower, robot.upper, ctrl.joint_limit_margin, ctrl.ks + 1.0,
+                      _schedule(ctrl), names)  # fmt: skip
+
+
+def _watchdog(scenario: Scenario, robot: Robot) -> Watchdog | None:
+    """The watchdog where ``controller.watchdog`` asks for it: its clip at the effort limits."""
+    ctrl = scenario.controller
+    if not ctrl.watchdog:
+        return None
+    limit = robot.effort if ctrl.anti_windup else np.full(scenario.n, np.inf)
+    return Watchdog(limit, ctrl.watchdog_weight_limit, effort=robot.effort)
+
+
+def _schedule(ctrl) -> float | None:
+    """``c`` [1/s] of RISE's scheduled gain ``Ks + I = c M(q)``, or None for constant gains."""
+    return ctrl.design.schedule / ctrl.design.period if _scheduled(ctrl) else None
 
 
 def _feedforward(robot, kind: str):
