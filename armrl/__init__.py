@@ -1,7 +1,7 @@
 """armrl: sliding-variable RISE with an online actor–critic, for any robot described by a URDF."""
 
 from armrl.control.basis import PolynomialBasis
-from armrl.control.gains import GainDesign, design_gains
+from armrl.control.gains import GainDesign, GainOptions, design_gains
 from armrl.control.ground_truth import ExactCost, exact_cost
 from armrl.core.errors import ArmrlError, RobotError, ScenarioError
 from armrl.results.result import Result
@@ -23,6 +23,7 @@ __all__ = [
     "ArmrlError",
     "ExactCost",
     "GainDesign",
+    "GainOptions",
     "PolynomialBasis",
     "Result",
     "Robot",

@@ -1,5 +1,6 @@
 """The documentation cannot drift: its scenario reference, API entries and Python blocks."""
 
+import dataclasses
 import re
 import subprocess
 import sys
@@ -214,13 +215,14 @@ def test_a_misspelt_armrl_target_is_left_to_sphinx_to_report(target):
 
 
 def test_the_gain_design_defaults_in_the_reference_are_design_gains_own(monkeypatch):
-    original = armrl.design_gains
+    @dataclasses.dataclass(frozen=True)
+    class Options(armrl.GainOptions):
+        margin: float = 3.0
+        model_error: float = 0.15
+        lambda1_max: float = 12.0
+        schedule: bool = False
 
-    def design_gains(*args, margin=3.0, model_error=0.15, lambda1_max=12.0, schedule=False, **kw):
-        return original(*args, margin=margin, model_error=model_error, lambda1_max=lambda1_max,
-                        schedule=schedule, **kw)  # fmt: skip
-
-    monkeypatch.setattr(armrl, "design_gains", design_gains)
+    monkeypatch.setattr(armrl, "GainOptions", Options)
     design = r"^\| `(gain_margin|model_error|lambda1_max|gain_schedule)` \|"
     lines = ref.scenario_reference().splitlines()
     rows = {re.match(design, x)[1]: x.split(" | ")[4] for x in lines if re.match(design, x)}

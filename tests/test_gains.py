@@ -5,7 +5,7 @@ import pytest
 from conftest import SCENARIOS
 
 import armrl
-from armrl.control.gains import design_gains, loop_radius
+from armrl.control.gains import GainOptions, design_gains, loop_radius
 from armrl.control.reference import make_reference
 from armrl.robot.model import joint_ranges
 from armrl.scenario import controller_robot
@@ -16,7 +16,7 @@ def _design(robot_name, **kw):
     robot = controller_robot(sc)
     zero = np.zeros(sc.n)
     kw = {"zeta1": zero, "zeta2": zero, **kw}
-    return robot, sc, design_gains(robot, 1e-3, make_reference(sc.reference), **kw)
+    return robot, sc, design_gains(robot, 1e-3, make_reference(sc.reference), GainOptions(**kw))
 
 
 @pytest.mark.parametrize("name", ["paper_arm", "ur5", "panda", "xarm7"])
@@ -65,8 +65,8 @@ def test_the_design_refuses_what_no_gains_can_do():
     robot = armrl.load_robot("ur5")
     sc = armrl.load_scenario(SCENARIOS / "ground_truth.toml")
     with pytest.raises(armrl.ArmrlError, match="joint 'shoulder_pan_joint' needs about"):
-        design_gains(robot, 1e-3, make_reference(sc.reference), zeta1=np.full(6, 200.0),
-                     zeta2=np.zeros(6))  # fmt: skip
+        options = GainOptions(zeta1=np.full(6, 200.0), zeta2=np.zeros(6))
+        design_gains(robot, 1e-3, make_reference(sc.reference), options)
 
 
 def test_the_summary_reports_the_design_per_joint(tmp_path):

@@ -7,7 +7,7 @@ import pytest
 from conftest import SCENARIOS, run_cli
 
 import armrl
-from armrl.control.gains import design_gains
+from armrl.control.gains import GainOptions, design_gains
 from armrl.control.joint_limits import LimitBrake, keep_inside
 from armrl.control.reference import Sinusoid
 from armrl.plant.sensors import (
@@ -58,13 +58,13 @@ def test_the_gain_design_keeps_the_loop_contracting_with_the_velocity_filter():
     robot = armrl.load_robot("ur5")
     ref = Sinusoid(np.full(6, 0.2), np.ones(6), np.zeros(6), np.zeros(6))
     args = dict(zeta1=np.full(6, 1.0), zeta2=np.full(6, 1.0), horizon=2.0, samples=8)
-    plain = design_gains(robot, T, ref, **args)
+    plain = design_gains(robot, T, ref, GainOptions(**args))
     difference = velocity_transfer(SensorSpec(velocity="difference"), T)
     filtered = velocity_transfer(
         SensorSpec(velocity="filtered", velocity_filter_order=2, velocity_cutoff=100.0), T
     )
-    diff = design_gains(robot, T, ref, **args, velocity=difference)
-    lowpass = design_gains(robot, T, ref, **args, velocity=filtered)
+    diff = design_gains(robot, T, ref, GainOptions(**args, velocity=difference))
+    lowpass = design_gains(robot, T, ref, GainOptions(**args, velocity=filtered))
     # the difference (a half-sample lag) costs the one-step loop nothing; a low-pass costs gain
     assert diff.schedule == pytest.approx(plain.schedule, rel=0.02)
     assert lowpass.schedule < 0.5 * plain.schedule

@@ -12,15 +12,18 @@ Must not import: plant, results, viz, scenario, sim, commands.
 from armrl.control.actor_critic import ActorCritic, LearningGains, assess_branch
 from armrl.control.adp_rise import AdpRiseController, StepRecord
 from armrl.control.bellman import BellmanTerms, bellman_terms
+from armrl.control.controller_config import ControllerConfig
 from armrl.control.motion import JointSpline
 from armrl.control.probe import Probe, ProbeConfig
 from armrl.control.rise import Rise, RiseGains, gain_condition
+from armrl.control.step_state import StepState
 from armrl.control.warm_start import admissible_weights
 
 __all__ = [
     "ActorCritic",
     "AdpRiseController",
     "BellmanTerms",
+    "ControllerConfig",
     "JointSpline",
     "LearningGains",
     "Probe",
@@ -28,6 +31,7 @@ __all__ = [
     "Rise",
     "RiseGains",
     "StepRecord",
+    "StepState",
     "admissible_weights",
     "assess_branch",
     "bellman_terms",

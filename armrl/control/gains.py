@@ -213,32 +213,11 @@ def loop_limits(inertia: np.ndarray, damping: np.ndarray, T: float) -> np.ndarra
                         2.0 * inertia / T)  # fmt: skip
 
 
-def design_gains(  # noqa: PLR0915
-    robot: Robot,
-    period: float,
-    reference,
-    *,
-    zeta1: np.ndarray,
-    zeta2: np.ndarray,
-    rates: tuple[np.ndarray, np.ndarray] | None = None,
-    feedforward: str = "none",
-    model_error: float = 0.2,
-    margin: float = 4.0,
-    lambda1: np.ndarray | None = None,
-    lambda1_max: float = 20.0,
-    start_range: tuple[np.ndarray, np.ndarray] | None = None,
-    schedule: bool = True,
-    horizon: float = 10.0,
-    samples: int = 64,
-    seed: int = 0,
-    velocity: tuple[np.ndarray, np.ndarray] | list | None = None,
-) -> GainDesign:
-    """Design RISE gains for ``robot`` sampled every ``period`` [s] (see the module's notes).
+@dataclass(frozen=True)
+class GainOptions:
+    """What :func:`design_gains` designs for, beside the robot, the period and the reference.
 
-    Args:
-        robot: the controller's model.
-        period: controller period [s].
-        reference: the nominal reference (``reference(t) -> (q, q̇, q̈)``).
+    Attributes:
         zeta1: stated bound on the disturbance per joint ``(n,)`` [N m].
         zeta2: stated bound on its rate per joint ``(n,)`` [N m/s].
         rates: bounds on the disturbance's first and second derivatives per joint, ``(n,)``
@@ -263,35 +242,123 @@ def design_gains(  # noqa: PLR0915
             one the controller receives (:func:`armrl.plant.sensors.velocity_transfer`: a
             difference, a low-pass), or a list of one per joint; the loop must contract with
             it. None: measured.
+    """
+
+    zeta1: np.ndarray
+    zeta2: np.ndarray
+    rates: tuple[np.ndarray, np.ndarray] | None = None
+    feedforward: str = "none"
+    model_error: float = 0.2
+    margin: float = 4.0
+    lambda1: np.ndarray | None = None
+    lambda1_max: float = 20.0
+    start_range: tuple[np.ndarray, np.ndarray] | None = None
+    schedule: bool = True
+    horizon: float = 10.0
+    samples: int = 64
+    seed: int = 0
+    velocity: tuple[np.ndarray, np.ndarray] | list | None = None
+
+
+@dataclass(frozen=True)
+class _Workspace:
+    """The inertia the design sees over the sampled configurations (each ``(n,)`` but ``masses``).
+
+    ``inertia`` is ``1/(M⁻¹)_jj`` per configuration ``(K, n)``; ``m_min`` its lowest, ``m_max``
+    the largest ``M_jj`` [kg m²]; ``masses`` the ``K`` mass matrices.
+    """
+
+    masses: list
+    inertia: np.ndarray
+    m_min: np.ndarray
+    m_max: np.ndarray
+
+
+def design_gains(robot: Robot, period: float, reference, options: GainOptions) -> GainDesign:
+    """Design RISE gains for ``robot`` sampled every ``period`` [s] (see the module's notes).
+
+    Args:
+        robot: the controller's model.
+        period: controller period [s].
+        reference: the nominal reference (``reference(t) -> (q, q̇, q̈)``).
+        options: the bounds and choices of the design.
 
     Raises:
         ArmrlError: a joint's effort limit is below what the reference needs.
     """
-    n = robot.nv
-    T = period
-    times = sample_times(reference, horizon, T)  # by the reference's time scale, not the run's
+    T, opt = period, options
+    times = sample_times(reference, opt.horizon, T)  # by the reference's time scale, not the run's
     along = read_along(reference, times)  # (q, q̇, q̈), each (K, n): read once
-    lo, hi = workspace(along[0], joint_ranges(robot), start_range)
-    configs = np.random.default_rng(seed).uniform(lo, hi, size=(samples, n))
+    ws = _workspace(robot, along[0], opt)
+    b = robot.damping
+    scale = _critical_factor(ws, b, T, opt) / opt.margin
+    limit = loop_limits(ws.m_min, b, T)
+    # the sliding loop's slowest fast pole, at most what a loop sampled every T can resolve
+    if opt.schedule:
+        k = scale * ws.m_min / T  # the diagonal of c M / T at the lightest configuration
+        fast = scale / T + np.min(b / ws.inertia, axis=0)
+    else:
+        k = scale * limit
+        fast = (k + b) / ws.m_max
+    fast = np.minimum(fast, 1.0 / (2.0 * T))
+    lambda2 = fast / POLE_RATIO
+    if opt.lambda1 is None:
+        lambda1 = np.diag(np.minimum(fast / LAMBDA1_RATIO, opt.lambda1_max))
+    else:
+        lambda1 = np.array(opt.lambda1, float)
+    torques = model_torque(robot, reference, times, along, 1.0 / lambda2)
+    columns = {  # per-joint figures of JointGains, (n,) each
+        "inertia_min": ws.m_min,
+        "inertia_max": ws.m_max,
+        "damping": b,
+        "loop_limit": limit,
+        "k": k,
+        "fast_pole": fast,
+        "lambda1": np.diag(lambda1),
+        "lambda2": lambda2,
+        **_sign_gain(robot, reference, torques, lambda2, opt),
+    }
+    joints = tuple(
+        JointGains(joint=name, **{key: float(v[j]) for key, v in columns.items()})
+        for j, name in enumerate(robot.joint_names)
+    )
+    return GainDesign(
+        lambda1=lambda1,
+        ks=k - 1.0,
+        lambda2=lambda2,
+        gamma1=columns["gamma1"],
+        gain_margin=float(opt.margin),
+        period=T,
+        joints=joints,
+        schedule=scale if opt.schedule else None,
+        damping=b.copy(),
+        inertia_abs_max=np.max(np.abs(ws.masses), axis=0),
+        units=robot.units,
+    )
+
+
+def _workspace(robot: Robot, q_along: np.ndarray, opt: GainOptions) -> _Workspace:
+    """The mass matrices at ``opt.samples`` configurations drawn over the workspace."""
+    lo, hi = workspace(q_along, joint_ranges(robot), opt.start_range)
+    configs = np.random.default_rng(opt.seed).uniform(lo, hi, size=(opt.samples, robot.nv))
     masses = [robot.mass_matrix(q) for q in configs]
     inertia = np.array([1.0 / np.diag(np.linalg.inv(M)) for M in masses])  # (K, n)
-    m_min = inertia.min(axis=0)
     m_max = np.max([np.diag(M) for M in masses], axis=0)
-    b = robot.damping
+    return _Workspace(masses, inertia, inertia.min(axis=0), m_max)
+
+
+def _critical_factor(ws: _Workspace, b: np.ndarray, T: float, opt: GainOptions) -> float:
+    """``c*``: the factor of the gain at which the sampled loop first stops contracting.
+
+    Scheduled, the gain is ``c M(q) / T``: the same sampled-loop bandwidth in every direction of
+    joint space; constant, ``c`` times what each joint alone could take at its lightest
+    configuration. Found by doubling, then 30 bisections.
+    """
     B = np.diag(b)
-    maps = [_step_map(M, B, T) for M in masses]
-    # scheduled: K = c M(q) / T, the same sampled-loop bandwidth in every direction of joint
-    # space; constant: what each joint alone could take at its lightest configuration
-    const = np.diag(loop_limits(m_min, b, T))
-    gains = [M / T for M in masses] if schedule else [const] * len(masses)
-
-    if velocity is None:
-        estimator = None
-    else:  # one (b, a) for every joint, or one per joint
-        import scipy.signal  # 0.8 s to import: only where the velocity is estimated
-
-        per_joint = velocity if isinstance(velocity, list) else [velocity] * n
-        estimator = [scipy.signal.tf2ss(*_same_length(*tf)) for tf in per_joint]
+    maps = [_step_map(M, B, T) for M in ws.masses]
+    const = np.diag(loop_limits(ws.m_min, b, T))
+    gains = [M / T for M in ws.masses] if opt.schedule else [const] * len(ws.masses)
+    estimator = _estimator(opt.velocity, b.size)
 
     def contracts(c):
         return all(
@@ -305,43 +372,40 @@ def design_gains(  # noqa: PLR0915
     for _ in range(30):  # bisection for the critical factor c*
         mid = 0.5 * (lo_c + hi_c)
         lo_c, hi_c = (mid, hi_c) if contracts(mid) else (lo_c, mid)
-    scale = lo_c / margin
-    limit = loop_limits(m_min, b, T)
-    # the sliding loop's slowest fast pole, at most what a loop sampled every T can resolve
-    if schedule:
-        k = scale * m_min / T  # the diagonal of c M / T at the lightest configuration
-        fast = scale / T + np.min(b / inertia, axis=0)
-    else:
-        k = scale * limit
-        fast = (k + b) / m_max
-    fast = np.minimum(fast, 1.0 / (2.0 * T))
-    lambda2 = fast / POLE_RATIO
-    lam1 = np.minimum(fast / LAMBDA1_RATIO, lambda1_max) if lambda1 is None else None
+    return lo_c
 
-    f_hat, df_hat, coulomb, gravity = model_torque(robot, reference, times, along, 1.0 / lambda2)
-    share = 1.0 if feedforward == "none" else model_error
-    z1 = np.asarray(zeta1, float) + share * f_hat + robot.friction_coulomb
-    z2 = np.asarray(zeta2, float) + share * df_hat
-    d1, d2 = (np.asarray(zeta2, float), np.zeros(n)) if rates is None else map(np.asarray, rates)
-    rate, rate2 = d1, d2  # what the sign term must outpace: the disturbance's rate, and its own
+
+def _estimator(velocity, n: int):
+    """Each joint's velocity filter ``(A, B, C, D)``, or None where the velocity is measured."""
+    if velocity is None:
+        return None
+    import scipy.signal  # 0.8 s to import: only where the velocity is estimated
+
+    per_joint = velocity if isinstance(velocity, list) else [velocity] * n  # one, or one per joint
+    return [scipy.signal.tf2ss(*_same_length(*tf)) for tf in per_joint]
+
+
+def _sign_gain(robot: Robot, reference, torques, lambda2: np.ndarray, opt: GainOptions) -> dict:
+    """``Γ1`` by (27) and the bounds it is met for, the effort checked; per-joint columns.
+
+    ``torques`` is :func:`~armrl.control.reference_torque.model_torque`'s ``(f̂, df̂, coulomb,
+    gravity)`` along the reference.
+    """
+    f_hat, df_hat, coulomb, gravity = torques
+    n = robot.nv
+    share = 1.0 if opt.feedforward == "none" else opt.model_error
+    z1 = np.asarray(opt.zeta1, float) + share * f_hat + robot.friction_coulomb
+    z2 = np.asarray(opt.zeta2, float) + share * df_hat
+    rates = (np.asarray(opt.zeta2, float), np.zeros(n)) if opt.rates is None else opt.rates
+    rate, rate2 = map(np.asarray, rates)  # what the sign term must outpace: d's rate, its own
     required = np.maximum(z1 + z2 / lambda2, rate + rate2 / lambda2)
     gamma1 = np.maximum(GAMMA1_MARGIN * required, 1e-9)
-    needed = (1.0 + model_error) * (f_hat + coulomb) + np.asarray(zeta1, float)
-    effort = robot.effort
-    static = (1.0 + model_error) * (gravity + coulomb)  # holding the arm up, by the model
+    needed = (1.0 + opt.model_error) * (f_hat + coulomb) + np.asarray(opt.zeta1, float)
+    static = (1.0 + opt.model_error) * (gravity + coulomb)  # holding the arm up, by the model
     own = getattr(reference, "slower", None)
     advice = f"lower the disturbance or {own}" if isinstance(own, str) else ADVICE
-    check_effort(robot, needed, (gravity, static), model_error, 'gains = "auto"', advice)
-    lambda1 = np.diag(lam1) if lam1 is not None else np.array(lambda1, float)
-    columns = {  # per-joint figures of JointGains, (n,) each
-        "inertia_min": m_min,
-        "inertia_max": m_max,
-        "damping": b,
-        "loop_limit": limit,
-        "k": k,
-        "fast_pole": fast,
-        "lambda1": np.diag(lambda1),
-        "lambda2": lambda2,
+    check_effort(robot, needed, (gravity, static), opt.model_error, 'gains = "auto"', advice)
+    return {
         "zeta1": z1,
         "zeta2": z2,
         "rate": rate,
@@ -349,22 +413,5 @@ def design_gains(  # noqa: PLR0915
         "gamma1": gamma1,
         "gamma1_required": required,
         "torque_needed": needed,
-        "effort": effort,
+        "effort": robot.effort,
     }
-    joints = tuple(
-        JointGains(joint=name, **{key: float(v[j]) for key, v in columns.items()})
-        for j, name in enumerate(robot.joint_names)
-    )
-    return GainDesign(
-        lambda1=lambda1,
-        ks=k - 1.0,
-        lambda2=lambda2,
-        gamma1=gamma1,
-        gain_margin=float(margin),
-        period=T,
-        joints=joints,
-        schedule=scale if schedule else None,
-        damping=b.copy(),
-        inertia_abs_max=np.max(np.abs(masses), axis=0),
-        units=robot.units,
-    )

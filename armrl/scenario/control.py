@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from armrl.control.basis import BASES, BasisSpec, check_basis, make_basis
-from armrl.control.gains import design_gains
+from armrl.control.gains import GainOptions, design_gains
 from armrl.control.ground_truth import exact_cost
 from armrl.control.reference import ReferenceSpec, make_reference
 from armrl.control.reference_check import ACTIONS as LIMIT_ACTIONS
@@ -151,10 +151,7 @@ def _design(rd: Reader, robot: Robot, reference: ReferenceSpec, auto: dict, got,
     sensors, period = auto["sensors"], auto["period"]
 
     def designed(cutoff=None):
-        return design_gains(
-            auto["model"],
-            period,
-            make_reference(reference, blend=False),
+        asked = GainOptions(
             zeta1=z1,
             zeta2=z2,
             rates=rates,
@@ -165,6 +162,7 @@ def _design(rd: Reader, robot: Robot, reference: ReferenceSpec, auto: dict, got,
             velocity=velocity_transfers(sensors, period, n, cutoff),
             **{_DESIGN_ARGS.get(k, k): v for k, v in options.items()},
         )
+        return design_gains(auto["model"], period, make_reference(reference, blend=False), asked)
 
     try:
         with np.errstate(over="ignore", invalid="ignore"):  # huge bounds: refused just below

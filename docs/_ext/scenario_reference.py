@@ -12,7 +12,6 @@ description of a key no reader accepts, stops the build. Internal module paths c
 from __future__ import annotations
 
 import dataclasses
-import inspect
 import re
 import tomllib
 
@@ -283,12 +282,12 @@ def _spec_defaults() -> dict[str, dict]:
 
 
 def _design_defaults() -> dict:
-    """The ``gains = "auto"`` options' defaults: those of :func:`armrl.design_gains`."""
+    """The ``gains = "auto"`` options' defaults: those of :class:`armrl.GainOptions`."""
     import armrl
 
     control = module("control")
-    parameters = inspect.signature(armrl.design_gains).parameters
-    return {key: parameters[control._DESIGN_ARGS.get(key, key)].default
+    defaults = {f.name: f.default for f in dataclasses.fields(armrl.GainOptions)}
+    return {key: defaults[control._DESIGN_ARGS.get(key, key)]
             for key in ("gain_margin", "model_error", "lambda1_max", "gain_schedule")}  # fmt: skip
 
 
