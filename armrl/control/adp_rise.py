@@ -125,7 +125,7 @@ class AdpRiseController(ControllerSettings):
         rows[:] = brake.rows
         sc = self.step_state.scalars
         sc[Scalar.BRAKE_ON], sc[Scalar.BRAKE_SCHEDULE] = 1.0, brake.schedule
-        counts = rows[guard_rows.BRAKE_ROWS - 1].view()
+        counts = rows[guard_rows.BRAKE_ROWS - 1].view()  # the last of its rows: the count
         counts.flags.writeable = False
         brake.attach(counts)
 

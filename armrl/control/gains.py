@@ -293,14 +293,7 @@ def design_gains(robot: Robot, period: float, reference, options: GainOptions) -
     b = robot.damping
     scale = _critical_factor(ws, b, T, opt) / opt.margin
     limit = loop_limits(ws.m_min, b, T)
-    # the sliding loop's slowest fast pole, at most what a loop sampled every T can resolve
-    if opt.schedule:
-        k = scale * ws.m_min / T  # the diagonal of c M / T at the lightest configuration
-        fast = scale / T + np.min(b / ws.inertia, axis=0)
-    else:
-        k = scale * limit
-        fast = (k + b) / ws.m_max
-    fast = np.minimum(fast, 1.0 / (2.0 * T))
+    k, fast = _fast_pole(ws, b, T, scale, limit, opt.schedule)
     lambda2 = fast / POLE_RATIO
     if opt.lambda1 is None:
         lambda1 = np.diag(np.minimum(fast / LAMBDA1_RATIO, opt.lambda1_max))
@@ -335,6 +328,22 @@ def design_gains(robot: Robot, period: float, reference, options: GainOptions) -
         inertia_abs_max=np.max(np.abs(ws.masses), axis=0),
         units=robot.units,
     )
+
+
+def _fast_pole(ws: _Workspace, b, T: float, scale: float, limit, schedule: bool):
+    """``(Ks + 1, ω)`` ``(n,)`` each: the gain and the sliding loop's slowest fast pole [1/s].
+
+    The gain is the diagonal of ``c M / T`` at the lightest configuration where scheduled, else
+    ``c`` times each joint's ``limit``; the pole is at most what a loop sampled every ``T``
+    resolves, ``1 / 2T``.
+    """
+    if schedule:
+        k = scale * ws.m_min / T
+        fast = scale / T + np.min(b / ws.inertia, axis=0)
+    else:
+        k = scale * limit
+        fast = (k + b) / ws.m_max
+    return k, np.minimum(fast, 1.0 / (2.0 * T))
 
 
 def _workspace(robot: Robot, q_along: np.ndarray, opt: GainOptions) -> _Workspace:
