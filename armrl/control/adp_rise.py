@@ -94,6 +94,8 @@ class AdpRiseController(ControllerSettings):
         self._reference_rows = st.joint[: Joint.FEEDFORWARD]  # Q_REF, DQ_REF, DDQ_REF
         self._reference_views = tuple(self._reference_rows)
         self._tau = st.joint[Joint.TAU]
+        self._feedforward_row = st.joint[Joint.FEEDFORWARD]  # a view, written each step
+        self._feedforward = config.feedforward  # read each step: no property on that path
         self._record = StepRecord(st.joint, st.scalars)
         self.last: StepRecord | None = None
         if hasattr(config.feedforward, "bind"):  # friction identified from the last step's torque
@@ -317,8 +319,8 @@ class AdpRiseController(ControllerSettings):
             self._in_python = self._python_work()
         if not self._compiled_reference:
             reference_into(self.reference, t, self._reference_rows)
-        if self.feedforward is not None:
-            self.step_state.joint[Joint.FEEDFORWARD] = self.feedforward(*self._reference_views)
+        if self._feedforward is not None:
+            self._feedforward_row[:] = self._feedforward(*self._reference_views)
         if self._external and finite:
             self._basis_in_python(q, dq, M, C)
 
