@@ -91,6 +91,7 @@ class AdpRiseController(ControllerSettings):
         )
         st = new_state(config, rise, learner, nominal if self._compiled_reference else None)
         self.step_state = st
+        self._arrays = tuple(st)  # the same arrays: ``*`` on a plain tuple copies nothing
         self._reference_rows = st.joint[: Joint.FEEDFORWARD]  # Q_REF, DQ_REF, DDQ_REF
         self._reference_views = tuple(self._reference_rows)
         self._tau = st.joint[Joint.TAU]
@@ -231,7 +232,7 @@ class AdpRiseController(ControllerSettings):
         C = pin.computeCoriolisMatrix(model, data, q, dq)
         if self._in_python:
             self._before_step(t, q, dq, M, C)
-        code = sk.control_step(t, q, dq, M, C, *self.step_state)
+        code = sk.control_step(t, q, dq, M, C, *self._arrays)  # StepState's, in its order
         if code > guard_rows.SATURATED:  # only with a watchdog: it acts
             if code == guard_rows.BAD_MEASUREMENT:
                 return self.watchdog.held_torque(t)
