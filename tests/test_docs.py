@@ -1,6 +1,6 @@
 """The documentation cannot drift: its scenario reference, API entries and Python blocks."""
 
-import inspect
+import dataclasses
 import re
 import subprocess
 import sys
@@ -226,11 +226,11 @@ def test_a_misspelt_armrl_target_is_left_to_sphinx_to_report(target):
 def test_the_gain_design_defaults_of_a_scenario_are_design_gains_own():
     """A scenario passes its design options always; left out, they are design_gains' own."""
     models = ref.module("models")
-    parameters = inspect.signature(armrl.design_gains).parameters
+    defaults = {f.name: f.default for f in dataclasses.fields(armrl.GainOptions)}
     names = {"gain_margin": "margin", "model_error": "model_error",
              "lambda1_max": "lambda1_max", "gain_schedule": "schedule"}  # fmt: skip
     for key, name in names.items():
-        assert models.Controller.model_fields[key].default == parameters[name].default, key
+        assert models.Controller.model_fields[key].default == defaults[name], key
 
 
 def test_every_engine_flag_of_the_cli_says_what_it_chooses():

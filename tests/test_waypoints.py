@@ -263,10 +263,14 @@ MALFORMED = [
      "reference.points_fraction: give points_fraction or points, not both"),
     ("fraction", "points_fraction = [[0.5, 1.5]]", "reference.points_fraction[0]: entry 1 is 1.5"),
     ("hold", "points = [[0.1, 0.2]]\nhold = -1", "reference.hold: must be >= 0"),
-    ("repeat", 'points = [[0.1, 0.2]]\nrepeat = "yes"', "reference.repeat: must be true or false or a whole number"),
-    ("velocity 0", "points = [[0.1, 0.2]]\nvelocity_fraction = 0", "reference.velocity_fraction: must be > 0, got 0"),
-    ("velocity 2", "points = [[0.1, 0.2]]\nvelocity_fraction = 2", "reference.velocity_fraction: must be <= 1, got 2"),
-    ("jerk", "points = [[0.1, 0.2]]\njerk = [1.0, 0.0]", "reference.jerk: every entry must be > 0, got [1.0, 0.0]"),
+    ("repeat", 'points = [[0.1, 0.2]]\nrepeat = "yes"',
+     "reference.repeat: must be true or false or a whole number"),
+    ("velocity 0", "points = [[0.1, 0.2]]\nvelocity_fraction = 0",
+     "reference.velocity_fraction: must be > 0, got 0"),
+    ("velocity 2", "points = [[0.1, 0.2]]\nvelocity_fraction = 2",
+     "reference.velocity_fraction: must be <= 1, got 2"),
+    ("jerk", "points = [[0.1, 0.2]]\njerk = [1.0, 0.0]",
+     "reference.jerk: every entry must be > 0, got [1.0, 0.0]"),
     ("unknown", "points = [[0.1, 0.2]]\nspeed = 1.0", "reference.speed: unknown key"),
 ]  # fmt: skip
 

@@ -17,6 +17,7 @@ from typing import Any, ClassVar, Literal
 
 from pydantic import create_model
 
+from armrl.control.gains import GainOptions
 from armrl.control.reference_check import ACTIONS
 from armrl.core.schema import Interval, Matrix, PerJoint, Section, key, number, per_joint, whole
 from armrl.plant.engines import ENGINES
@@ -34,6 +35,11 @@ GAIN_CAP = 1e6
 HAND_GAINS = ("lambda2", "ks", "gamma1", "rise_bandwidth", "gamma1_per_inertia")
 #: The options of the gain design, only with ``gains = "auto"``.
 DESIGN_KEYS = ("gain_margin", "model_error", "lambda1_max", "gain_schedule")
+
+
+def _designed(name: str):
+    """The default of a design option: :class:`~armrl.control.gains.GainOptions`' own."""
+    return GainOptions.__dataclass_fields__[name].default
 
 Limit = Literal[ACTIONS]  # type: ignore[valid-type]
 Gain = per_joint(gt=0, le=GAIN_CAP)
@@ -213,26 +219,26 @@ class Controller(Section):
         None, doc="design `λ1`, `λ2`, `Ks`, `Γ1` from the robot (a stated `lambda1` is kept)"
     )
     gain_margin: number(ge=1.0) = key(
-        4.0,
+        _designed("margin"),
         excludes=HAND_GAINS,
         why=_AUTO_ONLY,
         doc=_AUTO + "the factor below the gain at which the sampled loop stops contracting",
     )
     model_error: number(ge=0) = key(
-        0.2,
+        _designed("model_error"),
         excludes=HAND_GAINS,
         why=_AUTO_ONLY,
         doc=_AUTO + "the share of the model's torque the model may miss",
     )
     lambda1_max: number(gt=0) = key(
-        20.0,
+        _designed("lambda1_max"),
         unit="1/s",
         excludes=HAND_GAINS,
         why=_AUTO_ONLY,
         doc=_AUTO + "the largest designed `λ1`",
     )
     gain_schedule: bool = key(
-        True,
+        _designed("schedule"),
         excludes=HAND_GAINS,
         why=_AUTO_ONLY,
         doc=_AUTO + "`Ks + I = c M(q)/T`, scheduled with the configuration",
