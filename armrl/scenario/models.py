@@ -41,6 +41,7 @@ def _designed(name: str):
     """The default of a design option: :class:`~armrl.control.gains.GainOptions`' own."""
     return GainOptions.__dataclass_fields__[name].default
 
+
 Limit = Literal[ACTIONS]  # type: ignore[valid-type]
 Gain = per_joint(gt=0, le=GAIN_CAP)
 
@@ -468,14 +469,22 @@ Expect = create_model(
     status=(Literal["ok", "degraded", "diverged"] | None, key(None, doc="the run's status")),
     late_start=(
         number(ge=0),
-        key(LATE_START, unit="s", doc="where the late window (`max_abs_error_late_rad`, "
-            "`task_space.late`) starts; not a bound"),
+        key(
+            LATE_START,
+            unit="s",
+            doc="where the late window (`max_abs_error_late_rad`, "
+            "`task_space.late`) starts; not a bound",
+        ),
     ),
     settle_band=(
         per_joint(gt=0) | None,
-        key(None, unit="rad or m", doc="each joint's band, in its unit, that `settle_time_s` is "
+        key(
+            None,
+            unit="rad or m",
+            doc="each joint's band, in its unit, that `settle_time_s` is "
             "measured against (one number only where every joint is of one kind; default "
-            "0.05 rad, 0.01 m for a prismatic joint); not a bound"),
+            "0.05 rad, 0.01 m for a prismatic joint); not a bound",
+        ),
     ),
 )
 
