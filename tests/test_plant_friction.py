@@ -9,7 +9,7 @@ from conftest import SCENARIOS
 import armrl
 from armrl.core.errors import ScenarioError
 from armrl.plant.disturbance import NoDisturbance
-from armrl.plant.pinocchio_plant import Plant
+from armrl.plant.pinocchio_plant import PinocchioPlant
 from armrl.scenario import UncertaintySpec
 
 
@@ -23,7 +23,7 @@ def _swing(h: float, duration: float = 0.5) -> np.ndarray:
             viscous_friction=np.full(2, 2.0), coulomb_friction=np.full(2, 0.5)
         ),  # fmt: skip
     )
-    plant = Plant(sc, NoDisturbance(2))
+    plant = PinocchioPlant.from_scenario(sc, NoDisturbance(2))
     assert plant.h == h
     q, dq = np.array([0.3, -0.4]), np.zeros(2)
     for k in range(round(duration / h)):
@@ -68,7 +68,7 @@ def test_the_friction_solver_reaches_the_optimum_on_the_panda():
 
 def _z1_held():
     sc = armrl.load_scenario(SCENARIOS / "ground_truth.toml", robot="z1", duration=0.2)
-    plant = Plant(sc, NoDisturbance(sc.n))
+    plant = PinocchioPlant.from_scenario(sc, NoDisturbance(sc.n))
     q, dq = sc.reference.params["offset"].copy(), np.zeros(sc.n)
     hold = plant.robot.gravity(q)
     return sc, plant, q, dq, hold
@@ -87,7 +87,7 @@ def test_the_logged_friction_is_what_the_constraint_applied_while_a_joint_sticks
 def test_uncertainty_scales_the_urdfs_friction_and_adds_static_friction():
     for robot in ("xarm7", "ur5"):
         sc = armrl.load_scenario(SCENARIOS / "track_friction.toml", robot=robot)
-        plant, urdf = Plant(sc, NoDisturbance(sc.n)), sc.model
+        plant, urdf = PinocchioPlant.from_scenario(sc, NoDisturbance(sc.n)), sc.model
         effort = urdf.effort_scale()
         stated = urdf.friction_coulomb > 0
         expect = np.where(stated, 2.0 * urdf.friction_coulomb, 0.05 * effort)
@@ -98,16 +98,18 @@ def test_uncertainty_scales_the_urdfs_friction_and_adds_static_friction():
         report = plant.friction_report()
         assert report["coulomb_Nm"] == plant.coulomb.tolist() and report["model"] == "set-valued"
     over = armrl.load_scenario(SCENARIOS / "track_friction_overstated.toml", robot="xarm7")
-    plant = Plant(over, NoDisturbance(over.n))
+    plant = PinocchioPlant.from_scenario(over, NoDisturbance(over.n))
     assert over.model.friction_coulomb.any() and not plant.coulomb.any()
     assert not plant.viscous.any()
 
 
 def test_static_friction_holds_a_push_that_coulomb_friction_alone_would_not():
     sc, _, q, dq, hold = _z1_held()
-    fc = Plant(sc, NoDisturbance(sc.n)).coulomb
+    fc = PinocchioPlant.from_scenario(sc, NoDisturbance(sc.n)).coulomb
     u = dataclasses.replace(sc.uncertainty, static_friction_ratio=1.5)
-    plant = Plant(dataclasses.replace(sc, uncertainty=u), NoDisturbance(sc.n))
+    plant = PinocchioPlant.from_scenario(
+        dataclasses.replace(sc, uncertainty=u), NoDisturbance(sc.n)
+    )
     push = hold + 1.2 * fc  # above Coulomb, below static friction: the arm stays
     for k in range(20):
         q, dq = plant.advance(k * 1e-3, q, dq, push, 1e-3)
@@ -156,7 +158,7 @@ def test_mujoco_has_the_armature_and_either_friction_model():
         table["simulation"] = {**table["simulation"], "engine": "mujoco",
                                "mujoco_friction": choice}  # fmt: skip
         sc = armrl.scenario_from_dict(table, source="x")
-        plant = MujocoPlant(sc, NoDisturbance(sc.n))
+        plant = MujocoPlant.from_scenario(sc, NoDisturbance(sc.n))
         np.testing.assert_allclose(plant._m.dof_armature, 0.1)
         solref = plant._m.dof_solref[:, 0]
         assert np.all(solref == 0.02) == (choice == "default")  # MuJoCo's default: 0.02 s
@@ -177,7 +179,7 @@ def test_mujocos_logged_friction_is_its_constraint_force():
     table["robot"] = "z1"
     table["simulation"] = {**table.get("simulation", {}), "engine": "mujoco"}
     sc = armrl.scenario_from_dict(table, source="x", base_dir=SCENARIOS)
-    plant = MujocoPlant(sc, NoDisturbance(sc.n))
+    plant = MujocoPlant.from_scenario(sc, NoDisturbance(sc.n))
     q, dq = sc.reference.params["offset"].copy(), np.zeros(sc.n)
     hold = plant.robot.gravity(q)
     for k in range(50):

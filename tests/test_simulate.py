@@ -80,12 +80,13 @@ def test_controller_in_a_users_own_loop():
 
 def test_stiff_joint_damping_splits_the_plant_step():
     """The xArm7's URDF damps joints far faster than 1 ms: the plant integrates in smaller steps."""
+    from armrl.plant.base import STABLE_DECAY_STEP
     from armrl.plant.disturbance import make_disturbance
-    from armrl.plant.pinocchio_plant import STABLE_DECAY_STEP, Plant
+    from armrl.plant.pinocchio_plant import PinocchioPlant
 
     def plant(robot):
         sc = armrl.load_scenario(SCENARIOS / "ground_truth.toml", robot=robot, duration=0.2)
-        return sc, Plant(sc, make_disturbance(sc.disturbance, sc.n, 1.0, 0))
+        return sc, PinocchioPlant.from_scenario(sc, make_disturbance(sc.disturbance, sc.n, 1.0, 0))
 
     sc, arm = plant("xarm7")
     rate = arm.damping_rate()  # [1/s]
@@ -249,9 +250,9 @@ def test_the_z1_s_friction_no_longer_chatters_the_plant():
     sc = dataclasses.replace(sc, initial=dataclasses.replace(sc.initial, on_reference=False,
                              q=sc.reference.params["offset"], dq=np.zeros(sc.n)))  # fmt: skip
     from armrl.plant.disturbance import NoDisturbance
-    from armrl.plant.pinocchio_plant import Plant
+    from armrl.plant.pinocchio_plant import PinocchioPlant
 
-    plant = Plant(sc, NoDisturbance(sc.n))
+    plant = PinocchioPlant.from_scenario(sc, NoDisturbance(sc.n))
     q, dq = sc.reference.params["offset"].copy(), np.zeros(sc.n)
     hold = plant.robot.gravity(q)  # hold the arm against gravity, leave friction to stick
     for k in range(100):

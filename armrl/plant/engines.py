@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+from armrl.core.contracts import Plant
 from armrl.plant.mujoco_plant import MujocoPlant, import_mujoco
-from armrl.plant.pinocchio_plant import Plant
+from armrl.plant.pinocchio_plant import PinocchioPlant
 
-#: Plant classes by engine name; each follows :class:`armrl.plant.pinocchio_plant.Plant`'s protocol.
-ENGINES = {"pinocchio": Plant, "mujoco": MujocoPlant}
+#: Plant classes by engine name; each is a :class:`armrl.core.contracts.Plant`.
+ENGINES = {"pinocchio": PinocchioPlant, "mujoco": MujocoPlant}
 
 
 def check_engine(engine: str) -> None:
@@ -16,5 +17,10 @@ def check_engine(engine: str) -> None:
 
 
 def make_plant(scenario, disturbance) -> Plant:
-    """The plant of ``scenario`` in its engine."""
-    return ENGINES[scenario.simulation.engine](scenario, disturbance)
+    """The plant of ``scenario`` in its engine (``[simulation] engine``).
+
+    Args:
+        scenario: the resolved scenario (its robot, ``[uncertainty]``, ``[simulation]``).
+        disturbance: ``d(t)`` ``(n,)`` [N m] the plant applies (:func:`armrl.scenario_disturbance`).
+    """
+    return ENGINES[scenario.simulation.engine].from_scenario(scenario, disturbance)

@@ -27,8 +27,8 @@ import numpy as np
 import pinocchio as pin
 
 from armrl.core.errors import ArmrlError
+from armrl.plant.base import PlantBase
 from armrl.plant.mujoco_inertia import balance_report, compile_error
-from armrl.plant.pinocchio_plant import Plant
 from armrl.robot.mjcf import dynamics_spec
 
 #: The friction loss's constraint, made as stiff as MuJoCo allows so that it approximates the dry
@@ -127,52 +127,80 @@ def _lock(mujoco, spec, name: str, value: float, label: str) -> None:
     spec.delete(joint)
 
 
-class MujocoPlant(Plant):
-    """The true robot in MuJoCo, with the same friction, disturbance and faults."""
+class MujocoPlant(PlantBase):
+    """The true robot in MuJoCo, with the same friction, disturbance and faults.
+
+    Args:
+        robot, uncertainty, disturbance, dt: as :class:`~armrl.plant.base.PlantBase`'s (its
+            Pinocchio model scores ``f + d``).
+        integrator: ``"rk4"`` or ``"euler"`` (MuJoCo's semi-implicit Euler).
+        joint_limits: MuJoCo enforces the joints' limits.
+        friction: ``"stiff"`` (the friction loss as stiff as MuJoCo allows) or ``"default"``.
+        balance_inertia: let MuJoCo balance a link's inertia that breaks the triangle
+            inequality (:mod:`armrl.plant.mujoco_inertia`).
+    """
 
     engine = "mujoco"
 
-    def __init__(self, scenario, disturbance):
-        super().__init__(scenario, disturbance)  # the Pinocchio copy scores f + d
+    def __init__(self, robot, uncertainty, disturbance, dt: float, integrator: str = "rk4", *,
+                 joint_limits: bool = False, friction: str = "stiff",
+                 balance_inertia: bool = False):  # fmt: skip
+        super().__init__(robot, uncertainty, disturbance, dt)
         mujoco = self._mujoco = import_mujoco()
-        limits = scenario.simulation.joint_limits
-        self._stiff = scenario.simulation.mujoco_friction == "stiff"
-        if self.robot.source.format == "mjcf":  # the file itself, as MuJoCo reads it
-            spec = dynamics_spec(mujoco, self.robot.xml, self.robot.source.label,
-                                 self.robot.locked)  # fmt: skip
-        else:
-            spec = mujoco.MjSpec.from_string(_mujoco_urdf(self.robot.xml, limits))
-            spec.compiler.fusestatic = False
-            spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
-            for name, value in self.robot.locked.items():
-                _lock(mujoco, spec, name, value, self.robot.source.label)
-        spec.compiler.balanceinertia = balance = scenario.simulation.balance_inertia
+        self._stiff = friction == "stiff"
+        spec = self._robot_spec(joint_limits)
+        spec.compiler.balanceinertia = balance_inertia
         spec.option.timestep = self.h
         spec.option.integrator = (
             mujoco.mjtIntegrator.mjINT_RK4
-            if scenario.simulation.integrator == "rk4"
+            if integrator == "rk4"
             else mujoco.mjtIntegrator.mjINT_EULER
         )
         spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-        for k, name in enumerate(self.robot.joint_names):
-            joint = _spec_joint(spec, name, self.robot.source.label)
-            joint.damping = [float(self.viscous[k]), 0.0, 0.0]  # linear (no polynomial terms)
-            joint.frictionloss = float(self.coulomb[k])
-            joint.armature = float(self.robot.model.armature[k])
-            if self._stiff:
-                joint.solref_friction = [FRICTION_TIME_CONSTANT_STEPS * self.h, 1.0]
-                joint.solimp_friction = list(FRICTION_SOLIMP)
-            joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE if limits and np.isfinite(
-                self.robot.upper[k]) else mujoco.mjtLimited.mjLIMITED_FALSE  # fmt: skip
+        self._joint_options(spec, joint_limits)
         try:
             self._spec, self._m = spec, spec.compile()
         except ValueError as exc:
             raise compile_error(exc, self.robot.xml, self.robot.source.label) from exc
         self._d = mujoco.MjData(self._m)
-        self._index(scenario.n)
-        self.balanced_inertia = (  # what balancing the links' inertias changed (the summary's)
-            balance_report(mujoco, self._m, self.robot, self._qpos, self._dof) if balance else None
-        )
+        self._index(self.robot.nv)
+        if balance_inertia:  # what balancing the links' inertias changed (the summary's)
+            self.balanced_inertia = balance_report(mujoco, self._m, self.robot, self._qpos,
+                                                   self._dof)  # fmt: skip
+
+    @classmethod
+    def from_scenario(cls, scenario, disturbance) -> MujocoPlant:
+        """The plant of ``scenario`` (its robot, ``[uncertainty]`` and ``[simulation]``)."""
+        sim = scenario.simulation
+        return cls(scenario.model, scenario.uncertainty, disturbance, sim.dt, sim.integrator,
+                   joint_limits=sim.joint_limits, friction=sim.mujoco_friction,
+                   balance_inertia=sim.balance_inertia)  # fmt: skip
+
+    def _robot_spec(self, limits: bool):
+        """MuJoCo's spec of the robot: an MJCF file itself, or the URDF as MuJoCo reads it."""
+        mujoco, robot = self._mujoco, self.robot
+        if robot.source.format == "mjcf":  # the file itself, as MuJoCo reads it
+            return dynamics_spec(mujoco, robot.xml, robot.source.label, robot.locked)
+        spec = mujoco.MjSpec.from_string(_mujoco_urdf(robot.xml, limits))
+        spec.compiler.fusestatic = False
+        spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+        for name, value in robot.locked.items():
+            _lock(mujoco, spec, name, value, robot.source.label)
+        return spec
+
+    def _joint_options(self, spec, limits: bool) -> None:
+        """Each joint's damping, friction loss, armature and limit, as the plant has them."""
+        mujoco, robot = self._mujoco, self.robot
+        for k, name in enumerate(robot.joint_names):
+            joint = _spec_joint(spec, name, robot.source.label)
+            joint.damping = [float(self.viscous[k]), 0.0, 0.0]  # linear (no polynomial terms)
+            joint.frictionloss = float(self.coulomb[k])
+            joint.armature = float(robot.model.armature[k])
+            if self._stiff:
+                joint.solref_friction = [FRICTION_TIME_CONSTANT_STEPS * self.h, 1.0]
+                joint.solimp_friction = list(FRICTION_SOLIMP)
+            joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE if limits and np.isfinite(
+                robot.upper[k]) else mujoco.mjtLimited.mjLIMITED_FALSE  # fmt: skip
 
     def _index(self, n: int) -> None:
         """Each of the robot's joints in MuJoCo: its id, and where it sits in ``qpos``, ``qvel``."""
@@ -221,12 +249,11 @@ class MujocoPlant(Plant):
 
     def friction_report(self) -> dict:
         """The plant's friction per joint as MuJoCo has it (friction loss, one level)."""
-        report = super().friction_report()
-        report["static_Nm"] = report["coulomb_Nm"]  # MuJoCo's friction loss has one level
-        report["model"] = (
+        model = (
             "MuJoCo frictionloss, stiffened" if self._stiff else "MuJoCo frictionloss, defaults"
         ) if self._has_coulomb else "viscous"  # fmt: skip
-        report["solver_steps"] = report["solver_unconverged_steps"] = None  # MuJoCo's own
+        report = self._friction_report(model, None, None)  # the solver's steps: MuJoCo's own
+        report["static_Nm"] = report["coulomb_Nm"]  # MuJoCo's friction loss has one level
         if self.friction.has_static:
             report["note"] = "static friction above Coulomb is not modelled (one level)"
         return report

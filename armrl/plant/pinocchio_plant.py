@@ -1,10 +1,10 @@
-"""The plant: the true robot, its friction, and the disturbance, integrated at a fixed step.
+"""The Pinocchio plant: the true robot, its friction and the disturbance, at a fixed step.
 
 The plant is the scenario's robot with the true masses, its friction (the URDF's as
 ``[uncertainty]`` changes it, :mod:`armrl.plant.friction`) and the disturbance ``d(t)``:
 ``q̈ = FD(q, q̇, τ - F(q̇) - d(t))`` (Pinocchio's ABA). It is integrated with classical RK4 (or
 semi-implicit Euler) at ``simulation.dt``. A plant with dry friction takes a second-order
-implicit-explicit step in its place (ARS(2,2,2), :meth:`Plant.step_imex`): the rigid body
+implicit-explicit step in its place (ARS(2,2,2), :meth:`PinocchioPlant.step_imex`): the rigid body
 explicit, the damping and the dry friction implicit, the dry friction as a constraint that lets a
 joint stick (as MuJoCo's ``frictionloss`` does), solved exactly; integrated as ``f_c sign(q̇)``
 it would flip sign every step on a light joint, by ``h f_c / m`` in velocity (0.7 rad/s on the
@@ -22,20 +22,12 @@ import math
 
 import numpy as np
 import pinocchio as pin
-import scipy.linalg
 
-from armrl.core.errors import ArmrlError
+from armrl.core.contracts import disturbance_sampler
 from armrl.plant import integrators as rk
-from armrl.plant.friction import plant_friction
+from armrl.plant.base import PlantBase
 from armrl.plant.integrators import friction_solve
-from armrl.robot.model import joint_ranges
 
-# RK4 and semi-implicit Euler are stable for a decay rate a with h a below 2.78 and 2; the
-# plant's step keeps h a below this.
-STABLE_DECAY_STEP = 1.5
-# Beyond this many integration steps per simulation step a run crawls (each is ~30 µs): the
-# plant refuses the model and says which joint's damping asks for it.
-MAX_SPLITS = 1000
 # ARS(2,2,2) (Ascher, Ruuth and Spiteri 1997): the implicit part's stage and the explicit weight.
 IMEX_GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
 IMEX_DELTA = 1.0 - 1.0 / (2.0 * IMEX_GAMMA)
@@ -47,57 +39,48 @@ def _on_grid(t: float, h: float) -> bool:
     return abs(half_steps - round(half_steps)) < 1e-6
 
 
-class Plant:
+class PinocchioPlant(PlantBase):
     """The true robot, its unknown extra friction and the disturbance, in Pinocchio.
 
-    The plant protocol of the simulator's loop: ``advance(t, q, q̇, τ, period) -> (q, q̇)``
-    (the torque held), ``f_plus_d(...)`` (the truth the run is scored with), ``add_payload``
-    (a fault), ``robot`` (the true model), ``h`` [s] (its integration step), ``engine``.
+    A plant of the simulator's loop (:class:`armrl.core.contracts.Plant`):
+    ``advance(t, q, q̇, τ, period) -> (q, q̇)`` (the torque held), ``f_plus_d(...)`` (the truth
+    the run is scored with), ``add_payload`` (a fault), ``robot`` (the true model), ``h`` [s]
+    (its integration step), ``engine``.
+
+    Args:
+        robot, uncertainty, disturbance, dt: as :class:`~armrl.plant.base.PlantBase`'s.
+        integrator: ``"rk4"`` or ``"euler"`` (semi-implicit).
     """
 
     engine = "pinocchio"
 
-    def __init__(self, scenario, disturbance):
-        self.robot = scenario.model.copy()  # the true model, which a payload fault changes
-        self.friction = plant_friction(self.robot, scenario.uncertainty)
-        self.viscous, self.coulomb = self.friction.viscous, self.friction.coulomb
-        self._has_viscous = bool(np.any(self.viscous))
-        self._has_coulomb = bool(np.any(self.friction.static))
-        self.disturbance = disturbance
-        self._model, self._data = self.robot.model, self.robot.data
-        self._grid, self._grid_start, self._grid_h = np.zeros((0, scenario.n)), 0, 0.0
-        sim = scenario.simulation
-        splits = self.splits(sim.dt)
-        if splits > MAX_SPLITS:
-            raise ArmrlError(self._too_stiff(sim.dt, splits))
-        self.h = sim.dt / splits  # [s] the integration step
-        self._work = np.zeros((rk.RK4_ROWS, scenario.n))  # RK4 in place (armrl.plant.integrators)
+    def __init__(self, robot, uncertainty, disturbance, dt: float, integrator: str = "rk4"):
+        super().__init__(robot, uncertainty, disturbance, dt)
+        n = self.robot.nv
+        self._sample = disturbance_sampler(disturbance)  # d at many times at once
+        self._grid, self._grid_start, self._grid_h = np.zeros((0, n)), 0, 0.0
+        self._work = np.zeros((rk.RK4_ROWS, n))  # RK4 in place (armrl.plant.integrators)
         if self._has_viscous and not self._has_coulomb:  # else friction_solve takes it
             self._work[rk.VISCOUS] = self.viscous
         self._work[rk.STEP, 0] = self._work_h = self.h
-        self._plain_rk4 = sim.integrator == "rk4" and not self._has_coulomb
+        self._plain_rk4 = integrator == "rk4" and not self._has_coulomb
         self._stage = self._work[rk.QS], self._work[rk.VS], self._work[rk.TAU_NET]
         self._q0, self._v0 = self._work[rk.Q0], self._work[rk.V0]
-        self._integrate = self.step_rk4 if sim.integrator == "rk4" else self.step_euler
-        n = scenario.n
+        self._integrate = self.step_rk4 if integrator == "rk4" else self.step_euler
         self._w, self._impulse = np.zeros(n), np.zeros(n)  # the friction solver's outputs
-        self._zero = np.zeros(n)
-        self._applied = np.zeros(n)  # [N m] the dry friction of the last step (what it applied)
-        self._imex = sim.integrator == "rk4"  # with dry friction: step_imex in its place
+        self._imex = integrator == "rk4"  # with dry friction: step_imex in its place
         self.friction_steps = self.friction_unsolved = 0  # the solver's count, and its misses
+
+    @classmethod
+    def from_scenario(cls, scenario, disturbance) -> PinocchioPlant:
+        """The plant of ``scenario`` (its robot, ``[uncertainty]`` and ``[simulation]``)."""
+        sim = scenario.simulation
+        return cls(scenario.model, scenario.uncertainty, disturbance, sim.dt, sim.integrator)
 
     @staticmethod
     def version() -> str:
         """Pinocchio's version."""
         return pin.__version__
-
-    def add_payload(self, mass: float) -> None:
-        """Add a point-like ``mass`` [kg] to the last body, at its joint's origin."""
-        model = self.robot.model
-        body = model.njoints - 1
-        model.inertias[body] = model.inertias[body] + pin.Inertia(
-            mass, np.zeros(3), 1e-6 * mass * np.eye(3)
-        )
 
     def _grid_row(self, t: float, h: float) -> int:
         """The row of ``d(t)`` in the disturbance grid (``d`` at ``t + k h/2``, filled in chunks).
@@ -125,59 +108,12 @@ class Plant:
 
     def _disturbance_at(self, times: np.ndarray) -> np.ndarray:
         """``d`` at ``times`` [s], ``(len(times), n)``."""
-        d = self.disturbance
-        return d.at(times) if hasattr(d, "at") else np.array([d(ti) for ti in times])
+        return self._sample(times)
 
     def _fill_grid(self, t: float, h: float, count: int = 4096) -> None:
         start = round(2.0 * t / h)
         self._grid = self._disturbance_at((start + np.arange(2 * count + 1)) * (0.5 * h))
         self._grid_start, self._grid_h = start, h
-
-    def damping_rate(self, samples: int = 16) -> float:
-        """The fastest decay the viscous friction alone gives [1/s]: ``max λ(M⁻¹ diag(c))``.
-
-        Over ``samples`` configurations drawn in the joint ranges (unbounded joints: ±π).
-        """
-        if not np.any(self.viscous):
-            return 0.0
-        robot = self.robot
-        lo, hi = joint_ranges(robot)
-        configs = np.random.default_rng(0).uniform(lo, hi, size=(samples, robot.nv))
-        return max(
-            float(scipy.linalg.eigh(np.diag(self.viscous), robot.mass_matrix(q))[0][-1])
-            for q in configs
-        )
-
-    def _too_stiff(self, dt: float, splits: int) -> str:
-        """One line naming the joint whose damping needs ``splits`` steps per ``dt`` [s]."""
-        robot = self.robot
-        q = 0.5 * np.add(*joint_ranges(robot))
-        m = 1.0 / np.diag(robot.mass_matrix_inverse(q))  # (n,) what each joint moves alone
-        j = int(np.argmax(self.viscous / m))
-        u = robot.units[j]
-        return (
-            f"plant: joint '{robot.joint_names[j]}' has damping {self.viscous[j]:.3g} {u.damping} "
-            f"on {m[j]:.3g} {u.inertia}, a decay the plant would need {splits} integration "
-            f"steps per {dt:g} s step to follow (at most {MAX_SPLITS}); give the joint "
-            "armature (its rotor's inertia through the gear) or less damping"
-        )
-
-    def splits(self, dt: float) -> int:
-        """How many steps the plant divides ``dt`` [s] into, for its damping to stay stable."""
-        return max(1, math.ceil(dt * self.damping_rate() / STABLE_DECAY_STEP))
-
-    def substeps(self, duration: float) -> tuple[int, float]:
-        """``(count, h)``: the equal steps of at most :attr:`h` [s] that make up ``duration`` [s].
-
-        A whole multiple of :attr:`h` is taken in steps of :attr:`h`; another duration (a
-        sample moved by clock jitter) in ``ceil(duration / h)`` equal steps.
-        """
-        ratio = duration / self.h
-        count = round(ratio)
-        if count >= 1 and abs(ratio - count) <= 1e-9 * count:
-            return count, self.h
-        count = max(1, math.ceil(ratio))
-        return count, duration / count
 
     def advance(self, t: float, q, dq, tau, duration: float):
         """``(q, q̇)`` after ``duration`` [s] from ``t`` [s] with ``tau`` held (zero-order hold)."""
@@ -241,13 +177,8 @@ class Plant:
 
     def friction_report(self) -> dict:
         """The plant's friction per joint and how its friction solver did (``summary.json``)."""
-        return {
-            **self.friction.report(),
-            "model": "set-valued" if self._has_coulomb else "viscous",
-            "armature_kg_m2": np.asarray(self._model.armature, float).tolist(),
-            "solver_steps": self.friction_steps,
-            "solver_unconverged_steps": self.friction_unsolved,
-        }
+        model = "set-valued" if self._has_coulomb else "viscous"
+        return self._friction_report(model, self.friction_steps, self.friction_unsolved)
 
     def acceleration(self, q: np.ndarray, dq: np.ndarray, tau_net: np.ndarray) -> np.ndarray:
         """``q̈`` ``(n,)`` under ``tau_net = τ - d``.
@@ -259,17 +190,10 @@ class Plant:
             tau_net = tau_net - self.viscous * dq
         return pin.aba(self._model, self._data, q, dq, tau_net)
 
-    def f_plus_d(self, t, q, dq, q_ref, dq_ref, ddq_ref, lambda1) -> np.ndarray:
-        """The true ``f + d`` of the sliding dynamics (6), ``(n,)`` [N m]."""
-        model, data = self._model, self._data
-        M = pin.crba(model, data, q)
-        C = pin.computeCoriolisMatrix(model, data, q, dq)
-        g = pin.computeGeneralizedGravity(model, data, q)
-        j = self._grid_row(t, self.h)  # d(t) from the grid the integrator reads, where it has it
-        d = self._grid[j] if 0 <= j < self._grid.shape[0] else self.disturbance(t)
-        f = rk.sliding_terms(M, C, g, self.viscous, self._zero, q, dq, q_ref, dq_ref, ddq_ref,
-                             lambda1)  # fmt: skip
-        return f + self._applied + d
+    def disturbance_now(self, t: float) -> np.ndarray:
+        """``d(t)`` ``(n,)`` [N m]: from the grid the integrator reads, where it has it."""
+        j = self._grid_row(t, self.h)
+        return self._grid[j] if 0 <= j < self._grid.shape[0] else self.disturbance(t)
 
     def step_rk4(self, t: float, q, dq, tau, h: float):
         """One classical Runge–Kutta step of ``h`` [s] with ``tau`` held."""
