@@ -12,9 +12,8 @@ import armrl
 from armrl.control.basis import InertiaBasis, PolynomialBasis
 from armrl.control.ground_truth import exact_cost, ground_truth_P, weights_in_basis
 from armrl.results import plots
-from armrl.results.printout import run_lines
+from armrl.results.printout import reached, run_lines
 from armrl.results.result import table1
-from armrl.sim.summarize import reached
 
 INERTIA_TERMS = ["e1^2", "e1*e2", "e2^2", "s1^2*M11", "s1*s2*M12", "s2^2*M22"]
 
@@ -186,7 +185,8 @@ def test_figures_of_a_robot_with_no_effort_limit_are_drawn():
 
 
 def test_a_summary_reports_non_finite_bellman_terms_instead_of_crashing(monkeypatch):
-    from armrl.sim import summarize
+    from armrl.results import printout
+    from armrl.sim import learning as summarize
     from armrl.sim.build import build_controller
 
     scenario = armrl.load_scenario(SCENARIOS / "track.toml", robot=str(PAPER_ARM))
@@ -202,4 +202,4 @@ def test_a_summary_reports_non_finite_bellman_terms_instead_of_crashing(monkeypa
     monkeypatch.setattr(summarize, "point_terms", overflowing)
     learned = summarize.learning_summary(scenario, controller, points)
     assert learned.max_abs_bellman_error_at_check_states is None and learned.branch == "unknown"
-    assert "max |delta| = not finite" in summarize._outcome(learned, None, "tracks")
+    assert "max |delta| = not finite" in printout._outcome(learned, "tracks")

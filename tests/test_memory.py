@@ -9,6 +9,7 @@ from conftest import SCENARIOS
 import armrl
 from armrl.core import memory
 from armrl.core.errors import ArmrlError
+from armrl.sim.sizes import check_memory
 
 CASE1 = SCENARIOS / "paper_case1.toml"
 
@@ -49,4 +50,12 @@ def test_a_run_whose_arrays_just_fit_is_refused_for_want_of_headroom(monkeypatch
     arrays = memory.run_bytes(steps, 10, scenario.n, weights, extra_per_step=1.0)  # step times
     monkeypatch.setattr(memory, "available_bytes", lambda: int(1.1 * arrays))
     with pytest.raises(ArmrlError, match="GiB of memory"):
-        memory.check_run(scenario, time_steps=True)
+        check_memory(scenario, time_steps=True)
+
+
+def test_the_bottom_layer_counts_numbers_not_a_scenario(monkeypatch):
+    """``core.memory.check_run`` takes the run's sizes; the scenario is read in ``sim``."""
+    monkeypatch.setattr(memory, "available_bytes", lambda: memory.HEADROOM + 10**6)
+    memory.check_run(100, 10, 2, 5)  # 100 steps of 2 joints: a few kB
+    with pytest.raises(ArmrlError, match=r"2 runs at once \(1e\+06 controller steps of 7 joints"):
+        memory.check_run(10**6, 10, 7, 30, runs=2)

@@ -108,12 +108,14 @@ def test_the_reference_is_sampled_by_its_own_time_scale_not_the_runs_length():
 
 
 def test_the_shipped_scenarios_pass_the_check():
+    from armrl.control.contracts import check_controller
     from armrl.sim.simulate import check_reference_at_start
 
     paths = sorted(SCENARIOS.glob("*.toml")) + sorted(SCENARIOS.glob("*/*.toml"))
     paths += sorted((ROOT / "armrl" / "commands" / "data").glob("*.toml"))
     for path in paths:
         scenario = armrl.load_scenario(path)
-        found = check_reference_at_start(scenario, armrl.build_controller(scenario))
+        parts = check_controller(armrl.build_controller(scenario))
+        found = check_reference_at_start(scenario, parts)
         for check in (found.position, found.velocity, found.effort):  # none let run either
             assert not check.over, (path.name, check.text)

@@ -29,10 +29,10 @@ from pathlib import Path
 import numpy as np
 
 from armrl.core.errors import ArmrlError, WorkerFailure
-from armrl.core.memory import check_run
 from armrl.results.summary import Summary
 from armrl.results.tracking import worst
 from armrl.results.writing import atomic_write, json_bytes
+from armrl.sim.sizes import check_memory
 from armrl.sim.summarize import package_dirs, scenario_hash
 
 COLUMNS = (
@@ -197,7 +197,7 @@ def sweep(
     folder = out / "seeds"
     todo = _pending(scenario, seeds, folder) if folder.is_dir() else list(seeds)
     if not scheduler:  # a cluster's workers check their own memory
-        check_run(scenario, runs=min(workers, len(todo)) or 1)
+        check_memory(scenario, runs=min(workers, len(todo)) or 1)
     show = progress if progress is not None else sys.stderr.isatty()
     bar = None
     if show and todo:

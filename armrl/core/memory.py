@@ -66,22 +66,22 @@ def run_bytes(
 RUN_KEYS = "duration, simulation.controller_rate or simulation.log_rate"
 
 
-def check_run(scenario, *, effective: bool = False, time_steps: bool = False, runs: int = 1):
-    """Refuse a scenario whose run's arrays (``runs`` at once) do not fit in memory.
+def check_run(steps: int, log_every: int, n: int, weights: int, *, extra_per_step: float = 0.0,
+              runs: int = 1) -> None:  # fmt: skip
+    """Refuse a run whose arrays (``runs`` at once) do not fit in memory.
 
-    ``effective`` and ``time_steps`` are those of :func:`armrl.sim.simulate.simulate`.
+    Args:
+        steps: the run's controller steps.
+        log_every: controller steps per log sample.
+        n: joints.
+        weights: the basis's weights ``N``.
+        extra_per_step: floats a step more than :func:`run_bytes` counts.
+        runs: runs at once.
 
     Raises:
         ArmrlError: naming the size and the keys to lower.
     """
-    sim = scenario.simulation
-    substeps = round(1.0 / (sim.controller_rate * sim.dt))
-    steps = int(scenario.duration // (substeps * sim.dt) + 1)  # at least simulate's count
-    n, spec = scenario.n, scenario.sensors
-    weights = int(scenario.learning.gamma0.shape[0])
-    extra = (n if effective else 0) + bool(spec.jitter) + 1.125 * bool(spec.missed_samples)
-    arrays = run_bytes(steps, round(sim.controller_rate / sim.log_rate), n, weights,
-                       extra_per_step=extra + time_steps)  # fmt: skip
+    arrays = run_bytes(steps, log_every, n, weights, extra_per_step=extra_per_step)
     nbytes = runs * (MARGIN * arrays + HEADROOM)  # [bytes], what a run near the limit needs
     many = f"{runs} runs at once" if runs > 1 else "the run"
     keys = RUN_KEYS + (" (or --workers)" if runs > 1 else "")

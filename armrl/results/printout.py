@@ -1,7 +1,8 @@
-"""What ``armrl run`` prints about a run, and what ``armrl --version`` prints.
+"""What a run says in words: its summary's message, what ``armrl run`` prints, the versions.
 
-Every figure is printed to three significant digits (never rounded to zero), each joint's by its
-name and in its unit.
+The message (:func:`outcome_message`) says what tracking and the learning reached; the printout
+(:func:`run_lines`) gives every figure to three significant digits (never rounded to zero), each
+joint's by its name and in its unit.
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ import importlib.metadata
 
 import numpy as np
 
-from armrl.results.summary import Summary
+from armrl.results.summary import Learning, Summary, Tracking
 from armrl.results.task_space import late_window
 
 
@@ -125,41 +126,59 @@ def limits_line(s: Summary) -> str | None:
     return "  " + "; ".join(parts) if parts else None
 
 
-def run_lines(s: Summary) -> list[str]:  # noqa: C901
-    """The lines ``armrl run`` prints for a finished run (the wall time and folder follow)."""
-    lines = [f"{s.scenario} seed {s.seed} ({s.mode} mode): {s.status}: {s.message}"]
-    lines += [f"  degraded: {reason}" for reason in s.status_reasons or ()]
-    lines += [f"  note: {note}" for note in s.robot_notes or ()]
-    learned, tr = s.learning, s.tracking
-    if learned is not None:
-        if learned.max_weight_error is not None:
-            lines.append(
-                f"  max |W - W*| = {_g(learned.max_weight_error)} to the model's HJB solution, "
-                f"branch {learned.branch}"
-            )
-        plant = plant_line(s)
-        if plant:
-            lines.append(plant)
-    parts = []
+def _learning_lines(s: Summary) -> list[str]:
+    """The learned weights' distance to the model's HJB solution, and the check on the plant."""
+    learned, lines = s.learning, []
+    if learned is None:
+        return lines
+    if learned.max_weight_error is not None:
+        lines.append(
+            f"  max |W - W*| = {_g(learned.max_weight_error)} to the model's HJB solution, "
+            f"branch {learned.branch}"
+        )
+    plant = plant_line(s)
+    return [*lines, plant] if plant else lines
+
+
+def tracking_line(s: Summary) -> str | None:
+    """Settle time, RMS error, the worst joint and the cost, on one line (None: none of them)."""
+    tr, parts = s.tracking, []
     if tr.settle_time_s is not None:
         parts.append(f"settle {_g(tr.settle_time_s)} s")
     units = _position_units(s)
     if tr.rms_error_rad is not None and len(units) == 1:  # one RMS over m and rad means nothing
         parts.append(f"RMS error {_g(tr.rms_error_rad)} {units[0]} after settling")
-    late = worst_joint(s)
-    if late:
-        parts.append(late)
+    parts.append(worst_joint(s))
     if s.cost_u is not None:
         parts.append(f"cost J = {s.cost_u:.4g}")
-    if parts:
-        lines.append("  " + ", ".join(parts))
-    task = task_space_line(s)
-    if task:
-        lines.append(task)
-    limits = limits_line(s)
-    if limits:
-        lines.append(limits)
-    return lines
+    parts = [p for p in parts if p]
+    return "  " + ", ".join(parts) if parts else None
+
+
+def run_lines(s: Summary) -> list[str]:
+    """The lines ``armrl run`` prints for a finished run (the wall time and folder follow)."""
+    lines = [f"{s.scenario} seed {s.seed} ({s.mode} mode): {s.status}: {s.message}"]
+    lines += [f"  degraded: {reason}" for reason in s.status_reasons or ()]
+    lines += [f"  note: {note}" for note in s.robot_notes or ()]
+    lines += _learning_lines(s)
+    figures = (tracking_line(s), task_space_line(s), limits_line(s))
+    return lines + [line for line in figures if line]
+
+
+def outcome_message(status: str, message: str, learned: Learning | None, tracking: Tracking,
+                    names: list[str]) -> str:  # fmt: skip
+    """The message of a run that went its whole length: what tracking and the learning reached.
+
+    Args:
+        status: ``"ok"`` or ``"degraded"``.
+        message: the loop's message (what degraded the run), said first for a degraded run.
+        learned: the learning part of the summary, None for a controller that does not learn.
+        tracking: the tracking figures.
+        names: the joints' names.
+    """
+    track = track_text(tracking, names)
+    outcome = _outcome(learned, track) if learned is not None else track
+    return outcome if status == "ok" else f"{message}. {outcome}"
 
 
 def versions(engines: bool = False) -> dict[str, str]:
@@ -191,4 +210,95 @@ def version_text() -> str:
     return (
         f"armrl {v['armrl']} (Pinocchio {v['pinocchio']}, NumPy {v['numpy']}, "
         f"Numba {v['numba']}, MuJoCo {v['mujoco']})"
+    )
+
+
+def track_text(tracking: Tracking, names: list[str]) -> str:
+    """What tracking reached, each joint's error in its own unit (rad, or m for a lift)."""
+    units = tracking.units or ["rad"] * len(names)
+    band = tracking.settle_band or [0.05] * len(names)
+    if tracking.settle_time_s is None:
+        bands = ", ".join(dict.fromkeys(f"{b:g} {u}" for b, u in zip(band, units, strict=True)))
+        return f"tracking never settled inside the settle band ({bands} per joint)"
+    late = tracking.max_abs_error_last_half_rad
+    tail = ""
+    if late is not None:  # the joint furthest out of its band
+        j = int(np.argmax(np.asarray(late) / np.asarray(band)))
+        tail = f", max |e| over the last half {late[j]:.3g} {units[j]} (joint '{names[j]}')"
+    return f"tracking settled at {tracking.settle_time_s:.3g} s{tail}"
+
+
+#: Largest max ``|W − W*|``, relative to ``max(1, max |W*|)``, said to be "at" ``W*``.
+AT_EXACT = 1e-6
+
+
+def reached(learned: Learning) -> str:
+    """What weights on the stabilizing branch reached, no more: at ``W*``, or how near.
+
+    The branch says ``|δ|`` is within 1 % of the running cost at the check states of the
+    controller's model; only a weight error within :data:`AT_EXACT` is "on the solution".
+    """
+    error, exact = learned.max_weight_error, learned.exact_weights
+    bellman = learned.max_abs_bellman_error_at_check_states
+    if learned.approximation:
+        return (
+            "weights on the model's stabilizing branch, as near its HJB solution as the basis "
+            f"allows (max |delta| = {bellman:.3g} at the check states)"
+        )
+    if error is None:
+        return (
+            "weights on the model's stabilizing branch, solving its HJB to within 1 % of the "
+            f"running cost at the check states (max |delta| = {bellman:.3g})"
+        )
+    if error <= AT_EXACT * max(1.0, max(abs(w) for w in exact)):
+        return f"weights on the model's stabilizing HJB solution; max |W - W*| = {error:.2e}"
+    return (
+        "weights on the model's stabilizing branch but not at its solution W* yet: "
+        f"max |W - W*| = {error:.3g} (max |delta| = {bellman:.3g} at the check states)"
+    )
+
+
+def _outcome(learned: Learning, track: str) -> str:
+    """What the learning reached (its branch, the weights' distance), then ``track``."""
+    branch, weight_error = learned.branch, learned.max_weight_error
+    other_error = learned.max_weight_error_to_mirrored_solution
+    bellman = learned.max_abs_bellman_error_at_check_states
+    if learned.approximation:  # said with every outcome: the figures are an approximation's
+        best = learned.least_squares_bellman_error_at_check_states
+        track = (
+            f"{track}; an approximation: the basis cannot hold the value function (the best "
+            f"weights in it leave max |delta| = {best:.3g} at the check states, the learned "
+            f"ones {bellman:.3g})"
+        )
+    if branch == "stabilizing":
+        return f"{reached(learned)}; {track}"
+    if branch == "anti-stabilizing":
+        tail = (
+            f"; max |W - W'| = {other_error:.2e} to the mirrored solution W' (s-weights negated), "
+            f"max |W - W*| = {weight_error:.2e}"
+            if weight_error is not None
+            else ""
+        )
+        return (
+            "weights solve the HJB on its anti-stabilizing branch: the learned policy would "
+            f"destabilise the nominal system, yet {track}, because RISE cancels the actor's input"
+            + tail
+        )
+    distances = (
+        f"max |W - W*| = {weight_error:.3g}, max |W - W'| = {other_error:.3g} to the mirrored "
+        "solution; "
+        if weight_error is not None
+        else ""
+    )
+    injecting = learned.policy_injects_energy_fraction
+    energy = (
+        f"the actor's policy injects energy into the sliding dynamics at {100 * injecting:.0f}% "
+        "of them; "
+        if injecting is not None
+        else ""
+    )
+    delta = "not finite" if bellman is None else f"{bellman:.3g}"
+    return (
+        f"weights do not solve the HJB at the check states (max |delta| = {delta}); "
+        f"{distances}{energy}{track}"
     )

@@ -1,10 +1,12 @@
 """The simulator: one loop of a controller sampled with a zero-order hold on the plant.
 
 Every command runs its simulations through :func:`simulate` (``run``, ``compare``, ``bench``,
-``sweep``, the live viewer). The controller is anything with ``step(t, q, dq) -> tau``; the
-faults of the scenario sit between it and the plant; the tracking figures and the cost are
-scored on the plant's true state. A run that diverges stops and says what went non-finite (or too
-fast) and when: the result up to then is kept, never an exception.
+``sweep``, the live viewer). The controller is anything with ``step(t, q, dq) -> tau``
+(:class:`armrl.core.contracts.Controller`; what else the loop reads of it is its
+:class:`~armrl.control.contracts.ControllerParts`); the faults of the scenario sit between it
+and the plant (:class:`armrl.core.contracts.Plant`); the tracking figures and the cost are scored
+on the plant's true state. A run that diverges stops and says what went non-finite (or too fast)
+and when: the result up to then is kept, never an exception.
 """
 
 from __future__ import annotations
@@ -13,15 +15,16 @@ import math
 import sys
 import time
 from collections.abc import Callable
+from contextlib import nullcontext
 
 import numpy as np
 
-from armrl.control.adp_rise import AdpRiseController
+from armrl.control import reference_check
+from armrl.control.contracts import ControllerParts, check_controller
 from armrl.control.reference import Blend, reference_into
-from armrl.control.reference_check import ReferenceCheck, check_reference
 from armrl.control.rise import gain_condition
+from armrl.core.contracts import disturbance_bounds
 from armrl.core.errors import ArmrlError
-from armrl.core.memory import check_run
 from armrl.plant.engines import make_plant
 from armrl.plant.faults import Faults
 from armrl.plant.sensors import Sensors, missed, sample_times
@@ -33,7 +36,8 @@ from armrl.sim.build import (
     scenario_disturbance,
     scenario_reference,
 )
-from armrl.sim.parts import clipped_steps, part
+from armrl.sim.record import RunRecord
+from armrl.sim.sizes import check_memory
 from armrl.sim.summarize import summarize
 
 
@@ -44,35 +48,11 @@ def rise_bounds(scenario: Scenario, disturbance) -> tuple:
     them), None where unknown.
     """
     ctrl = scenario.controller
-    z1, z2 = disturbance.bounds() if hasattr(disturbance, "bounds") else (None, None)
-    per_joint = disturbance.joint_bounds() if hasattr(disturbance, "joint_bounds") else None
-    if per_joint is not None and per_joint[0] is not None and per_joint[1] is not None:
-        z1, z2 = per_joint
+    z1, z2 = disturbance_bounds(disturbance)
     return (
         ctrl.zeta1 if ctrl.zeta1 is not None else z1,
         ctrl.zeta2 if ctrl.zeta2 is not None else z2,
     )
-
-
-def check_controller(controller, period: float) -> None:
-    """Refuse, in one line, an object the loop cannot drive.
-
-    A controller needs ``step(t, q, dq) -> tau``; where it states a ``period`` [s], it must be the
-    scenario's controller period.
-    """
-    if not callable(getattr(controller, "step", None)):
-        raise ArmrlError(
-            f"controller: a {type(controller).__name__} has no method step(t, q, dq) -> tau; "
-            "pass an object that has one"
-        )
-    own = getattr(controller, "period", None)
-    if own is not None and not (
-        isinstance(own, int | float) and math.isclose(own, period, rel_tol=1e-9)
-    ):
-        raise ArmrlError(
-            f"controller: its period is {own!r} s but the scenario samples it every {period:g} s "
-            "(simulation.controller_rate); make them agree"
-        )
 
 
 def simulate(
@@ -89,10 +69,11 @@ def simulate(
     Args:
         scenario: the validated scenario.
         controller: anything with ``step(t, q, dq) -> tau`` (``(n,)`` arrays [rad], [rad/s],
-            [N m]) to use instead of :func:`armrl.build_controller`'s. Where it has a
-            ``period`` [s] it must match the scenario's. An :class:`AdpRiseController` also
-            reports its learning (weights, branch, Bellman error); any other gets the tracking,
-            torque and cost figures.
+            [N m]) to use instead of :func:`armrl.build_controller`'s, checked by
+            :func:`armrl.check_controller`. Where it has a ``period`` [s] it must match the
+            scenario's. An :class:`~armrl.control.adp_rise.AdpRiseController` also reports its
+            learning (weights, branch, Bellman error); any other gets the tracking, torque and
+            cost figures.
         progress: show a progress bar; None shows one on a terminal for runs over 10 s simulated.
         on_sample: called as ``on_sample(t, q, q_ref)`` at every log sample (a live viewer).
         effective_cost: also score ``J`` with ``u_eff = f + d - τ`` (``cost_u_eff``), the input
@@ -104,92 +85,118 @@ def simulate(
     then is kept.
     """
     wall0 = time.perf_counter()
-    sim = scenario.simulation
-    period = scenario.period
     controller = controller if controller is not None else build_controller(scenario)
-    check_controller(controller, period)
-    n = scenario.n
-    check_run(scenario, effective=effective_cost, time_steps=time_steps)  # before any allocation
-    checked = check_reference_at_start(scenario, controller)  # refused here: nothing has run
-    steps = scenario.steps
+    parts = check_controller(controller, scenario.period)
+    check_memory(scenario, effective=effective_cost, time_steps=time_steps)  # before allocating
+    checked = check_reference_at_start(scenario, parts)  # refused here: nothing has run
     disturbance = scenario_disturbance(scenario)
     plant = make_plant(scenario, disturbance)
-    learner = controller.learner if isinstance(controller, AdpRiseController) else None
-    N = 0 if learner is None else controller.basis.size
-    limits = (plant.robot.lower, plant.robot.upper)
-    log = RunLog(steps, round(sim.controller_rate / sim.log_rate), n, N, period, effective_cost,
-                 limits)  # fmt: skip
-    faults = Faults(scenario.faults, plant, scenario.seed, period) if scenario.faults.any else None
-    clock = SampleClock(scenario, period, steps)
-    show = progress if progress is not None else (sys.stderr.isatty() and scenario.duration > 10)
-    bar = None
-    if show:
-        from tqdm import tqdm
-
-        bar = tqdm(total=steps, unit="step", desc=scenario.name, mininterval=0.5, leave=False)
-    times = np.zeros(steps) if time_steps else None
+    log = _run_log(scenario, parts, plant, effective_cost)
+    faults = (
+        Faults(scenario.faults, plant, scenario.seed, scenario.period)
+        if scenario.faults.any
+        else None
+    )
+    clock = SampleClock(scenario, scenario.period, scenario.steps)
+    times = [] if time_steps else None
     loop0 = time.perf_counter()
-    with np.errstate(over="ignore", invalid="ignore"):  # a diverging state is caught in the loop
-        done, status, message = _loop(
-            scenario, controller, plant, log, steps, clock, faults, bar, on_sample, times
-        )
+    with _progress_bar(scenario, progress) as bar, np.errstate(over="ignore", invalid="ignore"):
+        # a diverging state is caught in the loop
+        done, status, message = _loop(scenario, parts, plant, log, clock,
+                                      _Sampler(controller, parts, faults, clock, times),
+                                      _on_log(log, on_sample, bar))  # fmt: skip
     loop_time = time.perf_counter() - loop0
-    if bar is not None:
-        bar.close()
     log.finish(done)
-    clipped = clipped_steps(controller)
-    rise = part(controller, "rise")
-    zeta1, zeta2 = rise_bounds(scenario, disturbance)
-    condition = None
-    if rise is not None:
-        condition = (
-            gain_condition(rise.gains, zeta1, zeta2, plant.robot.joint_names)
-            if zeta1 is not None and zeta2 is not None
-            else {"holds": None, "note": "no bounds stated for a custom disturbance"}
-        )
-    watchdog = part(controller, "watchdog")
-    if status == "ok" and watchdog is not None and watchdog.degraded:
-        status, message = "degraded", watchdog.message()
-    run = {
-        "status": status,
-        "message": message,
-        "period": period,
-        "plant_dt": plant.h,
-        "rise_gain_condition": condition,
-        "faults": faults.report(clipped) if faults is not None else None,
-        "sensors": clock.report(done) if scenario.sensors.any else None,
-        "watchdog": watchdog.report() if watchdog is not None else None,
-        "joint_limits": _limit_report(controller, log),
-        "clipped_steps": clipped,
-        "saturated_steps": faults.saturated_steps if faults is not None else 0,
-        "reference_speed": checked.velocity,
-        "reference_check": checked,
-        "effort": plant.robot.effort,
-        "engine": plant.engine,
-        "engine_version": plant.version(),
-        "balanced_inertia": getattr(plant, "balanced_inertia", None),
-        "plant_friction": plant.friction_report() if hasattr(plant, "friction_report") else None,
-    }
-    summary = summarize(scenario, controller, log, run, wall0)
-    step_time = None if times is None else times[:done]
+    record = _record(scenario, parts, plant, log, (faults, clock, checked, disturbance),
+                     done, status, message)  # fmt: skip
+    summary = summarize(scenario, parts, log, record, wall0)
+    step_time = None if times is None else _step_times(times, clock, done)
     return Result(summary, log.arrays(), step_time_us=step_time, loop_time_s=loop_time)
 
 
-def check_reference_at_start(scenario: Scenario, controller) -> ReferenceCheck:
+def _run_log(scenario: Scenario, parts: ControllerParts, plant, effective: bool) -> RunLog:
+    """The run's logs, sized for its steps, joints and (for a learning controller) weights."""
+    sim = scenario.simulation
+    weights = 0 if parts.learning is None else parts.learning.basis.size
+    limits = (plant.robot.lower, plant.robot.upper)
+    return RunLog(scenario.steps, round(sim.controller_rate / sim.log_rate), scenario.n, weights,
+                  scenario.period, effective, limits)  # fmt: skip
+
+
+def _progress_bar(scenario: Scenario, progress: bool | None):
+    """A tqdm bar over the run's steps (closed at the end), or a context of None."""
+    show = progress if progress is not None else (sys.stderr.isatty() and scenario.duration > 10)
+    if not show:
+        return nullcontext(None)
+    from tqdm import tqdm
+
+    return tqdm(total=scenario.steps, unit="step", desc=scenario.name, mininterval=0.5,
+                leave=False)  # fmt: skip
+
+
+def _step_times(times: list, clock: SampleClock, done: int) -> np.ndarray:
+    """Each step's ``controller.step`` time [µs], ``(done,)``: 0 at a missed sample."""
+    out = np.zeros(done)
+    taken = np.ones(done, bool) if clock.missed is None else ~clock.missed[:done]
+    out[taken] = times[: int(taken.sum())]
+    return out
+
+
+def _record(scenario: Scenario, parts: ControllerParts, plant, log: RunLog, around: tuple,
+            done: int, status: str, message: str) -> RunRecord:  # fmt: skip
+    """What the loop knows of the finished run, for its summary.
+
+    ``around`` is ``(faults, clock, checked, disturbance)``: the faults (or None), the
+    :class:`SampleClock`, the reference checked before the run and the disturbance.
+    """
+    faults, clock, checked, disturbance = around
+    clipped = parts.clipped_steps()
+    condition = None
+    if parts.rise is not None:
+        zeta1, zeta2 = rise_bounds(scenario, disturbance)
+        condition = (
+            gain_condition(parts.rise.gains, zeta1, zeta2, plant.robot.joint_names)
+            if zeta1 is not None and zeta2 is not None
+            else {"holds": None, "note": "no bounds stated for a custom disturbance"}
+        )
+    watchdog = parts.watchdog
+    if status == "ok" and watchdog is not None and watchdog.degraded:
+        status, message = "degraded", watchdog.message()
+    return RunRecord(
+        status=status,
+        message=message,
+        period=scenario.period,
+        plant_dt=plant.h,
+        rise_gain_condition=condition,
+        faults=faults.report(clipped) if faults is not None else None,
+        sensors=clock.report(done) if scenario.sensors.any else None,
+        watchdog=watchdog.report() if watchdog is not None else None,
+        joint_limits=_limit_report(parts, log),
+        clipped_steps=clipped,
+        saturated_steps=faults.saturated_steps if faults is not None else 0,
+        reference_check=checked,
+        effort=plant.robot.effort,
+        engine=plant.engine,
+        engine_version=plant.version(),
+        balanced_inertia=plant.balanced_inertia,
+        plant_friction=plant.friction_report(),
+    )
+
+
+def check_reference_at_start(scenario: Scenario, parts: ControllerParts):
     """The reference's position, velocity and torque against each joint's limits, before the run.
 
     The reference the run follows (the controller's, else the scenario's), a blend started at
     the run's initial state, read over the run against the controller's model
-    (:func:`armrl.control.reference_check.check_reference`).
+    (:func:`armrl.control.reference_check.check_reference`): a
+    :class:`~armrl.control.reference_check.ReferenceCheck`.
 
     Raises:
         ArmrlError: a joint's reference leaves its position limits, exceeds its velocity limit
             or needs more than its effort limit, and ``controller.position_limits``,
             ``velocity_limits`` or ``effort_limits`` is ``"refuse"``.
     """
-    reference = getattr(controller, "reference", None)
-    if reference is None or not (hasattr(reference, "into") or callable(reference)):
-        reference = scenario_reference(scenario)
+    reference = parts.reference if parts.reference is not None else scenario_reference(scenario)
     if isinstance(reference, Blend) and not reference.anchored:  # as the controller will
         reference = Blend(reference.nominal, reference.duration)
         reference.anchor(0.0, *initial_state(scenario))
@@ -197,8 +204,10 @@ def check_reference_at_start(scenario: Scenario, controller) -> ReferenceCheck:
     ctrl = scenario.controller
     actions = {"position": ctrl.position_limits, "velocity": ctrl.velocity_limits,
                "effort": ctrl.effort_limits}  # fmt: skip
-    return check_reference(controller_robot(scenario), reference, horizon, scenario.period,
-                           actions, f"{scenario.source}: reference", ctrl.joint_limits)  # fmt: skip
+    return reference_check.check_reference(controller_robot(scenario), reference, horizon,
+                                           scenario.period, actions,
+                                           f"{scenario.source}: reference",
+                                           ctrl.joint_limits)  # fmt: skip
 
 
 class SampleClock:
@@ -234,94 +243,136 @@ class SampleClock:
         }
 
 
-def _loop(  # noqa: C901, PLR0912, PLR0915
-    scenario, controller, plant, log, steps, clock, faults, bar, on_sample, times
-) -> tuple[int, str, str]:
-    """Step controller and plant ``steps`` times; return ``(steps done, status, message)``."""
-    sim = scenario.simulation
-    period = clock.period
-    lam = scenario.controller.lambda1
-    # tracking is scored against the reference the controller follows (a blended start is
-    # anchored by the controller); a controller without one is scored against the scenario's
-    reference = part(controller, "reference")
-    if reference is None:
-        reference = scenario_reference(scenario)
-    max_speed_sq = sim.max_speed**2
-    learning = isinstance(controller, AdpRiseController)
-    learner = controller.learner if learning else None
-    effective = log.u_eff is not None
-    guarded = part(controller, "watchdog") is not None  # it answers for the torque
-    wall = time.perf_counter_ns
+class _Sampler:
+    """The controller's sample: what it measures, its step, what the actuators apply.
+
+    :attr:`take` is ``controller.step`` itself where nothing lies between the plant and the
+    controller (no faults, no sensors, no timing), else a function ``(t, q, q̇) -> τ`` that
+    measures through the faults and sensors, times the step and actuates through the faults.
+    """
+
+    def __init__(self, controller, parts: ControllerParts, faults, clock, times: list | None):
+        self._controller, self._step, self._faults = controller, parts.step, faults
+        self._sensors, self._times = clock.sensors, times
+        plain = faults is None and clock.sensors is None and times is None
+        self.take = parts.step if plain else self._take
+
+    def _take(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        faults, sensors = self._faults, self._sensors
+        if faults is not None:
+            faults.corrupt(t, self._controller)
+            q, dq = faults.measure(t, q, dq)
+        if sensors is not None:
+            q, dq = sensors.measure(t, q, dq)
+        if self._times is None:
+            tau = self._step(t, q, dq)
+        else:
+            start = time.perf_counter_ns()
+            tau = self._step(t, q, dq)
+            self._times.append((time.perf_counter_ns() - start) * 1e-3)
+        if faults is None:
+            return tau
+        return faults.actuate(t, _torque(tau, q.shape))
+
+
+def _on_log(log: RunLog, on_sample, bar) -> Callable:
+    """What the loop calls at a log sample: :meth:`RunLog.record`, with the viewer and the bar.
+
+    ``log.record`` itself where there is neither an ``on_sample`` nor a progress bar.
+    """
+    if on_sample is None and bar is None:
+        return log.record
+    every = log.log_every
+
+    def record(t, q, dq, q_ref, k, fd, rec, learner) -> None:
+        log.record(t, q, dq, q_ref, k, fd, rec, learner)
+        if on_sample is not None:
+            on_sample(t, q, q_ref.copy())
+        if bar is not None:
+            bar.update(every)
+
+    return record
+
+
+def _torque(tau, shape: tuple) -> np.ndarray:
+    """``tau`` as a float array of ``shape``, or the one line saying what the step returned."""
+    if type(tau) is not np.ndarray or tau.dtype != float:
+        tau = np.asarray(tau, dtype=float)
+    if tau.shape != shape:
+        raise ArmrlError(f"controller: step(t, q, dq) returned shape {tau.shape}, expected {shape}")
+    return tau
+
+
+def _loop(scenario, parts: ControllerParts, plant, log: RunLog, clock, sampler: _Sampler,
+          on_log: Callable) -> tuple[int, str, str]:  # fmt: skip
+    """Step controller and plant over the run; return ``(steps done, status, message)``.
+
+    Tracking is scored against the reference the controller follows (a blended start is
+    anchored by the controller); a controller without one is scored against the scenario's.
+    Every name the steps use is bound before the first (the step's path looks nothing up).
+    """
+    period, lam, learning, learner = (
+        clock.period,
+        scenario.controller.lambda1,
+        parts.learning,
+        parts.learner,
+    )
+    reference = parts.reference if parts.reference is not None else scenario_reference(scenario)
+    max_speed_sq = scenario.simulation.max_speed**2
+    watched = learning is not None and parts.watchdog is None  # a watchdog answers for the torque
+    u_eff, log_every, fast, f_plus_d = log.u_eff, log.log_every, log.fast, plant.f_plus_d
+    take, advance, interval = sampler.take, plant.advance, clock.interval
     q, dq = initial_state(scenario)
-    ref = np.zeros((3, scenario.n))  # (q_ref, q̇_ref, q̈_ref) at the current step
-    held = np.zeros((3, scenario.n))  # the reference at a missed sample
-    instants, skipped, sensors = clock.times, clock.missed, clock.sensors
+    ref, held = np.zeros((3, scenario.n)), np.zeros((3, scenario.n))  # (q_ref, q̇_ref, q̈_ref)
+    instants, skipped, jittered = clock.times, clock.missed, clock.jittered
     tau = np.zeros(scenario.n)
-    for k in range(steps):
-        t = float(instants[k]) if clock.jittered else k * period
+    for k in range(scenario.steps):
+        t = float(instants[k]) if jittered else k * period
         if skipped is not None and skipped[k]:  # missed: the driver holds the last torque
             reference_into(reference, t, held)
             ref = held
         else:
-            q_meas, dq_meas = q, dq
-            if faults is not None:
-                faults.corrupt(t, controller)
-                q_meas, dq_meas = faults.measure(t, q, dq)
-            if sensors is not None:
-                q_meas, dq_meas = sensors.measure(t, q_meas, dq_meas)
-            start = wall()
-            tau = controller.step(t, q_meas, dq_meas)
-            if times is not None:
-                times[k] = (wall() - start) * 1e-3
-            if type(tau) is not np.ndarray or tau.dtype != float:
-                tau = np.asarray(tau, dtype=float)
-            if tau.shape != q.shape:
-                raise ArmrlError(
-                    f"controller: step(t, q, dq) returned shape {tau.shape}, expected {q.shape}"
-                )
-            if faults is not None:
-                tau = faults.actuate(t, tau)
-            if learning:  # the reference the controller just evaluated at t
-                ref = controller.reference_state
+            tau = take(t, q, dq)
+            if type(tau) is not np.ndarray or tau.dtype != float or tau.shape != q.shape:
+                tau = _torque(tau, q.shape)
+            if learning is not None:  # the reference the controller just evaluated at t
+                ref = learning.reference_state
             else:
                 reference_into(reference, t, ref)
-        rec = controller.last if learning else None
-        power = log.fast(k, q, dq, ref, lam, tau, None if rec is None else rec.u)
-        fd = None
-        if effective or k % log.log_every == 0:
-            fd = plant.f_plus_d(t, q, dq, *ref, lam)
-        if effective:
-            log.u_eff[k] = fd - tau
-        if k % log.log_every == 0:
-            log.record(t, q, dq, ref[0], k, fd, rec, learner)
-            if on_sample is not None:
-                on_sample(t, q, ref[0].copy())
-        health = power + (rec.delta if rec is not None and not guarded else 0.0)
-        if not math.isfinite(health):
-            return k + 1, "diverged", _diverged(t, "", controller, learning)
-        q, dq = plant.advance(t, q, dq, tau, clock.interval(k))
+        rec = learning.last if learning is not None else None
+        power = fast(k, q, dq, ref, lam, tau, None if rec is None else rec.u)
+        logged = k % log_every == 0
+        fd = f_plus_d(t, q, dq, *ref, lam) if u_eff is not None or logged else None
+        if u_eff is not None:
+            u_eff[k] = fd - tau
+        if logged:
+            on_log(t, q, dq, ref[0], k, fd, rec, learner)
+        if not math.isfinite(power + rec.delta if watched and rec is not None else power):
+            return k + 1, "diverged", _diverged(t, "", learning)
+        q, dq = advance(t, q, dq, tau, interval(k))
         if not dq.dot(dq) <= max_speed_sq:  # NaN fails this test too
-            if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
-                reason = "the plant's state is not finite"
-            else:
-                reason = (
-                    f"joint-velocity norm {math.sqrt(dq @ dq):.3g} exceeds "
-                    f"simulation.max_speed = {sim.max_speed:g}"
-                )
-            return k + 1, "diverged", _diverged(t + clock.interval(k), reason, controller, learning)
-        if bar is not None and k % 1000 == 999:
-            bar.update(1000)
-    return steps, "ok", ""
+            reason = _too_fast(q, dq, scenario.simulation.max_speed)
+            return k + 1, "diverged", _diverged(t + interval(k), reason, learning)
+    return scenario.steps, "ok", ""
 
 
-def _limit_report(controller, log) -> dict | None:
+def _too_fast(q: np.ndarray, dq: np.ndarray, max_speed: float) -> str:
+    """Why a run stopped on its speed check: a state not finite, or too fast [rad/s]."""
+    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
+        return "the plant's state is not finite"
+    return (
+        f"joint-velocity norm {math.sqrt(dq @ dq):.3g} exceeds simulation.max_speed = {max_speed:g}"
+    )
+
+
+def _limit_report(parts: ControllerParts, log: RunLog) -> dict:
     """What the joint-limit safety did, for the summary.
 
     The joints whose reference was held inside the limits, the steps each joint was braked, and
     how far past a limit the plant's true state went, per joint [rad or m] (at every controller
     step, :attr:`RunLog.past_limit`).
     """
-    brake = part(controller, "limit_brake")
+    brake = parts.limit_brake
     past = log.past_limit
     return {
         "guarded": brake is not None,
@@ -332,9 +383,9 @@ def _limit_report(controller, log) -> dict | None:
     }
 
 
-def _diverged(t: float, reason: str, controller, learning: bool) -> str:
+def _diverged(t: float, reason: str, learning) -> str:
     """The message of a run stopped at ``t`` [s]: why, and what in the controller is not finite."""
-    inside = controller.nonfinite() if learning else None
+    inside = learning.nonfinite() if learning is not None else None
     if not reason and not inside:
         inside = "the torque is not finite"
     parts = [p for p in (reason, inside and f"in the controller {inside}") if p]

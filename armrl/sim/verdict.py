@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from armrl.control.contracts import ControllerParts
 from armrl.control.velocity_check import ReferenceSpeed
 from armrl.results.oscillation import oscillation_report
 from armrl.results.result import RunLog
@@ -25,6 +26,7 @@ from armrl.results.status import (
 )
 from armrl.results.summary import Expectations, Learning
 from armrl.results.tracking import check_expectations
+from armrl.sim.record import RunRecord
 
 
 @dataclass(frozen=True)
@@ -65,8 +67,8 @@ def velocity_report(robot, log: RunLog, reference: ReferenceSpeed | None, action
     }
 
 
-def judge(scenario, controller, log: RunLog, run: dict, learned: Learning | None,
-          tracking) -> Verdict:  # fmt: skip
+def judge(scenario, parts: ControllerParts, log: RunLog, run: RunRecord,
+          learned: Learning | None, tracking) -> Verdict:  # fmt: skip
     """The run's status and its reasons (none for a run that diverged: its message says why).
 
     ``[expect]``'s ``status`` is checked against the status the other findings give; where a
@@ -74,36 +76,34 @@ def judge(scenario, controller, log: RunLog, run: dict, learned: Learning | None
 
     Args:
         scenario: the scenario run.
-        controller: its controller.
+        parts: its controller's parts (:func:`armrl.check_controller`).
         log: the run's logs, finished.
-        run: what the loop knows (:func:`armrl.sim.summarize.summarize`'s ``run``).
+        run: what the loop knows.
         learned: the learning part of the summary, None for a controller that does not learn.
         tracking: the tracking figures.
     """
     robot = scenario.model
     names, units = list(robot.joint_names), [u.velocity for u in robot.units]
-    period = run["period"]
-    velocity = velocity_report(
-        robot, log, run.get("reference_speed"), scenario.controller.velocity_limits
-    )
-    finished = run["status"] in ("ok", "degraded")
+    period = run.period
+    velocity = velocity_report(robot, log, run.reference_speed, scenario.controller.velocity_limits)
+    finished = run.finished
     oscillation = None
     if finished:
         oscillation = oscillation_report(log.e, log.s, log.tau, scenario.controller.lambda1,
                                          period, robot.effort_scale(), names)  # fmt: skip
-    reasons = [run["message"]] if run["status"] == "degraded" else []  # the watchdog's
-    reasons.append(clip_reason(run["clipped_steps"], run.get("saturated_steps", 0), period))
+    reasons = [run.message] if run.status == "degraded" else []  # the watchdog's
+    reasons.append(clip_reason(run.clipped_steps, run.saturated_steps, period))
     reasons.append(effort_reason(log.tau, robot.effort, names, [u.effort for u in robot.units]))
     reasons.append(speed_reason(velocity, names, units))
-    checked = run.get("reference_check")
+    checked = run.reference_check
     if checked is not None:  # what ran though the check found it (position, velocity, effort)
         reasons.extend(checked.warnings())
     reasons.append(oscillation_reason(oscillation, names, units))
-    if learned is not None and getattr(controller, "learn", True):
-        deployable = bool(getattr(controller, "actor", True))
-        reasons.append(learning_reason(learned, deployable))
+    learning = parts.learning
+    if learned is not None and learning is not None and learning.learn:
+        reasons.append(learning_reason(learned, bool(learning.actor)))
     reasons = [r for r in reasons if r] if finished else []  # a diverged run's message says
-    status = decide(run["status"], reasons)
+    status = decide(run.status, reasons)
     checks = check_expectations(scenario.expect, status, tracking)
     expectations = None if checks is None else Expectations(**checks)
     unmet = expect_reason(expectations)
