@@ -110,7 +110,7 @@ def test_the_reference_gives_types_limits_and_units(reference):
 def test_every_public_name_has_an_api_entry():
     entries = armrl_docs.api_reference()
     for name in armrl.__all__:
-        directive = "py:data" if name == "__version__" else r"auto(class|function)"
+        directive = "py:data" if name == "__version__" else r"auto(class|function|data)"
         assert re.search(rf"^\.\. {directive}:: armrl\.{re.escape(name)}$", entries, re.M), name
 
 

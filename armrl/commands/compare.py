@@ -7,9 +7,11 @@ the joint limits where ``controller.joint_limits`` asks
 
 - ``adp_rise``: the paper's controller (RISE plus the learned actor), as in ``armrl run``;
 - ``rise_only``: the same with the actor's input switched off (RISE and the probe);
-- ``pd``: ``τ = (Ks + I) s``, RISE's proportional term alone;
+- ``pd``: ``τ = (Ks + I) s``, RISE's proportional term alone
+  (:class:`armrl.control.baselines.PD`);
 - ``computed_torque``: ``τ = M̂ (q̈_ref + λ1 ė) + Ĉ (q̇_ref + λ1 e) + Ĝ + (Ks + I) s``, the
-  controller's nominal model (no friction, no disturbance) with the same feedback.
+  controller's nominal model (no friction, no disturbance) with the same feedback
+  (:class:`armrl.control.baselines.ComputedTorque`).
 
 All four are scored with one cost, ``cost_u_eff = ∫ ½ (xᵀ Q x + u_effᵀ R u_eff) dt``, where
 ``u_eff = f + d - τ`` is the input the nominal error system (9) actually receives (for the
@@ -27,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from armrl.control.reference import anchor_at_start
+from armrl.control.baselines import PD, ComputedTorque
 from armrl.results.result import save_result
 from armrl.results.tracking import SETTLE_THRESHOLD
 from armrl.scenario import Scenario, controller_robot
@@ -37,61 +39,14 @@ from armrl.sim.simulate import simulate
 CONTROLLERS = ("adp_rise", "rise_only", "pd", "computed_torque")
 
 
-class PD:
-    """``τ = (Ks + I) s``: RISE's proportional term alone, on the measured state.
-
-    With designed gains that are scheduled (``c M(q) / T``), the same schedule, from the
-    controller's model. It follows the reference the paper's controller follows
-    (:func:`armrl.sim.build.scenario_reference`: held inside the joint limits where the scenario
-    asks).
-    """
-
-    def __init__(self, scenario: Scenario):
-        self.model = controller_robot(scenario)
-        self.reference = scenario_reference(scenario, self.model)
-        self.lambda1 = scenario.controller.lambda1
-        design = scenario.controller.design
-        self._schedule = design if design is not None and design.schedule is not None else None
-        self._gain = scenario.controller.ks + 1.0
-
-    def feedback(self, q: np.ndarray, s: np.ndarray) -> np.ndarray:
-        """``(Ks + I) s`` ``(n,)`` [N m] at ``q``."""
-        if self._schedule is None:
-            return self._gain * s
-        return self._schedule.k(self.model.mass_matrix(q)) @ s
-
-    def sliding(self, t: float, q: np.ndarray, dq: np.ndarray):
-        """``(q_ref, q̇_ref, q̈_ref, e, ė)`` at ``t`` [s]."""
-        anchor_at_start(self.reference, t, q, dq)
-        q_ref, dq_ref, ddq_ref = self.reference(t)
-        return q_ref, dq_ref, ddq_ref, q_ref - q, dq_ref - dq
-
-    def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        """Torque ``(n,)`` [N m]."""
-        *_, e, de = self.sliding(t, q, dq)
-        return self.feedback(q, de + self.lambda1 @ e)
-
-
-class ComputedTorque(PD):
-    """The controller's nominal model fed forward, plus the feedback of :class:`PD`."""
-
-    def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        """Torque ``(n,)`` [N m]."""
-        _, dq_ref, ddq_ref, e, de = self.sliding(t, q, dq)
-        lam, model = self.lambda1, self.model
-        f_hat = (
-            model.mass_matrix(q) @ (ddq_ref + lam @ de)
-            + model.coriolis_matrix(q, dq) @ (dq_ref + lam @ e)
-            + model.gravity(q)
-        )
-        return f_hat + self.feedback(q, de + lam @ e)
-
-
 def make_controller(scenario: Scenario, kind: str):
     """The controller ``kind`` (one of :data:`CONTROLLERS`) for ``scenario``."""
     if kind in ("adp_rise", "rise_only"):
         return build_controller(scenario, actor=(kind == "adp_rise"))
-    return {"pd": PD, "computed_torque": ComputedTorque}[kind](scenario)
+    model = controller_robot(scenario)
+    ctrl = scenario.controller
+    baseline = {"pd": PD, "computed_torque": ComputedTorque}[kind]
+    return baseline(model, scenario_reference(scenario, model), ctrl.lambda1, ctrl.ks, ctrl.design)
 
 
 @dataclass

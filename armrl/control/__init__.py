@@ -2,7 +2,9 @@
 
 Owns the controller and its compiled step (``step_kernel``, ``learning_kernel``), the watchdog,
 the probe and warm start, the bases ψ (:mod:`armrl.control.basis`), the gains and their design,
-the reference and its exosystem, the joint limits and the exact value to check learning against.
+the reference and its exosystem, the joint limits and the exact value to check learning against,
+the baselines it is compared with (:mod:`~armrl.control.baselines`) and the check of a
+controller's and a reference's contract (:mod:`~armrl.control.contracts`).
 It sees only ``t, q, q̇`` and the robot's model, so the same controller object drives a
 simulated plant and a real robot's loop (``step(t, q, dq) -> τ``).
 May import: robot, core.

@@ -9,7 +9,7 @@ stream per purpose, so changing one purpose's draws never shifts another's, and
   (:func:`armrl.sim.build.build_controller`);
 - ``EXTRAPOLATION`` (3): the extrapolation states near the reference (same);
 - ``CHECK`` (4): the states the learned branch is checked at
-  (:func:`armrl.sim.summarize.check_points`);
+  (:func:`armrl.sim.learning.check_points`);
 - ``SENSOR_NOISE`` (5): Gaussian sensor noise (:class:`armrl.plant.faults.Faults`);
 - ``CLOCK`` (13): the sample-time jitter (:func:`armrl.plant.sensors.sample_times`);
 - ``MISSED_SAMPLES`` (17): which samples the controller misses (:func:`armrl.plant.sensors.missed`);
@@ -21,7 +21,7 @@ stream per purpose, so changing one purpose's draws never shifts another's, and
 
 Draws that do not depend on the run's seed use fixed seeds where they happen: the configurations
 at which a robot's mass matrix is checked and its effort scale measured (:mod:`armrl.robot.model`),
-the plant's step-size check (:mod:`armrl.plant.pinocchio_plant`), the gain design's sampled
+the plant's step-size check (:mod:`armrl.plant.base`), the gain design's sampled
 configurations (:mod:`armrl.control.gains`), and those that decide the inertia basis's terms
 (:meth:`armrl.control.basis.InertiaBasis.for_robot`).
 """

@@ -147,7 +147,7 @@ class Learning:
 
 @dataclass(frozen=True)
 class PlantCheck:
-    """The learned value function checked on the plant (:mod:`armrl.sim.plant_check`).
+    """The learned value function checked on the plant (:func:`armrl.sim.learning.plant_check`).
 
     The summary's other Bellman errors and its weight error use the controller's model; these
     use the plant: at the check states on the plant's error system (``M``, ``C`` of the plant,

@@ -16,6 +16,7 @@ import pinocchio as pin
 from armrl.core.errors import RobotError
 from armrl.robot.kinematics import Kinematics
 from armrl.robot.mjcf import check_agreement, pinocchio_model, read_mjcf
+from armrl.robot.model_urdf import model_urdf
 from armrl.robot.source import RobotSource, resolve_robot
 from armrl.robot.units import JointUnits, joint_units
 from armrl.robot.urdf import JointInfo, parse_urdf
@@ -38,6 +39,29 @@ class Robot:
         self.damping = np.array([j.damping for j in joints])
         self.friction_coulomb = np.array([j.friction for j in joints])
         self.kinematics = Kinematics(model, f"{source.format.upper()} {source.label}")
+
+    @classmethod
+    def from_model(cls, model: pin.Model, name: str = "model", armature=None) -> Robot:
+        """A robot from a Pinocchio model built in memory (its joints, bodies, limits).
+
+        The model is written as URDF (:func:`armrl.robot.model_urdf.model_urdf`: revolute and
+        prismatic joints, each body's inertia, the limits, damping and friction Pinocchio
+        holds; a limit Pinocchio leaves at its default is none) and loaded from that text as
+        :func:`load_robot` loads any URDF, with the same checks; so the scenario written
+        beside a run's results holds the robot. A model's own frames (``addFrame``) are not
+        kept: the frames are the joints' links.
+
+        Args:
+            model: the Pinocchio model (one coordinate per joint).
+            name: the robot's name.
+            armature: as :func:`load_robot`'s; None: the model's ``armature``.
+
+        Raises:
+            RobotError: a joint of more than one coordinate, or a model :func:`load_robot`
+                refuses.
+        """
+        armature = np.array(model.armature, float) if armature is None else armature
+        return load_robot(model_urdf(model, name), armature=armature)
 
     @property
     def frames(self) -> tuple[str, ...]:

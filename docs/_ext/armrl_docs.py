@@ -114,6 +114,8 @@ def api_reference() -> str:
         obj = getattr(armrl, name)
         if isinstance(obj, type):
             out += [f".. autoclass:: armrl.{name}", "   :members:", "   :show-inheritance:", ""]
+        elif not callable(obj):  # a registry of kinds
+            out += [f".. autodata:: armrl.{name}", "   :no-value:", ""]
         else:
             out += [f".. autofunction:: armrl.{name}", ""]
     return "\n".join([*out, "```", ""])

@@ -3,7 +3,6 @@
 import numpy as np
 
 import armrl
-from armrl.plant.sensors import VelocityEstimator  # an internal module, not the public API
 
 scenario = armrl.load_scenario("scenarios/paper_case1.toml", seed=3, duration=0.5)
 result = armrl.simulate(scenario)
@@ -34,7 +33,7 @@ reference = armrl.scenario_reference(scenario)  # the same, built alone (a blend
 
 # a driver that gives positions only: state the same filter in [sensors] so that the gains are
 # designed with it
-velocity = VelocityEstimator(scenario.n, 0.001, "filtered", cutoff=200.0, order=1)
+velocity = armrl.VelocityEstimator(scenario.n, 0.001, "filtered", cutoff=200.0, order=1)
 tau = controller.step(t, q, velocity.update(t, q))  # t from the driver's clock [s]
 print(controller.watchdog.events)  # what the watchdog did, and when (see A real loop)
 
@@ -44,6 +43,7 @@ class Damper:  # any object with step(t, q, dq) -> tau is a controller
         return -50.0 * dq
 
 
+armrl.check_controller(Damper())  # what simulate checks first: one line if something lacks
 armrl.simulate(scenario, controller=Damper())  # tracking, torque and cost; no learning keys
 
 robot.mass_matrix(q), robot.coriolis_matrix(q, dq), robot.gravity(q), robot.friction(dq)

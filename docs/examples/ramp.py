@@ -1,6 +1,6 @@
 """A new disturbance kind: one class and a registration."""
 
-from armrl.plant.disturbance import DISTURBANCES
+from armrl import DISTURBANCES
 
 
 @DISTURBANCES.register
