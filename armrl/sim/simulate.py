@@ -309,19 +309,16 @@ def _loop(scenario, parts: ControllerParts, plant, log: RunLog, clock, sampler: 
 
     Tracking is scored against the reference the controller follows (a blended start is
     anchored by the controller); a controller without one is scored against the scenario's.
-    Every name the steps use is bound before the first (the step's path looks nothing up).
+    What the steps read is bound before the first, but for what changes each step (the plant's
+    ``advance``, the learning controller's ``last`` and ``reference_state``).
     """
-    period, lam, learning, learner = (
-        clock.period,
-        scenario.controller.lambda1,
-        parts.learning,
-        parts.learner,
-    )
+    period, lam = clock.period, scenario.controller.lambda1
+    learning, learner = parts.learning, parts.learner
     reference = parts.reference if parts.reference is not None else scenario_reference(scenario)
     max_speed_sq = scenario.simulation.max_speed**2
     watched = learning is not None and parts.watchdog is None  # a watchdog answers for the torque
     u_eff, log_every, fast, f_plus_d = log.u_eff, log.log_every, log.fast, plant.f_plus_d
-    take, advance, interval = sampler.take, plant.advance, clock.interval
+    take, interval = sampler.take, clock.interval
     q, dq = initial_state(scenario)
     ref, held = np.zeros((3, scenario.n)), np.zeros((3, scenario.n))  # (q_ref, q̇_ref, q̈_ref)
     instants, skipped, jittered = clock.times, clock.missed, clock.jittered
@@ -349,7 +346,7 @@ def _loop(scenario, parts: ControllerParts, plant, log: RunLog, clock, sampler: 
             on_log(t, q, dq, ref[0], k, fd, rec, learner)
         if not math.isfinite(power + rec.delta if watched and rec is not None else power):
             return k + 1, "diverged", _diverged(t, "", learning)
-        q, dq = advance(t, q, dq, tau, interval(k))
+        q, dq = plant.advance(t, q, dq, tau, interval(k))
         if not dq.dot(dq) <= max_speed_sq:  # NaN fails this test too
             reason = _too_fast(q, dq, scenario.simulation.max_speed)
             return k + 1, "diverged", _diverged(t + interval(k), reason, learning)
