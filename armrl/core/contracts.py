@@ -7,7 +7,8 @@ alone; what it reads of armrl's own controller besides ``step`` is stated once, 
 ``bounds``, a sampled ``at``) the function here that reads it says what stands in its place.
 
 A kind's ``read(rd, where, table, robot)`` (:mod:`armrl.core.kinds`) gets a
-:class:`ScenarioReader` as ``rd``.
+:class:`ScenarioReader` as ``rd``; the run's logs read a learning controller's
+:class:`StepRecord` and :class:`Learner` (the results layer knows no controller).
 """
 
 from __future__ import annotations
@@ -89,6 +90,33 @@ class Plant(Protocol):
 
     def version(self) -> str:
         """The engine's version."""
+        ...
+
+
+class StepRecord(Protocol):
+    """What a learning controller's last step computed, as the run's logs read it.
+
+    armrl's :class:`~armrl.control.adp_rise.StepRecord` is one: ``(n,)`` views of its buffers.
+
+    Attributes:
+        u: the nominal system's input [N m]. u_actor: the actor's input ``û`` [N m].
+        eps_hat: the estimate of ``f + d`` [N m]. delta: the Bellman error at the measured state.
+    """
+
+    u: np.ndarray
+    u_actor: np.ndarray
+    eps_hat: np.ndarray
+    delta: float
+
+
+class Learner(Protocol):
+    """The actor–critic's state, as the run's logs read it: weights ``(N,)`` and ``Γ``'s spread."""
+
+    Wc: np.ndarray
+    Wa: np.ndarray
+
+    def gamma_eigenvalues(self) -> np.ndarray:
+        """The eigenvalues of the critic's gain matrix ``Γ``."""
         ...
 
 

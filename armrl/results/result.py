@@ -13,6 +13,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from armrl.core.contracts import Learner, StepRecord
 from armrl.results.summary import Summary
 from armrl.results.writing import atomic_write, write_npz
 
@@ -103,7 +104,8 @@ class RunLog:
         return _fast(k, q, dq, ref, lambda1, tau, u if has_u else tau, has_u, self.e, self.s,
                      self.tau, self.u, self._limits, self._speed)  # fmt: skip
 
-    def record(self, t, q, dq, q_ref, k: int, f_plus_d, rec=None, learner=None) -> None:
+    def record(self, t, q, dq, q_ref, k: int, f_plus_d, rec: StepRecord | None = None,
+               learner: Learner | None = None) -> None:  # fmt: skip
         """Per log sample, at controller step ``k``; ``rec``, ``learner``: those of a learner."""
         d, i = self._data, self._row
         d["t"][i] = t

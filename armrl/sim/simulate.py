@@ -264,12 +264,14 @@ class _Sampler:
             q, dq = faults.measure(t, q, dq)
         if sensors is not None:
             q, dq = sensors.measure(t, q, dq)
-        if self._times is None:
-            tau = self._step(t, q, dq)
+        step, times = self._step, self._times
+        if times is None:
+            tau = step(t, q, dq)
         else:
-            start = time.perf_counter_ns()
-            tau = self._step(t, q, dq)
-            self._times.append((time.perf_counter_ns() - start) * 1e-3)
+            wall = time.perf_counter_ns
+            start = wall()
+            tau = step(t, q, dq)
+            times.append((wall() - start) * 1e-3)  # [µs]
         if faults is None:
             return tau
         return faults.actuate(t, _torque(tau, q.shape))
