@@ -49,6 +49,8 @@ nitpick_ignore = [
     ("py:class", "pathlib.Path"),
     ("py:class", "collections.abc.Callable"),
     ("py:class", "pin.Model"),
+    ("py:class", "np.ndarray"),  # an annotation autodoc leaves unresolved (the protocols')
+    ("py:class", "pinocchio.pinocchio_pywrap_default.Model"),  # pin.Model, resolved
 ]
 
 # autodoc: Google-style docstrings, the signature's types in the description
