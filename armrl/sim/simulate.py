@@ -98,7 +98,7 @@ def simulate(
         else None
     )
     clock = SampleClock(scenario, scenario.period, scenario.steps)
-    times = [] if time_steps else None
+    times = np.zeros(scenario.steps) if time_steps else None  # [µs] each step taken, in order
     loop0 = time.perf_counter()
     with _progress_bar(scenario, progress) as bar, np.errstate(over="ignore", invalid="ignore"):
         # a diverging state is caught in the loop
@@ -134,10 +134,15 @@ def _progress_bar(scenario: Scenario, progress: bool | None):
                 leave=False)  # fmt: skip
 
 
-def _step_times(times: list, clock: SampleClock, done: int) -> np.ndarray:
-    """Each step's ``controller.step`` time [µs], ``(done,)``: 0 at a missed sample."""
+def _step_times(times: np.ndarray, clock: SampleClock, done: int) -> np.ndarray:
+    """Each step's ``controller.step`` time [µs], ``(done,)``: 0 at a missed sample.
+
+    ``times`` holds the samples taken, in order.
+    """
+    if clock.missed is None:
+        return times[:done]
     out = np.zeros(done)
-    taken = np.ones(done, bool) if clock.missed is None else ~clock.missed[:done]
+    taken = ~clock.missed[:done]
     out[taken] = times[: int(taken.sum())]
     return out
 
@@ -251,9 +256,10 @@ class _Sampler:
     measures through the faults and sensors, times the step and actuates through the faults.
     """
 
-    def __init__(self, controller, parts: ControllerParts, faults, clock, times: list | None):
+    def __init__(self, controller, parts: ControllerParts, faults, clock, times):
         self._controller, self._step, self._faults = controller, parts.step, faults
-        self._sensors, self._times = clock.sensors, times
+        self._sensors, self._times = clock.sensors, times  # (steps,) [µs] or None
+        self.taken = 0  # samples taken (timed in ``times[:taken]``)
         plain = faults is None and clock.sensors is None and times is None
         self.take = parts.step if plain else self._take
 
@@ -271,7 +277,8 @@ class _Sampler:
             wall = time.perf_counter_ns
             start = wall()
             tau = step(t, q, dq)
-            times.append((wall() - start) * 1e-3)  # [µs]
+            times[self.taken] = (wall() - start) * 1e-3  # [µs]
+            self.taken += 1
         if faults is None:
             return tau
         return faults.actuate(t, _torque(tau, q.shape))
