@@ -179,3 +179,22 @@ def test_the_baselines_are_controllers_of_armrl():
     scenario = armrl.load_scenario(SCENARIOS / "track.toml", robot=str(PAPER_ARM), duration=0.2)
     pd = compare.make_controller(scenario, "pd")
     assert isinstance(pd, armrl.PD) and armrl.check_controller(pd).reference is pd.reference
+
+
+@pytest.mark.parametrize("engine", ["pinocchio", "mujoco"])
+def test_both_plants_and_the_parts_they_meet_follow_the_protocols(engine):
+    from armrl.core import contracts
+    from armrl.scenario.reader import Reader
+
+    scenario = armrl.load_scenario(SCENARIOS / "track.toml", robot=str(PAPER_ARM), duration=0.2,
+                                   engine=engine)  # fmt: skip
+    disturbance = armrl.scenario_disturbance(scenario)
+    assert isinstance(disturbance, armrl.Disturbance)
+    assert isinstance(armrl.make_plant(scenario, disturbance), armrl.Plant)
+    assert isinstance(Reader("here"), contracts.ScenarioReader)
+    controller = armrl.build_controller(scenario)
+    controller.step(0.0, *armrl.initial_state(scenario))
+    assert isinstance(controller, armrl.Controller)
+    assert isinstance(controller.last, contracts.StepRecord)
+    assert isinstance(controller.learner, contracts.Learner)
+    assert isinstance(controller.reference, armrl.Reference)

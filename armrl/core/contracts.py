@@ -44,6 +44,7 @@ class Reference(Protocol):
         ...
 
 
+@runtime_checkable
 class Disturbance(Protocol):
     """``d(t)`` ``(n,)`` [N m], the torque taken from the plant's.
 
@@ -57,6 +58,7 @@ class Disturbance(Protocol):
         ...
 
 
+@runtime_checkable
 class Plant(Protocol):
     """The true robot a run steps: both engines' plants are one.
 
@@ -93,6 +95,7 @@ class Plant(Protocol):
         ...
 
 
+@runtime_checkable
 class StepRecord(Protocol):
     """What a learning controller's last step computed, as the run's logs read it.
 
@@ -109,6 +112,7 @@ class StepRecord(Protocol):
     delta: float
 
 
+@runtime_checkable
 class Learner(Protocol):
     """The actor–critic's state, as the run's logs read it: weights ``(N,)`` and ``Γ``'s spread."""
 
@@ -120,6 +124,7 @@ class Learner(Protocol):
         ...
 
 
+@runtime_checkable
 class ScenarioReader(Protocol):
     """What a kind's ``read`` gets as ``rd``: checked values, a refusal naming the key.
 
