@@ -107,8 +107,8 @@ def simulate(
                                       _on_log(log, on_sample, bar))  # fmt: skip
     loop_time = time.perf_counter() - loop0
     log.finish(done)
-    record = _record(scenario, parts, plant, log, (faults, clock, checked, disturbance),
-                     done, status, message)  # fmt: skip
+    record = _record(scenario, parts, plant, log, faults=faults, clock=clock, checked=checked,
+                     disturbance=disturbance, ended=(done, status, message))  # fmt: skip
     summary = summarize(scenario, parts, log, record, wall0)
     step_time = None if times is None else _step_times(times, clock, done)
     return Result(summary, log.arrays(), step_time_us=step_time, loop_time_s=loop_time)
@@ -147,14 +147,22 @@ def _step_times(times: np.ndarray, clock: SampleClock, done: int) -> np.ndarray:
     return out
 
 
-def _record(scenario: Scenario, parts: ControllerParts, plant, log: RunLog, around: tuple,
-            done: int, status: str, message: str) -> RunRecord:  # fmt: skip
+def _record(scenario: Scenario, parts: ControllerParts, plant, log: RunLog, *, faults,
+            clock: SampleClock, checked, disturbance, ended: tuple) -> RunRecord:  # fmt: skip
     """What the loop knows of the finished run, for its summary.
 
-    ``around`` is ``(faults, clock, checked, disturbance)``: the faults (or None), the
-    :class:`SampleClock`, the reference checked before the run and the disturbance.
+    Args:
+        scenario: the scenario run.
+        parts: its controller's parts.
+        plant: its plant.
+        log: its logs, finished.
+        faults: its :class:`~armrl.plant.faults.Faults`, or None.
+        clock: its samples.
+        checked: the reference checked before the run.
+        disturbance: the plant's ``d(t)`` (its bounds for the gain condition).
+        ended: what the loop returned, ``(steps done, status, message)``.
     """
-    faults, clock, checked, disturbance = around
+    done, status, message = ended
     clipped = parts.clipped_steps()
     condition = None
     if parts.rise is not None:
