@@ -212,3 +212,18 @@ def _check_rows(kind: str, t: float, parts: list[np.ndarray], n: int | None) -> 
     for name, part in zip(("q_ref", "dq_ref", "ddq_ref"), parts, strict=True):
         if not np.all(np.isfinite(part)):
             raise ArmrlError(f"reference: {kind}({t:g}) returned a {name} that is not finite")
+
+
+def read_along(reference) -> bool:
+    """Whether the learning reads ``q̈_ref`` along ``reference``'s motion (it has no exosystem).
+
+    armrl's motions made before the run (waypoints, files, Cartesian paths) say so with
+    ``exosystem = None``; a reference that states no ``exosystem`` is read from its state.
+    """
+    return getattr(reference, "exosystem", True) is None
+
+
+def ik_residual(reference) -> dict | None:
+    """The inverse kinematics' own residual of a Cartesian reference (its ``ik_residual``)."""
+    residual = getattr(reference, "ik_residual", None)
+    return None if residual is None else dict(residual)

@@ -50,8 +50,10 @@ def _joint_type(model: pin.Model, i: int, name: str) -> tuple[str, np.ndarray]:
     known = JOINT_TYPES.get(joint.shortname())
     if known is None:
         raise RobotError(
-            f"Pinocchio model: joint '{name}' is a {joint.shortname()}, which armrl does not "
-            "support; build the arm of revolute and prismatic joints (one coordinate each)"
+            "Pinocchio model",
+            f"joint '{name}' is a {joint.shortname()}, which armrl does not support; build the "
+            "arm of revolute and prismatic joints (one coordinate each)",
+            joint=name,
         )
     kind, axis = known
     return kind, np.array(axis if axis is not None else joint.extract().axis, float)
@@ -109,7 +111,7 @@ def model_urdf(model: pin.Model, name: str = "model") -> str:
         RobotError: a joint a URDF of armrl's cannot hold.
     """
     if model.njoints < 2:
-        raise RobotError("Pinocchio model: it has no joints; add the arm's joints to it")
+        raise RobotError("Pinocchio model", "it has no joints; add the arm's joints to it")
     root = ET.Element("robot", name=name)
     links = ["base_link", *(f"{model.names[i]}_link" for i in range(1, model.njoints))]
     _link(root, links[0], None)

@@ -16,6 +16,7 @@ from armrl.control.actor_critic import ActorCritic, LearningGains
 from armrl.control.adp_rise import AdpRiseController
 from armrl.control.basis import Point, make_basis, make_point
 from armrl.control.bellman import BellmanTerms, bellman_terms
+from armrl.control.contracts import read_along
 from armrl.control.controller_config import ControllerConfig
 from armrl.control.feedforward import ModelFeedforward
 from armrl.control.friction import IdentifyingFeedforward
@@ -121,7 +122,7 @@ def sample_points(
     if isinstance(reference, Blend):  # the learning samples the nominal reference
         reference = reference.nominal
     q_ref, dq_ref, ddq_ref = sample_reference_states(reference, scenario.duration, count, gen)
-    if getattr(reference, "exosystem", True) is None:  # read along the motion, not from a state
+    if read_along(reference):  # q̈_ref read along the motion, not from a state
         accel = ddq_ref
     else:
         accel = reference.accel(q_ref, dq_ref)

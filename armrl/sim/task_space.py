@@ -7,6 +7,7 @@ results layer turns them into millimetres and degrees (:func:`armrl.results.task
 
 from __future__ import annotations
 
+from armrl.control.contracts import ik_residual
 from armrl.control.reference import make_reference
 from armrl.results.result import RunLog
 from armrl.results.summary import TaskSpace
@@ -20,8 +21,7 @@ def task_frame(scenario) -> str:
 
 def reference_residual(scenario) -> dict | None:
     """The reference's own inverse kinematics residual (its ``ik_residual``), where it has one."""
-    residual = getattr(make_reference(scenario.reference, blend=False), "ik_residual", None)
-    return None if residual is None else dict(residual)
+    return ik_residual(make_reference(scenario.reference, blend=False))
 
 
 def task_space_summary(scenario, log: RunLog, probe_until: float | None, late: float) -> TaskSpace:
