@@ -132,3 +132,13 @@ def test_one_loop_steps_plant_and_controller():
     scripts = [ROOT / "scenarios" / "paper_cases.py", ROOT / "scenarios" / "arms.py"]
     for path in scripts:  # the scripts sweep; they do not loop over seeds themselves
         assert "from armrl.commands.sweep import" in path.read_text(encoding="utf-8"), path
+
+
+def test_the_tests_mirror_the_package():
+    # tests/<folder>/ holds the tests of armrl/<folder>/; the top level, the cross-cutting ones
+    tests = ROOT / "tests"
+    folders = [p for p in tests.rglob("*") if p.is_dir() and any(p.glob("test_*.py"))]
+    assert len(folders) >= 8
+    for folder in folders:
+        if folder != tests:
+            assert (PACKAGE / folder.relative_to(tests) / "__init__.py").is_file(), folder

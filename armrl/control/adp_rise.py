@@ -189,7 +189,7 @@ class AdpRiseController(ControllerSettings):
 
     @property
     def deployed_at(self) -> float | None:
-        """[s] when the actor's input was first applied; None: not yet, or never."""
+        """[s] when the actor's input was first applied, or None (not yet, or never)."""
         t = float(self.step_state.scalars[Scalar.DEPLOYED_AT])
         return None if np.isnan(t) else t
 

@@ -15,7 +15,7 @@ public names of a dispatcher, no private one: ``recompile()`` (documented), whic
 compiled code and flushes its cache, and called at import, before any signature is compiled,
 compiles nothing; and ``stats.cache_path`` (public, not documented), where its cache is. That
 ``recompile`` flushes the cache is Numba's behaviour (checked on 0.68), not its documentation:
-``tests/test_compiled_cache.py`` checks it end to end, and this module is the one place that
+``tests/core/test_compiled_cache.py`` checks it end to end, and this module is the one place that
 relies on it.
 """
 

@@ -112,7 +112,13 @@ def api_reference() -> str:
             continue
         obj = getattr(armrl, name)
         if isinstance(obj, type):
-            out += [f".. autoclass:: armrl.{name}", "   :members:", "   :show-inheritance:", ""]
+            out += [
+                f".. autoclass:: armrl.{name}",
+                "   :members:",
+                "   :show-inheritance:",
+                "   :exclude-members: Params, Monomials",
+                "",
+            ]  # their keys: the scenario page
         elif not callable(obj):  # a registry of kinds
             out += [f".. autodata:: armrl.{name}", "   :no-value:", ""]
         else:

@@ -40,6 +40,9 @@ def tables() -> list[tuple[str, str, list]]:
             if path.split(".")[0] == section:
                 out += _kind_tables(path, getattr(module(where), registry),
                                     getattr(module(home), shared))  # fmt: skip
+        if section == "learning":  # a polynomial basis's families of monomials
+            family = module("basis").BASES["polynomial"].Monomials
+            out.append(("learning.basis.monomials", "learning.basis.monomials", _keys(family)))
     return out
 
 
@@ -121,6 +124,19 @@ def _bounds(annotation: Any, metadata=()) -> list[str]:
     return list(dict.fromkeys(out))
 
 
+def json_type_text(schema: dict) -> str:
+    """A JSON Schema's type in words: ``list of strings``, ``"M"``, ``table or list of tables``."""
+    if "anyOf" in schema:
+        return " or ".join(json_type_text(s) for s in schema["anyOf"])
+    if "enum" in schema:
+        return " or ".join(f'"{v}"' for v in schema["enum"])
+    names = {"number": "number", "integer": "integer", "string": "string", "boolean": "boolean",
+             "object": "table"}  # fmt: skip
+    if schema.get("type") == "array":
+        return f"list of {_plural(json_type_text(schema.get('items', {})))}"
+    return names.get(schema.get("type", ""), "a value; in Python, an object")
+
+
 def limits_text(model, name: str) -> str:
     """The bounds of key ``name`` of ``model``, and what it cannot be given with."""
     schema = module("schema")
@@ -159,6 +175,9 @@ def row(model, name: str) -> list[str]:
     """The cells of key ``name``: key, type, limits, unit, default, description."""
     info, schema = model.model_fields[name], module("schema")
     kind = type_text(info.annotation)
+    given = [m.json_schema for m in info.metadata if type(m).__name__ == "WithJsonSchema"]
+    if given:  # a value its kind checks itself, typed for editors by its JSON Schema
+        kind = json_type_text(given[0])
     if name == "kind" and model.__name__.endswith("Shared"):
         kind = "string"
     return [f"`{name}`", kind, limits_text(model, name) or "—", schema.unit_of(model, name) or

@@ -16,7 +16,7 @@ from conftest import PAPER_ARM, SCENARIOS
 import armrl
 from armrl.core.errors import ArmrlError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 class NoStep:

@@ -87,7 +87,7 @@ def test_scenario_key_builds_the_identifier_and_the_summary_reports_it(tmp_path)
         'extends = "{}"\nrobot = "paper_arm"\nduration = 5.0\n'
         '[controller]\nfeedforward = "identify"\n'.format(
             (
-                __import__("pathlib").Path(__file__).parents[1]
+                __import__("pathlib").Path(__file__).parents[2]
                 / "scenarios"
                 / "track_friction.toml"
             ).as_posix()
@@ -118,6 +118,6 @@ def test_paper_and_model_feedforward_have_no_identified_friction(tmp_path):
     from armrl.sim.build import build_controller
 
     scenario = load_scenario(
-        __import__("pathlib").Path(__file__).parents[1] / "scenarios" / "paper_case1.toml"
+        __import__("pathlib").Path(__file__).parents[2] / "scenarios" / "paper_case1.toml"
     )
     assert build_controller(scenario).feedforward is None

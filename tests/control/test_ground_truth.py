@@ -40,7 +40,7 @@ def test_a_wrist_50000_times_lighter_than_the_base_is_learnt_exactly():
     # watchdog resetting it)
     sc = armrl.load_scenario(
         SCENARIOS / "ground_truth.toml",
-        robot=Path(__file__).parent / "robots/light_wrist.xml",
+        robot=Path(__file__).parents[1] / "robots/light_wrist.xml",
         duration=20.0,
     )
     summary = armrl.simulate(sc, progress=False).summary
