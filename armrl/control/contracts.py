@@ -178,18 +178,22 @@ def check_reference(reference, n: int | None = None, t: float = 0.0) -> None:
     kind = type(reference).__name__
     if not callable(reference):
         raise ArmrlError(
-            f"reference: a {kind} is not callable; give it __call__(t) -> (q_ref, dq_ref, ddq_ref)"
+            f"a {kind} is not callable; give it __call__(t) -> (q_ref, dq_ref, ddq_ref)",
+            subject="reference",
         )
     into = getattr(reference, "into", None)
     if into is not None and not callable(into):
-        raise ArmrlError(f"reference: a {kind}'s into is not a method into(t, out); remove it")
+        raise ArmrlError(
+            f"a {kind}'s into is not a method into(t, out); remove it", subject="reference"
+        )
     try:
         rows = reference(t)
         parts = [np.asarray(row, dtype=float) for row in rows]
     except (TypeError, ValueError) as exc:
         raise ArmrlError(
-            f"reference: {kind}({t:g}) did not give (q_ref, dq_ref, ddq_ref) ({exc}); return "
-            "three arrays of one value per joint"
+            f"{kind}({t:g}) did not give (q_ref, dq_ref, ddq_ref) ({exc}); return "
+            "three arrays of one value per joint",
+            subject="reference",
         ) from None
     _check_rows(kind, t, parts, n)
 
@@ -199,19 +203,22 @@ def _check_rows(kind: str, t: float, parts: list[np.ndarray], n: int | None) -> 
     shapes = [p.shape for p in parts]
     if len(parts) != 3:
         raise ArmrlError(
-            f"reference: {kind}({t:g}) returned {len(parts)} values; return three, "
-            "(q_ref, dq_ref, ddq_ref)"
+            f"{kind}({t:g}) returned {len(parts)} values; return three, (q_ref, dq_ref, ddq_ref)",
+            subject="reference",
         )
     want = (n,) if n is not None else parts[0].shape
     if len(want) != 1 or any(shape != want for shape in shapes):
         expected = f"({n},)" if n is not None else "(n,), one value per joint"
         raise ArmrlError(
-            f"reference: {kind}({t:g}) returned arrays of shapes "
-            f"{', '.join(str(s) for s in shapes)}; each must be {expected}"
+            f"{kind}({t:g}) returned arrays of shapes "
+            f"{', '.join(str(s) for s in shapes)}; each must be {expected}",
+            subject="reference",
         )
     for name, part in zip(("q_ref", "dq_ref", "ddq_ref"), parts, strict=True):
         if not np.all(np.isfinite(part)):
-            raise ArmrlError(f"reference: {kind}({t:g}) returned a {name} that is not finite")
+            raise ArmrlError(
+                f"{kind}({t:g}) returned a {name} that is not finite", subject="reference"
+            )
 
 
 def read_along(reference) -> bool:

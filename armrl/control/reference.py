@@ -17,6 +17,7 @@ import numba
 import numpy as np
 
 from armrl.core import schema
+from armrl.core.errors import ArmrlError
 from armrl.core.kinds import MotionContext, Registry
 from armrl.core.schema import Function, PerJoint, Section, key, parse, per_joint
 from armrl.robot.model import joint_ranges
@@ -228,8 +229,17 @@ class CustomReference:
 
     @classmethod
     def read(cls, rd, where: str, table: dict, robot) -> dict:
-        """``trajectory`` (required) and ``exosystem``: callables, from a scenario dict."""
+        """``trajectory`` (required) and ``exosystem``: callables, from a scenario dict.
+
+        The trajectory is called once, at ``t = 0``: it must give three ``(n,)`` arrays.
+        """
+        from armrl.control.contracts import check_reference  # it knows every kind of this module
+
         params = parse(cls.Params, table, rd.source, where)
+        try:
+            check_reference(params.trajectory, robot.nv)
+        except ArmrlError as exc:
+            rd.fail(f"{where}.trajectory", exc.problem)
         return {k: v for k, v in params if v is not None}
 
     def centre(self) -> np.ndarray:

@@ -268,19 +268,29 @@ def dashboard(result: Result) -> Figure:
     top = 1.1 * max(1.0, float(np.nanmax(np.abs(result.tau) / scale, initial=0.0)))
     ax.set_ylim(-top, top)
     ax.legend(fontsize=7, loc="upper right")
-    exact = result.summary.learning.exact_weights
-    for ax, W, name in ((axes[2, 0], result.Wc, "critic"), (axes[2, 1], result.Wa, "actor")):
+    _weight_panels(axes[2], result)
+    s, lr = result.summary, result.summary.learning
+    err = None if lr is None else lr.max_weight_error
+    tail = (f", {lr.branch}" if lr is not None else "") + (
+        f", max |W - W*| = {err:.1e}" if err is not None else "")  # fmt: skip
+    fig.suptitle(f"{s.scenario} seed {s.seed} ({s.mode} mode): {s.status}{tail}")
+    return fig
+
+
+def _weight_panels(axes, result: Result) -> None:
+    """The critic's and the actor's weights against the exact ones; empty where none learned."""
+    learning = result.summary.learning
+    if learning is None:  # a controller that does not learn
+        for ax in axes:
+            ax.set_axis_off()
+        return
+    exact = learning.exact_weights
+    for ax, W, name in ((axes[0], result.Wc, "critic"), (axes[1], result.Wa, "actor")):
         for i in range(W.shape[1]):
-            ax.plot(t, W[:, i], color=f"C{i % 10}", lw=1)
+            ax.plot(result.t, W[:, i], color=f"C{i % 10}", lw=1)
             if exact is not None:
                 ax.axhline(exact[i], color=f"C{i % 10}", ls="--", lw=0.7)
         ax.set(title=f"{name} weights (exact dashed)", xlabel="time [s]")
-    s = result.summary
-    lr = s.learning
-    err = lr.max_weight_error
-    tail = f", max |W - W*| = {err:.1e}" if err is not None else ""
-    fig.suptitle(f"{s.scenario} seed {s.seed} ({s.mode} mode): {s.status}, {lr.branch}{tail}")
-    return fig
 
 
 def friction(result: Result) -> Figure:
@@ -314,10 +324,13 @@ def figure_names(result: Result) -> list[str]:
     """The figures :data:`FIGURES` draws for ``result``.
 
     ``friction`` where the friction was identified, ``task_space`` where the run has a frame's
-    path (:func:`armrl.results.task_figure.has_task_space`).
+    path (:func:`armrl.results.task_figure.has_task_space`), the weights and the Bellman error
+    where the controller learned.
     """
+    learned = result.summary.learning is not None
     drawn = {"friction": result.summary.friction_identified is not None,
-             "task_space": has_task_space(result)}  # fmt: skip
+             "task_space": has_task_space(result), "critic_weights": learned,
+             "actor_weights": learned, "bellman_error": learned}  # fmt: skip
     return [name for name in FIGURES if drawn.get(name, True)]
 
 

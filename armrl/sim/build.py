@@ -16,17 +16,14 @@ from armrl.control.actor_critic import ActorCritic, LearningGains
 from armrl.control.adp_rise import AdpRiseController
 from armrl.control.basis import Point, make_basis, make_point
 from armrl.control.bellman import BellmanTerms, bellman_terms
-from armrl.control.contracts import read_along
+from armrl.control.contracts import check_reference, read_along
 from armrl.control.controller_config import ControllerConfig
 from armrl.control.feedforward import ModelFeedforward
 from armrl.control.friction import IdentifyingFeedforward
 from armrl.control.joint_limits import LimitBrake, keep_inside
+from armrl.control.motion import JointSpline
 from armrl.control.probe import Probe, ProbeConfig
-from armrl.control.reference import (
-    Blend,
-    Reference,
-    make_reference,
-)
+from armrl.control.reference import Blend, Reference, Sinusoid, Step, make_reference
 from armrl.control.rise import Rise, RiseGains
 from armrl.control.warm_start import admissible_weights
 from armrl.control.watchdog import Watchdog
@@ -86,6 +83,9 @@ def scenario_reference(scenario: Scenario, robot: Robot | None = None) -> Refere
 def _followed(scenario: Scenario, robot: Robot) -> tuple[Reference, list[int]]:
     """The reference the controller follows, and the joints whose reference is held inside."""
     reference = make_reference(scenario.reference)
+    nominal = reference.nominal if isinstance(reference, Blend) else reference
+    if not isinstance(nominal, Sinusoid | Step | JointSpline):  # a function or kind of one's own
+        check_reference(nominal, scenario.n)
     ctrl = scenario.controller
     if not ctrl.joint_limits:
         return reference, []

@@ -2,8 +2,8 @@
 
 The folder holds ``summary.json`` and ``result.npz``, ``scenario.toml`` (with
 ``reference.npz`` where the reference is a Python function, sampled: :mod:`armrl.scenario.sampled`),
-``table1.md``, and unless left out the figures (``figures/*.png``) and the playback page
-(``playback.html``). ``armrl run DIR/scenario.toml`` runs it again.
+``table1.md`` where the controller learned, and unless left out the figures (``figures/*.png``)
+and the playback page (``playback.html``). ``armrl run DIR/scenario.toml`` runs it again.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from armrl.scenario import SCENARIO_FILE, Scenario, write_scenario
 
 
 def write_run_files(scenario: Scenario, result: Result, folder: Path) -> None:
-    """Write the run's results, its scenario file and its Table 1 into ``folder``.
+    """Write the run's results, its scenario file and (a learning run's) Table 1 into ``folder``.
 
     Raises:
         ScenarioError: the scenario holds a value a file cannot (a Python function other than
@@ -24,7 +24,8 @@ def write_run_files(scenario: Scenario, result: Result, folder: Path) -> None:
     """
     write_scenario(scenario, folder / SCENARIO_FILE)  # first: it is what may refuse
     save_result(result, folder)
-    (folder / "table1.md").write_text(table1(result), encoding="utf-8")
+    if result.summary.learning is not None:  # a controller that learns: its weights
+        (folder / "table1.md").write_text(table1(result), encoding="utf-8")
 
 
 def save_run(

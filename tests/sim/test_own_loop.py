@@ -109,3 +109,37 @@ def test_an_own_loop_reproduces_simulate_bit_for_bit(scenario, run):
         tau = controller.step(t, q, dq)
         q, dq = plant.advance(t, q, dq, tau, scenario.period)
     np.testing.assert_array_equal(np.array(logged), result.q)
+
+
+def test_a_run_of_ones_own_controller_is_saved_without_a_table_1(tmp_path):
+    # a controller that does not learn has no weights: its folder has no table1.md nor weights
+    scenario = armrl.load_scenario(SCENARIOS / "paper_case1.toml", duration=0.3)
+
+    class Damper:
+        def step(self, t, q, dq):
+            return -50.0 * dq
+
+    result = armrl.simulate(scenario, controller=Damper(), progress=False)
+    armrl.save_run(scenario, result, tmp_path / "run")
+    names = sorted(p.name for p in (tmp_path / "run").iterdir())
+    assert names == ["figures", "playback.html", "result.npz", "scenario.toml", "summary.json"]
+    figures = {p.stem for p in (tmp_path / "run" / "figures").iterdir()}
+    assert {"tracking", "torque", "dashboard"} <= figures
+    assert not figures & {"critic_weights", "actor_weights", "bellman_error"}
+
+
+@pytest.mark.parametrize(
+    "trajectory, needle",
+    [
+        (lambda t: (np.zeros(2), np.zeros(2)), "returned 2 values; return three"),
+        (lambda t: (np.zeros(3),) * 3, "each must be (2,)"),
+        (lambda t: (np.full(2, np.nan),) * 3, "a q_ref that is not finite"),
+        (lambda t: 1.0, "did not give (q_ref, dq_ref, ddq_ref)"),
+    ],
+)
+def test_a_broken_python_reference_is_refused_when_the_scenario_is_read(trajectory, needle):
+    base = armrl.load_scenario(SCENARIOS / "paper_case1.toml", duration=0.2).table
+    table = {**base, "reference": {"kind": "custom", "trajectory": trajectory}}
+    with pytest.raises(armrl.ScenarioError, match=r"^<dict>: reference\.trajectory: ") as err:
+        armrl.scenario_from_dict(table)
+    assert needle in str(err.value) and "\n" not in str(err.value)
