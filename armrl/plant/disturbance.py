@@ -9,13 +9,11 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Annotated
 
 import numpy as np
-from pydantic import Field
 
 from armrl.core import schema
-from armrl.core.kinds import NoParameters, Registry, RunContext
+from armrl.core.kinds import NoParameters, Registry, RunContext, tables_of
 from armrl.core.memory import FLOAT, require
 from armrl.core.schema import Function, Number, PerJoint, Section, key, parse
 from armrl.core.seeds import PART_OFFSET, Stream, rng
@@ -283,7 +281,7 @@ class SumDisturbance:
     class Params(Section):
         """The keys of ``[disturbance] kind = "sum"``."""
 
-        parts: Annotated[list[dict], Field(min_length=1)] = key(
+        parts: tables_of("disturbance") = key(
             doc="the disturbance tables to add (`[[disturbance.parts]]`), each of a kind"
         )
 

@@ -21,10 +21,16 @@ DIALECT = "https://json-schema.org/draft/2020-12/schema"
 
 
 def _basis(complete: bool) -> dict:
-    """``learning.basis``: a kind's name, or a table of a kind (``terms``: a polynomial)."""
+    """``learning.basis``: a kind's name, or a table of a kind (``terms``: a polynomial).
+
+    The table's branch applies to a table only (``if``/``else``), so a validator names its
+    unknown key rather than that neither form fits.
+    """
     table = BASES.schema(BasisShared, default="polynomial", complete=complete)
     doc = Learning.model_fields["basis"].description
-    return {"description": doc, "anyOf": [{"enum": list(BASES.names())}, table]}
+    kinds = {"type": "string", "enum": list(BASES.names())}
+    table = {k: v for k, v in table.items() if k != "description"}
+    return {"description": doc, "if": {"type": "string"}, "then": kinds, "else": table}
 
 
 def _sections(complete: bool) -> dict:

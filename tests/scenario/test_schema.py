@@ -255,3 +255,74 @@ def test_a_scenario_without_cost_and_learning_runs_a_controller_that_does_not_le
     assert len(lines) == 1 and "learning: is required by armrl's controller" in lines[0], lines
     with pytest.raises(ScenarioError, match=r"cost: is required with \[learning\]"):
         armrl.scenario_from_dict({**tables, "learning": {"kc": 1.0}})
+
+
+def _run_refuses(tmp_path, text: str, needle: str) -> None:
+    scenario = tmp_path / "bad.toml"
+    scenario.write_text(text, encoding="utf-8")
+    out = tmp_path / "out"
+    done = cli_in_process("run", str(scenario), "--out", str(out), "--no-figures", "--no-html")
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2 and len(lines) == 1 and needle in lines[0], lines
+    assert not out.exists()
+
+
+PART = '[[disturbance.parts]]\nkind = "sinusoid"\n'
+BAD_PARTS = [
+    (PART + "amplitude = 1.0\nholdd = 0.5\n", "holdd", "parts[0].holdd: unknown key"),
+    ("[[disturbance.parts]]\nkind = \"sinusoidd\"\n", "sinusoidd", "parts[0].kind"),
+    (PART + "amplitude = 1.0\namplitude_effort_fraction = 0.1\n", "amplitude", "not both"),
+    (PART + "amplitude = 1.0\n[[disturbance.parts]]\nkind = \"sum\"\n[[disturbance.parts.parts]]"
+     "\nkind = \"random\"\nhigh = 1.0\nlow = -1.0\nhold = 0.5\nwhen = 1\n", "when", "when"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("parts, key, needle", BAD_PARTS, ids=["typo", "kind", "two-forms", "sum"])
+def test_a_bad_part_of_a_sum_is_refused_by_the_schema_and_by_armrl_run(
+    validator, tmp_path, parts, key, needle
+):
+    text = f'extends = "{TRACK}"\n[disturbance]\nkind = "sum"\n{parts}'
+    errors = list(validator.iter_errors(tomllib.loads(text)))
+    assert errors and key in jsonschema.exceptions.best_match(errors).message
+    _run_refuses(tmp_path, text, needle)
+    good = tomllib.loads(TRACK.read_text())["disturbance"]
+    assert _errors(validator, {"extends": "x.toml", "disturbance": good}) == []
+    nested = {"kind": "sum", "parts": [good, {"kind": "none"}, {}]}  # a part may be a sum
+    assert _errors(validator, {"extends": "x.toml", "disturbance": nested}) == []
+
+
+def test_an_extending_file_may_change_a_key_of_its_bases_kind_without_restating_it(
+    validator, tmp_path
+):
+    waypoints = SCENARIOS / "waypoints.toml"
+    child = {"extends": str(waypoints), "reference": {"hold": 0.2}}
+    assert _errors(validator, child) == []
+    scenario = tmp_path / "child.toml"
+    scenario.write_text(f'extends = "{waypoints}"\n[reference]\nhold = 0.2\n', encoding="utf-8")
+    assert armrl.load_scenario(scenario).reference.params  # armrl reads it too
+    assert _errors(validator, {**child, "reference": {"hold": 0.2, "blend": 0.1}}) == []
+    assert _errors(validator, {**child, "disturbance": {"high_effort_fraction": 0.2}}) == []
+    assert _errors(validator, {**child, "reference": {"holdd": 0.2}})  # no kind has it
+    assert _errors(validator, {**child, "reference": {"kind": "sinusoid", "hold": 0.2}})
+    assert _errors(validator, {**child, "learning": {"basis": {"degreez": 2}}})
+
+
+TYPO_IN_A_KIND = [
+    ("reference", {"kind": "waypoints", "points_fraction": [0.4, 0.6], "hlod": 0.5}, "hlod"),
+    ("reference", {"amplitudee": 0.1}, "amplitudee"),  # the default kind
+    ("disturbance", {"kind": "random", "high": 1.0, "low": -1.0, "hold": 0.5, "hi": 1}, "hi"),
+    ("learning", {"basis": {"kind": "polynomial", "terms": ["q0"], "termz": []}}, "termz"),
+]
+
+
+@pytest.mark.parametrize("section, table, key", TYPO_IN_A_KIND, ids=[t[2] for t in TYPO_IN_A_KIND])
+def test_the_schema_names_the_typo_in_a_kind_table(validator, section, table, key):
+    complete = tomllib.loads(TRACK.read_text())
+    for data in ({"extends": "x.toml", section: table}, {**complete, section: table}):
+        if section == "learning":
+            data[section] = {**complete["learning"], **table}
+        errors = [e.message for e in validator.iter_errors(data)]  # what an editor lists
+        assert any(f"('{key}' was unexpected)" in m for m in errors), errors
+        assert not any("is not valid under any" in m for m in errors), errors
+        best = jsonschema.exceptions.best_match(validator.iter_errors(data))
+        assert f"('{key}' was unexpected)" in best.message
