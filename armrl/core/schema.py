@@ -223,7 +223,26 @@ def _refuse(model, table, data, errors, source, where):
     info = model.model_fields.get(field)
     allowed = describe(info.annotation) if info is not None else ""
     problem = _problem(mine, data.get(field), known, allowed)
+    if mine[0]["type"] == "missing" and info is not None:
+        problem += f": {_needed(info, _path(where, str(field)))}"
     raise ScenarioError(source, _path(where, str(field)), problem)
+
+
+def _needed(info, path: str) -> str:
+    """What to give for a required key, from its description (a table: by its name)."""
+    text = plain_text(info.description or "")
+    extra = info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
+    if text and extra.get("unit"):
+        text += f" [{extra['unit']}]"
+    if describe(info.annotation) == "a table":
+        return f"give a [{path}] table ({text})" if text else f"give a [{path}] table"
+    return text or f"give {describe(info.annotation)}"
+
+
+def plain_text(text: str) -> str:
+    """A description as plain text: the docs' cross-references as their text, ``x`` as `x`."""
+    text = re.sub(r"\{(?:ref|doc)\}`([^`<]*?)\s*(?:<[^>]*>)?`", r"\1", text)
+    return text.replace("``", "`")
 
 
 #: The order the errors of a table are told in: an unknown key first (a typo is why a key seems
@@ -342,6 +361,7 @@ def section_schema(model: type[Section], complete: bool = True) -> dict:
     schema.pop("title", None)
     for prop in schema.get("properties", {}).values():
         _no_null(prop)
+    _finite(schema)
     rules = [{"not": {"required": [a, b]}} for a, b, _ in exclusions(model)]
     for group in model.one_of:
         if complete:
@@ -353,6 +373,29 @@ def section_schema(model: type[Section], complete: bool = True) -> dict:
     if not complete:
         schema.pop("required", None)
     return schema
+
+
+#: The largest finite number (a float's): the bound that keeps ``inf`` out of a schema's number.
+LARGEST = float(np.finfo(float).max)
+
+
+def _finite(node: Any) -> None:
+    """Each number of the schema ``node`` bounded by :data:`LARGEST` on each side without a bound.
+
+    A scenario's numbers are finite; TOML's ``inf`` and ``-inf`` fail these bounds. ``nan``
+    fails no comparison, and JSON Schema has no keyword that refuses it: armrl's parsing does.
+    """
+    if isinstance(node, dict):
+        if node.get("type") == "number":
+            if "minimum" not in node and "exclusiveMinimum" not in node:
+                node["minimum"] = -LARGEST
+            if "maximum" not in node and "exclusiveMaximum" not in node:
+                node["maximum"] = LARGEST
+        for value in node.values():
+            _finite(value)
+    elif isinstance(node, list):
+        for value in node:
+            _finite(value)
 
 
 def _no_null(prop: dict) -> None:

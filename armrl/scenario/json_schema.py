@@ -9,11 +9,10 @@ leave out what its base states (no key is required of it), one that does not mus
 from __future__ import annotations
 
 import copy
-import re
 
 from armrl.control.basis import BASES
 from armrl.control.reference import REFERENCES, ReferenceShared
-from armrl.core.schema import section_schema
+from armrl.core.schema import plain_text, section_schema
 from armrl.plant.disturbance import DISTURBANCES, DisturbanceShared
 from armrl.scenario.models import SECTIONS, BasisShared, Learning, TopLevel
 
@@ -70,12 +69,6 @@ def scenario_schema() -> dict:
     return _hoisted(out)
 
 
-def _plain_text(text: str) -> str:
-    """A description as an editor shows it: the docs' cross-references as their text."""
-    text = re.sub(r"\{(?:ref|doc)\}`([^`<]*?)\s*(?:<[^>]*>)?`", r"\1", text)
-    return text.replace("``", "`")
-
-
 def _hoisted(schema: dict) -> dict:
     """``schema`` with its nested ``$defs`` at the root and its descriptions as plain text.
 
@@ -88,7 +81,7 @@ def _hoisted(schema: dict) -> dict:
         if isinstance(node, dict):
             found.update(node.pop("$defs", {}) if node is not schema else {})
             if isinstance(node.get("description"), str):
-                node["description"] = _plain_text(node["description"])
+                node["description"] = plain_text(node["description"])
             for value in node.values():
                 walk(value)
         elif isinstance(node, list):

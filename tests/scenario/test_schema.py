@@ -3,6 +3,7 @@
 import copy
 import dataclasses
 import json
+import re
 import sys
 import tomllib
 
@@ -326,3 +327,34 @@ def test_the_schema_names_the_typo_in_a_kind_table(validator, section, table, ke
         assert not any("is not valid under any" in m for m in errors), errors
         best = jsonschema.exceptions.best_match(validator.iter_errors(data))
         assert f"('{key}' was unexpected)" in best.message
+
+
+MISSING = [
+    ("robot", "robot: is required: a URDF, xacro (with `name:=value` arguments) or MJCF path"),
+    ("duration", "duration: is required: simulated time, at least one controller period [s]"),
+    ("reference", "reference: is required: give a [reference] table (the reference)"),
+    ("controller", "controller: is required: give a [controller] table (gains and the contr"),
+]
+
+
+@pytest.mark.parametrize("left_out, needle", MISSING, ids=[m[0] for m in MISSING])
+def test_a_missing_key_is_told_with_what_to_give(left_out, needle):
+    tables = {k: v for k, v in files.parse_file(TRACK).items() if k != left_out}
+    with pytest.raises(ScenarioError) as err:
+        armrl.scenario_from_dict(tables)
+    assert needle in str(err.value) and len(str(err.value).splitlines()) == 1, str(err.value)
+    nu = "learning.nu: is required: normalisation `ν` of (21)–(22)"
+    with pytest.raises(ScenarioError, match=re.escape(nu)):
+        parse(Learning, {"kc": 1.0}, "<t>", "learning")
+
+
+@pytest.mark.parametrize("value", ["inf", "-inf", "[0.1, inf]"])
+def test_an_infinite_number_is_refused_by_the_schema_and_by_armrl_run(validator, tmp_path, value):
+    text = f'extends = "{TRACK}"\n[simulation]\ndt = {value}\n'
+    if value.startswith("["):
+        text = f'extends = "{TRACK}"\n[controller]\nlambda1 = {value}\n'
+    assert _errors(validator, tomllib.loads(text))
+    assert (
+        _errors(validator, tomllib.loads(text.replace("-inf", "0.5").replace("inf", "0.5"))) == []
+    )
+    _run_refuses(tmp_path, text, "must be finite")
