@@ -13,7 +13,6 @@ from armrl.core.errors import ArmrlError, RobotError, ScenarioError
 from armrl.plant.disturbance import DISTURBANCES
 from armrl.plant.engines import make_plant
 from armrl.plant.sensors import VelocityEstimator
-from armrl.results.log_summary import summarize_log
 from armrl.results.result import Result
 from armrl.results.summary import Summary
 from armrl.robot.model import Robot, load_robot
@@ -24,6 +23,7 @@ from armrl.sim.build import (
     scenario_disturbance,
     scenario_reference,
 )
+from armrl.sim.log_summary import summarize_log
 from armrl.sim.run_files import save_run
 from armrl.sim.simulate import simulate
 

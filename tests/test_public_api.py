@@ -108,3 +108,9 @@ def test_a_model_a_urdf_cannot_hold_is_refused_in_one_line():
         armrl.Robot.from_model(model)
     with pytest.raises(RobotError, match="it has no joints"):
         armrl.Robot.from_model(pin.Model())
+
+
+def test_a_model_that_is_not_a_pinocchio_model_is_refused_in_one_line():
+    with pytest.raises(RobotError, match="must be a pinocchio.Model, got str 'hello'") as info:
+        armrl.Robot.from_model("hello")
+    assert "\n" not in str(info.value)

@@ -27,6 +27,7 @@ class ControllerConfig:
         Q, R: cost weights ``(2n, 2n)`` and ``(n, n)``.
         basis: the critic/actor basis.
         period: control period [s] (RISE and the learning laws are integrated with it).
+        batch: extrapolation states per step (``[learning] extrapolation_batch``).
         probe: exploration signal, or None.
         extrapolation: Bellman terms at fixed extrapolation states, or None (on-trajectory only).
             Each step uses ``batch`` of them, taken in turn, so that over several steps a pool
@@ -34,7 +35,6 @@ class ControllerConfig:
             With them, the actor's gradient term (the ``ka1`` term of (24)) uses the
             extrapolation states only: at the measured state, far from the reference, that term
             grows like ``|x|²`` and, where ``δ < 0``, drives ``Ŵa`` away from ``Ŵc``.
-        batch: extrapolation states per step.
         feedforward: ``f̂(q_ref, q̇_ref, q̈_ref) -> (n,)`` [N m] added to the torque
             (:class:`~armrl.control.feedforward.ModelFeedforward`), or None (the paper's
             ``τ = ε̂ - u``).
@@ -64,9 +64,9 @@ class ControllerConfig:
     R: np.ndarray
     basis: Basis
     period: float
+    batch: int
     probe: Probe | None = None
     extrapolation: BellmanTerms | None = None
-    batch: int = 30
     feedforward: object = None
     gain_schedule: float | None = None
     learn: bool = True

@@ -82,8 +82,8 @@ class Plant(Protocol):
         """The true ``f + d`` of the sliding dynamics, ``(n,)`` [N m]."""
         ...
 
-    def add_payload(self, mass: float, body: int) -> None:
-        """Add ``mass`` [kg] at the origin of Pinocchio joint ``body`` (a fault)."""
+    def add_payload(self, mass: float, frame: str) -> None:
+        """Add ``mass`` [kg] at the origin of the robot's frame ``frame`` (a fault)."""
         ...
 
     def friction_report(self) -> dict:

@@ -60,12 +60,19 @@ class PlantBase:
         self._applied = np.zeros(n)  # [N m] the dry friction of the last step (what it applied)
         self.balanced_inertia = None  # what balancing the links' inertias changed (MuJoCo's)
 
-    def add_payload(self, mass: float, body: int) -> None:
-        """Add a point-like ``mass`` [kg] to the body of Pinocchio joint ``body``, at its origin."""
+    def add_payload(self, mass: float, frame: str) -> None:
+        """Add a point-like ``mass`` [kg] at ``frame``'s origin, to the body that carries it."""
         model = self.robot.model
-        model.inertias[body] = model.inertias[body] + pin.Inertia(
-            mass, np.zeros(3), 1e-6 * mass * np.eye(3)
-        )
+        joint, lever = self.payload_site(frame)
+        model.inertias[joint] = model.inertias[joint] + point_mass(mass, lever)
+
+    def payload_site(self, frame: str) -> tuple[int, np.ndarray]:
+        """``(joint, lever)``: the Pinocchio joint whose body carries ``frame``, and where.
+
+        ``lever`` ``(3,)`` [m]: the frame's origin in that joint's frame (its placement).
+        """
+        placed = self.robot.model.frames[self.robot.kinematics.frame_id(frame)]
+        return int(placed.parentJoint), placed.placement.translation.copy()
 
     def damping_rate(self, samples: int = 16) -> float:
         """The fastest decay the viscous friction alone gives [1/s]: ``max λ(M⁻¹ diag(c))``.
@@ -137,3 +144,8 @@ class PlantBase:
             "solver_steps": steps,
             "solver_unconverged_steps": unsolved,
         }
+
+
+def point_mass(mass: float, at: np.ndarray) -> pin.Inertia:
+    """A point-like ``mass`` [kg] at ``at`` ``(3,)`` [m] (a tiny inertia keeps it invertible)."""
+    return pin.Inertia(mass, np.asarray(at, float), 1e-6 * mass * np.eye(3))

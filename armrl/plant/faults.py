@@ -29,12 +29,12 @@ class FaultKeys(Section):
     sensor_noise_dq: _NonNegative = key(0.0, unit="rad/s", doc="standard deviation on measured `q̇`")
     torque_saturation: bool = key(False, doc="clip the applied torque at the URDF's effort limits")
     payload_mass: _NonNegative = key(
-        0.0, unit="kg", doc="mass added to `payload_link`'s body, unknown to the controller"
+        0.0, unit="kg", doc="mass added at `payload_link`'s origin, unknown to the controller"
     )
     payload_time: _NonNegative = key(0.0, unit="s", doc="when the payload is added")
     payload_link: str | None = key(
         None,
-        doc="the frame whose body carries the payload: a link moved by a joint, or a fixed "
+        doc="the frame at whose origin the payload goes: a link moved by a joint, or a fixed "
         "child of one such as `tool0` (default: the robot's tool frame)",
     )
     actuator_delay_steps: int = key(
@@ -57,7 +57,7 @@ class FaultSpec:
         sensor_noise_q: standard deviation of the noise on each measured ``q_j`` [rad or m].
         sensor_noise_dq: standard deviation on each measured ``q̇_j`` [rad/s or m/s].
         torque_saturation: clip the applied torque to the URDF's effort limits.
-        payload_mass: mass added to ``payload_link``'s body, at its joint's origin [kg].
+        payload_mass: mass added at ``payload_link``'s origin, to its body [kg].
         payload_time: when the payload is added [s].
         payload_link: the frame whose body carries the payload (a link, or a fixed child of one
             such as ``tool0``); None: the robot's tool frame
@@ -105,9 +105,7 @@ class Faults:
         self._queue = deque([np.zeros(n)] * spec.actuator_delay_steps)
         self._limit = plant.robot.effort
         self._payload_due = spec.payload_mass > 0
-        kinematics = plant.robot.kinematics
-        self._payload_link = spec.payload_link or kinematics.tool_frame
-        self._payload_body = kinematics.body(self._payload_link)
+        self._payload_link = spec.payload_link or plant.robot.kinematics.tool_frame
         self.saturated_steps = 0
         draw = rng(seed, Stream.FAULT_INJECTION)
         self._nan_joint = int(draw.integers(n))
@@ -147,7 +145,7 @@ class Faults:
     def actuate(self, t: float, tau: np.ndarray) -> np.ndarray:
         """The torque the actuators apply at ``t`` [s] when the controller asks for ``tau``."""
         if self._payload_due and t >= self.spec.payload_time:
-            self.plant.add_payload(self.spec.payload_mass, self._payload_body)
+            self.plant.add_payload(self.spec.payload_mass, self._payload_link)
             self._payload_due = False
         if self.spec.actuator_delay_steps:
             self._queue.append(tau)

@@ -27,7 +27,7 @@ import numpy as np
 import pinocchio as pin
 
 from armrl.core.errors import ArmrlError, EngineError
-from armrl.plant.base import PlantBase
+from armrl.plant.base import PlantBase, point_mass
 from armrl.plant.mujoco_inertia import balance_report, compile_error
 from armrl.robot.mujoco_model import dynamics_spec
 
@@ -264,9 +264,14 @@ class MujocoPlant(PlantBase):
             report["note"] = "static friction above Coulomb is not modelled (one level)"
         return report
 
-    def add_payload(self, mass: float, body: int) -> None:
-        """Add ``mass`` [kg] at Pinocchio joint ``body``'s origin, in MuJoCo and in scoring."""
-        super().add_payload(mass, body)
+    def add_payload(self, mass: float, frame: str) -> None:
+        """Add ``mass`` [kg] at ``frame``'s origin, in MuJoCo and in scoring.
+
+        MuJoCo's body of the frame's joint is the Pinocchio joint's body, in that joint's frame:
+        the mass goes at the frame's placement on its joint, in both.
+        """
+        super().add_payload(mass, frame)
+        body, lever = self.payload_site(frame)
         mujoco, m = self._mujoco, self._m
         joint = self.robot.joint_names.index(self.robot.model.names[body])
         b = m.jnt_bodyid[self._joints[joint]]  # that joint's body, as in the Pinocchio plant
@@ -275,7 +280,7 @@ class MujocoPlant(PlantBase):
         rot = rot.reshape(3, 3)
         inertia = pin.Inertia(m.body_mass[b], m.body_ipos[b].copy(),
                               rot @ np.diag(m.body_inertia[b]) @ rot.T)  # fmt: skip
-        total = inertia + pin.Inertia(mass, np.zeros(3), 1e-6 * mass * np.eye(3))
+        total = inertia + point_mass(mass, lever)
         i = total.inertia
         body = self._spec.body(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b))
         body.mass, body.ipos = total.mass, total.lever.copy()

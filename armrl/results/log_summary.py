@@ -1,6 +1,7 @@
 """A loop armrl did not run, summarised: a robot's own log into ``summary.json`` and figures.
 
-:func:`summarize_log` takes what a real robot's loop logs — time, position, velocity, torque and
+:func:`measure_log` (public as :func:`armrl.summarize_log`, which checks ``expect`` and the
+robot first) takes what a real robot's loop logs — time, position, velocity, torque and
 the reference, at the loop's rate — and the :class:`~armrl.robot.model.Robot`, and measures them
 as ``armrl run`` measures its own runs: ``tracking`` (settle time, each joint's maxima over the
 windows, against the settle bands of ``[expect]``), ``task_space`` (the tool frame, from the
@@ -32,9 +33,6 @@ from armrl.results.status import (
 from armrl.results.summary import Expectations, Summary, Tracking
 from armrl.results.task_space import task_space
 from armrl.results.tracking import (
-    MEASURES,
-    SCALARS,
-    WINDOWS,
     check_expectations,
     late_start,
     settle_band,
@@ -47,9 +45,10 @@ LOG_FIGURES = ("tracking", "torque", "task_space")
 
 
 def _checked(t, series: dict, n: int) -> tuple[np.ndarray, dict, np.ndarray]:
-    """``(t, series, dq_ref)``: ``t`` ``(T,)`` from 0, each series ``(T, n)`` as floats.
+    """``(t, series, dq_ref)``: ``t`` ``(T,)`` from 0, each series ``(T, n)`` of finite floats.
 
-    One line on the first that is not; ``dq_ref`` (None: ``q_ref`` differentiated) apart.
+    One line on the first that is not (of a non-finite series, its first bad sample); ``dq_ref``
+    (None: ``q_ref`` differentiated) apart.
     """
     t = np.asarray(t, float)
     if t.ndim != 1 or t.size < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
@@ -63,6 +62,13 @@ def _checked(t, series: dict, n: int) -> tuple[np.ndarray, dict, np.ndarray]:
             raise ArmrlError(
                 f"summarize_log: {key} must be (T, n) = ({t.size}, {n}), one column per joint "
                 f"of the robot; got shape {arr.shape}"
+            )
+        bad = np.argwhere(~np.isfinite(arr))
+        if bad.size:
+            i, j = bad[0]
+            raise ArmrlError(
+                f"summarize_log: {key}[{i}, {j}] is {arr[i, j]} (sample {i}, t = {t[i]:g} s, "
+                f"joint {j}); a log must be finite: cut it before the first bad sample"
             )
         out[key] = arr
     t = t - t[0]
@@ -101,7 +107,7 @@ def _arrays(t, log: dict, e, frames) -> dict:
     return arrays
 
 
-def summarize_log(
+def measure_log(
     t, q, dq, tau, q_ref, robot: Robot, *, dq_ref=None, expect: dict | None = None,
     frame: str | None = None, name: str = "log", out: str | Path | None = None,
 ) -> Result:  # fmt: skip
@@ -115,8 +121,8 @@ def summarize_log(
         q_ref: the reference ``(T, n)`` [rad or m].
         robot: the robot (:func:`armrl.load_robot`).
         dq_ref: the reference's velocity ``(T, n)``; None: ``q_ref`` differentiated.
-        expect: bounds and measures as ``[expect]`` states them (``scenario.expect``, or a dict
-            of its keys: ``settle_band``, ``late_start``, ``max_abs_error_late_rad``, ...).
+        expect: bounds and measures as ``[expect]`` reads them (``scenario.expect``, or what
+            :func:`armrl.summarize_log` checked): ``settle_band`` ``(n,)``, ``late_start``, ...
         frame: the frame tracked in task space (default: the robot's tool frame).
         name: what the summary calls the log (its ``scenario``).
         out: a folder to write, as ``armrl run --out`` writes one.
@@ -125,10 +131,10 @@ def summarize_log(
         A :class:`Result`: its ``summary`` and the log's series (NaN where a log has none).
 
     Raises:
-        ArmrlError: a series of the wrong shape, times not increasing, an unknown ``[expect]``
-            key, or ``out`` a folder armrl did not write.
+        ArmrlError: a series of the wrong shape or not finite, times not increasing, or ``out``
+            a folder armrl did not write.
     """
-    expect = _expect(expect)
+    expect = dict(expect or {})
     given = {"q": q, "dq": dq, "tau": tau, "q_ref": q_ref, "dq_ref": dq_ref}
     t, log, velocity_ref = _checked(t, given, robot.nv)
     period = float(np.median(np.diff(t)))
@@ -160,16 +166,6 @@ def summarize_log(
     if out is not None:
         write_folder(Path(out), lambda folder: _fill(result, folder), option="out")
     return result
-
-
-def _expect(expect: dict | None) -> dict:
-    """``expect`` as a dict; one line on a key ``[expect]`` does not have."""
-    expect, keys = dict(expect or {}), (*SCALARS, *WINDOWS, *MEASURES, "status")
-    unknown = sorted(set(expect) - set(keys))
-    if unknown:
-        raise ArmrlError(f"summarize_log: expect has no key {unknown[0]!r}; its keys are "
-                         f"{', '.join(keys)}")  # fmt: skip
-    return expect
 
 
 def _judge(robot: Robot, tau, velocity: dict, oscillation, expect: dict, tracking: Tracking):

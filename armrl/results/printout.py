@@ -217,7 +217,7 @@ def version_text() -> str:
 def track_text(tracking: Tracking, names: list[str]) -> str:
     """What tracking reached, each joint's error in its own unit (rad, or m for a lift)."""
     units = tracking.units or ["rad"] * len(names)
-    band = tracking.settle_band or [0.05] * len(names)
+    band = tracking.settle_band
     if tracking.settle_time_s is None:
         bands = ", ".join(dict.fromkeys(f"{b:g} {u}" for b, u in zip(band, units, strict=True)))
         return f"tracking never settled inside the settle band ({bands} per joint)"

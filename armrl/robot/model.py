@@ -57,9 +57,14 @@ class Robot:
             armature: as :func:`load_robot`'s; None: the model's ``armature``.
 
         Raises:
-            RobotError: a joint of more than one coordinate, or a model :func:`load_robot`
-                refuses.
+            RobotError: ``model`` not a ``pinocchio.Model``, a joint of more than one
+                coordinate, or a model :func:`load_robot` refuses.
         """
+        if not isinstance(model, pin.Model):
+            raise RobotError("Robot.from_model", f"model must be a pinocchio.Model, got "
+                             f"{type(model).__name__} {model!r:.80}; build one with "
+                             "pinocchio (pin.Model(), addJoint, appendBodyToJoint), or load a "
+                             "URDF with armrl.load_robot", argument="model")  # fmt: skip
         armature = np.array(model.armature, float) if armature is None else armature
         return load_robot(model_urdf(model, name), armature=armature)
 

@@ -236,5 +236,5 @@ def resolve(table: dict, source: str, robot: Robot) -> Scenario:
         controller=ctrl, learning=learning, probe=read_probe(rd, table.get("probe", {})),
         uncertainty=uncertainty, n=robot.nv, faults=read_faults(rd, table.get("faults", {}), robot),
         sensors=_chosen_cutoff(sensors, ctrl, rate),
-        expect=read_expect(rd, table.get("expect", {}), robot), table=table, model=robot,
+        expect=read_expect(rd, table.get("expect", {}), robot, duration), table=table, model=robot,
     )  # fmt: skip

@@ -82,10 +82,11 @@ def read_faults(rd: Reader, value, robot: Robot) -> FaultSpec:
     got = dict(parse(FaultKeys, value, rd.source, "faults"))
     frame = got["payload_link"]
     if frame is not None:
-        frame = rd.choice("faults.payload_link", frame, robot.frames)
-        if robot.kinematics.body(frame) == 0:
+        moved = [f for f in robot.frames if robot.kinematics.body(f) != 0]
+        if frame in robot.frames and frame not in moved:
             rd.fail("faults.payload_link", f"{frame!r} is fixed to the base; name a link a joint "
                     f"moves, e.g. {robot.tool_frame!r}")  # fmt: skip
+        rd.choice("faults.payload_link", frame, moved)
     return FaultSpec(**got)
 
 
@@ -106,12 +107,13 @@ def read_sensors(rd: Reader, value, controller_rate: float) -> SensorSpec:
     return spec
 
 
-def read_expect(rd: Reader, value, robot: Robot) -> dict:
+def read_expect(rd: Reader, value, robot: Robot, duration: float | None = None) -> dict:
     """Bounds on the run's figures, and how they are measured (``settle_band``, ``late_start``).
 
     A bound is a number, or for a per-joint window one bound per joint. ``settle_band`` is one
     band per joint, each in its unit, or a number for every joint (refused for a robot with joints
-    of both kinds, rad and m); it is kept ``(n,)``.
+    of both kinds, rad and m); it is kept ``(n,)``. A ``late_start`` given is below the run's
+    ``duration`` [s] where that is known (at or past it the late window holds no sample).
     """
     n = robot.nv
     for key in value if isinstance(value, dict) else ():  # a window's start in the name, as
@@ -130,6 +132,10 @@ def read_expect(rd: Reader, value, robot: Robot) -> dict:
             rd.fail("expect.settle_band", f"give one band per joint, each in its unit "
                     f"({', '.join(sorted(kinds))}); got the number {band!r}")  # fmt: skip
         got["settle_band"] = rd.vector("expect.settle_band", band, n, positive=True).tolist()
+    late = got.get("late_start")
+    if late is not None and duration is not None and late >= duration:
+        rd.fail("expect.late_start", f"the late window would be empty; give late_start below "
+                f"duration ({duration:g} s), got {late:g} s")  # fmt: skip
     return {k: got[k] for k in Expect.model_fields if k in got}
 
 

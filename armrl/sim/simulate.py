@@ -267,6 +267,7 @@ class _Sampler:
     def __init__(self, controller, parts: ControllerParts, faults, clock, times):
         self._controller, self._step, self._faults = controller, parts.step, faults
         self._sensors, self._times = clock.sensors, times  # (steps,) [µs] or None
+        self.name = type(controller).__name__  # what a refusal of its torque names
         self.taken = 0  # samples taken (timed in ``times[:taken]``)
         plain = faults is None and clock.sensors is None and times is None
         self.take = parts.step if plain else self._take
@@ -289,7 +290,7 @@ class _Sampler:
             self.taken += 1
         if faults is None:
             return tau
-        return faults.actuate(t, _torque(tau, q.shape))
+        return faults.actuate(t, _torque(tau, q.shape, self.name))
 
 
 def _on_log(log: RunLog, on_sample, bar) -> Callable:
@@ -311,12 +312,23 @@ def _on_log(log: RunLog, on_sample, bar) -> Callable:
     return record
 
 
-def _torque(tau, shape: tuple) -> np.ndarray:
-    """``tau`` as a float array of ``shape``, or the one line saying what the step returned."""
+def _torque(tau, shape: tuple, name: str) -> np.ndarray:
+    """``tau`` as a float array of ``shape``, or the one line saying what ``name``'s step returned.
+
+    Only a step that did not return a float ndarray of ``shape`` comes here (the loop checks).
+    """
     if type(tau) is not np.ndarray or tau.dtype != float:
-        tau = np.asarray(tau, dtype=float)
+        try:
+            tau = np.asarray(tau, dtype=float)
+        except (TypeError, ValueError):
+            raise ArmrlError(
+                f"controller {name}: step(t, q, dq) returned {type(tau).__name__} {tau!r:.80}, "
+                f"not numbers; return the torque as a float array of shape {shape} [N m]"
+            ) from None
     if tau.shape != shape:
-        raise ArmrlError(f"controller: step(t, q, dq) returned shape {tau.shape}, expected {shape}")
+        raise ArmrlError(
+            f"controller {name}: step(t, q, dq) returned shape {tau.shape}, expected {shape}"
+        )
     return tau
 
 
@@ -348,7 +360,7 @@ def _loop(scenario, parts: ControllerParts, plant, log: RunLog, clock, sampler: 
         else:
             tau = take(t, q, dq)
             if type(tau) is not np.ndarray or tau.dtype != float or tau.shape != q.shape:
-                tau = _torque(tau, q.shape)
+                tau = _torque(tau, q.shape, sampler.name)
             if learning is not None:  # the reference the controller just evaluated at t
                 ref = learning.reference_state
             else:

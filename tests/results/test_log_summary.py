@@ -74,7 +74,43 @@ def test_a_log_of_the_wrong_shape_is_refused_in_one_line(logged_run, tmp_path):
     with pytest.raises(armrl.ArmrlError, match=r"tau must be \(T, n\) = \(\d+, 2\)"):
         armrl.summarize_log(run.t, run.q, run.dq, run.tau[:, :1], run.q_ref, scenario.model,
                             out=tmp_path / "bad")  # fmt: skip
-    with pytest.raises(armrl.ArmrlError, match="expect has no key 'max_abs_error_after_5s_rad'"):
+    with pytest.raises(armrl.ArmrlError, match="expect.max_abs_error_after_5s_rad: is now max_abs"):
         armrl.summarize_log(run.t, run.q, run.dq, run.tau, run.q_ref, scenario.model,
                             expect={"max_abs_error_after_5s_rad": 0.1})  # fmt: skip
+    assert not (tmp_path / "bad").exists()
+
+
+@pytest.mark.parametrize(
+    ("expect", "message"),
+    [
+        ({"settle_band": -1}, r"summarize_log: expect\.settle_band: .*> 0"),
+        ({"settle_band": 0}, r"summarize_log: expect\.settle_band: .*> 0"),
+        ({"settle_band": float("nan")}, r"summarize_log: expect\.settle_band: "),
+        ({"settle_band": [0.05, 0.02, 0.01]}, r"summarize_log: expect\.settle_band: .*\(2,\)"),
+        ({"late_start": -3}, r"summarize_log: expect\.late_start: .*>= 0"),
+        ({"late_start": "x"}, r"summarize_log: expect\.late_start: "),
+        (5, r"summarize_log: expect must be a dict of \[expect\]'s keys .*got int 5"),
+    ],
+)
+def test_expect_of_a_log_is_checked_as_the_expect_section_is(logged_run, expect, message):
+    scenario, run = logged_run
+    with pytest.raises(armrl.ArmrlError, match=message) as refused:
+        armrl.summarize_log(run.t, run.q, run.dq, run.tau, run.q_ref, scenario.model,
+                            expect=expect)  # fmt: skip
+    assert "\n" not in str(refused.value)
+
+
+def test_a_log_for_a_robot_that_is_not_one_is_refused_in_one_line(logged_run):
+    _, run = logged_run
+    with pytest.raises(armrl.ArmrlError, match="robot must be an armrl Robot, got str 'panda'"):
+        armrl.summarize_log(run.t, run.q, run.dq, run.tau, run.q_ref, "panda")
+
+
+def test_a_log_with_a_non_finite_sample_is_refused_naming_the_first(logged_run, tmp_path):
+    scenario, run = logged_run
+    q = run.q.copy()
+    q[7, 1] = q[9, 0] = np.nan
+    with pytest.raises(armrl.ArmrlError, match=r"q\[7, 1\] is nan \(sample 7, t = [\d.e-]+ s"):
+        armrl.summarize_log(run.t, q, run.dq, run.tau, run.q_ref, scenario.model,
+                            out=tmp_path / "bad")  # fmt: skip
     assert not (tmp_path / "bad").exists()

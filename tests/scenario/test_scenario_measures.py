@@ -67,6 +67,25 @@ def test_a_bound_on_the_late_window_is_checked():
     assert checks.holds is False and list(checks.checks) == ["max_abs_error_late_rad"]
 
 
+@pytest.mark.parametrize("late_start", [2.0, 7.5])
+def test_a_late_start_at_or_past_the_duration_is_refused_at_read(late_start):
+    said = (r"expect\.late_start: the late window would be empty; give late_start below "
+            rf"duration \(2 s\), got {late_start:g} s")  # fmt: skip
+    with pytest.raises(armrl.ScenarioError, match=said) as err:
+        _case1(2.0, expect={"late_start": late_start})
+    assert "\n" not in str(err.value)
+    assert _case1(2.0, expect={"late_start": 1.9}).expect["late_start"] == 1.9
+
+
+def test_the_cli_refuses_a_late_start_past_the_duration_in_one_line(tmp_path):
+    path = tmp_path / "late.toml"
+    path.write_text(f'extends = "{CASE1}"\nduration = 1.0\n[expect]\nlate_start = 5.0\n')
+    out = tmp_path / "run"
+    done = cli_in_process("run", path, "--out", out)
+    assert done.returncode == 2 and not out.exists()
+    assert len(done.stderr.strip().splitlines()) == 1 and "late window would be" in done.stderr
+
+
 def test_a_window_named_by_its_start_is_refused_naming_the_new_keys():
     with pytest.raises(armrl.ScenarioError) as err:
         _case1(2.0, expect={"max_abs_error_after_5s_rad": 0.03})
@@ -124,8 +143,8 @@ class _Recorder:
         self.robot = robot
         self.payloads = []
 
-    def add_payload(self, mass, body=None):
-        self.payloads.append((mass, body))
+    def add_payload(self, mass, frame):
+        self.payloads.append((mass, frame))
 
 
 def test_the_payload_goes_on_the_tool_frames_body_not_the_last_joints():
@@ -135,9 +154,9 @@ def test_the_payload_goes_on_the_tool_frames_body_not_the_last_joints():
     plant = _Recorder(panda)
     faults = Faults(FaultSpec(payload_mass=1.0, payload_time=0.0), plant, 0, 1e-3)
     faults.actuate(0.0, np.zeros(panda.nv))
-    [(mass, body)] = plant.payloads
-    tool = model.frames[model.getFrameId(panda.tool_frame)]
-    assert mass == 1.0 and body == tool.parentJoint and model.names[body] == "panda_joint7"
+    [(mass, frame)] = plant.payloads
+    body = panda.kinematics.body(frame)
+    assert mass == 1.0 and frame == panda.tool_frame and model.names[body] == "panda_joint7"
     assert faults.report()["payload_link"] == panda.tool_frame
 
 

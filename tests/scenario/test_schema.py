@@ -189,6 +189,17 @@ def test_the_specs_take_their_defaults_from_the_models():
         "watchdog_weight_limit"].default == 1e8  # fmt: skip
 
 
+def test_the_controllers_config_takes_its_batch_from_the_scenario_and_states_none_itself():
+    from armrl.control.controller_config import ControllerConfig
+
+    batch = {f.name: f for f in dataclasses.fields(ControllerConfig)}["batch"]
+    assert batch.default is dataclasses.MISSING  # the schema's extrapolation_batch, given
+    table = armrl.load_scenario(SCENARIOS / "paper_case1.toml", duration=0.1).table
+    learning = {**table["learning"], "extrapolation_batch": 7}
+    scenario = armrl.scenario_from_dict({**table, "learning": learning})
+    assert armrl.build_controller(scenario).config.batch == 7
+
+
 def test_a_scenario_given_in_python_takes_arrays_and_tuples():
     import numpy as np
 

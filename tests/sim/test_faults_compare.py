@@ -47,9 +47,13 @@ def test_every_kind_of_fault_is_shipped():
     [
         FaultSpec(sensor_noise_q=0.002, sensor_noise_dq=0.02),
         FaultSpec(actuator_delay_steps=2),
-        FaultSpec(payload_mass=0.5, payload_time=5.0),
+        FaultSpec(payload_mass=0.5, payload_time=5.0, payload_link="link2"),  # at joint 2
         FaultSpec(
-            sensor_noise_q=0.0005, actuator_delay_steps=1, payload_mass=0.3, payload_time=8.0
+            sensor_noise_q=0.0005,
+            actuator_delay_steps=1,
+            payload_mass=0.3,
+            payload_time=8.0,
+            payload_link="link2",
         ),
     ],
     ids=["more noise", "two-sample delay", "lighter payload sooner", "combined"],

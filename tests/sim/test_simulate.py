@@ -172,6 +172,36 @@ def test_bad_controllers_are_refused_before_the_run(controller, needle):
     assert "\n" not in str(info.value)
 
 
+class Chatty:
+    """A controller whose step returns words, not torques."""
+
+    def step(self, t, q, dq):
+        return ["a", "b"]
+
+
+class Short:
+    """A controller whose step returns one torque for two joints."""
+
+    def step(self, t, q, dq):
+        return np.zeros(1)
+
+
+@pytest.mark.parametrize(
+    ("controller", "needle", "faults"),
+    [
+        (Chatty(), r"Chatty: step\(t, q, dq\) returned list \['a', 'b'\], not numbers", {}),
+        (Chatty(), r"controller Chatty: step.* returned list", {"sensor_noise_q": 1e-4}),
+        (Short(), r"Short: step\(t, q, dq\) returned shape \(1,\), expected \(2,\)", {}),
+    ],
+    ids=["words", "words through faults", "short"],
+)
+def test_a_step_returning_no_torque_is_refused_naming_the_controller(controller, needle, faults):
+    sc = armrl.scenario_from_dict({**_case1(duration=0.5).table, "faults": faults})
+    with pytest.raises(ArmrlError, match=needle) as info:
+        armrl.simulate(sc, controller=controller, progress=False)
+    assert "\n" not in str(info.value)
+
+
 def test_a_basis_without_names_is_refused_when_built():
     from armrl.control.basis import PaperBasis
 
