@@ -3,11 +3,12 @@
 from armrl.control.adp_rise import AdpRiseController
 from armrl.control.baselines import PD, ComputedTorque
 from armrl.control.basis import BASES, PolynomialBasis
-from armrl.control.contracts import ControllerParts, check_controller, check_reference
+from armrl.control.contracts import ControllerParts, check_controller
 from armrl.control.gains import GainDesign, GainOptions, design_gains
 from armrl.control.ground_truth import ExactCost, exact_cost
 from armrl.control.motion import JointSpline
 from armrl.control.reference import REFERENCES, Blend, CustomReference, Sinusoid, Step
+from armrl.control.reference_contract import check_reference
 from armrl.core.contracts import Controller, Disturbance, Plant, Reference
 from armrl.core.errors import ArmrlError, RobotError, ScenarioError
 from armrl.plant.disturbance import DISTURBANCES

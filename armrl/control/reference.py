@@ -16,6 +16,7 @@ from math import lcm
 import numba
 import numpy as np
 
+from armrl.control.reference_contract import check_reference
 from armrl.core import schema
 from armrl.core.errors import ArmrlError
 from armrl.core.kinds import MotionContext, Registry
@@ -233,8 +234,6 @@ class CustomReference:
 
         The trajectory is called once, at ``t = 0``: it must give three ``(n,)`` arrays.
         """
-        from armrl.control.contracts import check_reference  # it knows every kind of this module
-
         params = parse(cls.Params, table, rd.source, where)
         try:
             check_reference(params.trajectory, robot.nv)

@@ -16,7 +16,7 @@ from armrl.control.actor_critic import ActorCritic, LearningGains
 from armrl.control.adp_rise import AdpRiseController
 from armrl.control.basis import Point, make_basis, make_point
 from armrl.control.bellman import BellmanTerms, bellman_terms
-from armrl.control.contracts import check_reference, read_along
+from armrl.control.contracts import read_along
 from armrl.control.controller_config import ControllerConfig
 from armrl.control.feedforward import ModelFeedforward
 from armrl.control.friction import IdentifyingFeedforward
@@ -24,6 +24,7 @@ from armrl.control.joint_limits import LimitBrake, keep_inside
 from armrl.control.motion import JointSpline
 from armrl.control.probe import Probe, ProbeConfig
 from armrl.control.reference import Blend, Reference, Sinusoid, Step, make_reference
+from armrl.control.reference_contract import check_reference
 from armrl.control.rise import Rise, RiseGains
 from armrl.control.warm_start import admissible_weights
 from armrl.control.watchdog import Watchdog
