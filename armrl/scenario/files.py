@@ -28,7 +28,6 @@ from armrl.scenario.reader import Reader
 #: The tables of a scenario file, in the order of its top level's keys.
 SECTIONS = tuple(k for k, v in TopLevel.model_fields.items() if dict in (v.annotation,
                  *get_args(v.annotation)))  # fmt: skip
-TOP_LEVEL = tuple(TopLevel.model_fields)
 #: The values a caller may replace (the CLI's flags); ``engine`` is ``simulation.engine``.
 OVERRIDABLE = ("seed", "duration", "mode", "name", "robot", "engine")
 

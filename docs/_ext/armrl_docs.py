@@ -56,7 +56,6 @@ MENTIONS = {
     "p_armrl_disturbance_disturbances": "`armrl.plant.disturbance.DISTURBANCES`",
     "p_armrl_basis_bases": "`armrl.control.basis.BASES`",
     "p_armrl_basis_custombasis_psi_n": "`armrl.control.basis.CustomBasis(psi, n)`",
-    "p_armrl_engines_make_plant_scenario_d": "`armrl.plant.engines.make_plant(scenario, d)`",
     "p_armrl_scenario_write_scenario": "`armrl.scenario.write_scenario`",
 }
 
